@@ -1,0 +1,1 @@
+"""Tandem's shared library: control math, protocol, transport, robot model. No process code."""

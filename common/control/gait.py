@@ -1,0 +1,251 @@
+"""Gait generator: footsteps and timing → ZMP reference and swing-foot trajectories.
+
+A step is a double-support phase, in which the ZMP moves linearly from the old support point
+to the new one, followed by a single-support phase on that foot while the other swings. The
+walk starts and ends standing with the ZMP between the feet. As physics-notes.md warns, the
+paper's ZMP list is not a footstep plan by itself: the first swing needs a support phase on the
+other foot first, and the walk needs a closing step back beside the last foot; both are added
+here. Walking is straight (no turning): footsteps carry positions, not headings.
+
+Positions are in the robot's own frame, x forward, y left. A footstep's point is the ZMP target
+on that foot; the ankle sits `zmp_inset_m` further out (NAO's sole extends inward of the ankle).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from common.control.formation import Pose2
+from common.control.lipm import Array
+from common.errors import ControlError
+
+
+class Foot(enum.StrEnum):
+    LEFT = "left"
+    RIGHT = "right"
+
+    @property
+    def other(self) -> Foot:
+        return Foot.RIGHT if self is Foot.LEFT else Foot.LEFT
+
+    @property
+    def outward(self) -> float:
+        """+1 for the left foot (+y), −1 for the right."""
+        return 1.0 if self is Foot.LEFT else -1.0
+
+
+class PhaseKind(enum.StrEnum):
+    STAND = "stand"
+    DOUBLE = "double_support"
+    SINGLE = "single_support"
+
+
+@dataclass(frozen=True)
+class Footstep:
+    """A foot landing with its ZMP target at (x, y) m."""
+
+    foot: Foot
+    x_m: float
+    y_m: float
+
+    @property
+    def point(self) -> Array:
+        return np.array([self.x_m, self.y_m])
+
+
+@dataclass(frozen=True)
+class GaitTiming:
+    """Timing of a walk (s) and the swing apex (m)."""
+
+    step_s: float = 0.8
+    double_support_ratio: float = 0.25
+    initial_stand_s: float = 1.5
+    final_stand_s: float = 2.0
+    swing_height_m: float = 0.025
+
+    def __post_init__(self) -> None:
+        if not (self.step_s > 0 and 0 < self.double_support_ratio < 1):
+            raise ControlError(
+                "a step needs a positive period and a double-support ratio in (0, 1)"
+            )
+        if self.initial_stand_s < 0 or self.final_stand_s < 0 or self.swing_height_m < 0:
+            raise ControlError("stand times and swing height must not be negative")
+
+    @property
+    def double_s(self) -> float:
+        return self.step_s * self.double_support_ratio
+
+    @property
+    def single_s(self) -> float:
+        return self.step_s - self.double_s
+
+
+@dataclass(frozen=True)
+class Phase:
+    """One interval of the walk. ZMP goes zmp_from → zmp_to; in single support one foot swings."""
+
+    kind: PhaseKind
+    t0_s: float
+    t1_s: float
+    zmp_from: Array
+    zmp_to: Array
+    support: Foot | None = None
+    swing: Foot | None = None
+    swing_from: Array | None = None  # ankle (x, y) at lift-off
+    swing_to: Array | None = None  # ankle (x, y) at landing
+
+
+def minimum_jerk(tau: Array | float) -> Array:
+    """s(τ) = 10τ³ − 15τ⁴ + 6τ⁵: 0 → 1 with zero velocity and acceleration at both ends."""
+    t = np.clip(tau, 0.0, 1.0)
+    return np.asarray(t**3 * (10 - 15 * t + 6 * t**2))
+
+
+class GaitPlan:
+    """The timed phases of a straight walk and what they imply for the ZMP and the feet."""
+
+    def __init__(
+        self,
+        start_zmp_m: Array,
+        footsteps: list[Footstep],
+        timing: GaitTiming,
+        stance_width_m: float,
+        zmp_inset_m: float = 0.0,
+        close: bool = True,
+    ) -> None:
+        if stance_width_m <= 0:
+            raise ControlError(f"stance width must be > 0 m, got {stance_width_m}")
+        self.timing = timing
+        self.stance_width_m = stance_width_m
+        self.zmp_inset_m = zmp_inset_m
+        start = np.asarray(start_zmp_m, dtype=float)
+        self.start_zmp_m = start
+        feet = {f: start + np.array([0.0, f.outward * stance_width_m / 2]) for f in Foot}
+        self.initial_feet_zmp = {f: p.copy() for f, p in feet.items()}
+        self.given_footsteps = list(footsteps)
+        self.close = close
+        steps = list(footsteps)
+        if close and steps:
+            last = steps[-1]
+            beside = last.point + np.array([0.0, last.foot.other.outward * stance_width_m])
+            steps.append(Footstep(last.foot.other, float(beside[0]), float(beside[1])))
+        self.footsteps = steps
+        self.phases = self._build_phases(feet)
+
+    def _ankle(self, foot: Foot, zmp_point: Array) -> Array:
+        return zmp_point + np.array([0.0, foot.outward * self.zmp_inset_m])
+
+    def _build_phases(self, feet: dict[Foot, Array]) -> list[Phase]:
+        timing = self.timing
+        t = 0.0
+        zmp = self.start_zmp_m
+        phases = [Phase(PhaseKind.STAND, t, timing.initial_stand_s, zmp, zmp)]
+        t = timing.initial_stand_s
+        for step in self.footsteps:
+            support = step.foot.other
+            phases.append(Phase(PhaseKind.DOUBLE, t, t + timing.double_s, zmp, feet[support]))
+            t += timing.double_s
+            zmp = feet[support]
+            phases.append(
+                Phase(
+                    PhaseKind.SINGLE,
+                    t,
+                    t + timing.single_s,
+                    zmp,
+                    zmp,
+                    support,
+                    step.foot,
+                    self._ankle(step.foot, feet[step.foot]),
+                    self._ankle(step.foot, step.point),
+                )
+            )
+            t += timing.single_s
+            feet[step.foot] = step.point
+        if self.footsteps:
+            middle = (feet[Foot.LEFT] + feet[Foot.RIGHT]) / 2
+            phases.append(Phase(PhaseKind.DOUBLE, t, t + timing.double_s, zmp, middle))
+            t += timing.double_s
+            zmp = middle
+        phases.append(Phase(PhaseKind.STAND, t, t + timing.final_stand_s, zmp, zmp))
+        self.final_feet_zmp = feet
+        return phases
+
+    @property
+    def duration_s(self) -> float:
+        return self.phases[-1].t1_s
+
+    @property
+    def walk_end_s(self) -> float:
+        """When the last reference change ends (the final stand begins)."""
+        return self.phases[-1].t0_s
+
+    def phase_at(self, t_s: float) -> Phase:
+        """The phase holding time t (the last one past the end)."""
+        for phase in self.phases:
+            if t_s < phase.t1_s:
+                return phase
+        return self.phases[-1]
+
+    def zmp_reference(self, times_s: Array) -> Array:
+        """p_ref(t) (n, 2): constant in stand and single support, linear in double support."""
+        times_s = np.asarray(times_s, dtype=float)
+        out = np.empty((times_s.shape[0], 2))
+        for phase in self.phases:
+            mask = (times_s >= phase.t0_s) & (times_s < phase.t1_s)
+            span = phase.t1_s - phase.t0_s
+            tau = (times_s[mask] - phase.t0_s) / span if span > 0 else np.zeros(mask.sum())
+            out[mask] = phase.zmp_from + np.outer(tau, phase.zmp_to - phase.zmp_from)
+        out[times_s >= self.duration_s] = self.phases[-1].zmp_to
+        out[times_s < 0] = self.start_zmp_m
+        return out
+
+    def sample_times(self, ts_s: float) -> Array:
+        """Tick times 0, Ts, … covering the whole plan."""
+        return np.arange(math.ceil(self.duration_s / ts_s) + 1) * ts_s
+
+    def feet_at(self, t_s: float) -> dict[Foot, Array]:
+        """Ankle positions (x, y, z) m of both feet at time t; z is height above the ground."""
+        feet = {f: np.append(self._ankle(f, p), 0.0) for f, p in self.initial_feet_zmp.items()}
+        for phase in self.phases:
+            if phase.kind is not PhaseKind.SINGLE:
+                continue
+            assert phase.swing is not None and phase.swing_from is not None
+            assert phase.swing_to is not None
+            if t_s >= phase.t1_s:
+                feet[phase.swing] = np.append(phase.swing_to, 0.0)
+                continue
+            if t_s >= phase.t0_s:
+                tau = (t_s - phase.t0_s) / (phase.t1_s - phase.t0_s)
+                xy = phase.swing_from + float(minimum_jerk(tau)) * (
+                    phase.swing_to - phase.swing_from
+                )
+                z = self.timing.swing_height_m * 64 * tau**3 * (1 - tau) ** 3
+                feet[phase.swing] = np.append(xy, z)
+            break
+        return feet
+
+    def transformed(self, pose: Pose2, leader_offset_m: Array) -> GaitPlan:
+        """The mirror walk of a robot whose frame is `pose`, holding `leader_offset_m` to us.
+
+        Each point p becomes pose.to_local(p + offset) (Eq. 17 with the formation offset); the
+        foot that lands there is the one on that side of the current support point.
+        """
+
+        def local(p: Array) -> Array:
+            return np.asarray(pose.to_local(p + leader_offset_m))
+
+        start = local(self.start_zmp_m)
+        support_point = start
+        mirrored: list[Footstep] = []
+        for step in self.given_footsteps:
+            p = local(step.point)
+            foot = Foot.LEFT if p[1] > support_point[1] else Foot.RIGHT
+            mirrored.append(Footstep(foot, float(p[0]), float(p[1])))
+            support_point = p
+        return GaitPlan(
+            start, mirrored, self.timing, self.stance_width_m, self.zmp_inset_m, self.close
+        )

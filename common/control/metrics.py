@@ -1,0 +1,84 @@
+"""Tracking and coordination metrics (the paper's Figs. 15, 23-25 and 29-31)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from common.control.formation import FormationMatrix
+from common.control.lipm import Array
+from common.errors import ControlError
+
+AXES = ("x", "y")
+
+
+def per_axis(values: Array) -> dict[str, float]:
+    """{"x": v[0], "y": v[1]} as plain floats."""
+    return {axis: float(values[i]) for i, axis in enumerate(AXES)}
+
+
+@dataclass(frozen=True)
+class ZmpTrackingErrors:
+    """|measured ZMP − reference ZMP| per axis: over the run, RMS, and in steady state."""
+
+    max_m: Array
+    rms_m: Array
+    steady_max_m: Array
+
+    def as_dict(self) -> dict[str, dict[str, float]]:
+        return {
+            "zmp_max_m": per_axis(self.max_m),
+            "zmp_rms_m": per_axis(self.rms_m),
+            "zmp_steady_max_m": per_axis(self.steady_max_m),
+        }
+
+
+def zmp_tracking_errors(
+    times_s: Array, reference_m: Array, measured_m: Array, steady_from_s: float
+) -> ZmpTrackingErrors:
+    """Errors of a (n, 2) ZMP trajectory against its reference; steady state from a time."""
+    error = np.abs(np.asarray(measured_m) - np.asarray(reference_m))
+    steady = np.asarray(times_s) >= steady_from_s
+    if not steady.any():
+        raise ControlError(f"no samples after the steady-state start {steady_from_s} s")
+    return ZmpTrackingErrors(
+        max_m=error.max(axis=0),
+        rms_m=np.sqrt(np.mean(error**2, axis=0)),
+        steady_max_m=error[steady].max(axis=0),
+    )
+
+
+@dataclass(frozen=True)
+class PairErrors:
+    """Follower minus leader CoM in the leader's frame, less the formation (Figs. 23-25)."""
+
+    displacement_m: Array  # (n, 2)
+    velocity_mps: Array  # (n, 2)
+    acceleration_mps2: Array  # (n, 2)
+
+    def as_dict(self) -> dict[str, dict[str, float]]:
+        return {
+            "displacement_error_max_m": per_axis(np.abs(self.displacement_m).max(axis=0)),
+            "velocity_error_max_mps": per_axis(np.abs(self.velocity_mps).max(axis=0)),
+            "acceleration_error_max_mps2": per_axis(np.abs(self.acceleration_mps2).max(axis=0)),
+        }
+
+
+def pair_errors(
+    leader_com_world: Array, follower_com_world: Array, formation: FormationMatrix
+) -> PairErrors:
+    """Coordination errors from (n, 3, 2) CoM states [x, ẋ, ẍ] of both robots, leader frame."""
+    leader = np.asarray(leader_com_world)
+    follower = np.asarray(follower_com_world)
+    if leader.shape != follower.shape or leader.ndim != 3 or leader.shape[1:] != (3, 2):
+        raise ControlError(
+            f"CoM states must both be (n, 3, 2), got {leader.shape}, {follower.shape}"
+        )
+    _, _, dv, da = formation.delta
+    diff = follower - leader
+    return PairErrors(  # Δv and Δa of Eq. 19 are longitudinal: they act on x only
+        displacement_m=diff[:, 0] - formation.position_offset_m,
+        velocity_mps=diff[:, 1] - np.array([dv, 0.0]),
+        acceleration_mps2=diff[:, 2] - np.array([da, 0.0]),
+    )

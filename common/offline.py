@@ -1,0 +1,177 @@
+"""`tandem offline`: leader and follower controllers in one process against cart-table plants.
+
+Each tick k: both plants are measured; the leader runs Eq. 13 on its measurement; the follower
+runs Eq. 22 on its own measurement and the leader's actual (measured) ZMP of the same tick;
+both plants then move by the commanded jerks. No network: this is the control core alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from common.control.follower import FollowerController, LeaderSample
+from common.control.formation import Pose2
+from common.control.gains import ControllerKind, gains_for
+from common.control.leader import LeaderController
+from common.control.lipm import Array, rest_state
+from common.control.metrics import PairErrors, ZmpTrackingErrors, pair_errors, zmp_tracking_errors
+from common.control.preview import LoopMode, ReferenceTrack
+from common.plant import LipmPlant
+from common.scenario import Scenario
+
+IDENTITY_POSE = Pose2(0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class RobotTrace:
+    """One robot's run, in its own frame: (n, 2) ZMP series, (n, 3, 2) CoM states."""
+
+    reference_zmp_m: Array
+    measured_zmp_m: Array
+    com_state: Array
+    jerk: Array
+
+
+@dataclass(frozen=True)
+class OfflineRun:
+    """Both robots' traces plus the follower's CoM carried into the leader's frame."""
+
+    kind: ControllerKind
+    loop: LoopMode
+    times_s: Array
+    leader: RobotTrace
+    follower: RobotTrace
+    follower_com_world: Array
+    steady_from_s: float
+
+    def leader_errors(self) -> ZmpTrackingErrors:
+        return zmp_tracking_errors(
+            self.times_s,
+            self.leader.reference_zmp_m,
+            self.leader.measured_zmp_m,
+            self.steady_from_s,
+        )
+
+    def follower_errors(self) -> ZmpTrackingErrors:
+        return zmp_tracking_errors(
+            self.times_s,
+            self.follower.reference_zmp_m,
+            self.follower.measured_zmp_m,
+            self.steady_from_s,
+        )
+
+    def pair(self, scenario: Scenario) -> PairErrors:
+        return pair_errors(self.leader.com_state, self.follower_com_world, scenario.formation)
+
+    def metrics(self, scenario: Scenario) -> dict[str, object]:
+        """M of the JSON output: {"leader": R, "follower": R, "pair": P}."""
+        return {
+            "leader": self.leader_errors().as_dict(),
+            "follower": self.follower_errors().as_dict(),
+            "pair": self.pair(scenario).as_dict(),
+        }
+
+
+def states_to_world(states: Array, pose: Pose2) -> Array:
+    """(n, 3, 2) CoM states in a robot frame → the leader's frame."""
+    world = np.empty_like(states)
+    world[:, 0] = pose.to_world(states[:, 0])
+    world[:, 1] = pose.vectors_to_world(states[:, 1])
+    world[:, 2] = pose.vectors_to_world(states[:, 2])
+    return world
+
+
+def run_offline(
+    scenario: Scenario, kind: ControllerKind, loop: LoopMode | None = None
+) -> OfflineRun:
+    """Run the scenario with one controller kind; the loop mode defaults to the scenario's."""
+    loop = loop or scenario.controller.loop
+    model = scenario.model
+    n_preview = scenario.controller.preview_steps(model.ts_s)
+    gains = gains_for(kind, model, scenario.controller.weights, n_preview)
+    leader_gait, follower_gait = scenario.leader_gait, scenario.follower_gait
+    ts = model.ts_s
+    # The robots stand under their controllers for a pre-roll before the plan starts (a robot
+    # is never switched on mid-task), so each run starts from its own controller's equilibrium.
+    # The reference holds the start ZMP through it; the pre-roll is not recorded.
+    n_pre = round(scenario.world.preroll_s / ts)
+    times = np.arange(-n_pre, round(leader_gait.duration_s / ts) + 1) * ts
+    leader_plan = ReferenceTrack(leader_gait.zmp_reference(times), n_preview)
+
+    leader_start = rest_state(leader_gait.start_zmp_m)
+    follower_start = rest_state(follower_gait.start_zmp_m)
+    leader = LeaderController(model, gains, leader_plan, loop, leader_start)
+    follower = FollowerController(
+        model,
+        gains,
+        leader_plan,
+        scenario.follower_pose,
+        scenario.formation,
+        loop,
+        follower_start,
+        scenario.controller.deviation_filter_s,
+    )
+    leader_body = LipmPlant(
+        model, IDENTITY_POSE, scenario.leader_body, scenario.world, leader_start
+    )
+    follower_body = LipmPlant(
+        model, scenario.follower_pose, scenario.follower_body, scenario.world, follower_start
+    )
+
+    n = times.shape[0] - n_pre
+    traces = {
+        role: {
+            "ref": np.empty((n, 2)),
+            "zmp": np.empty((n, 2)),
+            "com": np.empty((n, 3, 2)),
+            "jerk": np.empty((n, 2)),
+        }
+        for role in ("leader", "follower")
+    }
+    for k in range(times.shape[0]):
+        leader_measured = leader_body.measure()
+        follower_measured = follower_body.measure()
+        lead = leader.step(k, leader_measured)
+        follow = follower.step(k, LeaderSample(k, leader_measured.zmp_m), follower_measured)
+        t0 = times[k]
+        leader_body.apply(lead.jerk, t0, t0 + ts)
+        follower_body.apply(follow.jerk, t0, t0 + ts)
+        if k < n_pre:
+            continue
+        for role, out, measured in (
+            ("leader", lead, leader_measured),
+            ("follower", follow, follower_measured),
+        ):
+            trace = traces[role]
+            trace["ref"][k - n_pre] = out.reference_m
+            trace["zmp"][k - n_pre] = measured.zmp_m
+            trace["com"][k - n_pre] = measured.com_state
+            trace["jerk"][k - n_pre] = out.jerk
+
+    def trace_of(role: str) -> RobotTrace:
+        t = traces[role]
+        return RobotTrace(t["ref"], t["zmp"], t["com"], t["jerk"])
+
+    follower_trace = trace_of("follower")
+    return OfflineRun(
+        kind=kind,
+        loop=loop,
+        times_s=times[n_pre:],
+        leader=trace_of("leader"),
+        follower=follower_trace,
+        follower_com_world=states_to_world(follower_trace.com_state, scenario.follower_pose),
+        steady_from_s=leader_gait.walk_end_s + scenario.metrics.settle_s,
+    )
+
+
+def offline_report(scenario: Scenario, loop: LoopMode | None = None) -> dict[str, object]:
+    """The JSON document of `tandem offline --json`."""
+    return {
+        "scenario": scenario.name,
+        "results": {
+            kind.value: run_offline(scenario, kind, loop).metrics(scenario)
+            for kind in (ControllerKind.BASELINE, ControllerKind.IMPROVED)
+        },
+    }

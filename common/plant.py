@@ -1,0 +1,92 @@
+"""A cart-table plant with the mismatches a real NAO has against its controller's model.
+
+The plant moves its CoM by the commanded jerk (a position-controlled robot follows its CoM
+target) and reports the ZMP its own physics gives: true CoM height, an unmodelled ZMP offset
+(e.g. a load held at the hands), a sloped floor, pushes, and FSR noise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from common.control.formation import Pose2
+from common.control.lipm import Array, CartTableModel
+from common.control.preview import Measurement
+
+NAO_MASS_KG = 5.305
+"""Total mass of a NAO V5 (URDF), for converting push impulses into velocity changes."""
+
+
+@dataclass(frozen=True)
+class Push:
+    """An impulse on the CoM at a time, in the leader's (world) frame: N·s per axis."""
+
+    time_s: float
+    impulse_ns: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class RobotMismatch:
+    """How one robot's body differs from its controller's cart-table model."""
+
+    com_height_m: float | None = None  # None: as the model says
+    zmp_offset_m: tuple[float, float] = (0.0, 0.0)  # unmodelled ZMP offset, own frame
+    pushes: tuple[Push, ...] = ()
+    mass_kg: float = NAO_MASS_KG
+
+
+@dataclass(frozen=True)
+class WorldMismatch:
+    """What both robots share: the floor, and the FSR noise level and its seed."""
+
+    floor_slope_deg: tuple[float, float] = (0.0, 0.0)  # the floor rises towards +x, +y (world)
+    zmp_noise_std_m: float = 0.0
+    seed: int = 0
+    preroll_s: float = 3.0  # standing under control before the plan starts (not recorded)
+
+
+@dataclass
+class LipmPlant:
+    """One robot's body as a cart-table with mismatch, in the robot's own frame."""
+
+    model: CartTableModel
+    pose: Pose2
+    robot: RobotMismatch
+    world: WorldMismatch
+    state: Array
+    rng: np.random.Generator = field(init=False)
+    _bias_m: Array = field(init=False)
+    _true_height_m: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.state = np.array(self.state, dtype=float)
+        self._true_height_m = self.robot.com_height_m or self.model.com_height_m
+        self.rng = np.random.default_rng(self.world.seed)
+        slope = np.deg2rad(np.asarray(self.world.floor_slope_deg))
+        # On a floor rising towards +x the ZMP sits zc·tan(α) behind the CoM projection of the
+        # flat-floor model: p = x − (zc/g)·ẍ − zc·tan α. Carried into the robot's own frame.
+        slope_world = -self._true_height_m * np.tan(slope)
+        slope_own = slope_world @ self.pose.rotation
+        self._bias_m = slope_own + np.asarray(self.robot.zmp_offset_m)
+
+    def true_zmp(self) -> Array:
+        """The ZMP the body really has now (2,)."""
+        g = self.model.gravity_mps2
+        return self.state[0] - self._true_height_m / g * self.state[2] + self._bias_m
+
+    def measure(self) -> Measurement:
+        """The CoM state and the FSR ZMP (with noise)."""
+        zmp = self.true_zmp()
+        if self.world.zmp_noise_std_m > 0:
+            zmp = zmp + self.rng.normal(0.0, self.world.zmp_noise_std_m, size=2)
+        return Measurement(self.state.copy(), zmp)
+
+    def apply(self, jerk: Array, t0_s: float, t1_s: float) -> None:
+        """Move by one tick's jerk; pushes falling in [t0, t1) change the CoM velocity."""
+        self.state = self.model.step(self.state, jerk)
+        for push in self.robot.pushes:
+            if t0_s <= push.time_s < t1_s:
+                impulse_own = np.asarray(push.impulse_ns) @ self.pose.rotation
+                self.state[1] += impulse_own / self.robot.mass_kg

@@ -1,0 +1,159 @@
+"""The paper's result figures (Figs. 11-31) from offline runs, as PNG files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
+
+from common.control.gains import ControllerKind
+from common.control.lipm import Array
+from common.offline import OfflineRun, RobotTrace
+from common.scenario import Scenario
+
+LABEL = {
+    ControllerKind.BASELINE: "reference [24] (no cumulative error)",
+    ControllerKind.IMPROVED: "improved DMPC (cumulative error)",
+}
+AXES = ("X", "Y")
+
+
+def _save(fig: Figure, path: Path, written: list[Path]) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    written.append(path)
+
+
+def _zmp_time(run: OfflineRun, trace: RobotTrace, title: str, path: Path, out: list[Path]) -> None:
+    """Figs. 11, 13, 16, 18: reference, tracked ZMP and CoM against time, X and Y."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        ax.plot(run.times_s, trace.reference_zmp_m[:, i], "k", lw=1.2, label="reference ZMP")
+        ax.plot(run.times_s, trace.measured_zmp_m[:, i], "g", lw=1.0, label="ZMP")
+        ax.plot(run.times_s, trace.com_state[:, 0, i], "r", lw=1.0, label="CoM")
+        ax.set_ylabel(f"{AXES[i]} [m]")
+        ax.grid(alpha=0.3)
+    axes[0].set_title(title)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[1].set_xlabel("time [s]")
+    _save(fig, path, out)
+
+
+def _zmp_plane(trace: RobotTrace, title: str, path: Path, out: list[Path]) -> None:
+    """Figs. 12, 14, 17, 19: the same in the XY plane."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(
+        trace.reference_zmp_m[:, 0], trace.reference_zmp_m[:, 1], "k", lw=1.2, label="reference"
+    )
+    ax.plot(trace.measured_zmp_m[:, 0], trace.measured_zmp_m[:, 1], "g", lw=1.0, label="ZMP")
+    ax.plot(trace.com_state[:, 0, 0], trace.com_state[:, 0, 1], "r", lw=1.0, label="CoM")
+    ax.set_xlabel("X [m]")
+    ax.set_ylabel("Y [m]")
+    ax.set_title(title)
+    ax.axis("equal")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, path, out)
+
+
+def _series(
+    times: Array, series: dict[str, Array], ylabel: str, title: str, path: Path, out: list[Path]
+) -> None:
+    """Two stacked X/Y panels with one line per named (n, 2) series."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        for name, values in series.items():
+            ax.plot(times, values[:, i], lw=1.0, label=name)
+        ax.set_ylabel(f"{AXES[i]} {ylabel}")
+        ax.grid(alpha=0.3)
+    axes[0].set_title(title)
+    axes[0].legend(fontsize=8)
+    axes[1].set_xlabel("time [s]")
+    _save(fig, path, out)
+
+
+def write_paper_figures(
+    scenario: Scenario, runs: dict[ControllerKind, OfflineRun], directory: str | Path
+) -> list[Path]:
+    """Write the figure set; returns the files written."""
+    root = Path(directory)
+    root.mkdir(parents=True, exist_ok=True)
+    out: list[Path] = []
+    base, improved = runs[ControllerKind.BASELINE], runs[ControllerKind.IMPROVED]
+    for kind, (time_fig, plane_fig, ftime_fig, fplane_fig) in (
+        (ControllerKind.BASELINE, (11, 12, 16, 17)),
+        (ControllerKind.IMPROVED, (13, 14, 18, 19)),
+    ):
+        run = runs[kind]
+        _zmp_time(
+            run,
+            run.leader,
+            f"Fig. {time_fig}: leader ZMP tracking, {LABEL[kind]}",
+            root / f"fig{time_fig}_leader_zmp_time_{kind}.png",
+            out,
+        )
+        _zmp_plane(
+            run.leader,
+            f"Fig. {plane_fig}: leader ZMP in XY, {LABEL[kind]}",
+            root / f"fig{plane_fig}_leader_zmp_xy_{kind}.png",
+            out,
+        )
+        _zmp_time(
+            run,
+            run.follower,
+            f"Fig. {ftime_fig}: follower ZMP tracking (own frame), {LABEL[kind]}",
+            root / f"fig{ftime_fig}_follower_zmp_time_{kind}.png",
+            out,
+        )
+        _zmp_plane(
+            run.follower,
+            f"Fig. {fplane_fig}: follower ZMP in XY (own frame), {LABEL[kind]}",
+            root / f"fig{fplane_fig}_follower_zmp_xy_{kind}.png",
+            out,
+        )
+    _series(
+        base.times_s,
+        {
+            "reference [24]": base.leader.measured_zmp_m - base.leader.reference_zmp_m,
+            "improved": improved.leader.measured_zmp_m - improved.leader.reference_zmp_m,
+        },
+        "error [m]",
+        "Fig. 15: leader ZMP tracking error",
+        root / "fig15_leader_zmp_error.png",
+        out,
+    )
+    for kind, first in ((ControllerKind.BASELINE, 20), (ControllerKind.IMPROVED, 26)):
+        run = runs[kind]
+        pair = run.pair(scenario)
+        offset = scenario.formation.position_offset_m
+        for j, (name, unit) in enumerate(
+            (("displacement", "[m]"), ("velocity", "[m/s]"), ("acceleration", "[m/s²]"))
+        ):
+            follower = run.follower_com_world[:, j] - (offset if j == 0 else 0.0)
+            _series(
+                run.times_s,
+                {"leader": run.leader.com_state[:, j], "follower (− formation offset)": follower},
+                unit,
+                f"Fig. {first + j}: pair CoM {name}, {LABEL[kind]}",
+                root / f"fig{first + j}_pair_com_{name}_{kind}.png",
+                out,
+            )
+        errors = (pair.displacement_m, pair.velocity_mps, pair.acceleration_mps2)
+        for j, (name, unit) in enumerate(
+            (("displacement", "[m]"), ("velocity", "[m/s]"), ("acceleration", "[m/s²]"))
+        ):
+            number = first + 3 + j
+            _series(
+                run.times_s,
+                {"follower − leader − Δ": errors[j]},
+                unit,
+                f"Fig. {number}: pair CoM {name} error, {LABEL[kind]}",
+                root / f"fig{number}_pair_{name}_error_{kind}.png",
+                out,
+            )
+    return out

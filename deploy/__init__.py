@@ -1,0 +1,1 @@
+"""Deployment: the `tandem` command, launchers and (later) Zenoh configs and containers."""

@@ -1,0 +1,1 @@
+"""The follower robot process: thin wiring over common/ (see docs/architecture.md)."""

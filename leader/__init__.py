@@ -1,0 +1,1 @@
+"""The leader robot process: thin wiring over common/ (see docs/architecture.md)."""

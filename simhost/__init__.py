@@ -1,0 +1,1 @@
+"""The simhost process: the shared MuJoCo world (see docs/architecture.md)."""
