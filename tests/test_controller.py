@@ -1,0 +1,157 @@
+"""Leader controller (Eq. 13): steady-state error with and without the cumulative-error term."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from common.control.formation import Pose2, tracking_cost
+from common.control.gains import (
+    ControllerKind,
+    PreviewGains,
+    PreviewWeights,
+    gains_for,
+    improved_gains,
+    preview_steps,
+)
+from common.control.leader import LeaderController
+from common.control.lipm import CartTableModel, rest_state
+from common.control.preview import LoopMode, ReferenceTrack
+from common.errors import ControlError
+from common.plant import LipmPlant, RobotMismatch, WorldMismatch
+
+DURATION_S = 10.0
+STEADY_LAST_S = 2.0
+MISMATCH = RobotMismatch(com_height_m=0.29, zmp_offset_m=(0.006, -0.004))  # model: 0.26 m
+
+
+def _run(
+    model: CartTableModel,
+    gains: PreviewGains,
+    reference: np.ndarray,
+    mode: LoopMode,
+    body: RobotMismatch,
+) -> np.ndarray:
+    """Measured-ZMP error (n, 2) of the leader controller on a cart-table plant."""
+    n = round(DURATION_S / model.ts_s)
+    track = ReferenceTrack(reference, gains.preview_steps)
+    start = rest_state(reference[0])
+    controller = LeaderController(model, gains, track, mode, start)
+    plant = LipmPlant(model, Pose2(0, 0, 0), body, WorldMismatch(), start)
+    errors = np.empty((n, 2))
+    for k in range(n):
+        measured = plant.measure()
+        out = controller.step(k, measured)
+        errors[k] = measured.zmp_m - out.reference_m
+        plant.apply(out.jerk, k * model.ts_s, (k + 1) * model.ts_s)
+    return errors
+
+
+def _reference(model: CartTableModel, preview: int, shape: str) -> np.ndarray:
+    t = np.arange(round(DURATION_S / model.ts_s) + preview + 1) * model.ts_s
+    if shape == "constant":
+        return np.tile([0.05, -0.02], (t.size, 1))
+    velocity = np.array([0.10, 0.05])  # m/s: a NAO walking speed
+    return np.outer(t, velocity)
+
+
+def _steady(errors: np.ndarray, ts: float) -> np.ndarray:
+    return np.abs(errors[-round(STEADY_LAST_S / ts) :]).max(axis=0)
+
+
+@pytest.mark.parametrize("shape", ["constant", "ramp"])
+def test_cumulative_error_removes_steady_state_error_under_mismatch(
+    nao_model: CartTableModel, weights: PreviewWeights, shape: str
+) -> None:
+    """CoM height 0.29 m vs 0.26 m and a (6, −4) mm ZMP bias: improved < 1e-6 m, baseline ≈ bias.
+
+    The ramp needs a 2 s preview: the truncated tail of Gp leaves e_ss ≈ v·Ts·|ΣGp + Gx[0]|/Gi,
+    about 2e-6 m at 1.6 s and 2e-7 m at 2 s for 0.1 m/s.
+    """
+    n_preview = preview_steps(2.0, nao_model.ts_s)
+    reference = _reference(nao_model, n_preview, shape)
+    improved = gains_for(ControllerKind.IMPROVED, nao_model, weights, n_preview)
+    baseline = gains_for(ControllerKind.BASELINE, nao_model, weights, n_preview)
+    improved_error = _steady(_run(nao_model, improved, reference, LoopMode.CLOSED, MISMATCH), 0.01)
+    baseline_error = _steady(_run(nao_model, baseline, reference, LoopMode.CLOSED, MISMATCH), 0.01)
+    assert (improved_error < 1e-6).all(), improved_error
+    # the baseline keeps the bias: it never sees its own ZMP error
+    np.testing.assert_allclose(baseline_error, [0.006, 0.004], rtol=0.05)
+
+
+def test_nominal_open_loop_tracks_the_model_zmp(
+    nao_model: CartTableModel, weights: PreviewWeights
+) -> None:
+    """Without mismatch, open loop and closed loop are the same run (to 1e-12 m)."""
+    n_preview = preview_steps(1.6, nao_model.ts_s)
+    reference = _reference(nao_model, n_preview, "ramp")
+    gains = improved_gains(nao_model, weights, n_preview)
+    nominal = RobotMismatch()
+    open_loop = _run(nao_model, gains, reference, LoopMode.OPEN, nominal)
+    closed_loop = _run(nao_model, gains, reference, LoopMode.CLOSED, nominal)
+    np.testing.assert_allclose(open_loop, closed_loop, atol=1e-12)
+
+
+def test_open_loop_cannot_see_the_mismatch(
+    nao_model: CartTableModel, weights: PreviewWeights
+) -> None:
+    """In open loop the integral acts on the model ZMP, so the plant's bias stays (±5 %)."""
+    n_preview = preview_steps(1.6, nao_model.ts_s)
+    reference = _reference(nao_model, n_preview, "constant")
+    gains = improved_gains(nao_model, weights, n_preview)
+    errors = _run(nao_model, gains, reference, LoopMode.OPEN, MISMATCH)
+    np.testing.assert_allclose(_steady(errors, 0.01), [0.006, 0.004], rtol=0.05)
+
+
+def test_optimal_gains_minimise_the_cost_of_eq12(
+    nao_model: CartTableModel, weights: PreviewWeights
+) -> None:
+    """Perturbing Gx or Gi by ±5 % raises the realised cost J of Eq. 12 on a step reference."""
+    n_preview = preview_steps(1.6, nao_model.ts_s)
+    n = 600
+    reference = np.zeros((n + n_preview + 1, 2))
+    reference[100:] = [0.05, 0.03]
+    optimal = improved_gains(nao_model, weights, n_preview)
+
+    def cost(gains: PreviewGains) -> float:
+        track = ReferenceTrack(reference, n_preview)
+        controller = LeaderController(nao_model, gains, track, LoopMode.OPEN, np.zeros((3, 2)))
+        outs = [controller.step(k) for k in range(n)]
+        return tracking_cost(
+            np.array([o.error_m for o in outs]),
+            np.array([o.state for o in outs]),
+            np.array([o.jerk for o in outs]),
+            weights,
+        )
+
+    best = cost(optimal)
+    for scale in (0.95, 1.05):
+        for field in ("gi", "gx"):
+            changed = PreviewGains(
+                optimal.kind,
+                optimal.gi * (scale if field == "gi" else 1.0),
+                optimal.gx * (scale if field == "gx" else 1.0),
+                optimal.gp,
+                optimal.riccati,
+            )
+            assert cost(changed) > best
+
+
+def test_closed_loop_without_a_measurement_is_an_error(
+    nao_model: CartTableModel, weights: PreviewWeights
+) -> None:
+    gains = improved_gains(nao_model, weights, 10)
+    controller = LeaderController(
+        nao_model, gains, ReferenceTrack(np.zeros((5, 2)), 10), LoopMode.CLOSED, np.zeros((3, 2))
+    )
+    with pytest.raises(ControlError, match="needs a measurement"):
+        controller.step(0)
+
+
+def test_reference_track_holds_its_last_sample(nao_model: CartTableModel) -> None:
+    """Beyond the end the preview window repeats the final reference value."""
+    track = ReferenceTrack(np.array([[0.0, 0.0], [0.1, 0.2], [0.3, 0.4]]), 4)
+    np.testing.assert_array_equal(track.window(0), [[0.1, 0.2], [0.3, 0.4], [0.3, 0.4], [0.3, 0.4]])
+    np.testing.assert_array_equal(track.at(99), [0.3, 0.4])
+    with pytest.raises(ControlError, match="shape"):
+        ReferenceTrack(np.zeros((3, 3)), 4)

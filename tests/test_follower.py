@@ -1,0 +1,81 @@
+"""Follower controller (Eq. 22) and the offline pair it forms with the leader."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from common.control.follower import FollowerController, LeaderSample
+from common.control.formation import FormationMatrix, Pose2
+from common.control.gains import ControllerKind, PreviewWeights, improved_gains
+from common.control.lipm import CartTableModel, rest_state
+from common.control.preview import LoopMode, ReferenceTrack
+from common.errors import ControlError
+from common.offline import run_offline
+from common.plant import RobotMismatch, WorldMismatch
+from common.scenario import Scenario
+
+FACING = Pose2(1.0, 0.0, math.pi)
+
+
+def _follower(model: CartTableModel, plan: np.ndarray) -> FollowerController:
+    gains = improved_gains(model, PreviewWeights(), 50)
+    return FollowerController(
+        model,
+        gains,
+        ReferenceTrack(plan, 50),
+        FACING,
+        FormationMatrix(1.0, 0.0),
+        LoopMode.OPEN,
+        rest_state(np.zeros(2)),
+    )
+
+
+def test_reference_is_the_leaders_actual_zmp_carried_by_the_plan(nao_model: CartTableModel) -> None:
+    """A sample from tick k_s is moved along the shared plan to tick k, then through Eq. 17."""
+    plan = np.outer(np.arange(100) * 0.01, [0.1, 0.0])  # the plan walks at 0.1 m/s
+    follower = _follower(nao_model, plan)
+    sample = LeaderSample(tick=20, zmp_m=plan[20] + np.array([0.004, -0.002]))
+    ref = follower.reference_now(30, sample)
+    np.testing.assert_allclose(ref, -(plan[30] + [0.004, -0.002]), atol=1e-15)
+
+
+def test_a_sample_from_the_future_is_refused(nao_model: CartTableModel) -> None:
+    follower = _follower(nao_model, np.zeros((10, 2)))
+    with pytest.raises(ControlError, match="after tick"):
+        follower.reference_now(3, LeaderSample(4, np.zeros(2)))
+
+
+def test_nominal_pair_moves_almost_as_one_body(paper: Scenario) -> None:
+    """No mismatch: pair displacement error < 0.2 mm, velocity < 2 mm/s.
+
+    What is left is the follower following the leader's own transient tracking error
+    (a few mm at each leg exchange) through the lagged deviation filter.
+    """
+    nominal = dataclasses.replace(
+        paper, world=WorldMismatch(), leader_body=RobotMismatch(), follower_body=RobotMismatch()
+    )
+    for kind in ControllerKind:
+        pair = run_offline(nominal, kind).pair(nominal)
+        assert np.abs(pair.displacement_m).max() < 2e-4
+        assert np.abs(pair.velocity_mps).max() < 2e-3
+
+
+def test_follower_follows_a_leader_bias_that_the_plan_does_not_know(paper: Scenario) -> None:
+    """An unmodelled 5 mm offset on the leader only: the follower's ZMP ends on the leader's
+    actual ZMP (steady error < 0.1 mm). The formation is one of ZMPs (Eq. 20), so the CoMs end
+    apart by the offset the leader's CoM had to take: +5 mm (± 0.5 mm) in x."""
+    biased = dataclasses.replace(
+        paper,
+        world=WorldMismatch(),
+        leader_body=RobotMismatch(zmp_offset_m=(0.005, 0.0)),
+        follower_body=RobotMismatch(),
+    )
+    run = run_offline(biased, ControllerKind.IMPROVED)
+    assert (run.follower_errors().steady_max_m < 1e-4).all()
+    final = run.pair(biased).displacement_m[-1]
+    assert final[0] == pytest.approx(0.005, abs=5e-4)
+    assert abs(final[1]) < 5e-4

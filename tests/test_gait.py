@@ -1,0 +1,120 @@
+"""Gait generator: phases, ZMP reference and swing-foot trajectories."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from common.control.formation import Pose2
+from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming, PhaseKind, minimum_jerk
+from common.errors import ControlError
+from common.scenario import Scenario
+
+PAPER_POINTS = [
+    (0.08, 0.03),
+    (0.16, -0.03),
+    (0.24, 0.03),
+    (0.32, -0.03),
+    (0.40, 0.03),
+    (0.48, -0.03),
+]
+
+
+def test_paper_walk_adds_the_closing_step_and_support_transfers(paper: Scenario) -> None:
+    """6 paper steps + 1 closing step; stand, 7 × (double, single), final double, stand."""
+    gait = paper.leader_gait
+    assert len(gait.footsteps) == 7
+    closing = gait.footsteps[-1]
+    assert closing.foot is Foot.LEFT and (closing.x_m, closing.y_m) == pytest.approx((0.48, 0.03))
+    kinds = [p.kind for p in gait.phases]
+    expected = (
+        [PhaseKind.STAND]
+        + [PhaseKind.DOUBLE, PhaseKind.SINGLE] * 7
+        + [PhaseKind.DOUBLE, PhaseKind.STAND]
+    )
+    assert kinds == expected
+    timing = gait.timing
+    total = timing.initial_stand_s + 7 * timing.step_s + timing.double_s + timing.final_stand_s
+    assert gait.duration_s == pytest.approx(total)
+
+
+def test_zmp_reference_visits_each_support_point_and_is_continuous(paper: Scenario) -> None:
+    """During single support the ZMP sits on the support foot's point; no jumps larger than
+    one tick of the fastest double-support transfer."""
+    gait = paper.leader_gait
+    times = gait.sample_times(0.01)
+    ref = gait.zmp_reference(times)
+    np.testing.assert_allclose(ref[0], [0.0, 0.0])
+    np.testing.assert_allclose(ref[-1], [0.48, 0.0], atol=1e-12)
+    singles = [p for p in gait.phases if p.kind is PhaseKind.SINGLE]
+    support_points = [np.array([0.0, -0.03])] + [np.array(p) for p in PAPER_POINTS]
+    for phase, point in zip(singles, support_points, strict=True):
+        middle = gait.zmp_reference(np.array([(phase.t0_s + phase.t1_s) / 2]))[0]
+        np.testing.assert_allclose(middle, point, atol=1e-12)
+    max_step = max(np.linalg.norm(p.zmp_to - p.zmp_from) for p in gait.phases)
+    jumps = np.linalg.norm(np.diff(ref, axis=0), axis=1)
+    assert jumps.max() <= max_step * 0.01 / gait.timing.double_s + 1e-12
+
+
+def test_swing_foot_lifts_and_lands_on_target(paper: Scenario) -> None:
+    """Ankles: stance foot still, swing apex = swing height, landing exactly at the target."""
+    gait = paper.leader_gait
+    first = next(p for p in gait.phases if p.kind is PhaseKind.SINGLE)
+    assert first.swing is Foot.LEFT and first.support is Foot.RIGHT
+    mid = gait.feet_at((first.t0_s + first.t1_s) / 2)
+    assert mid[Foot.LEFT][2] == pytest.approx(gait.timing.swing_height_m)
+    np.testing.assert_allclose(mid[Foot.RIGHT], [0.0, -0.05, 0.0])  # ZMP point + 2 cm inset
+    landed = gait.feet_at(first.t1_s)
+    np.testing.assert_allclose(landed[Foot.LEFT], [0.08, 0.05, 0.0], atol=1e-12)
+    heights = [gait.feet_at(t)[f][2] for t in np.linspace(0, gait.duration_s, 400) for f in Foot]
+    assert min(heights) >= 0.0
+
+
+def test_minimum_jerk_profile_endpoints() -> None:
+    """s(0) = 0, s(1) = 1, s(½) = ½, zero slope at both ends (finite difference, 1e-6)."""
+    assert minimum_jerk(0.0) == 0.0 and minimum_jerk(1.0) == 1.0
+    assert minimum_jerk(0.5) == pytest.approx(0.5)
+    h = 1e-6
+    assert abs((minimum_jerk(h) - minimum_jerk(0.0)) / h) < 1e-6
+    assert abs((minimum_jerk(1.0) - minimum_jerk(1.0 - h)) / h) < 1e-6
+
+
+def test_follower_walk_is_the_mirror_image_with_feet_swapped(paper: Scenario) -> None:
+    """Facing the leader, the follower steps right when the leader steps left, backwards."""
+    leader, follower = paper.leader_gait, paper.follower_gait
+    assert len(follower.footsteps) == len(leader.footsteps)
+    for mine, theirs in zip(follower.footsteps, leader.footsteps, strict=True):
+        assert mine.foot is theirs.foot.other
+        np.testing.assert_allclose(mine.point, -theirs.point, atol=1e-12)
+    times = leader.sample_times(0.01)
+    np.testing.assert_allclose(
+        follower.zmp_reference(times), -leader.zmp_reference(times), atol=1e-12
+    )
+
+
+def test_transformed_walk_for_a_side_by_side_partner() -> None:
+    """A partner 1 m to the left facing the same way walks the same steps, shifted."""
+    steps = [Footstep(Foot.LEFT, 0.08, 0.03), Footstep(Foot.RIGHT, 0.16, -0.03)]
+    gait = GaitPlan(np.zeros(2), steps, GaitTiming(), 0.06)
+    partner = gait.transformed(Pose2(0.0, 1.0, 0.0), np.array([0.0, 1.0]))
+    assert [s.foot for s in partner.footsteps] == [Foot.LEFT, Foot.RIGHT, Foot.LEFT]
+    np.testing.assert_allclose(partner.footsteps[0].point, [0.08, 0.03], atol=1e-12)
+
+
+def test_bad_timing_is_refused() -> None:
+    with pytest.raises(ControlError, match="double-support ratio"):
+        GaitTiming(double_support_ratio=1.0)
+    with pytest.raises(ControlError, match="stance width"):
+        GaitPlan(np.zeros(2), [], GaitTiming(), 0.0)
+
+
+def test_standing_only_plan() -> None:
+    """No footsteps: one stand phase each side, the ZMP never moves."""
+    gait = GaitPlan(
+        np.array([0.0, 0.0]), [], GaitTiming(initial_stand_s=1.0, final_stand_s=1.0), 0.06
+    )
+    ref = gait.zmp_reference(gait.sample_times(0.01))
+    assert np.abs(ref).max() == 0.0
+    assert math.isclose(gait.duration_s, 2.0)
