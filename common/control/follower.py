@@ -105,5 +105,6 @@ class FollowerController:
         predicted = self.leader_plan.window(k) + self._filtered_deviation(leader)
         preview = follower_reference(predicted, self.pose, self.formation)
         jerk = self.law.step(state, error, preview)
-        self._model_state = self.model.step(state, jerk)
-        return ControlOutput(jerk, error, reference, state, self._model_state)
+        if self.mode is LoopMode.OPEN:
+            self._model_state = self.model.step(state, jerk)
+        return ControlOutput(jerk, error, reference, state)

@@ -12,7 +12,7 @@ from common.control.preview import LoopMode, Measurement, PreviewLaw, ReferenceT
 from common.errors import ControlError
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ControlOutput:
     """One tick of a robot controller, in the robot's own frame."""
 
@@ -20,7 +20,10 @@ class ControlOutput:
     error_m: Array  # (2,) e(k) that entered the cumulative sum
     reference_m: Array  # (2,) p_ref(k)
     state: Array  # (3, 2) X(k) the law acted on
-    next_state: Array  # (3, 2) X(k+1) = A·X(k) + B·u(k): the CoM target for the next tick
+
+    def next_state(self, model: CartTableModel) -> Array:
+        """X(k+1) = A·X(k) + B·u(k) (Eq. 10): the CoM target for the next tick."""
+        return model.step(self.state, self.jerk)
 
 
 def resolve_measurement(
@@ -61,5 +64,6 @@ class LeaderController:
         reference = self.reference.at(k)
         error = zmp - reference
         jerk = self.law.step(state, error, self.reference.window(k))
-        self._model_state = self.model.step(state, jerk)
-        return ControlOutput(jerk, error, reference, state, self._model_state)
+        if self.mode is LoopMode.OPEN:
+            self._model_state = self.model.step(state, jerk)
+        return ControlOutput(jerk, error, reference, state)

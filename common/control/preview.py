@@ -73,4 +73,4 @@ class PreviewLaw:
     def step(self, state: Array, error: Array, preview: Array) -> Array:
         """Jerk (2,) for a (3, 2) state, this tick's error (2,) and the (N_L, 2) preview."""
         self.error_sum += error
-        return -self._gi * self.error_sum - self._gx @ state - self._gp @ preview
+        return -(self._gi * self.error_sum + np.dot(self._gx, state) + np.dot(self._gp, preview))
