@@ -14,6 +14,15 @@ from common.scenario import Scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_SCENARIO = ROOT / "scenarios" / "paper.toml"
+PAPER_FOOTSTEPS = [
+    (0.08, 0.03),
+    (0.16, -0.03),
+    (0.24, 0.03),
+    (0.32, -0.03),
+    (0.40, 0.03),
+    (0.48, -0.03),
+]
+"""The ZMP reference of section 4.3 after the standing point (0, 0)."""
 
 
 @pytest.fixture

@@ -79,13 +79,19 @@ def test_cumulative_error_removes_steady_state_error_under_mismatch(
     np.testing.assert_allclose(baseline_error, [0.006, 0.004], rtol=0.05)
 
 
+def _improved_setup(
+    model: CartTableModel, weights: PreviewWeights, shape: str
+) -> tuple[PreviewGains, np.ndarray]:
+    """Improved gains with a 1.6 s preview and a reference of that shape."""
+    gains = improved_gains(model, weights, preview_steps(1.6, model.ts_s))
+    return gains, _reference(model, gains.preview_steps, shape)
+
+
 def test_nominal_open_loop_tracks_the_model_zmp(
     nao_model: CartTableModel, weights: PreviewWeights
 ) -> None:
     """Without mismatch, open loop and closed loop are the same run (to 1e-12 m)."""
-    n_preview = preview_steps(1.6, nao_model.ts_s)
-    reference = _reference(nao_model, n_preview, "ramp")
-    gains = improved_gains(nao_model, weights, n_preview)
+    gains, reference = _improved_setup(nao_model, weights, "ramp")
     nominal = RobotMismatch()
     open_loop = _run(nao_model, gains, reference, LoopMode.OPEN, nominal)
     closed_loop = _run(nao_model, gains, reference, LoopMode.CLOSED, nominal)
@@ -96,9 +102,7 @@ def test_open_loop_cannot_see_the_mismatch(
     nao_model: CartTableModel, weights: PreviewWeights
 ) -> None:
     """In open loop the integral acts on the model ZMP, so the plant's bias stays (±5 %)."""
-    n_preview = preview_steps(1.6, nao_model.ts_s)
-    reference = _reference(nao_model, n_preview, "constant")
-    gains = improved_gains(nao_model, weights, n_preview)
+    gains, reference = _improved_setup(nao_model, weights, "constant")
     errors = _run(nao_model, gains, reference, LoopMode.OPEN, MISMATCH)
     np.testing.assert_allclose(_steady(errors, 0.01), [0.006, 0.004], rtol=0.05)
 

@@ -12,14 +12,7 @@ from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming, PhaseKind,
 from common.errors import ControlError
 from common.scenario import Scenario
 
-PAPER_POINTS = [
-    (0.08, 0.03),
-    (0.16, -0.03),
-    (0.24, 0.03),
-    (0.32, -0.03),
-    (0.40, 0.03),
-    (0.48, -0.03),
-]
+from .conftest import PAPER_FOOTSTEPS
 
 
 def test_paper_walk_adds_the_closing_step_and_support_transfers(paper: Scenario) -> None:
@@ -49,7 +42,7 @@ def test_zmp_reference_visits_each_support_point_and_is_continuous(paper: Scenar
     np.testing.assert_allclose(ref[0], [0.0, 0.0])
     np.testing.assert_allclose(ref[-1], [0.48, 0.0], atol=1e-12)
     singles = [p for p in gait.phases if p.kind is PhaseKind.SINGLE]
-    support_points = [np.array([0.0, -0.03])] + [np.array(p) for p in PAPER_POINTS]
+    support_points = [np.array([0.0, -0.03])] + [np.array(p) for p in PAPER_FOOTSTEPS]
     for phase, point in zip(singles, support_points, strict=True):
         middle = gait.zmp_reference(np.array([(phase.t0_s + phase.t1_s) / 2]))[0]
         np.testing.assert_allclose(middle, point, atol=1e-12)

@@ -13,7 +13,7 @@ from common.control.gait import Foot
 from common.errors import ScenarioError
 from common.scenario import Scenario, load_scenario
 
-from .conftest import PAPER_SCENARIO
+from .conftest import PAPER_FOOTSTEPS, PAPER_SCENARIO
 
 
 def test_paper_scenario_holds_section_4_3(paper: Scenario) -> None:
@@ -23,14 +23,7 @@ def test_paper_scenario_holds_section_4_3(paper: Scenario) -> None:
     assert (paper.follower_pose.x_m, paper.follower_pose.y_m) == (1.0, 0.0)
     assert paper.follower_pose.theta_rad == pytest.approx(math.pi)
     given = [(s.x_m, s.y_m) for s in paper.leader_gait.given_footsteps]
-    assert given == [
-        (0.08, 0.03),
-        (0.16, -0.03),
-        (0.24, 0.03),
-        (0.32, -0.03),
-        (0.40, 0.03),
-        (0.48, -0.03),
-    ]
+    assert given == PAPER_FOOTSTEPS
     assert [s.foot for s in paper.leader_gait.given_footsteps][:2] == [Foot.LEFT, Foot.RIGHT]
     assert paper.leader_gait.start_zmp_m.tolist() == [0.0, 0.0]
 

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
+from common.control.controller import ControlOutput, PreviewController
 from common.control.formation import (
     NODES,
     FormationMatrix,
@@ -14,9 +13,8 @@ from common.control.formation import (
     formation_error,
 )
 from common.control.gains import PreviewGains
-from common.control.leader import ControlOutput, resolve_measurement
 from common.control.lipm import Array, CartTableModel
-from common.control.preview import LoopMode, Measurement, PreviewLaw, ReferenceTrack
+from common.control.preview import LoopMode, Measurement, ReferenceTrack
 from common.errors import ControlError
 
 LEADER_NODE = NODES.index("leader")
@@ -31,7 +29,7 @@ class LeaderSample:
     zmp_m: Array  # (2,)
 
 
-class FollowerController:
+class FollowerController(PreviewController):
     """Tracks the leader's actual ZMP (Eq. 17) plus the formation offset (Eq. 19) with Eq. 22.
 
     The reference now is the leader's actual ZMP, P1_ref(k) = T(p_L(k_s) + p_plan(k) −
@@ -42,6 +40,8 @@ class FollowerController:
     transients, non-minimum-phase in the ZMP) cannot be predicted, and shifting the whole
     preview by it makes the follower overshoot; the slow part (a bias, a drift) is what the
     follower must follow. The error of Eq. 20 always uses the unfiltered reference.
+
+    `reference` (of the base class) holds the leader's plan ZMP, in the leader's frame.
     """
 
     def __init__(
@@ -57,24 +57,20 @@ class FollowerController:
     ) -> None:
         if deviation_filter_s < 0:
             raise ControlError(f"deviation filter must be ≥ 0 s, got {deviation_filter_s}")
-        if leader_plan.preview_steps != gains.preview_steps:
-            raise ControlError(
-                f"plan previews {leader_plan.preview_steps} steps, gains {gains.preview_steps}"
-            )
-        self.model = model
-        self.leader_plan = leader_plan
+        super().__init__(model, gains, leader_plan, mode, initial_state)
         self.pose = pose
         self.formation = formation
-        self.mode = mode
-        self.law = PreviewLaw(gains)
-        self._model_state = np.array(initial_state, dtype=float)
         self._alpha = model.ts_s / (deviation_filter_s + model.ts_s)
         self._deviation_lp: Array | None = None
         self._filtered_tick = -1
 
+    def _deviation(self, leader: LeaderSample) -> Array:
+        """The leader's actual ZMP minus its plan at the sample's tick (leader frame)."""
+        return leader.zmp_m - self.reference.at(leader.tick)
+
     def _filtered_deviation(self, leader: LeaderSample) -> Array:
         """The leader's deviation from the plan, low-passed once per new leader tick."""
-        deviation = leader.zmp_m - self.leader_plan.at(leader.tick)
+        deviation = self._deviation(leader)
         if self._deviation_lp is None:
             self._deviation_lp = deviation.copy()
         elif leader.tick > self._filtered_tick:
@@ -84,27 +80,20 @@ class FollowerController:
         self._filtered_tick = max(self._filtered_tick, leader.tick)
         return self._deviation_lp
 
-    def _carried(self, plan_points_m: Array, leader: LeaderSample) -> Array:
-        """Plan points moved by the leader's latest deviation, into the follower's frame."""
-        deviation = leader.zmp_m - self.leader_plan.at(leader.tick)
-        return follower_reference(plan_points_m + deviation, self.pose, self.formation)
-
     def reference_now(self, k: int, leader: LeaderSample) -> Array:
         """The follower's reference P1_ref(k) in its own frame."""
         if leader.tick > k:
             raise ControlError(f"leader sample of tick {leader.tick} is from after tick {k}")
-        return self._carried(self.leader_plan.at(k), leader)
+        actual = self.reference.at(k) + self._deviation(leader)
+        return follower_reference(actual, self.pose, self.formation)
 
     def step(
         self, k: int, leader: LeaderSample, measured: Measurement | None = None
     ) -> ControlOutput:
         """Control for tick k given the latest leader sample (tick ≤ k)."""
-        state, zmp = resolve_measurement(self.mode, self.model, self._model_state, measured)
+        state, zmp = self._observe(measured)
         reference = self.reference_now(k, leader)
         error = formation_error(zmp, {LEADER_NODE: reference}, FOLLOWER_NODE)
-        predicted = self.leader_plan.window(k) + self._filtered_deviation(leader)
+        predicted = self.reference.window(k) + self._filtered_deviation(leader)
         preview = follower_reference(predicted, self.pose, self.formation)
-        jerk = self.law.step(state, error, preview)
-        if self.mode is LoopMode.OPEN:
-            self._model_state = self.model.step(state, jerk)
-        return ControlOutput(jerk, error, reference, state)
+        return self._act(state, error, reference, preview)
