@@ -1,0 +1,173 @@
+"""Wire messages: msgspec Structs, encoded as msgpack (design.md, Wire).
+
+Strict by construction: unknown fields are rejected, every float is bounded (so NaN and ±inf
+are rejected), datetimes must carry a timezone, and the schema version is a literal, so a
+message of another version does not decode. Every message carries its sender, a sequence
+number, the sender's clock time and the schema version.
+
+Schema evolution rules (msgspec's): a new field gets a default; a bump of SCHEMA_VERSION is
+needed for anything else.
+"""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Annotated, Literal
+
+import msgspec
+
+SCHEMA_VERSION = 1
+
+# Bounded scalars. A bound is what no sane robot message exceeds: it keeps NaN, inf and garbage
+# out, not physics in.
+Meters = Annotated[float, msgspec.Meta(ge=-1e3, le=1e3)]
+MetersPerSecond = Annotated[float, msgspec.Meta(ge=-1e2, le=1e2)]
+MetersPerSecond2 = Annotated[float, msgspec.Meta(ge=-1e4, le=1e4)]
+Radians = Annotated[float, msgspec.Meta(ge=-10.0, le=10.0)]
+RadiansPerSecond = Annotated[float, msgspec.Meta(ge=-1e3, le=1e3)]
+Newtons = Annotated[float, msgspec.Meta(ge=-1e5, le=1e5)]
+Quaternion = Annotated[float, msgspec.Meta(ge=-1.0001, le=1.0001)]
+Parameter = Annotated[float, msgspec.Meta(ge=-1e6, le=1e6)]
+Tick = Annotated[int, msgspec.Meta(ge=0, le=2**53)]
+Nanoseconds = Annotated[int, msgspec.Meta(ge=-(2**62), le=2**62)]
+Name = Annotated[str, msgspec.Meta(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.-]+$")]
+Text = Annotated[str, msgspec.Meta(max_length=2000)]
+UtcDatetime = Annotated[datetime, msgspec.Meta(tz=True)]
+Vec2 = tuple[Meters, Meters]
+AxisState = tuple[Meters, MetersPerSecond, MetersPerSecond2]  # [x, ẋ, ẍ]
+Role = Literal["leader", "follower", "simhost", "router", "tool"]
+
+
+class Message(msgspec.Struct, kw_only=True, frozen=True, forbid_unknown_fields=True, tag=True):
+    """Fields every message carries."""
+
+    sender: Name
+    seq: Tick
+    sent_ns: Nanoseconds  # the sender's clock (its time base) when it sent this
+    schema: Literal[1] = 1  # SCHEMA_VERSION
+
+
+class PlanAction(msgspec.Struct, kw_only=True, frozen=True, forbid_unknown_fields=True):
+    """One row of the consensus protocol (Table 3): a command and its execution datetime."""
+
+    command: Annotated[str, msgspec.Meta(max_length=32)]  # validated against the known commands
+    execute_at: UtcDatetime
+    params: Annotated[dict[Name, Parameter], msgspec.Meta(max_length=16)] = {}
+
+
+class Plan(Message, frozen=True):
+    """The leader's consensus command array. An amendment replaces the tail of an earlier plan
+    from `replace_from` on (like NAOqi's ClearAfter)."""
+
+    plan_id: Name
+    digest: Annotated[str, msgspec.Meta(pattern=r"^[0-9a-f]{64}$")]
+    actions: Annotated[list[PlanAction], msgspec.Meta(max_length=256)]
+    amends: Name | None = None
+    replace_from: UtcDatetime | None = None
+
+
+class PlanAck(Message, frozen=True):
+    """The follower accepts a plan (by id and digest) and will execute it."""
+
+    plan_id: Name
+    digest: Annotated[str, msgspec.Meta(pattern=r"^[0-9a-f]{64}$")]
+
+
+class PlanNack(Message, frozen=True):
+    """The follower refuses a plan, with every reason."""
+
+    plan_id: Annotated[str, msgspec.Meta(max_length=64)]
+    reasons: Annotated[list[Text], msgspec.Meta(min_length=1, max_length=64)]
+
+
+class RobotState(Message, frozen=True):
+    """A robot's state each control tick (own frame): the follower's reference when it is the
+    leader's."""
+
+    tick: Tick
+    com_x: AxisState
+    com_y: AxisState
+    zmp_measured: Vec2
+    zmp_reference: Vec2
+    support: Literal["double", "left", "right"]
+    stopping: bool = False
+
+
+class JointCommand(Message, frozen=True):
+    """Joint position targets for one tick, in the robot model's joint order."""
+
+    tick: Tick
+    positions: Annotated[list[Radians], msgspec.Meta(max_length=32)]
+
+
+class Sensors(Message, frozen=True):
+    """What a NAO's hardware reports each tick: joint angles, 4 FSRs per sole, torso IMU."""
+
+    tick: Tick
+    joint_angles: Annotated[list[Radians], msgspec.Meta(max_length=32)]
+    fsr_left: tuple[Newtons, Newtons, Newtons, Newtons]  # FL, FR, RL, RR
+    fsr_right: tuple[Newtons, Newtons, Newtons, Newtons]
+    gyro: tuple[RadiansPerSecond, RadiansPerSecond, RadiansPerSecond]
+    accelerometer: tuple[MetersPerSecond2, MetersPerSecond2, MetersPerSecond2]
+    torso_angle: tuple[Radians, Radians]  # roll, pitch
+
+
+class SimClockTick(Message, frozen=True):
+    """simhost's sim time: the clock master in lockstep runs."""
+
+    tick: Tick
+    sim_ns: Nanoseconds
+
+
+class BodyPose(msgspec.Struct, kw_only=True, frozen=True, forbid_unknown_fields=True):
+    name: Name
+    position: tuple[Meters, Meters, Meters]
+    quaternion: tuple[Quaternion, Quaternion, Quaternion, Quaternion]  # w, x, y, z
+
+
+class WorldState(Message, frozen=True):
+    """The world as simhost sees it: body poses, the stretcher, what coordination costs."""
+
+    tick: Tick
+    bodies: Annotated[list[BodyPose], msgspec.Meta(max_length=128)]
+    stretcher: BodyPose
+    stretcher_tilt_rad: Radians
+    internal_force_n: Newtons
+    contacts: Annotated[int, msgspec.Meta(ge=0, le=10_000)]
+
+
+class Heartbeat(Message, frozen=True):
+    """A process's liveness and mode, a few times a second."""
+
+    role: Role
+    status: Literal["starting", "ready", "running", "stopping", "stopped", "failed"]
+    detail: Text = ""
+
+
+class TimeRequest(Message, frozen=True):
+    """NTP-style probe: t1 is the requester's clock at send."""
+
+    t1_ns: Nanoseconds
+
+
+class TimeReply(Message, frozen=True):
+    """NTP-style answer: t2 at receipt, t3 at reply, both on the replier's clock."""
+
+    t1_ns: Nanoseconds
+    t2_ns: Nanoseconds
+    t3_ns: Nanoseconds
+
+
+ALL_MESSAGES: tuple[type[Message], ...] = (
+    Plan,
+    PlanAck,
+    PlanNack,
+    RobotState,
+    JointCommand,
+    Sensors,
+    SimClockTick,
+    WorldState,
+    Heartbeat,
+    TimeRequest,
+    TimeReply,
+)

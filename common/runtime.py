@@ -1,0 +1,45 @@
+"""Running a process's main coroutine: SIGINT and SIGTERM stop it cleanly, sessions closed."""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import signal
+from collections.abc import Awaitable, Callable
+
+log = logging.getLogger("tandem.runtime")
+
+
+def run_until_signalled(main: Callable[[], Awaitable[int]], name: str) -> int:
+    """asyncio.run(main()), cancelled by SIGINT or SIGTERM.
+
+    Cancellation unwinds main's `async with` blocks, so Zenoh sessions close and the process
+    exits (a zenoh-python process with an open session would not). Returns main's status, or
+    0 after a signal that main let through cleanly.
+    """
+
+    async def runner() -> int:
+        loop = asyncio.get_running_loop()
+        task = asyncio.current_task()
+        assert task is not None
+        caught: list[str] = []
+
+        def on_signal(sig: signal.Signals) -> None:
+            if not caught:
+                log.warning("%s: %s received, stopping", name, sig.name)
+                caught.append(sig.name)
+                task.cancel()
+
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            loop.add_signal_handler(sig, on_signal, sig)
+        try:
+            return await main()
+        except asyncio.CancelledError:
+            if caught:
+                return 0
+            raise
+        finally:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                loop.remove_signal_handler(sig)
+
+    return asyncio.run(runner())

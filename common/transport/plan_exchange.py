@@ -1,0 +1,108 @@
+"""Agreeing on a consensus plan over the network: the leader's send-until-acked and the
+follower's validate-and-answer loop."""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import Callable
+from typing import Any
+
+from common.clock import Clock
+from common.protocol.codec import Stamper
+from common.protocol.messages import Plan, PlanAck, PlanNack
+from common.protocol.plan import (
+    PlanExecutor,
+    PlanRejectedError,
+    PlanTimeoutError,
+    ack_for,
+    nack_for,
+    validate_plan,
+)
+from common.transport.node import Publisher, Subscription
+
+log = logging.getLogger("tandem.plan")
+
+PlanReply = PlanAck | PlanNack
+
+
+async def agree_plan(
+    plan: Plan,
+    publisher: Publisher,
+    replies: Subscription[Any],
+    retry_s: float = 0.2,
+    deadline_s: float = 3.0,
+) -> PlanAck:
+    """Publish the plan and re-publish every retry_s until the follower answers it.
+
+    Returns the ack (same id and digest); raises PlanRejectedError on a nack and
+    PlanTimeoutError when nothing came within deadline_s (wall time) — is the follower running?
+    """
+    loop = asyncio.get_running_loop()
+    give_up = loop.time() + deadline_s
+    attempts = 0
+    while loop.time() < give_up:
+        publisher.put(plan)
+        attempts += 1
+        wait_until = min(give_up, loop.time() + retry_s)
+        while (left := wait_until - loop.time()) > 0:
+            try:
+                reply = await replies.next(left)
+            except TimeoutError:
+                break
+            if reply.plan_id != plan.plan_id:
+                continue  # an answer to an older plan
+            if isinstance(reply, PlanNack):
+                raise PlanRejectedError(plan.plan_id, list(reply.reasons))
+            if reply.digest == plan.digest:
+                if attempts > 1:
+                    log.info("plan %s acked after %d sends", plan.plan_id, attempts)
+                return reply
+    raise PlanTimeoutError(
+        f"plan {plan.plan_id}: no ack within {deadline_s} s after {attempts} sends; "
+        "is the follower running and connected?"
+    )
+
+
+class PlanServer:
+    """The follower's side: validate each plan, ack or nack it, hand accepted ones to the
+    executor. A plan already accepted (same id and digest) is acked again without rescheduling:
+    the leader is retrying because our ack was lost."""
+
+    def __init__(
+        self,
+        executor: PlanExecutor,
+        replies: Publisher,
+        stamper: Stamper,
+        clock: Clock,
+        min_lead_s: float = 0.05,
+        on_verdict: Callable[[Plan, list[str]], None] | None = None,
+    ) -> None:
+        self.executor = executor
+        self.replies = replies
+        self.stamper = stamper
+        self.clock = clock
+        self.min_lead_s = min_lead_s
+        self.on_verdict = on_verdict
+        self.accepted: set[tuple[str, str]] = set()
+
+    def handle(self, plan: Plan) -> list[str]:
+        """Answer one plan; returns its problems ([] when acked)."""
+        if (plan.plan_id, plan.digest) in self.accepted:
+            self.replies.put(ack_for(self.stamper, plan))
+            return []
+        problems = validate_plan(plan, self.clock.now_ns(), self.min_lead_s, self.executor.plan_id)
+        if problems:
+            log.error("refusing plan %s: %s", plan.plan_id, "; ".join(problems))
+            self.replies.put(nack_for(self.stamper, plan, problems))
+        else:
+            self.executor.accept(plan)
+            self.accepted.add((plan.plan_id, plan.digest))
+            self.replies.put(ack_for(self.stamper, plan))
+        if self.on_verdict is not None:
+            self.on_verdict(plan, problems)
+        return problems
+
+    async def serve(self, plans: Subscription[Plan]) -> None:
+        async for plan in plans:
+            self.handle(plan)
