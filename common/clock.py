@@ -84,11 +84,14 @@ class WallClock:
         return asyncio.get_running_loop().call_later(delay, callback)
 
 
-@dataclass(order=True)
 class _Timer:
-    t_ns: int
-    order: int
-    callback: Callable[[], None] | None
+    """A sim-clock timer (hashable by identity, so holders can keep them in sets)."""
+
+    __slots__ = ("callback", "t_ns")
+
+    def __init__(self, t_ns: int, callback: Callable[[], None]) -> None:
+        self.t_ns = t_ns
+        self.callback: Callable[[], None] | None = callback
 
     def cancel(self) -> None:
         self.callback = None
@@ -102,7 +105,7 @@ class SimClock:
 
     def __init__(self, start_ns: int | None = None) -> None:
         self._now = from_datetime(SIM_EPOCH) if start_ns is None else start_ns
-        self._timers: list[_Timer] = []
+        self._timers: list[tuple[int, int, _Timer]] = []
         self._order = itertools.count()
 
     def now_ns(self) -> int:
@@ -112,20 +115,20 @@ class SimClock:
         """Move to t_ns and run every timer due by then, in time order."""
         if t_ns < self._now:
             raise ClockError(f"sim clock cannot go back from {self._now} to {t_ns} ns")
-        while self._timers and self._timers[0].t_ns <= t_ns:
-            timer = heapq.heappop(self._timers)
+        while self._timers and self._timers[0][0] <= t_ns:
+            _, _, timer = heapq.heappop(self._timers)
             self._now = max(self._now, timer.t_ns)
             if timer.callback is not None:
                 timer.callback()
         self._now = t_ns
 
     def call_at(self, t_ns: int, callback: Callable[[], None]) -> Cancellable:
-        timer = _Timer(t_ns, next(self._order), callback)
+        timer = _Timer(t_ns, callback)
         if t_ns <= self._now:
             asyncio.get_running_loop().call_soon(callback)
             timer.callback = None
         else:
-            heapq.heappush(self._timers, timer)
+            heapq.heappush(self._timers, (t_ns, next(self._order), timer))
         return timer
 
     async def sleep_until(self, t_ns: int) -> None:
