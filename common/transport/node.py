@@ -11,6 +11,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import threading
 from collections import Counter
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, field
@@ -31,6 +32,18 @@ T = TypeVar("T")
 log = logging.getLogger("tandem.transport")
 
 _CLOSED = object()
+
+
+def _callback(
+    callback: Callable[[Any], None], drop: Callable[[], None] | None = None
+) -> zenoh.handlers.Callback[Any]:
+    """A zenoh callback handler. Every callback here only decodes, copies and calls
+    call_soon_threadsafe (or, for time replies, reads a clock): none blocks.
+
+    zenoh-python's default (`indirect=True`, a Python thread fed by zenoh's) measured no
+    slower than running on zenoh's own thread (bench/bench_transport_latency.py).
+    """
+    return zenoh.handlers.Callback(callback, drop)
 
 
 class BoundedInbox(Generic[T]):
@@ -79,34 +92,61 @@ class BoundedInbox(Generic[T]):
         return item  # type: ignore[return-value]
 
 
+@dataclass(frozen=True)
+class Arrival(Generic[M]):
+    """A decoded message and when it became available (the node's clock, ns)."""
+
+    arrived_ns: int
+    message: M
+
+
 class Subscription(Generic[M]):
-    """Decoded messages of one key as an async iterator; bad payloads are counted and skipped."""
+    """Decoded messages of one key as an async iterator; bad payloads are counted and skipped.
+
+    Decoding and validation happen on the zenoh thread (msgspec takes microseconds and never
+    blocks), so a message is available, stamped with its arrival time, before the event loop
+    wakes; `latest` reads the newest one without waiting. The loop's wake-up is what
+    `async for` adds (bench/bench_transport_latency.py measures both).
+    """
 
     def __init__(self, node: ZenohNode, key: str, codec: Codec[M], maxsize: int) -> None:
         self.key = key
         self._codec = codec
+        self._now_ns = node.clock.now_ns
         self._rejections = node.rejections
-        self._inbox: BoundedInbox[bytes] = BoundedInbox(node.loop, maxsize, key, node.overflows)
-        self._subscriber = node.session.declare_subscriber(
-            key, zenoh.handlers.Callback(self._on_sample, self._inbox.close_threadsafe)
+        self._inbox: BoundedInbox[Arrival[M]] = BoundedInbox(
+            node.loop, maxsize, key, node.overflows
         )
+        self._lock = threading.Lock()
         self.received = 0
+        self.latest: Arrival[M] | None = None
+        self._subscriber = node.session.declare_subscriber(
+            key, _callback(self._on_sample, self._inbox.close_threadsafe)
+        )
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
-        self._inbox.offer_threadsafe(sample.payload.to_bytes())
+        try:
+            message = self._codec.decode(self.key, sample.payload.to_bytes())
+        except ProtocolError as error:
+            self._rejections.record(error)
+            return
+        arrival = Arrival(self._now_ns(), message)
+        with self._lock:
+            self.received += 1
+            self.latest = arrival
+        self._inbox.offer_threadsafe(arrival)
 
     def __aiter__(self) -> AsyncIterator[M]:
         return self._iterate()
 
     async def _iterate(self) -> AsyncIterator[M]:
-        while (payload := await self._inbox.get()) is not None:
-            try:
-                message = self._codec.decode(self.key, payload)
-            except ProtocolError as error:
-                self._rejections.record(error)
-                continue
-            self.received += 1
-            yield message
+        async for arrival in self.arrivals():
+            yield arrival.message
+
+    async def arrivals(self) -> AsyncIterator[Arrival[M]]:
+        """Messages with their arrival times, in arrival order."""
+        while (arrival := await self._inbox.get()) is not None:
+            yield arrival
 
     async def next(self, timeout_s: float) -> M:
         """The next valid message within timeout_s (TimeoutError names the key)."""
@@ -184,7 +224,7 @@ class LivelinessWatch:
         )
         self._subscriber = node.session.liveliness().declare_subscriber(
             key,
-            zenoh.handlers.Callback(self._on_sample, self._inbox.close_threadsafe),
+            _callback(self._on_sample, self._inbox.close_threadsafe),
             history=True,
         )
 
@@ -287,7 +327,7 @@ class ZenohNode:
                 log.warning("queryable %s failed: %s", key, exc)
                 query.reply_err(str(exc).encode())
 
-        queryable = self.session.declare_queryable(key, zenoh.handlers.Callback(on_query))
+        queryable = self.session.declare_queryable(key, _callback(on_query))
         self._closers.append(queryable.undeclare)
 
     async def query(self, key: str, payload: bytes, timeout_s: float) -> list[bytes]:
@@ -300,7 +340,7 @@ class ZenohNode:
 
         self.session.get(
             key,
-            zenoh.handlers.Callback(on_reply, inbox.close_threadsafe),
+            _callback(on_reply, inbox.close_threadsafe),
             payload=payload,
             timeout=timeout_s,
         )

@@ -1,0 +1,133 @@
+"""Benchmark: one-way latency of a RobotState through our transport vs raw zenoh-python.
+
+Run by hand: `python bench/bench_transport_latency.py [--messages N]`. Two OS processes on
+loopback: this one publishes, alternately, a RobotState through `ZenohNode` (encode, publish;
+receiver: strict decode on the zenoh thread, then the event loop) and the same bytes through
+a raw zenoh publisher (receiver: zenoh-python's default callback). Both read one host clock,
+so one-way latency is receive time − the send time carried in the message. Prints p50/p99 of
+raw, of ours when the message is available (decoded and validated), and of ours when an
+asyncio task sees it (plus the event loop's wake-up). Target: ours p50 ≤ 1.2 × raw.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import subprocess
+import sys
+import time
+
+import msgspec
+import numpy as np
+import zenoh
+
+from common.clock import WallClock
+from common.protocol.codec import Stamper, encode
+from common.protocol.messages import RobotState
+from common.transport.config import SessionConfig
+from common.transport.node import ZenohNode
+
+OURS, RAW, DONE = "bench/ours", "bench/raw", "bench/done"
+
+
+def _state(stamper: Stamper, tick: int) -> RobotState:
+    return RobotState(
+        **stamper.header(),
+        tick=tick,
+        com_x=(0.1, 0.2, 0.3),
+        com_y=(0.0, 0.1, 0.0),
+        zmp_measured=(0.1, 0.02),
+        zmp_reference=(0.1, 0.03),
+        support="left",
+    )
+
+
+async def receive(endpoint: str) -> None:
+    clock = WallClock()
+    raw_latency: list[int] = []
+    async with ZenohNode(SessionConfig(listen=(endpoint,)), clock) as node:
+        decoder = msgspec.msgpack.Decoder(RobotState)
+
+        def on_raw(sample: zenoh.Sample) -> None:
+            now = time.time_ns()
+            raw_latency.append(now - decoder.decode(sample.payload.to_bytes()).sent_ns)
+
+        node.session.declare_subscriber(RAW, zenoh.handlers.Callback(on_raw))
+        ours = node.subscribe(OURS, RobotState, maxsize=100_000)
+        done = node.subscribe(DONE, RobotState)
+        print("ready", flush=True)
+        available: list[int] = []
+        consumed: list[int] = []
+
+        async def collect() -> None:
+            async for arrival in ours.arrivals():
+                consumed.append(clock.now_ns() - arrival.message.sent_ns)
+                available.append(arrival.arrived_ns - arrival.message.sent_ns)
+
+        collector = asyncio.create_task(collect())
+        await done.next(600)
+        await asyncio.sleep(0.2)
+        collector.cancel()
+    print(
+        json.dumps({"raw": raw_latency, "ours": available, "ours_in_asyncio": consumed}), flush=True
+    )
+
+
+async def send(endpoint: str, messages: int, period_s: float) -> None:
+    clock = WallClock()
+    async with ZenohNode(SessionConfig(connect=(endpoint,)), clock) as node:
+        stamper = Stamper("leader", clock.now_ns)
+        ours = node.publisher(OURS)
+        raw = node.session.declare_publisher(RAW, express=True)
+        await asyncio.sleep(0.5)
+        for tick in range(messages):
+            ours.put(_state(stamper, tick))
+            await asyncio.sleep(period_s / 2)
+            raw.put(encode(_state(stamper, tick)))
+            await asyncio.sleep(period_s / 2)
+        node.publisher(DONE).put(_state(stamper, 0))
+        await asyncio.sleep(0.3)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--messages", type=int, default=5000)
+    parser.add_argument("--period-s", type=float, default=0.002)
+    parser.add_argument("--port", type=int, default=17447)
+    parser.add_argument("--receiver", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    endpoint = f"tcp/127.0.0.1:{args.port}"
+    if args.receiver:
+        asyncio.run(receive(endpoint))
+        return
+    receiver = subprocess.Popen(
+        [sys.executable, __file__, "--receiver", "--port", str(args.port)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    assert receiver.stdout is not None
+    assert receiver.stdout.readline().strip() == "ready"
+    asyncio.run(send(endpoint, args.messages, args.period_s))
+    result = json.loads(receiver.stdout.readline())
+    receiver.wait(10)
+    warm = args.messages // 10
+    labels = {
+        "raw": "raw zenoh callback (bytes)",
+        "ours": "ours: decoded, validated",
+        "ours_in_asyncio": "ours: seen by an asyncio task",
+    }
+    print(f"{'path':34}{'n':>7}{'p50 µs':>10}{'p99 µs':>10}")
+    p50 = {}
+    for name, label in labels.items():
+        values = np.array(result[name][warm:]) / 1e3
+        p50[name] = float(np.percentile(values, 50))
+        print(f"{label:34}{values.size:7d}{p50[name]:10.1f}{np.percentile(values, 99):10.1f}")
+    print(
+        f"p50 ratio ours / raw: {p50['ours'] / p50['raw']:.2f} "
+        f"(asyncio wake-up adds {p50['ours_in_asyncio'] - p50['ours']:.0f} µs)"
+    )
+
+
+if __name__ == "__main__":
+    main()
