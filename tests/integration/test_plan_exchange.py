@@ -18,9 +18,15 @@ from common.protocol.messages import (
     PlanAck,
     PlanAction,
     PlanNack,
+    RobotState,
     SimClockTick,
 )
-from common.protocol.plan import PlanExecutor, PlanRejectedError, build_plan
+from common.protocol.plan import (
+    PlanExecutor,
+    PlanRejectedError,
+    PlanTimeoutError,
+    build_plan,
+)
 from common.transport.config import SessionConfig
 from common.transport.node import ZenohNode
 from common.transport.plan_exchange import agree_plan
@@ -303,8 +309,36 @@ async def test_garbage_on_every_key_is_counted_and_the_peer_keeps_working(
         await agree_plan(plan, leader.node.publisher(keys.plan("leader")), replies)
         await peer.wait_for("fired")
         status = await peer.stop()
+        # the leader's own readers (acks, the follower's state) are just as strict
+        follower_state = leader.node.subscribe(keys.state("follower"), RobotState)
+        await asyncio.sleep(0.2)
+        for key in (keys.ack("follower"), keys.state("follower")):
+            publisher = leader.node.publisher(key)
+            for payload in bad_payloads:
+                publisher.put_raw(payload)
+        await asyncio.sleep(0.3)
+        assert follower_state.received == 0
     assert status == 0
     assert peer.exit_seconds is not None and peer.exit_seconds < 2.0
     rejections = peer.of_kind("stats")[0]["rejections"]
     for key in targets:
         assert rejections.get(key) == len(bad_payloads), (key, rejections)
+    ours = leader.node.rejections.counts
+    # on the ack key the stray PlanAck is a valid message (for no plan of ours): 1 fewer
+    assert ours[keys.ack("follower")] == len(bad_payloads) - 1
+    # the RobotState with NaN is rejected; nothing else on that key is a RobotState
+    assert ours[keys.state("follower")] == len(bad_payloads)
+
+
+async def test_no_follower_means_a_timeout_that_says_what_to_check(leader: Leader) -> None:
+    """Nobody answers: the leader gives up at the deadline with a clear error."""
+    plan = build_plan(leader.stamper, "lonely", _actions(leader.clock, ("stand", 5.0, {})))
+    replies = leader.node.subscribe(leader.keys.ack("follower"), PlanAck | PlanNack)
+    with pytest.raises(PlanTimeoutError, match="is the follower running"):
+        await agree_plan(
+            plan,
+            leader.node.publisher(leader.keys.plan("leader")),
+            replies,
+            retry_s=0.1,
+            deadline_s=0.5,
+        )
