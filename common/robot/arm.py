@@ -1,0 +1,73 @@
+"""Arm motions for grasp, lift, place and release with the paper's accelerate–constant–
+decelerate profile (section 4.2: the end effector accelerates, moves at constant speed, and
+decelerates, so the hands reach the handles smoothly)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from common.control.lipm import Array
+from common.errors import TandemError
+from common.robot import nao
+from common.robot.nao import ARM_JOINTS, Side, joint_limit
+
+
+def trapezoid(tau: float, accel_fraction: float = 0.25) -> float:
+    """Fraction of the way s(τ) ∈ [0, 1] at normalised time τ ∈ [0, 1]: constant acceleration
+    for `accel_fraction` of the time, constant speed, then the mirror deceleration."""
+    if not 0 < accel_fraction <= 0.5:
+        raise TandemError(f"accel_fraction must be in (0, 0.5], got {accel_fraction}")
+    t = min(max(tau, 0.0), 1.0)
+    ta = accel_fraction
+    peak = 1.0 / (1.0 - ta)  # speed reached, so that the area is 1
+    if t < ta:
+        return 0.5 * peak / ta * t**2
+    if t <= 1.0 - ta:
+        return 0.5 * peak * ta + peak * (t - ta)
+    remaining = 1.0 - t
+    return 1.0 - 0.5 * peak / ta * remaining**2
+
+
+# arm poses (ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll, WristYaw), left arm; the right
+# mirrors roll and elbow yaw
+REST = (1.45, 0.15, -1.2, -0.5, 0.0)  # arms down by the sides
+REACH = (0.35, 0.05, -0.2, -0.08, 0.0)  # arms forward, nearly straight: hands at the handles
+
+
+def mirrored(pose: tuple[float, ...], side: Side) -> Array:
+    q = np.array(pose, dtype=float)
+    if side is Side.RIGHT:
+        q[[1, 2, 3]] *= -1.0
+    return q
+
+
+def lifted(pose: tuple[float, ...], height_m: float) -> tuple[float, ...]:
+    """The pose with the hands raised by height_m (shoulder pitch turns the straight arm)."""
+    arm = nao.UPPER_ARM_LENGTH + nao.LOWER_ARM_LENGTH + nao.HAND_OFFSET_X
+    pitch = pose[0]
+    height_now = -arm * np.sin(pitch)
+    target = np.clip(height_now + height_m, -arm, arm)
+    return (float(-np.arcsin(target / arm)), *pose[1:])
+
+
+@dataclass(frozen=True)
+class ArmMotion:
+    """Both arms from one pose to another between t0 and t0 + duration (s)."""
+
+    start: tuple[float, ...]
+    end: tuple[float, ...]
+    t0_s: float
+    duration_s: float
+
+    def at(self, t_s: float) -> dict[Side, Array]:
+        s = trapezoid((t_s - self.t0_s) / self.duration_s) if self.duration_s > 0 else 1.0
+        pose = tuple(a + s * (b - a) for a, b in zip(self.start, self.end, strict=True))
+        return {side: clamp_arm(side, mirrored(pose, side)) for side in Side}
+
+
+def clamp_arm(side: Side, q: Array) -> Array:
+    """Arm angles held inside NAO's limits."""
+    limits = [joint_limit(side, j) for j in ARM_JOINTS]
+    return np.array([np.clip(v, lim.low, lim.high) for v, lim in zip(q, limits, strict=True)])

@@ -1,0 +1,126 @@
+"""The whole robot as the controllers see it: CoM ↔ torso, both legs' IK, FSR centre of
+pressure, and the CoM state reconstructed from positions.
+
+CoM model: the whole-body CoM sits at a constant offset in the torso frame (3.55 cm below the
+torso origin: NAO's CoM is 0.2975 m above the sole with straight legs, the torso origin
+0.333 m). It is what the LIPM world uses too; simhost's MuJoCo body will measure the real one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.optimize import nnls
+from scipy.signal import place_poles
+
+from common.control.lipm import Array, CartTableModel
+from common.errors import TandemError
+from common.robot.kinematics import leg_fk, transform
+from common.robot.leg_ik import leg_ik
+from common.robot.nao import Side, fsr_positions
+
+COM_IN_TORSO = np.array([0.0, 0.0, -0.0355])
+
+
+def torso_pose(com_m: Array, com_height_m: float) -> Array:
+    """Torso pose (upright) putting the CoM at (x, y) and com_height above the ground."""
+    position = np.array([com_m[0], com_m[1], com_height_m]) - COM_IN_TORSO
+    return transform(np.eye(3), position)
+
+
+def sole_pose(ankle_xyz: Array) -> Array:
+    """A flat sole at an ankle's (x, y) and the sole's height above the ground (z)."""
+    return transform(np.eye(3), np.asarray(ankle_xyz, dtype=float))
+
+
+def legs_ik(
+    com_m: Array, com_height_m: float, feet: dict[Side, Array], hip_yaw_pitch: float = 0.0
+) -> dict[Side, Array]:
+    """Both legs' six joint angles for a CoM target and both soles (own frame)."""
+    torso_inverse = np.linalg.inv(torso_pose(com_m, com_height_m))
+    return {
+        side: leg_ik(side, torso_inverse @ sole_pose(feet[side]), hip_yaw_pitch) for side in Side
+    }
+
+
+def com_from_stance(stance_sole_world: Array, side: Side, leg_angles: Sequence[float]) -> Array:
+    """CoM position (3,) in the world from a stance sole's world pose and that leg's angles."""
+    torso_world = stance_sole_world @ np.linalg.inv(leg_fk(side, leg_angles))
+    return (torso_world @ np.append(COM_IN_TORSO, 1.0))[:3]
+
+
+def sole_from_torso(torso_world: Array, side: Side, leg_angles: Sequence[float]) -> Array:
+    """A sole's world pose from the torso's and that leg's angles."""
+    return torso_world @ leg_fk(side, leg_angles)
+
+
+class SensorError(TandemError):
+    """Sensor readings that cannot give a measurement (e.g. nobody on the ground)."""
+
+
+def fsr_sites_world(side: Side, ankle_xy: Array) -> Array:
+    """(4, 2) FSR positions of a flat, unrotated foot in the world."""
+    return np.asarray(fsr_positions(side)) + np.asarray(ankle_xy)[:2]
+
+
+def centre_of_pressure(forces: dict[Side, Sequence[float]], ankles: dict[Side, Array]) -> Array:
+    """The ZMP measured by the soles: Σ fᵢ·rᵢ / Σ fᵢ over every FSR in contact."""
+    total = 0.0
+    moment = np.zeros(2)
+    for side, values in forces.items():
+        f = np.clip(np.asarray(values, dtype=float), 0.0, None)
+        total += f.sum()
+        moment += f @ fsr_sites_world(side, ankles[side])
+    if total < 1.0:  # N: less than a tenth of the robot's weight
+        raise SensorError(f"soles carry {total:.2f} N: the robot is not on the ground")
+    return moment / total
+
+
+def distribute_weight(
+    zmp_m: Array, contacts: dict[Side, Array], weight_n: float
+) -> tuple[dict[Side, Array], bool]:
+    """FSR forces (N, ≥ 0) whose centre of pressure is the ZMP, and whether it was reachable.
+
+    Non-negative least squares on [sites; 1]·f = [zmp; 1]·W over the feet in contact; a ZMP
+    outside the support polygon gets the closest achievable one (and False).
+    """
+    sides = list(contacts)
+    if not sides:
+        return {side: np.zeros(4) for side in Side}, False
+    sites = np.vstack([fsr_sites_world(side, contacts[side]) for side in sides])
+    matrix = np.vstack([sites.T, np.ones(len(sites))])
+    target = np.array([zmp_m[0], zmp_m[1], 1.0])
+    weights, residual = nnls(matrix * np.array([[10.0], [10.0], [1.0]]), target * [10, 10, 1])
+    forces: dict[Side, Array] = {side: np.zeros(4) for side in Side}
+    for i, side in enumerate(sides):
+        forces[side] = weights[4 * i : 4 * i + 4] * weight_n
+    return forces, bool(residual < 1e-6)
+
+
+class CoMObserver:
+    """[x, ẋ, ẍ] per axis from measured CoM positions and the jerk the controller applied: a
+    Luenberger observer on the cart-table (Eq. 10), X̂ ← A·X̂ + B·u, then
+    X̂ ← X̂ + L·(x_measured − x̂), with L placing the error poles at 0.5, 0.55, 0.6.
+
+    (Reconstructing the state from positions alone, assuming constant jerk between samples, is
+    exact in theory but numerically unstable: its error map has an eigenvalue −2 − √3.)
+    """
+
+    POLES = (0.5, 0.55, 0.6)
+
+    def __init__(self, model: CartTableModel, state: Array) -> None:
+        self.model = model
+        self.state = np.array(state, dtype=float)
+        measured = np.array([[1.0, 0.0, 0.0]])
+        placed = place_poles(model.A.T, measured.T, self.POLES)
+        self.gain = placed.gain_matrix.T[:, 0]  # (3,)
+
+    def predict(self, jerk: Array) -> Array:
+        self.state = self.model.step(self.state, jerk)
+        return self.state
+
+    def correct(self, position_m: Array) -> Array:
+        innovation = np.asarray(position_m) - self.state[0]
+        self.state = self.state + np.outer(self.gain, innovation)
+        return self.state

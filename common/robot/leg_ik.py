@@ -1,0 +1,86 @@
+"""Analytic leg inverse kinematics for NAO (after Kofinas et al. 2015, derived for our chain).
+
+Given the sole pose in the torso frame and the HipYawPitch angle (one motor shared by both
+legs, so it is an input, not a solution), undo the hip offset and the HipYawPitch rotation,
+then solve the remaining roll–pitch–pitch–pitch–roll chain in closed form: knee from the law of
+cosines, ankle roll and pitch from the hip seen from the ankle, hip roll and pitch from the
+remaining rotation. A target that would need hip yaw beyond HipYawPitch is unreachable.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from common.control.lipm import Array
+from common.errors import TandemError
+from common.robot import nao
+from common.robot.kinematics import (
+    hip_offset,
+    hip_yaw_pitch_axis,
+    rot_axis,
+    rot_x,
+    rot_y,
+)
+from common.robot.nao import LEG_JOINTS, Side, joint_limit
+
+YAW_TOLERANCE = 1e-6  # rad of residual hip yaw accepted
+
+
+class KinematicsError(TandemError):
+    """A kinematic target the robot cannot take."""
+
+
+class UnreachableError(KinematicsError):
+    pass
+
+
+class JointLimitError(KinematicsError):
+    pass
+
+
+def _xz_angle(x: float, z: float) -> float:
+    return float(np.arctan2(x, z))
+
+
+def leg_ik(side: Side, sole_in_torso: Array, hip_yaw_pitch: float = 0.0) -> Array:
+    """Six leg joint angles (HipYawPitch first) putting the sole at the given torso-frame pose.
+
+    Raises UnreachableError (too far, too close, or needing yaw) and JointLimitError (naming
+    the joint, the value and the limits).
+    """
+    a, b = nao.THIGH_LENGTH, nao.TIBIA_LENGTH
+    hyp = rot_axis(hip_yaw_pitch_axis(side), hip_yaw_pitch)
+    rotation = hyp.T @ sole_in_torso[:3, :3]
+    sole = hyp.T @ (sole_in_torso[:3, 3] - hip_offset(side))
+    ankle = sole + rotation @ np.array([0.0, 0.0, nao.FOOT_HEIGHT])
+    reach = float(np.linalg.norm(ankle))
+    if not abs(a - b) <= reach <= a + b:
+        raise UnreachableError(
+            f"{side} ankle {reach * 1e3:.1f} mm from the hip: reachable {abs(a - b) * 1e3:.1f}"
+            f"-{(a + b) * 1e3:.1f} mm"
+        )
+    cos_knee = np.clip((reach**2 - a**2 - b**2) / (2 * a * b), -1.0, 1.0)
+    knee = float(np.arccos(cos_knee))
+    # hip seen from the ankle: r = R_aᵀ·p_a = Rx(−ρ)·Ry(−(κ+ψ))·v
+    r = rotation.T @ ankle
+    ankle_roll = float(np.arctan2(-r[1], -r[2]))
+    w_x, w_z = r[0], -float(np.hypot(r[1], r[2]))
+    v_x, v_z = -b * np.sin(knee), -a - b * np.cos(knee)
+    ankle_pitch = _xz_angle(v_x, v_z) - _xz_angle(w_x, w_z) - knee
+    ankle_pitch = float((ankle_pitch + np.pi) % (2 * np.pi) - np.pi)
+    m = rotation @ rot_x(ankle_roll).T @ rot_y(knee + ankle_pitch).T  # = Rx(hip roll)·Ry(pitch)
+    if abs(m[0, 1]) > YAW_TOLERANCE:
+        raise UnreachableError(
+            f"{side} sole yaw needs {np.degrees(np.arcsin(np.clip(m[0, 1], -1, 1))):.2f}° of hip "
+            f"yaw beyond HipYawPitch = {hip_yaw_pitch:.4f} rad"
+        )
+    hip_pitch = float(np.arctan2(m[0, 2], m[0, 0]))
+    hip_roll = float(np.arctan2(m[2, 1], m[1, 1]))
+    angles = np.array([hip_yaw_pitch, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll])
+    for joint, value in zip(LEG_JOINTS, angles, strict=True):
+        limit = joint_limit(side, joint)
+        if not limit.contains(value):
+            raise JointLimitError(
+                f"{limit.name} = {value:.4f} rad is outside [{limit.low}, {limit.high}]"
+            )
+    return angles
