@@ -10,12 +10,14 @@ from collections.abc import Awaitable, Callable
 log = logging.getLogger("tandem.runtime")
 
 
-def run_until_signalled(main: Callable[[], Awaitable[int]], name: str) -> int:
+def run_until_signalled(
+    main: Callable[[], Awaitable[int]], name: str, interrupted_status: int = 0
+) -> int:
     """asyncio.run(main()), cancelled by SIGINT or SIGTERM.
 
     Cancellation unwinds main's `async with` blocks, so Zenoh sessions close and the process
     exits (a zenoh-python process with an open session would not). Returns main's status, or
-    0 after a signal that main let through cleanly.
+    `interrupted_status` after a signal that main let through cleanly.
     """
 
     async def runner() -> int:
@@ -36,7 +38,7 @@ def run_until_signalled(main: Callable[[], Awaitable[int]], name: str) -> int:
             return await main()
         except asyncio.CancelledError:
             if caught:
-                return 0
+                return interrupted_status
             raise
         finally:
             for sig in (signal.SIGINT, signal.SIGTERM):

@@ -22,6 +22,15 @@ from common.control.lipm import STANDARD_GRAVITY_MPS2, CartTableModel
 from common.control.preview import LoopMode
 from common.errors import ControlError, ScenarioError
 from common.plant import NAO_MASS_KG, Push, RobotMismatch, WorldMismatch
+from common.robot.task import TaskTiming
+from common.transport.impairment import (
+    ImpairmentConfig,
+    ImpairmentError,
+    Jitter,
+    JitterKind,
+    Loss,
+    Window,
+)
 
 T = TypeVar("T")
 
@@ -49,6 +58,15 @@ class ControllerConfig:
 
 
 @dataclass(frozen=True)
+class SafetyConfig:
+    """Application deadlines (design.md, Safety): Zenoh's 10 s lease is far too slow."""
+
+    deadline_ticks: int = 15  # peer's stream silent this long → both stop
+    sensor_timeout_s: float = 1.0  # wall: no world tick this long → the world is gone
+    peer_wait_s: float = 0.3  # wall: lockstep wait for the peer's state before going on
+
+
+@dataclass(frozen=True)
 class MetricsConfig:
     """Steady state begins `settle_s` after the walk's last reference change."""
 
@@ -71,6 +89,13 @@ class Scenario:
     leader_body: RobotMismatch
     follower_body: RobotMismatch
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    task: TaskTiming = field(default_factory=TaskTiming)
+    links: dict[str, ImpairmentConfig] = field(default_factory=dict)
+    safety: SafetyConfig = field(default_factory=SafetyConfig)
+
+    def link(self, name: str) -> ImpairmentConfig:
+        """A directed link's impairments ("leader_to_follower", "follower_to_leader")."""
+        return self.links.get(name, ImpairmentConfig())
 
     @property
     def follower_gait(self) -> GaitPlan:
@@ -239,6 +264,57 @@ def _body(fields: _Fields) -> RobotMismatch:
     return body
 
 
+LINKS = ("leader_to_follower", "follower_to_leader")
+
+
+def _window(value: Any) -> Window | None:
+    if value is None:
+        return None
+    start, end = _vector(2)(value)
+    return Window(start, end)
+
+
+def _impairment(fields: _Fields) -> ImpairmentConfig | None:
+    """[network.<link>]: delay, jitter, loss (Bernoulli or burst), duplication, reordering,
+    partition and pause windows (s from the run's start), seed."""
+    get = fields.get
+    delay = get("delay_s", _number, 0.0, _non_negative) or 0.0
+    jitter_kind = get("jitter", _text, "none", _one_of(*[k.value for k in JitterKind]))
+    jitter_s = get("jitter_s", _number, 0.0, _non_negative) or 0.0
+    shape = get("jitter_shape", _number, 3.0, _positive) or 3.0
+    loss = get("loss", _number, 0.0, _probability) or 0.0
+    enter = get("burst_enter", _number, 0.0, _probability) or 0.0
+    leave = get("burst_leave", _number, 1.0, _probability)
+    duplicate = get("duplicate", _number, 0.0, _probability) or 0.0
+    reorder = get("reorder", _number, 0.0, _probability) or 0.0
+    reorder_delay = get("reorder_delay_s", _number, 0.0, _non_negative) or 0.0
+    partition = get("partition_s", lambda v: v, None)
+    pause = get("pause_s", lambda v: v, None)
+    seed = get("seed", _integer, 0) or 0
+    fields.finish()
+    try:
+        return ImpairmentConfig(
+            delay_s=delay,
+            jitter=Jitter(JitterKind(jitter_kind or "none"), jitter_s, shape),
+            loss=Loss(rate=loss, p_good_to_bad=enter, p_bad_to_good=1.0 if leave is None else leave)
+            if enter > 0
+            else Loss(rate=loss),
+            duplicate=duplicate,
+            reorder=reorder,
+            reorder_delay_s=reorder_delay,
+            partition=_window(partition),
+            pause=_window(pause),
+            seed=seed,
+        )
+    except (ImpairmentError, TypeError, ValueError) as exc:
+        fields.problems.append(f"{fields.where}: {exc}")
+        return None
+
+
+def _probability(v: float) -> str | None:
+    return None if 0 <= v <= 1 else "must be a probability in [0, 1]"
+
+
 def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
     """Validate a parsed TOML document; raise ScenarioError listing every problem."""
     problems: list[str] = []
@@ -297,6 +373,29 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
     metrics_f = root.sub("metrics", required=False)
     settle = metrics_f.get("settle_s", _number, 1.0, _non_negative)
     metrics_f.finish()
+
+    task_f = root.sub("task", required=False)
+    defaults = TaskTiming()
+    task_values = {
+        name: task_f.get(name, _number, getattr(defaults, name), _non_negative)
+        for name in TaskTiming.__dataclass_fields__
+    }
+    task_f.finish()
+
+    network_f = root.sub("network", required=False)
+    links: dict[str, ImpairmentConfig] = {}
+    for link_name in LINKS:
+        if link_name in network_f.table:
+            config = _impairment(network_f.sub(link_name))
+            if config is not None:
+                links[link_name] = config
+    network_f.finish()
+
+    safety_f = root.sub("safety", required=False)
+    deadline = safety_f.get("deadline_ticks", _integer, 15, lambda v: None if v >= 1 else "≥ 1")
+    sensor_timeout = safety_f.get("sensor_timeout_s", _number, 1.0, _positive)
+    peer_wait = safety_f.get("peer_wait_s", _number, 0.3, _non_negative)
+    safety_f.finish()
     root.finish()
 
     footsteps = _footsteps(start or (0.0, 0.0), points or [], Foot(first or "left"), problems)
@@ -341,6 +440,11 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
         leader_body=leader_body,
         follower_body=follower_body,
         metrics=MetricsConfig(settle or 0.0),
+        task=TaskTiming(**{k: float(v or 0.0) for k, v in task_values.items()}),
+        links=links,
+        safety=SafetyConfig(
+            deadline or 15, sensor_timeout or 1.0, 0.3 if peer_wait is None else peer_wait
+        ),
     )
 
 

@@ -6,8 +6,13 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from common.errors import TandemError
+
+if TYPE_CHECKING:
+    from common.scenario import Scenario
+    from common.transport.config import SessionConfig
 
 
 def _add_offline(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -41,12 +46,153 @@ def _add_gains(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
+def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer") -> None:
+    p.add_argument("scenario", help="scenario TOML file (see docs/scenarios.md)")
+    p.add_argument("--run", default="tandem", help="run id: the key space of this run")
+    p.add_argument(
+        "--listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="Zenoh endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable)",
+    )
+    p.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="Zenoh endpoint to connect to, e.g. tcp/10.0.0.2:7447 (repeatable)",
+    )
+    p.add_argument(
+        "--mode",
+        choices=["peer", "client", "router"],
+        default=default_mode,
+        help=f"Zenoh session mode (default {default_mode})",
+    )
+    p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
+
+
+def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: str) -> None:
+    p = sub.add_parser(role, help=f"run the {role} robot's process (sim time, lockstep)")
+    _add_process_options(p)
+    p.add_argument(
+        "--kind",
+        choices=["improved", "baseline"],
+        default="improved",
+        help="controller: with or without the cumulative error",
+    )
+    if role == "follower":
+        p.add_argument(
+            "--follower",
+            choices=["predictive", "naive"],
+            default="predictive",
+            help="use tick stamps and the plan to predict the leader, or the latest state as-is",
+        )
+        p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
+        p.add_argument("--jitter", type=float, help="leader→follower jitter, uniform ± [s]")
+        p.add_argument("--loss", type=float, help="leader→follower Bernoulli loss [0-1]")
+        p.add_argument("--seed", type=int, help="seed of the impairments")
+
+
+def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser("plant", help="run the kinematic LIPM world (both robots' hardware)")
+    _add_process_options(p, default_mode="router")  # it routes between the robots
+    p.add_argument("--metrics-out", metavar="FILE", help="write the run's metrics (JSON)")
+    p.add_argument("--max-sim-s", type=float, help="stop after this much sim time")
+    p.add_argument(
+        "--command-timeout-s",
+        type=float,
+        default=2.0,
+        help="wall time to wait for a robot's command before holding its last",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tandem", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     _add_offline(sub)
     _add_gains(sub)
+    _add_robot(sub, "leader")
+    _add_robot(sub, "follower")
+    _add_plant(sub)
     return parser
+
+
+def _session(args: argparse.Namespace) -> SessionConfig:
+    from common.transport.config import Mode, SessionConfig
+
+    return SessionConfig(
+        Mode(args.mode), tuple(args.listen), tuple(args.connect), config_file=args.zenoh_config
+    )
+
+
+def _with_link_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    import dataclasses
+
+    from common.transport.impairment import Jitter, JitterKind, Loss
+
+    base = scenario.link("leader_to_follower")
+    if all(v is None for v in (args.delay, args.jitter, args.loss, args.seed)):
+        return scenario
+    link = dataclasses.replace(
+        base,
+        delay_s=base.delay_s if args.delay is None else args.delay,
+        jitter=base.jitter if args.jitter is None else Jitter(JitterKind.UNIFORM, args.jitter),
+        loss=base.loss if args.loss is None else Loss(rate=args.loss),
+        seed=base.seed if args.seed is None else args.seed,
+    )
+    return dataclasses.replace(scenario, links={**scenario.links, "leader_to_follower": link})
+
+
+def _logging(role: str) -> None:
+    import logging
+
+    logging.basicConfig(
+        level=logging.INFO,
+        stream=sys.stderr,
+        format=f"%(asctime)s {role} %(levelname)s %(name)s: %(message)s",
+    )
+
+
+def _run_robot(args: argparse.Namespace) -> int:
+    from common.control.gains import ControllerKind
+    from common.robot.process import RobotOptions, RobotProcess
+    from common.runtime import run_until_signalled
+    from common.scenario import load_scenario
+
+    _logging(args.command)
+    scenario = load_scenario(args.scenario)
+    if args.command == "follower":
+        scenario = _with_link_overrides(scenario, args)
+    options = RobotOptions(
+        role=args.command,
+        run=args.run,
+        session=_session(args),
+        kind=ControllerKind(args.kind),
+        naive=getattr(args, "follower", "predictive") == "naive",
+    )
+    process = RobotProcess(scenario, options)
+    return run_until_signalled(process.run, args.command, interrupted_status=130)
+
+
+def _run_plant(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.runtime import run_until_signalled
+    from common.scenario import load_scenario
+    from simhost.lipm_world import LipmWorld
+
+    _logging("plant")
+    scenario = load_scenario(args.scenario)
+    world = LipmWorld(
+        scenario,
+        args.run,
+        _session(args),
+        args.command_timeout_s,
+        args.max_sim_s,
+        Path(args.metrics_out) if args.metrics_out else None,
+    )
+    return run_until_signalled(world.run, "plant", interrupted_status=130)
 
 
 def _run_offline(args: argparse.Namespace) -> int:
@@ -97,7 +243,13 @@ def _run_gains(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input, with one clear message)."""
     args = build_parser().parse_args(argv)
-    handlers = {"offline": _run_offline, "gains": _run_gains}
+    handlers = {
+        "offline": _run_offline,
+        "gains": _run_gains,
+        "leader": _run_robot,
+        "follower": _run_robot,
+        "plant": _run_plant,
+    }
     try:
         return handlers[args.command](args)
     except TandemError as exc:

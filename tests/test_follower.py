@@ -13,7 +13,6 @@ from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import ControllerKind, PreviewWeights, improved_gains
 from common.control.lipm import CartTableModel, rest_state
 from common.control.preview import LoopMode, ReferenceTrack
-from common.errors import ControlError
 from common.offline import run_offline
 from common.plant import RobotMismatch, WorldMismatch
 from common.scenario import Scenario
@@ -43,10 +42,12 @@ def test_reference_is_the_leaders_actual_zmp_carried_by_the_plan(nao_model: Cart
     np.testing.assert_allclose(ref, -(plan[30] + [0.004, -0.002]), atol=1e-15)
 
 
-def test_a_sample_from_the_future_is_refused(nao_model: CartTableModel) -> None:
-    follower = _follower(nao_model, np.zeros((10, 2)))
-    with pytest.raises(ControlError, match="after tick"):
-        follower.reference_now(3, LeaderSample(4, np.zeros(2)))
+def test_a_newer_sample_is_carried_back_along_the_plan(nao_model: CartTableModel) -> None:
+    """A sensing lag can make the leader's sample newer than the tick being corrected."""
+    plan = np.outer(np.arange(100) * 0.01, [0.1, 0.0])
+    follower = _follower(nao_model, plan)
+    ref = follower.reference_now(3, LeaderSample(4, plan[4] + np.array([0.002, 0.0])))
+    np.testing.assert_allclose(ref, -(plan[3] + [0.002, 0.0]), atol=1e-15)
 
 
 def test_nominal_pair_moves_almost_as_one_body(paper: Scenario) -> None:

@@ -47,13 +47,14 @@ class PreviewController:
         self.law = PreviewLaw(gains)
         self._model_state = np.array(initial_state, dtype=float)
 
-    def _observe(self, measured: Measurement | None) -> tuple[Array, Array]:
-        """(X(k), p(k)): the model's in open loop, the measured ones in closed loop."""
+    def _observe(self, k: int, measured: Measurement | None) -> tuple[Array, Array, int]:
+        """(X(k), p, the tick p belongs to): the model's in open loop, measured in closed."""
         if self.mode is LoopMode.OPEN:
-            return self._model_state, self.model.zmp(self._model_state)
+            return self._model_state, self.model.zmp(self._model_state), k
         if measured is None:
             raise ControlError("a closed-loop controller needs a measurement every tick")
-        return measured.com_state, measured.zmp_m
+        zmp_tick = k if measured.zmp_tick is None else measured.zmp_tick
+        return measured.com_state, measured.zmp_m, zmp_tick
 
     def _act(self, state: Array, error: Array, reference: Array, preview: Array) -> ControlOutput:
         """Apply the law; in open loop advance the controller's own model."""

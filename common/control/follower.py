@@ -81,18 +81,17 @@ class FollowerController(PreviewController):
         return self._deviation_lp
 
     def reference_now(self, k: int, leader: LeaderSample) -> Array:
-        """The follower's reference P1_ref(k) in its own frame."""
-        if leader.tick > k:
-            raise ControlError(f"leader sample of tick {leader.tick} is from after tick {k}")
+        """The follower's reference P1_ref(k) in its own frame (the sample carried along the
+        plan to tick k, forward or back)."""
         actual = self.reference.at(k) + self._deviation(leader)
         return follower_reference(actual, self.pose, self.formation)
 
     def step(
         self, k: int, leader: LeaderSample, measured: Measurement | None = None
     ) -> ControlOutput:
-        """Control for tick k given the latest leader sample (tick ≤ k)."""
-        state, zmp = self._observe(measured)
-        reference = self.reference_now(k, leader)
+        """Control for tick k given the latest leader sample."""
+        state, zmp, zmp_tick = self._observe(k, measured)
+        reference = self.reference_now(zmp_tick, leader)
         error = formation_error(zmp, {LEADER_NODE: reference}, FOLLOWER_NODE)
         predicted = self.reference.window(k) + self._filtered_deviation(leader)
         preview = follower_reference(predicted, self.pose, self.formation)

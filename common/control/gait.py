@@ -13,6 +13,7 @@ on that foot; the ankle sits `zmp_inset_m` further out (NAO's sole extends inwar
 
 from __future__ import annotations
 
+import copy
 import enum
 import math
 from dataclasses import dataclass
@@ -227,6 +228,45 @@ class GaitPlan:
                 feet[phase.swing] = np.append(xy, z)
             break
         return feet
+
+    def stopped_at(self, t_s: float) -> GaitPlan:
+        """The same walk brought to a stand as soon as it safely can from time t.
+
+        In single support the swing finishes (the foot lands where planned), then the ZMP
+        moves to the middle of the feet in one double-support time and the robot stands; in
+        double support the ZMP heads for the middle of the feet from where it is. This is the
+        controlled stop of design.md, Safety: finish the step into double support, stand.
+        """
+        phase = self.phase_at(t_s)
+        if phase.kind is PhaseKind.STAND and phase is self.phases[-1]:
+            return self
+        kept = [p for p in self.phases if p.t1_s <= t_s]
+        if phase.kind is PhaseKind.SINGLE:
+            kept.append(phase)
+            t_end, zmp = phase.t1_s, phase.zmp_to
+        else:
+            t_end = t_s
+            zmp = self.zmp_reference(np.array([t_s]))[0]
+            if phase.kind is PhaseKind.DOUBLE:
+                kept.append(Phase(phase.kind, phase.t0_s, t_s, phase.zmp_from, zmp))
+            elif phase.t1_s > t_s:
+                kept.append(Phase(phase.kind, phase.t0_s, t_s, zmp, zmp))
+        feet = self.feet_at(t_end)
+        middle = (feet[Foot.LEFT][:2] + feet[Foot.RIGHT][:2]) / 2
+        timing = self.timing
+        kept.append(Phase(PhaseKind.DOUBLE, t_end, t_end + timing.double_s, zmp, middle))
+        kept.append(
+            Phase(
+                PhaseKind.STAND,
+                t_end + timing.double_s,
+                t_end + timing.double_s + timing.final_stand_s,
+                middle,
+                middle,
+            )
+        )
+        stopped = copy.copy(self)
+        stopped.phases = kept
+        return stopped
 
     def transformed(self, pose: Pose2, leader_offset_m: Array) -> GaitPlan:
         """The mirror walk of a robot whose frame is `pose`, holding `leader_offset_m` to us.

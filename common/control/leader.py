@@ -10,7 +10,7 @@ class LeaderController(PreviewController):
     """Tracks the task's ZMP reference with Eq. 13 (baseline or improved gains)."""
 
     def step(self, k: int, measured: Measurement | None = None) -> ControlOutput:
-        """Control for tick k: e(k) = p(k) − p_ref(k)."""
-        state, zmp = self._observe(measured)
-        reference = self.reference.at(k)
+        """Control for tick k: e = p − p_ref at the tick the measured ZMP belongs to."""
+        state, zmp, zmp_tick = self._observe(k, measured)
+        reference = self.reference.at(zmp_tick)
         return self._act(state, zmp - reference, reference, self.reference.window(k))

@@ -25,6 +25,7 @@ class Measurement:
 
     com_state: Array  # (3, 2): [x, ẋ, ẍ] per axis
     zmp_m: Array  # (2,)
+    zmp_tick: int | None = None  # the tick the ZMP belongs to, when sensing lags (else: now)
 
 
 class ReferenceTrack:
@@ -38,6 +39,14 @@ class ReferenceTrack:
         self._padded = np.vstack([samples, tail])
         self.length = samples.shape[0]
         self.preview_steps = preview_steps
+
+    def replace_from(self, k: int, samples: Array) -> None:
+        """From tick k on, the reference is `samples` (held at its last value after)."""
+        head = self._padded[: max(0, min(k, self.length))]
+        fresh = np.vstack([head, np.asarray(samples, dtype=float)])
+        tail = np.repeat(fresh[-1:], self.preview_steps + 1, axis=0)
+        self._padded = np.vstack([fresh, tail])
+        self.length = fresh.shape[0]
 
     def at(self, k: int) -> Array:
         """p_ref(k) (2,)."""

@@ -87,10 +87,12 @@ class RobotState(Message, frozen=True):
     tick: Tick
     com_x: AxisState
     com_y: AxisState
-    zmp_measured: Vec2
+    zmp_measured: Vec2  # the sole-sensor ZMP of tick zmp_tick (≤ tick)
     zmp_reference: Vec2
     support: Literal["double", "left", "right"]
+    zmp_tick: Tick = 0
     stopping: bool = False
+    finished: bool = False
 
 
 class JointCommand(Message, frozen=True):
@@ -110,6 +112,8 @@ class Sensors(Message, frozen=True):
     gyro: tuple[RadiansPerSecond, RadiansPerSecond, RadiansPerSecond]
     accelerometer: tuple[MetersPerSecond2, MetersPerSecond2, MetersPerSecond2]
     torso_angle: tuple[Radians, Radians]  # roll, pitch
+    sim_ns: Nanoseconds = 0  # the world's time of this sample (lockstep runs)
+    fsr_tick: Tick = 0  # the tick the FSR forces belong to (a sensor pipeline may lag)
 
 
 class SimClockTick(Message, frozen=True):

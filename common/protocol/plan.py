@@ -167,6 +167,7 @@ class PlanExecutor:
         clock: Clock,
         on_action: Callable[[PlanAction], None],
         late_tolerance_s: float = 0.010,
+        polled: bool = False,
     ) -> None:
         self.clock = clock
         self.on_action = on_action
@@ -176,18 +177,15 @@ class PlanExecutor:
         self.actions: list[PlanAction] = []
         self.fired: list[Fired] = []
         self.refused: list[Refused] = []
+        self.polled = polled  # fired by poll() from a tick loop, not by a task
         self._task: asyncio.Task[None] | None = None
 
     def accept(self, plan: Plan) -> None:
-        """Take a validated plan: a new one replaces everything, an amendment the tail."""
-        if plan.amends is None:
-            self.actions = list(plan.actions)
-        else:
-            assert plan.replace_from is not None
-            cut = plan.replace_from
-            self.actions = [a for a in self.actions if a.execute_at < cut] + list(plan.actions)
-        self.plan_id, self.digest = plan.plan_id, plan.digest
-        self._restart()
+        """Take a validated plan: a new one replaces everything, an amendment the tail; a
+        task fires the actions on the clock (unless polled)."""
+        self.accept_polled(plan)
+        if not self.polled:
+            self._restart()
 
     def _restart(self) -> None:
         if self._task is not None:
@@ -203,20 +201,41 @@ class PlanExecutor:
     def finished(self) -> bool:
         return not self.pending
 
+    def _fire_or_refuse(self, action: PlanAction, now_ns: int) -> None:
+        """Fire an action that is due now; refuse one whose time went by beyond tolerance."""
+        due = from_datetime(action.execute_at)
+        if now_ns - due > self.late_tolerance_ns:
+            self._refuse(action, f"due {(now_ns - due) / 1e6:.1f} ms ago: not run late")
+            return
+        self.fired.append(Fired(action, due, now_ns))
+        self.on_action(action)
+
     async def _run(self) -> None:
         for action in self.pending:
             due = from_datetime(action.execute_at)
-            now = self.clock.now_ns()
-            if now - due > self.late_tolerance_ns:
-                self._refuse(action, f"due {(now - due) / 1e6:.1f} ms ago: not run late")
-                continue
-            await self.clock.sleep_until(due)
-            fired = self.clock.now_ns()
-            if fired - due > self.late_tolerance_ns:
-                self._refuse(action, f"woke {(fired - due) / 1e6:.1f} ms late: not run late")
-                continue
-            self.fired.append(Fired(action, due, fired))
-            self.on_action(action)
+            if self.clock.now_ns() - due <= self.late_tolerance_ns:
+                await self.clock.sleep_until(due)
+            self._fire_or_refuse(action, self.clock.now_ns())
+
+    def accept_polled(self, plan: Plan) -> None:
+        """Take a validated plan to be fired by poll() (tick-driven processes), no task."""
+        if self._task is not None:
+            self._task.cancel()
+            self._task = None
+        if plan.amends is None:
+            self.actions = list(plan.actions)
+        else:
+            assert plan.replace_from is not None
+            cut = plan.replace_from
+            self.actions = [a for a in self.actions if a.execute_at < cut] + list(plan.actions)
+        self.plan_id, self.digest = plan.plan_id, plan.digest
+
+    def poll(self, now_ns: int) -> None:
+        """Fire (or refuse) every pending action due by now_ns, in order, right away."""
+        for action in self.pending:
+            if from_datetime(action.execute_at) > now_ns:
+                break
+            self._fire_or_refuse(action, now_ns)
 
     def _refuse(self, action: PlanAction, reason: str) -> None:
         log.error("refused %s at %s: %s", action.command, action.execute_at.isoformat(), reason)
@@ -228,6 +247,10 @@ class PlanExecutor:
             await asyncio.wait({task})
             if task is self._task:
                 return
+
+    def clear_pending(self) -> None:
+        """Drop every action not yet fired or refused (a safety stop)."""
+        self.actions = [f.action for f in self.fired] + [r.action for r in self.refused]
 
     def stop(self) -> None:
         """Cancel whatever has not fired."""

@@ -44,13 +44,15 @@ def legs_ik(
     }
 
 
-def com_from_stance(stance_sole_world: Array, side: Side, leg_angles: Sequence[float]) -> Array:
+def com_from_stance(
+    stance_sole_world: Array, side: Side, leg_angles: Sequence[float] | Array
+) -> Array:
     """CoM position (3,) in the world from a stance sole's world pose and that leg's angles."""
     torso_world = stance_sole_world @ np.linalg.inv(leg_fk(side, leg_angles))
     return (torso_world @ np.append(COM_IN_TORSO, 1.0))[:3]
 
 
-def sole_from_torso(torso_world: Array, side: Side, leg_angles: Sequence[float]) -> Array:
+def sole_from_torso(torso_world: Array, side: Side, leg_angles: Sequence[float] | Array) -> Array:
     """A sole's world pose from the torso's and that leg's angles."""
     return torso_world @ leg_fk(side, leg_angles)
 

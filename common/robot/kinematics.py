@@ -88,7 +88,7 @@ def hip_offset(side: Side) -> Array:
     return np.array([0.0, side.sign * nao.HIP_OFFSET_Y, -nao.HIP_OFFSET_Z])
 
 
-def leg_after_yaw_pitch(q5: Sequence[float]) -> Array:
+def leg_after_yaw_pitch(q5: Sequence[float] | Array) -> Array:
     """Sole pose in the frame after HipYawPitch: Rx(roll)·Ry(pitch)·Tz(−thigh)·Ry(knee)·
     Tz(−tibia)·Ry(ankle pitch)·Rx(ankle roll)·Tz(−foot height)."""
     hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll = q5
@@ -101,7 +101,7 @@ def leg_after_yaw_pitch(q5: Sequence[float]) -> Array:
     return transform(rotation, position)
 
 
-def leg_fk(side: Side, q6: Sequence[float]) -> Array:
+def leg_fk(side: Side, q6: Sequence[float] | Array) -> Array:
     """Sole pose in the torso frame for the six leg joints (HipYawPitch first)."""
     hyp = rot_axis(hip_yaw_pitch_axis(side), q6[0])
     return transform(hyp, hip_offset(side)) @ leg_after_yaw_pitch(q6[1:])

@@ -49,6 +49,10 @@ class Side(enum.StrEnum):
     def sign(self) -> float:
         return 1.0 if self is Side.LEFT else -1.0
 
+    @property
+    def other(self) -> Side:
+        return Side.RIGHT if self is Side.LEFT else Side.LEFT
+
 
 @dataclass(frozen=True)
 class JointLimit:

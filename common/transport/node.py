@@ -82,6 +82,17 @@ class BoundedInbox(Generic[T]):
                 self._queue.get_nowait()
             self._queue.put_nowait(_CLOSED)
 
+    def take_all(self) -> list[T]:
+        """Every item already queued, without waiting."""
+        items: list[T] = []
+        while not self._queue.empty():
+            item = self._queue.get_nowait()
+            if item is _CLOSED:
+                self._queue.put_nowait(item)
+                break
+            items.append(item)  # type: ignore[arg-type]
+        return items
+
     async def get(self) -> T | None:
         """The next item, or None once closed."""
         if self.closed and self._queue.empty():
@@ -147,6 +158,10 @@ class Subscription(Generic[M]):
         """Messages with their arrival times, in arrival order."""
         while (arrival := await self._inbox.get()) is not None:
             yield arrival
+
+    def take_all(self) -> list[M]:
+        """Every message already handed to the event loop, without waiting."""
+        return [arrival.message for arrival in self._inbox.take_all()]
 
     async def next(self, timeout_s: float) -> M:
         """The next valid message within timeout_s (TimeoutError names the key)."""

@@ -1,0 +1,95 @@
+"""What one robot's body does over the task, tick by tick, in its own frame: the ZMP
+reference its controller tracks, where its feet go, what its arms do, and the stop."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from common.clock import from_datetime
+from common.control.gait import Foot, GaitPlan, PhaseKind
+from common.control.lipm import Array
+from common.protocol.messages import PlanAction
+from common.robot.arm import REACH, REST, ArmMotion, lifted
+from common.robot.nao import Side
+
+_NS = 1_000_000_000
+SIDE_OF = {Foot.LEFT: Side.LEFT, Foot.RIGHT: Side.RIGHT}
+
+
+class Motion:
+    """The body's targets over time. Times are seconds since the run's epoch (sim time 0)."""
+
+    def __init__(self, gait: GaitPlan, epoch_ns: int) -> None:
+        self.gait = gait
+        self.epoch_ns = epoch_ns
+        self.walk_start_s: float | None = None
+        self.arms = ArmMotion(REST, REST, 0.0, 0.0)
+        self.stopped_at_s: float | None = None
+
+    def seconds(self, t_ns: int) -> float:
+        return (t_ns - self.epoch_ns) / _NS
+
+    def schedule(self, actions: list[PlanAction]) -> None:
+        """Know the walk's start from the agreed plan, so the preview sees it coming."""
+        for action in actions:
+            if action.command == "walk":
+                self.walk_start_s = self.seconds(from_datetime(action.execute_at))
+
+    def gait_time(self, t_s: float) -> float:
+        return -1e9 if self.walk_start_s is None else t_s - self.walk_start_s
+
+    def on_action(self, action: PlanAction, t_s: float) -> None:
+        """Start what an action asks of the arms (the walk runs on the gait's own clock)."""
+        duration = action.params.get("duration_s", 0.0)
+        height = action.params.get("height_m", 0.0)
+        now = self.arms.at(t_s)[Side.LEFT]
+        current = tuple(float(v) for v in now)
+        targets = {
+            "grasp": REACH,
+            "lift": lifted(REACH, height),
+            "place": REACH,
+            "release": REST,
+        }
+        if action.command in targets:
+            self.arms = ArmMotion(current, targets[action.command], t_s, duration)
+
+    def stop(self, t_s: float) -> None:
+        """Bring the walk to a stand as soon as it safely can; hold the arms (the load)."""
+        if self.stopped_at_s is not None:
+            return
+        self.stopped_at_s = t_s
+        held = tuple(float(v) for v in self.arms.at(t_s)[Side.LEFT])
+        self.arms = ArmMotion(held, held, t_s, 0.0)
+        if self.walk_start_s is None or self.gait_time(t_s) < 0:
+            self.walk_start_s = None  # the walk never starts
+            return
+        self.gait = self.gait.stopped_at(self.gait_time(t_s))
+
+    def standing(self, t_s: float) -> bool:
+        """In the final stand (or never walking)."""
+        if self.walk_start_s is None:
+            return True
+        gait_t = self.gait_time(t_s)
+        last = self.gait.phases[-1]
+        return gait_t < 0 or gait_t >= last.t0_s
+
+    def zmp_reference(self, ticks: npt.NDArray[np.integer[Any]], ts_s: float) -> Array:
+        """The ZMP reference (n, 2) at ticks (sim time k·Ts)."""
+        return self.gait.zmp_reference(np.array([self.gait_time(k * ts_s) for k in ticks]))
+
+    def feet(self, t_s: float) -> dict[Side, Array]:
+        """Ankle (x, y, height above ground) of both feet."""
+        feet = self.gait.feet_at(max(self.gait_time(t_s), 0.0))
+        return {SIDE_OF[foot]: xyz for foot, xyz in feet.items()}
+
+    def support(self, t_s: float) -> str:
+        phase = self.gait.phase_at(self.gait_time(t_s))
+        if phase.kind is PhaseKind.SINGLE and phase.support is not None:
+            return phase.support.value
+        return "double"
+
+    def arm_angles(self, t_s: float) -> dict[Side, Array]:
+        return self.arms.at(t_s)

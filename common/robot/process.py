@@ -1,0 +1,429 @@
+"""A robot process (leader or follower), written as if it ran on the robot: it talks to its
+hardware (sensors in, joint targets out) and to its peer over Zenoh, never to a simulator.
+
+Lockstep sim time: each world tick brings this robot's Sensors; the robot answers with its
+JointCommand and RobotState for that tick. The follower first waits (briefly, wall time) for
+the leader's state of the previous tick, so that runs are deterministic; injected network
+impairments on the leader → follower link are applied where the follower receives, in sim
+time, from a seeded decision per message.
+
+Safety (design.md): a deadline on the peer's stream (ticks), the peer's liveliness token, and
+the peer's own stop flag. On any of them both robots stop together: finish the step into
+double support, hold the arms (the load), stand; one log line says why. Exit status: 0 when the
+plan ran to its end, 3 after a safety stop or a refused plan, 130 when interrupted.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from common.clock import SIM_EPOCH, SimClock, from_datetime
+from common.control.follower import FollowerController, LeaderSample
+from common.control.gains import ControllerKind, gains_for
+from common.control.leader import LeaderController
+from common.control.lipm import rest_state
+from common.control.preview import LoopMode, ReferenceTrack
+from common.protocol.codec import Stamper
+from common.protocol.keys import RunKeys
+from common.protocol.messages import (
+    JointCommand,
+    Plan,
+    PlanAck,
+    PlanAction,
+    PlanNack,
+    RobotState,
+    Sensors,
+)
+from common.protocol.plan import PlanError, PlanExecutor, build_plan
+from common.robot.body_control import BodyControl
+from common.robot.motion import Motion
+from common.robot.task import task_actions, task_end_ns
+from common.scenario import Scenario
+from common.transport.config import SessionConfig
+from common.transport.impairment import ImpairedLink
+from common.transport.node import Subscription, ZenohNode
+from common.transport.plan_exchange import PlanServer, agree_plan
+
+log = logging.getLogger("tandem.robot")
+
+EXIT_OK, EXIT_STOPPED, EXIT_INTERRUPTED = 0, 3, 130
+
+
+@dataclass(frozen=True)
+class RobotOptions:
+    role: str  # "leader" or "follower"
+    run: str
+    session: SessionConfig
+    kind: ControllerKind = ControllerKind.IMPROVED
+    naive: bool = False  # follower: use the latest leader state as if it were current
+    plan_deadline_s: float = 5.0
+
+
+@dataclass
+class PeerFeed:
+    """The peer's states as this robot is allowed to see them: tick-stamped, duplicates and
+    stale ones dropped, impaired (receiver side, sim time) when a link is given."""
+
+    ts_ns: int
+    epoch_ns: int
+    link: ImpairedLink | None = None
+    raw_latest_tick: int = -1
+    latest: RobotState | None = None
+    _pending: list[tuple[int, int, RobotState]] = field(default_factory=list)
+    duplicates: int = 0
+    stale: int = 0
+
+    def offer(self, state: RobotState) -> None:
+        if state.tick <= self.raw_latest_tick:
+            self.duplicates += 1
+            return
+        self.raw_latest_tick = state.tick
+        sent_ns = self.epoch_ns + state.tick * self.ts_ns
+        arrivals = [sent_ns] if self.link is None else self.link.plan(sent_ns)
+        for arrive_ns in arrivals:
+            self._pending.append((arrive_ns, state.seq, state))
+
+    def visible(self, now_ns: int) -> RobotState | None:
+        """The newest state arrived by now (sim time)."""
+        ready = [p for p in self._pending if p[0] <= now_ns]
+        self._pending = [p for p in self._pending if p[0] > now_ns]
+        for arrive_ns, _, state in sorted(ready, key=lambda p: p[0]):
+            if self.link is not None:
+                self.link.on_delivered(
+                    state.seq, self.epoch_ns + state.tick * self.ts_ns, arrive_ns
+                )
+            if self.latest is not None and state.tick <= self.latest.tick:
+                self.stale += 1
+                continue
+            self.latest = state
+        return self.latest
+
+
+def emit(event: str, **fields: Any) -> None:
+    """One JSON line on stdout for supervisors and tests."""
+    print(json.dumps({"event": event, **fields}), flush=True)
+
+
+class RobotProcess:
+    """One robot's process: plan, control loop, safety."""
+
+    def __init__(self, scenario: Scenario, options: RobotOptions) -> None:
+        self.scenario = scenario
+        self.options = options
+        self.role = options.role
+        self.peer = "follower" if self.role == "leader" else "leader"
+        self.keys = RunKeys(options.run)
+        self.clock = SimClock()
+        self.epoch_ns = from_datetime(SIM_EPOCH)
+        self.ts_ns = round(scenario.model.ts_s * 1e9)
+        self.stamper = Stamper(self.role, self.clock.now_ns)
+        self.stop_reason: str | None = None
+        self.stop_tick: int | None = None
+        self.standing_tick: int | None = None
+        self.finished = False
+        self.actions: list[PlanAction] = []
+        self.peer_alive = True
+        self.world_alive = True
+        self.plan_refused: str | None = None
+
+    # --- construction -------------------------------------------------------------------
+    def _motion(self, own: bool) -> Motion:
+        gait = self.scenario.leader_gait
+        if own and self.role == "follower":
+            gait = self.scenario.follower_gait
+        return Motion(gait, self.epoch_ns)
+
+    def _body(self) -> BodyControl:
+        scenario = self.scenario
+        model = scenario.model
+        n_preview = scenario.controller.preview_steps(model.ts_s)
+        gains = gains_for(self.options.kind, model, scenario.controller.weights, n_preview)
+        end_tick = (task_end_ns(self.actions) - self.epoch_ns) // self.ts_ns + 1
+        ticks = np.arange(end_tick)
+        leader_motion = self._motion(own=False)
+        leader_motion.schedule(self.actions)
+        leader_track = ReferenceTrack(leader_motion.zmp_reference(ticks, model.ts_s), n_preview)
+        own = self._motion(own=True)
+        own.schedule(self.actions)
+        start = own.gait.start_zmp_m
+        if self.role == "leader":
+            controller: LeaderController | FollowerController = LeaderController(
+                model, gains, leader_track, LoopMode.CLOSED, rest_state(start)
+            )
+        else:
+            controller = FollowerController(
+                model,
+                gains,
+                leader_track,
+                scenario.follower_pose,
+                scenario.formation,
+                LoopMode.CLOSED,
+                rest_state(start),
+                scenario.controller.deviation_filter_s,
+            )
+        return BodyControl(model, own, controller, start)
+
+    # --- safety -----------------------------------------------------------------------------
+    def stop(self, k: int, reason: str, body: BodyControl | None, executor: PlanExecutor) -> None:
+        if self.stop_reason is not None:
+            return
+        self.stop_reason = reason
+        self.stop_tick = k
+        log.error("%s STOPPING at tick %d: %s", self.role, k, reason)
+        emit("stopping", role=self.role, tick=k, reason=reason)
+        executor.clear_pending()
+        if body is not None:
+            t = k * self.scenario.model.ts_s
+            body.motion.stop(t)
+            body.track_own_stop(k, horizon_ticks=round(10.0 / self.scenario.model.ts_s))
+
+    async def _watch(self, node: ZenohNode) -> None:
+        async for key, alive in node.watch_liveliness(self.keys.alive_all):
+            if key == self.keys.alive(self.peer) and not alive:
+                self.peer_alive = False
+            if key == self.keys.alive("simhost") and not alive:
+                self.world_alive = False
+
+    # --- plan ------------------------------------------------------------------------------
+    async def _agree_as_leader(self, node: ZenohNode) -> None:
+        scenario = self.scenario
+        self.actions = task_actions(self.clock.now_ns(), scenario.task, scenario.leader_gait)
+        plan = build_plan(self.stamper, f"{self.options.run}-task", self.actions)
+        replies = node.subscribe(self.keys.ack("follower"), PlanAck | PlanNack)
+        await agree_plan(
+            plan,
+            node.publisher(self.keys.plan("leader")),
+            replies,
+            deadline_s=self.options.plan_deadline_s,
+        )
+        self.plan = plan
+
+    async def _agree_as_follower(self, node: ZenohNode, executor: PlanExecutor) -> None:
+        plans = node.subscribe(self.keys.plan("leader"), Plan)
+        replies = node.publisher(self.keys.ack("follower"))
+        accepted: asyncio.Future[Plan] = asyncio.get_running_loop().create_future()
+
+        def on_verdict(plan: Plan, problems: list[str]) -> None:
+            if not problems and not accepted.done():
+                accepted.set_result(plan)
+            elif problems:
+                self.plan_refused = "; ".join(problems)
+
+        server = PlanServer(executor, replies, self.stamper, self.clock, on_verdict=on_verdict)
+        self._plan_server = asyncio.create_task(server.serve(plans))
+        async with asyncio.timeout(self.options.plan_deadline_s + 5.0):
+            self.plan = await accepted
+        self.actions = list(self.plan.actions)
+
+    # --- the loop ----------------------------------------------------------------------------
+    async def run(self) -> int:
+        options = self.options
+        async with ZenohNode(options.session, self.clock) as node:
+            node.liveliness_token(self.keys.alive(self.role))
+            watcher = asyncio.create_task(self._watch(node))
+            sensors = node.subscribe(self.keys.sensors(self.role), Sensors, maxsize=64)
+            peer_states = node.subscribe(self.keys.state(self.peer), RobotState, maxsize=4096)
+            state_out = node.publisher(self.keys.state(self.role))
+            cmd_out = node.publisher(self.keys.cmd(self.role))
+            executor = PlanExecutor(self.clock, lambda a: None, late_tolerance_s=0.011, polled=True)
+            try:
+                if self.role == "leader":
+                    await self._agree_as_leader(node)
+                else:
+                    await self._agree_as_follower(node, executor)
+            except (PlanError, TimeoutError) as exc:
+                log.error("%s STOPPING before the walk: no agreed plan: %s", self.role, exc)
+                emit("stopping", role=self.role, tick=0, reason=f"no agreed plan: {exc}")
+                emit("summary", role=self.role, status=EXIT_STOPPED, reason=str(exc))
+                watcher.cancel()
+                return EXIT_STOPPED
+            executor.accept_polled(self.plan)
+            emit(
+                "plan",
+                role=self.role,
+                plan_id=self.plan.plan_id,
+                actions=[a.command for a in self.actions],
+            )
+            status = await self._loop(node, sensors, peer_states, state_out, cmd_out, executor)
+            watcher.cancel()
+            return status
+
+    async def _loop(
+        self,
+        node: ZenohNode,
+        sensors: Subscription[Sensors],
+        peer_states: Subscription[RobotState],
+        state_out: Any,
+        cmd_out: Any,
+        executor: PlanExecutor,
+    ) -> int:
+        scenario = self.scenario
+        safety = scenario.safety
+        body = self._body()
+        link_name = "leader_to_follower" if self.role == "follower" else "follower_to_leader"
+        link_config = scenario.link(link_name)
+        feed = PeerFeed(
+            self.ts_ns,
+            self.epoch_ns,
+            None
+            if link_config.is_clean and link_config.seed == 0
+            else ImpairedLink(link_config, self.epoch_ns),
+        )
+
+        def on_action(action: PlanAction) -> None:
+            t_s = body.motion.seconds(from_datetime(action.execute_at))
+            body.motion.on_action(action, t_s)
+            emit(
+                "action",
+                role=self.role,
+                command=action.command,
+                tick=round(t_s / scenario.model.ts_s),
+            )
+
+        executor.on_action = on_action
+        end_ns = task_end_ns(self.actions)
+        peer_responsive = True
+        first = True
+        last_tick = -1
+        while True:
+            try:
+                reading = await sensors.next(10.0 if first else safety.sensor_timeout_s)
+            except TimeoutError:
+                log.error(
+                    "%s: no sensors from the world within %.1f s: is simhost running?",
+                    self.role,
+                    safety.sensor_timeout_s,
+                )
+                emit("summary", role=self.role, status=EXIT_STOPPED, reason="world gone")
+                return EXIT_STOPPED
+            first = False
+            if reading.tick <= last_tick:
+                continue  # a re-sent sample of a tick already answered
+            k = last_tick = reading.tick
+            self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
+            # lockstep: the peer's state of the previous tick, unless the peer is unresponsive
+            if self.role == "follower" and peer_responsive and k > 0:
+                peer_responsive = await self._await_peer(
+                    peer_states, feed, k - 1, safety.peer_wait_s
+                )
+            else:
+                self._drain(peer_states, feed)
+            now = self.clock.now_ns()
+            executor.poll(now)
+            peer = feed.visible(now)
+            reason = self._safety_reason(k, peer)
+            if reason is not None:
+                self.stop(k, reason, body, executor)
+            leader_sample = None
+            if self.role == "follower":
+                leader_sample = self._leader_sample(k, peer)
+            result = body.step(k, reading, leader_sample)
+            t = k * scenario.model.ts_s
+            stopping = self.stop_reason is not None
+            if stopping and self.standing_tick is None and body.motion.standing(t):
+                self.standing_tick = k
+                emit("standing", role=self.role, tick=k, reason=self.stop_reason)
+            done = (not stopping) and now >= end_ns and executor.finished
+            state = self._state(k, body, result, stopping, done)
+            state_out.put(state)
+            cmd_out.put(
+                JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
+            )
+            if done or (
+                stopping and self.standing_tick is not None and k >= self.standing_tick + 10
+            ):
+                status = EXIT_OK if done else EXIT_STOPPED
+                emit(
+                    "summary",
+                    role=self.role,
+                    status=status,
+                    tick=k,
+                    reason=self.stop_reason,
+                    stop_tick=self.stop_tick,
+                    standing_tick=self.standing_tick,
+                    duplicates=feed.duplicates,
+                    stale=feed.stale,
+                    link=feed.link.stats.as_dict() if feed.link else None,
+                    rejections=dict(node.rejections.counts),
+                )
+                await asyncio.sleep(0.05)  # let the last messages leave
+                return status
+
+    def _drain(self, peer_states: Subscription[RobotState], feed: PeerFeed) -> None:
+        for state in peer_states.take_all():
+            feed.offer(state)
+
+    async def _await_peer(
+        self, peer_states: Subscription[RobotState], feed: PeerFeed, tick: int, wait_s: float
+    ) -> bool:
+        """Until the peer's state of `tick` has arrived (wall timeout: then unresponsive)."""
+        self._drain(peer_states, feed)
+        if feed.raw_latest_tick >= tick:
+            return True
+        try:
+            async with asyncio.timeout(wait_s):
+                while feed.raw_latest_tick < tick:
+                    feed.offer(await peer_states.next(wait_s))
+                    self._drain(peer_states, feed)
+            return True
+        except TimeoutError:
+            log.warning(
+                "%s: %s's state of tick %d not here within %.2f s; not waiting for it any more",
+                self.role,
+                self.peer,
+                tick,
+                wait_s,
+            )
+            return False
+
+    def _safety_reason(self, k: int, peer: RobotState | None) -> str | None:
+        if self.stop_reason is not None:
+            return None
+        deadline = self.scenario.safety.deadline_ticks
+        if not self.world_alive:
+            return "the world (simhost) is gone"
+        if not self.peer_alive:
+            return f"the {self.peer}'s liveliness token is gone (process lost)"
+        if peer is not None and peer.stopping:
+            return f"the {self.peer} is stopping"
+        last = peer.tick if peer is not None else 0
+        if k - last > deadline:
+            return (
+                f"the {self.peer}'s state is {k - last} ticks old (deadline {deadline}): "
+                f"last tick {last}, now {k}"
+            )
+        return None
+
+    def _leader_sample(self, k: int, peer: RobotState | None) -> LeaderSample:
+        if peer is None:  # nothing yet: the leader is where the plan says it stands
+            return LeaderSample(0, np.asarray(self.scenario.leader_gait.start_zmp_m))
+        zmp = np.array(peer.zmp_measured)
+        tick = k if self.options.naive else peer.zmp_tick
+        return LeaderSample(tick, zmp)
+
+    def _state(
+        self, k: int, body: BodyControl, result: Any, stopping: bool, done: bool
+    ) -> RobotState:
+        x = body.observer.state
+        t = k * self.scenario.model.ts_s
+        return RobotState(
+            **self.stamper.header(),
+            tick=k,
+            com_x=(float(x[0, 0]), float(x[1, 0]), float(x[2, 0])),
+            com_y=(float(x[0, 1]), float(x[1, 1]), float(x[2, 1])),
+            zmp_measured=(float(result.zmp_measured[0]), float(result.zmp_measured[1])),
+            zmp_reference=(
+                float(result.output.reference_m[0]),
+                float(result.output.reference_m[1]),
+            ),
+            support=body.motion.support(t),  # type: ignore[arg-type]
+            zmp_tick=result.zmp_tick,
+            stopping=stopping,
+            finished=done,
+        )

@@ -1,0 +1,59 @@
+"""The transport task as a consensus plan: stand, grasp, lift, walk the footsteps, place,
+release, stand (section 4.1, Fig. 8)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from common.clock import from_datetime, to_datetime
+from common.control.gait import GaitPlan
+from common.protocol.messages import PlanAction
+
+_NS = 1_000_000_000
+
+
+@dataclass(frozen=True)
+class TaskTiming:
+    """Durations of the task's phases (s) and the lift height (m)."""
+
+    lead_s: float = 3.0  # standing under control (settling) before the first action
+    settle_s: float = 0.1  # standing before the grasp
+    grasp_s: float = 1.0
+    lift_s: float = 1.0
+    lift_height_m: float = 0.05
+    place_s: float = 1.0
+    release_s: float = 1.0
+    final_stand_s: float = 1.0
+
+
+def task_actions(start_ns: int, timing: TaskTiming, gait: GaitPlan) -> list[PlanAction]:
+    """The plan's actions, each `after` the previous one, from start_ns + lead."""
+    rows: list[tuple[str, float, dict[str, float]]] = [
+        ("stand", timing.lead_s, {}),
+        ("grasp", timing.settle_s, {"duration_s": timing.grasp_s}),
+        ("lift", timing.grasp_s, {"height_m": timing.lift_height_m, "duration_s": timing.lift_s}),
+        (
+            "walk",
+            timing.lift_s,
+            {"steps": float(len(gait.footsteps)), "step_s": gait.timing.step_s},
+        ),
+        (
+            "place",
+            gait.duration_s,
+            {"height_m": timing.lift_height_m, "duration_s": timing.place_s},
+        ),
+        ("release", timing.place_s, {"duration_s": timing.release_s}),
+        ("stand", timing.release_s, {"duration_s": timing.final_stand_s}),
+    ]
+    t = start_ns
+    actions = []
+    for command, after_s, params in rows:
+        t += round(after_s * _NS)
+        actions.append(PlanAction(command=command, execute_at=to_datetime(t), params=params))
+    return actions
+
+
+def task_end_ns(actions: list[PlanAction]) -> int:
+    """When the last action's duration runs out."""
+    last = actions[-1]
+    return from_datetime(last.execute_at) + round(last.params.get("duration_s", 0.0) * _NS)
