@@ -62,7 +62,7 @@ class SafetyConfig:
     """Application deadlines (design.md, Safety): Zenoh's 10 s lease is far too slow."""
 
     deadline_ticks: int = 15  # peer's stream silent this long → both stop
-    sensor_timeout_s: float = 1.0  # wall: no world tick this long → the world is gone
+    sensor_timeout_s: float = 1.5  # wall: no world tick this long → the world is gone
     peer_wait_s: float = 0.3  # wall: lockstep wait for the peer's state before going on
 
 
@@ -393,7 +393,7 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
 
     safety_f = root.sub("safety", required=False)
     deadline = safety_f.get("deadline_ticks", _integer, 15, lambda v: None if v >= 1 else "≥ 1")
-    sensor_timeout = safety_f.get("sensor_timeout_s", _number, 1.0, _positive)
+    sensor_timeout = safety_f.get("sensor_timeout_s", _number, 1.5, _positive)
     peer_wait = safety_f.get("peer_wait_s", _number, 0.3, _non_negative)
     safety_f.finish()
     root.finish()

@@ -102,7 +102,7 @@ def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument(
         "--command-timeout-s",
         type=float,
-        default=2.0,
+        default=0.5,
         help="wall time to wait for a robot's command before holding its last",
     )
 

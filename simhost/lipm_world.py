@@ -73,6 +73,7 @@ class SimulatedRobot:
     com_history: deque[Array] = field(default_factory=lambda: deque(maxlen=3))
     contacts: dict[Side, bool] = field(default_factory=lambda: {s: True for s in Side})
     responsive: bool = True
+    gone: bool = False  # its liveliness token disappeared: do not wait for it
     missed: int = 0
     last_command_tick: int = -1
 
@@ -133,7 +134,7 @@ class LipmWorld:
         scenario: Scenario,
         run: str,
         session: SessionConfig,
-        command_timeout_s: float = 2.0,
+        command_timeout_s: float = 0.5,
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
     ) -> None:
@@ -207,6 +208,8 @@ class LipmWorld:
         k: int,
         resend: Callable[[], None],
     ) -> None:
+        if robot.gone:
+            robot.responsive = False
         if not robot.responsive:
             for command in commands.take_all():
                 robot.responsive = True  # it came back
@@ -220,6 +223,8 @@ class LipmWorld:
         try:
             async with asyncio.timeout(timeout):
                 while True:
+                    if robot.gone:
+                        raise TimeoutError
                     try:
                         command = await commands.next(RESEND_S)
                     except TimeoutError:
@@ -264,6 +269,7 @@ class LipmWorld:
             states = {
                 r: node.subscribe(self.keys.state(r), RobotState, 100_000) for r in self.robots
             }
+            watcher = asyncio.create_task(self._watch(node))
             print(json.dumps({"event": "ready", "role": "simhost"}), flush=True)
             k = 0
             for k in range(self.max_ticks):
@@ -284,12 +290,26 @@ class LipmWorld:
                     break
             await asyncio.sleep(0.1)
             self._record(states)
+            watcher.cancel()
         metrics = self.metrics(k + 1)
         if self.metrics_out is not None:
             self.metrics_out.write_text(json.dumps(metrics, indent=2))
             self.write_trace(self.metrics_out.with_suffix(".trace.npz"))
         print(json.dumps({"event": "summary", "role": "simhost", **metrics}), flush=True)
         return 0
+
+    async def _watch(self, node: ZenohNode) -> None:
+        """A robot whose liveliness token goes is not waited for any more."""
+        seen: set[str] = set()
+        async for key, alive in node.watch_liveliness(self.keys.alive_all):
+            role = key.rsplit("/", 1)[-1]
+            if role in self.robots:
+                if alive:
+                    seen.add(role)
+                    self.robots[role].gone = False
+                elif role in seen:
+                    log.error("the %s's liveliness token is gone", role)
+                    self.robots[role].gone = True
 
     def write_trace(self, path: Path) -> None:
         """Per-tick series of the run (numpy .npz): true CoM in the world, what robots said."""
@@ -365,7 +385,11 @@ class LipmWorld:
             steady_from = min(self.steady_from_s, float(times[-1]))
             out[role] = zmp_tracking_errors(times, reference, measured, steady_from).as_dict()
         out["robots"] = {
-            r: {"responsive": rb.responsive, "missed_ticks": rb.missed}
+            r: {
+                "responsive": rb.responsive,
+                "missed_ticks": rb.missed,
+                "last_command_tick": rb.last_command_tick,
+            }
             for r, rb in self.robots.items()
         }
         return out

@@ -292,15 +292,15 @@ class RobotProcess:
         first = True
         last_tick = -1
         while True:
-            try:
-                reading = await sensors.next(10.0 if first else safety.sensor_timeout_s)
-            except TimeoutError:
-                log.error(
-                    "%s: no sensors from the world within %.1f s: is simhost running?",
-                    self.role,
-                    safety.sensor_timeout_s,
+            reading = await self._next_sensors(sensors, 10.0 if first else safety.sensor_timeout_s)
+            if reading is None:
+                emit(
+                    "summary",
+                    role=self.role,
+                    status=EXIT_STOPPED,
+                    reason="world gone",
+                    tick=last_tick,
                 )
-                emit("summary", role=self.role, status=EXIT_STOPPED, reason="world gone")
                 return EXIT_STOPPED
             first = False
             if reading.tick <= last_tick:
@@ -354,6 +354,25 @@ class RobotProcess:
                 )
                 await asyncio.sleep(0.05)  # let the last messages leave
                 return status
+
+    async def _next_sensors(
+        self, sensors: Subscription[Sensors], timeout_s: float
+    ) -> Sensors | None:
+        """The world's next sample; None when the world is gone (its token went, or nothing
+        came within timeout_s wall: without a world there is nothing to stand on)."""
+        give_up = asyncio.get_running_loop().time() + timeout_s
+        while asyncio.get_running_loop().time() < give_up:
+            if not self.world_alive:
+                log.error("%s: the world (simhost) is gone: exiting", self.role)
+                return None
+            try:
+                return await sensors.next(0.1)
+            except TimeoutError:
+                continue
+        log.error(
+            "%s: no sensors from the world within %.1f s: is simhost running?", self.role, timeout_s
+        )
+        return None
 
     def _drain(self, peer_states: Subscription[RobotState], feed: PeerFeed) -> None:
         for state in peer_states.take_all():

@@ -1,0 +1,202 @@
+"""Leader, follower and the LIPM world as separate OS processes over Zenoh, sim time."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import signal
+import time
+import uuid
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from .harness import ROOT, PeerProcess, free_port
+
+PAPER = ROOT / "scenarios" / "paper.toml"
+TICKS_PER_S = 100
+JITTERY = ("--delay", "0.05", "--jitter", "0.02", "--loss", "0.05", "--seed", "7")
+
+
+@dataclass
+class Trio:
+    plant: PeerProcess
+    leader: PeerProcess
+    follower: PeerProcess
+    metrics_path: Path
+
+    @property
+    def processes(self) -> dict[str, PeerProcess]:
+        return {"plant": self.plant, "leader": self.leader, "follower": self.follower}
+
+    async def wait_all(self, timeout_s: float = 90.0) -> dict[str, int]:
+        async with asyncio.timeout(timeout_s):
+            codes = {}
+            for name, process in self.processes.items():
+                assert process.process is not None
+                codes[name] = await process.process.wait()
+        return codes
+
+    def metrics(self) -> dict[str, Any]:
+        return json.loads(self.metrics_path.read_text())
+
+    def summary(self, name: str) -> dict[str, Any]:
+        return self.processes[name].of_kind("summary")[0]
+
+
+@asynccontextmanager
+async def trio(
+    tmp_path: Path,
+    scenario: Path = PAPER,
+    follower_args: tuple[str, ...] = (),
+    leader_args: tuple[str, ...] = (),
+) -> AsyncIterator[Trio]:
+    """Start the world (router), then the follower and the leader; stop whatever is left."""
+    port = free_port()
+    run = f"t{uuid.uuid4().hex[:8]}"
+    endpoint = f"tcp/127.0.0.1:{port}"
+    metrics = tmp_path / f"{run}.json"
+    common = ("--run", run)
+    plant = PeerProcess(
+        "deploy.cli",
+        "plant",
+        str(scenario),
+        *common,
+        "--listen",
+        endpoint,
+        "--metrics-out",
+        str(metrics),
+    )
+    follower = PeerProcess(
+        "deploy.cli", "follower", str(scenario), *common, "--connect", endpoint, *follower_args
+    )
+    leader = PeerProcess(
+        "deploy.cli", "leader", str(scenario), *common, "--connect", endpoint, *leader_args
+    )
+    async with plant:
+        await plant.wait_for("ready")
+        async with follower, leader:
+            yield Trio(plant, leader, follower, metrics)
+
+
+async def _run(tmp_path: Path, **kwargs: Any) -> tuple[Trio, dict[str, int]]:
+    async with trio(tmp_path, **kwargs) as t:
+        codes = await t.wait_all()
+    return t, codes
+
+
+def _pair(metrics: dict[str, Any]) -> dict[str, float]:
+    return metrics["pair"]["displacement_error_max_m"]
+
+
+async def test_paper_scenario_completes_within_4mm(tmp_path: Path) -> None:
+    """The whole task (stand, grasp, lift, walk, place, release, stand) runs to its end; every
+    process exits 0; the pair's CoM displacement error stays ≤ 4 mm; the ZMP settles."""
+    t, codes = await _run(tmp_path)
+    assert codes == {"plant": 0, "leader": 0, "follower": 0}
+    fired = [e["command"] for e in t.leader.of_kind("action")]
+    assert fired == ["stand", "grasp", "lift", "walk", "place", "release", "stand"]
+    assert [e["command"] for e in t.follower.of_kind("action")] == fired
+    metrics = t.metrics()
+    assert _pair(metrics)["x"] <= 0.004 and _pair(metrics)["y"] <= 0.004
+    for robot in ("leader", "follower"):
+        assert max(metrics[robot]["zmp_steady_max_m"].values()) <= 0.01
+
+
+async def test_jitter_and_loss_predictive_holds_4mm_naive_is_worse(tmp_path: Path) -> None:
+    """50 ms ± 20 ms and 5 % loss on leader → follower: the predictive follower keeps ≤ 4 mm;
+    the naive one (latest state as-is) is at least twice as far off; the same seed gives the
+    same metrics again."""
+    predictive, codes = await _run(tmp_path, follower_args=JITTERY)
+    assert codes == {"plant": 0, "leader": 0, "follower": 0}
+    link = predictive.summary("follower")["link"]
+    assert link["dropped"] > 0 and 40 <= link["latency_mean_ms"] <= 60
+    naive, _ = await _run(tmp_path, follower_args=(*JITTERY, "--follower", "naive"))
+    again, _ = await _run(tmp_path, follower_args=JITTERY)
+    ours, theirs = _pair(predictive.metrics()), _pair(naive.metrics())
+    assert ours["x"] <= 0.004 and ours["y"] <= 0.004
+    assert theirs["x"] > 2 * ours["x"]
+    first, second = predictive.metrics(), again.metrics()
+    for key in ("pair", "leader", "follower"):
+        assert first[key] == second[key]
+
+
+async def _kill_mid_walk(t: Trio, victim: str, sig: signal.Signals) -> None:
+    await t.leader.wait_for("action", 30)  # stand
+    while True:
+        event = await t.leader.wait_for("action", 30)
+        if event["command"] == "walk":
+            break
+    await asyncio.sleep(1.0)  # into the walk
+    process = t.processes[victim].process
+    assert process is not None
+    process.send_signal(sig)
+
+
+@pytest.mark.parametrize(
+    ("victim", "sig"),
+    [("leader", signal.SIGKILL), ("leader", signal.SIGSTOP), ("follower", signal.SIGKILL)],
+    ids=["kill-leader", "pause-leader", "kill-follower"],
+)
+async def test_a_lost_peer_stops_the_other_within_1s(
+    tmp_path: Path, victim: str, sig: signal.Signals
+) -> None:
+    """The survivor stops (one clear reason), stands within 1 s of sim time after the peer's
+    last tick, and exits with status 3 (a failed run)."""
+    survivor = "follower" if victim == "leader" else "leader"
+    async with trio(tmp_path) as t:
+        await _kill_mid_walk(t, victim, sig)
+        process = t.processes[survivor].process
+        assert process is not None
+        status = await asyncio.wait_for(process.wait(), 30)
+        if sig is signal.SIGSTOP:
+            victim_process = t.processes[victim].process
+            assert victim_process is not None
+            victim_process.send_signal(signal.SIGKILL)
+        plant_process = t.plant.process
+        assert plant_process is not None
+        await asyncio.wait_for(plant_process.wait(), 30)
+    assert status == 3
+    stopping = t.processes[survivor].of_kind("stopping")[0]
+    assert victim in stopping["reason"]
+    standing = t.processes[survivor].of_kind("standing")[0]
+    last = t.metrics()["robots"][victim]["last_command_tick"]
+    assert 0 < standing["tick"] - last <= TICKS_PER_S
+
+
+async def test_one_way_partition_stops_both_together(tmp_path: Path) -> None:
+    """Leader → follower cut from 6 s (mid-walk): the follower misses its deadline and stops;
+    the leader sees the follower stopping and stops too; both stand within 1 s."""
+    scenario = tmp_path / "partition.toml"
+    scenario.write_text(
+        PAPER.read_text() + "\n[network.leader_to_follower]\npartition_s = [6.0, 1000.0]\n"
+    )
+    t, codes = await _run(tmp_path, scenario=scenario)
+    assert codes["leader"] == 3 and codes["follower"] == 3
+    follower_stop = t.follower.of_kind("stopping")[0]
+    assert "leader's state is" in follower_stop["reason"]
+    assert "follower is stopping" in t.leader.of_kind("stopping")[0]["reason"]
+    for robot in (t.leader, t.follower):
+        assert robot.of_kind("standing")[0]["tick"] - 600 <= TICKS_PER_S
+
+
+@pytest.mark.parametrize("target", ["plant", "leader", "follower"])
+async def test_sigint_to_any_process_ends_every_process_within_2s(
+    tmp_path: Path, target: str
+) -> None:
+    async with trio(tmp_path) as t:
+        await t.leader.wait_for("action", 30)
+        process = t.processes[target].process
+        assert process is not None
+        sent = time.monotonic()
+        process.send_signal(signal.SIGINT)
+        codes = await t.wait_all(timeout_s=10)
+        elapsed = time.monotonic() - sent
+    assert elapsed <= 2.0, elapsed
+    assert codes[target] == 130
+    for name, code in codes.items():
+        assert code in (0, 3, 130), (name, code)
