@@ -84,7 +84,9 @@ class PeerFeed:
             self.duplicates += 1
             return
         self.raw_latest_tick = state.tick
-        sent_ns = self.epoch_ns + state.tick * self.ts_ns
+        # a tick's state leaves as the tick ends: with no injected delay the peer sees it one
+        # tick later, whatever the wall-clock race between the processes (determinism)
+        sent_ns = self.epoch_ns + (state.tick + 1) * self.ts_ns
         arrivals = [sent_ns] if self.link is None else self.link.plan(sent_ns)
         for arrive_ns in arrivals:
             self._pending.append((arrive_ns, state.seq, state))
@@ -96,7 +98,7 @@ class PeerFeed:
         for arrive_ns, _, state in sorted(ready, key=lambda p: p[0]):
             if self.link is not None:
                 self.link.on_delivered(
-                    state.seq, self.epoch_ns + state.tick * self.ts_ns, arrive_ns
+                    state.seq, self.epoch_ns + (state.tick + 1) * self.ts_ns, arrive_ns
                 )
             if self.latest is not None and state.tick <= self.latest.tick:
                 self.stale += 1
@@ -307,13 +309,15 @@ class RobotProcess:
                 continue  # a re-sent sample of a tick already answered
             k = last_tick = reading.tick
             self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
-            # lockstep: the peer's state of the previous tick, unless the peer is unresponsive
+            # lockstep: the leader's state of the previous tick, unless the leader has gone
+            # quiet (then no more waiting until its states catch up again). The first ticks
+            # wait longer: the leader starts its loop only once the plan is acked.
+            self._drain(peer_states, feed)
+            if feed.raw_latest_tick >= k - 1:
+                peer_responsive = True
             if self.role == "follower" and peer_responsive and k > 0:
-                peer_responsive = await self._await_peer(
-                    peer_states, feed, k - 1, safety.peer_wait_s
-                )
-            else:
-                self._drain(peer_states, feed)
+                wait_s = safety.peer_wait_s if k > 5 else 10.0
+                peer_responsive = await self._await_peer(peer_states, feed, k - 1, wait_s)
             now = self.clock.now_ns()
             executor.poll(now)
             peer = feed.visible(now)

@@ -200,3 +200,21 @@ async def test_sigint_to_any_process_ends_every_process_within_2s(
     assert codes[target] == 130
     for name, code in codes.items():
         assert code in (0, 3, 130), (name, code)
+
+
+async def test_leader_without_follower_aborts_cleanly(tmp_path: Path) -> None:
+    """No follower acks the plan: the leader says so in one line and exits 3; never walks."""
+    port = free_port()
+    run = f"t{uuid.uuid4().hex[:8]}"
+    endpoint = f"tcp/127.0.0.1:{port}"
+    plant = PeerProcess("deploy.cli", "plant", str(PAPER), "--run", run, "--listen", endpoint)
+    leader = PeerProcess("deploy.cli", "leader", str(PAPER), "--run", run, "--connect", endpoint)
+    async with plant:
+        await plant.wait_for("ready")
+        async with leader:
+            assert leader.process is not None
+            status = await asyncio.wait_for(leader.process.wait(), 30)
+    assert status == 3
+    assert "no ack" in leader.of_kind("stopping")[0]["reason"]
+    assert not leader.of_kind("action")
+    assert b"is the follower running" in leader.stderr
