@@ -1,0 +1,322 @@
+"""The lockstep tick protocol a world (LIPM or MuJoCo) uses to play both robots' hardware.
+
+Lockstep: tick k publishes SimClockTick and each robot's Sensors, waits for both robots'
+JointCommand of tick k, then steps. A robot that does not answer within the wall timeout is
+reported, loudly, and its last command is held (as NAO's DCM holds the last command); the world
+keeps going so that the other robot can stop safely.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+from typing import Any, Generic, TypeVar
+
+import numpy as np
+
+from common.clock import SIM_EPOCH, SimClock, from_datetime
+from common.control.formation import Pose2
+from common.control.lipm import Array
+from common.control.metrics import PairErrors, pair_errors, zmp_tracking_errors
+from common.plant import RobotMismatch
+from common.protocol.codec import Stamper
+from common.protocol.keys import RunKeys
+from common.protocol.messages import JointCommand, RobotState, Sensors, SimClockTick
+from common.robot.nao import JOINT_ORDER
+from common.robot.task import task_actions, task_end_ns
+from common.scenario import Scenario
+from common.transport.config import SessionConfig
+from common.transport.node import Subscription, ZenohNode
+
+log = logging.getLogger("tandem.world")
+
+CONTACT_M = 1e-4  # a sole this close to the ground is on it
+RESEND_S = 0.2  # wall: re-send a tick's sensors while waiting for a robot's command
+
+
+@dataclass
+class RobotBookkeeping:
+    """What the lockstep loop tracks of each robot, whatever the world."""
+
+    role: str
+    pose: Pose2
+    responsive: bool = True
+    gone: bool = False  # its liveliness token disappeared: do not wait for it
+    missed: int = 0
+    last_command_tick: int = -1
+
+
+class WorldRobot(RobotBookkeeping, ABC):
+    """A robot's body in some world: takes joint targets, says where its CoM is."""
+
+    @abstractmethod
+    def apply(self, positions: list[float]) -> None:
+        """Take this tick's joint targets."""
+
+    @abstractmethod
+    def hold(self) -> None:
+        """No command this tick: hold the last one (as NAO's DCM does)."""
+
+    @abstractmethod
+    def com(self) -> Array:
+        """The body's CoM (x, y) in the robot's own frame, now."""
+
+
+R = TypeVar("R", bound=WorldRobot)
+
+
+class LockstepWorld(ABC, Generic[R]):
+    """Both robots' hardware in lockstep sim time; records the run's metrics.
+
+    A world says how a robot is made (`_robot`), what its hardware reports (`sensors`), and
+    what happens between two ticks (`advance`); the tick protocol, the waiting and the
+    metrics are here.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        run: str,
+        session: SessionConfig,
+        command_timeout_s: float = 0.5,
+        max_sim_s: float | None = None,
+        metrics_out: Path | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.keys = RunKeys(run)
+        self.session = session
+        self.command_timeout_s = command_timeout_s
+        self.metrics_out = metrics_out
+        self.clock = SimClock()
+        self.epoch_ns = from_datetime(SIM_EPOCH)
+        model = scenario.model
+        self.ts_s = model.ts_s
+        actions = task_actions(self.epoch_ns, scenario.task, scenario.leader_gait)
+        end_s = (task_end_ns(actions) - self.epoch_ns) / 1e9
+        self.max_ticks = round((max_sim_s or end_s + 15.0) / self.ts_s)
+        self.task_start_tick = round(
+            (from_datetime(actions[0].execute_at) - self.epoch_ns) / 1e9 / self.ts_s
+        )
+        walk = next(a for a in actions if a.command == "walk")
+        walk_s = (from_datetime(walk.execute_at) - self.epoch_ns) / 1e9
+        self.steady_from_s = walk_s + scenario.leader_gait.walk_end_s + scenario.metrics.settle_s
+        self.robots = {
+            "leader": self._robot("leader", Pose2(0.0, 0.0, 0.0), scenario.leader_body),
+            "follower": self._robot("follower", scenario.follower_pose, scenario.follower_body),
+        }
+        self.stamper = Stamper("simhost", self.clock.now_ns)
+        self.com_world: dict[str, list[Array]] = {r: [] for r in self.robots}
+        self.states: dict[str, dict[int, RobotState]] = {r: {} for r in self.robots}
+
+    @abstractmethod
+    def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> R:
+        """One robot's body, standing at the start of the task."""
+
+    @abstractmethod
+    def sensors(self, robot: R, k: int) -> Sensors:
+        """What the robot's hardware reports at tick k."""
+
+    @abstractmethod
+    def advance(self) -> None:
+        """Physics from this tick to the next (the commands are applied)."""
+
+    async def _command(
+        self,
+        commands: Subscription[JointCommand],
+        robot: R,
+        k: int,
+        resend: Callable[[], None],
+    ) -> None:
+        if robot.gone:
+            robot.responsive = False
+        if not robot.responsive:
+            for command in commands.take_all():
+                robot.responsive = True  # it came back
+                if command.tick == k:
+                    robot.apply(command.positions)
+                    robot.last_command_tick = k
+                    return
+            robot.hold()
+            return
+        timeout = self.command_timeout_s if k > 0 else 30.0  # the first tick waits for the plan
+        try:
+            async with asyncio.timeout(timeout):
+                while True:
+                    if robot.gone:
+                        raise TimeoutError
+                    try:
+                        command = await commands.next(RESEND_S)
+                    except TimeoutError:
+                        resend()  # a robot that joined late, or a lost sample
+                        continue
+                    if command.tick == k and len(command.positions) == len(JOINT_ORDER):
+                        robot.apply(command.positions)
+                        robot.last_command_tick = k
+                        return
+        except TimeoutError:
+            robot.responsive = False
+            robot.missed += 1
+            log.error(
+                "tick %d: no joint command from the %s within %.1f s (wall); holding "
+                "its last command: is it running?",
+                k,
+                robot.role,
+                timeout,
+            )
+            robot.hold()
+
+    async def _await_states(self, states: dict[str, Subscription[RobotState]], k: int) -> None:
+        """Record the robots' states of tick k (waiting up to 50 ms wall for stragglers)."""
+        self._record(states)
+        for _ in range(10):
+            if all(k in self.states[r] or not self.robots[r].responsive for r in self.robots):
+                return
+            await asyncio.sleep(0.005)
+            self._record(states)
+
+    def _record(self, states: dict[str, Subscription[RobotState]]) -> None:
+        for role, subscription in states.items():
+            for state in subscription.take_all():
+                self.states[role][state.tick] = state
+
+    async def run(self) -> int:
+        async with ZenohNode(self.session, self.clock) as node:
+            node.liveliness_token(self.keys.alive("simhost"))
+            clock_out = node.publisher(self.keys.sim_clock)
+            sensors_out = {r: node.publisher(self.keys.sensors(r)) for r in self.robots}
+            commands = {r: node.subscribe(self.keys.cmd(r), JointCommand, 64) for r in self.robots}
+            states = {
+                r: node.subscribe(self.keys.state(r), RobotState, 100_000) for r in self.robots
+            }
+            watcher = asyncio.create_task(self._watch(node))
+            print(json.dumps({"event": "ready", "role": "simhost"}), flush=True)
+            k = 0
+            for k in range(self.max_ticks):
+                clock_out.put(
+                    SimClockTick(**self.stamper.header(), tick=k, sim_ns=self.clock.now_ns())
+                )
+                readings = {role: self.sensors(robot, k) for role, robot in self.robots.items()}
+                for role, reading in readings.items():
+                    sensors_out[role].put(reading)
+                for role, robot in self.robots.items():
+                    await self._command(
+                        commands[role], robot, k, partial(sensors_out[role].put, readings[role])
+                    )
+                self.advance()
+                for role, robot in self.robots.items():
+                    self.com_world[role].append(robot.pose.to_world(robot.com()))
+                await self._await_states(states, k)
+                self.clock.advance_to(self.clock.now_ns() + round(self.ts_s * 1e9))
+                if self._over():
+                    break
+            await asyncio.sleep(0.1)
+            self._record(states)
+            watcher.cancel()
+        metrics = self.metrics(k + 1)
+        if self.metrics_out is not None:
+            self.metrics_out.write_text(json.dumps(metrics, indent=2))
+            self.write_trace(self.metrics_out.with_suffix(".trace.npz"))
+        print(json.dumps({"event": "summary", "role": "simhost", **metrics}), flush=True)
+        return 0
+
+    async def _watch(self, node: ZenohNode) -> None:
+        """A robot whose liveliness token goes is not waited for any more."""
+        seen: set[str] = set()
+        async for key, alive in node.watch_liveliness(self.keys.alive_all):
+            role = key.rsplit("/", 1)[-1]
+            if role in self.robots:
+                if alive:
+                    seen.add(role)
+                    self.robots[role].gone = False
+                elif role in seen:
+                    log.error("the %s's liveliness token is gone", role)
+                    self.robots[role].gone = True
+
+    def write_trace(self, path: Path) -> None:
+        """Per-tick series of the run (numpy .npz): true CoM in the world, what robots said."""
+        series: dict[str, Array] = {}
+        for role in self.robots:
+            series[f"{role}_com_world"] = np.array(self.com_world[role])
+            by_tick = self.states[role]
+            ticks = sorted(by_tick)
+            series[f"{role}_tick"] = np.array(ticks)
+            series[f"{role}_zmp_measured"] = np.array([by_tick[t].zmp_measured for t in ticks])
+            series[f"{role}_zmp_reference"] = np.array([by_tick[t].zmp_reference for t in ticks])
+            series[f"{role}_com_estimate"] = np.array(
+                [(by_tick[t].com_x[0], by_tick[t].com_y[0]) for t in ticks]
+            )
+        np.savez(path, **series)  # type: ignore[arg-type]
+
+    def _over(self) -> bool:
+        """Both robots finished, stopped or gone."""
+
+        def done(role: str) -> bool:
+            robot = self.robots[role]
+            if not robot.responsive:
+                return True
+            last = self.states[role].get(max(self.states[role], default=-1))
+            return last is not None and last.finished
+
+        return all(done(role) for role in self.robots)
+
+    def metrics(self, ticks: int) -> dict[str, Any]:
+        """Pair errors from the bodies' true CoM; ZMP errors from what the robots reported."""
+        ts = self.ts_s
+        positions = {r: np.array(v) for r, v in self.com_world.items()}
+        n = min(len(v) for v in positions.values())
+        if n < 3:
+            return {
+                "scenario": self.scenario.name,
+                "ticks": ticks,
+                "sim_s": ticks * ts,
+                "error": "the run ended before it began",
+            }
+
+        def state_of(x: Array) -> Array:
+            velocity = np.gradient(x, ts, axis=0)
+            return np.stack([x, velocity, np.gradient(velocity, ts, axis=0)], axis=1)
+
+        pair = pair_errors(
+            state_of(positions["leader"][:n]),
+            state_of(positions["follower"][:n]),
+            self.scenario.formation,
+        )
+        # the task starts at its first action: before it the robots stand and settle
+        start = min(self.task_start_tick, n - 1)
+        pair = PairErrors(
+            pair.displacement_m[start:], pair.velocity_mps[start:], pair.acceleration_mps2[start:]
+        )
+        out: dict[str, Any] = {
+            "scenario": self.scenario.name,
+            "ticks": ticks,
+            "sim_s": ticks * ts,
+            "pair": pair.as_dict(),
+        }
+        for role, by_tick in self.states.items():
+            if not by_tick:
+                continue
+            ticks_sorted = sorted(by_tick)
+            times = np.array([by_tick[t].zmp_tick * ts for t in ticks_sorted])
+            measured = np.array([by_tick[t].zmp_measured for t in ticks_sorted])
+            # the reference at the tick the measurement belongs to
+            ref_at = {t: by_tick[t].zmp_reference for t in ticks_sorted}
+            reference = np.array(
+                [ref_at.get(by_tick[t].zmp_tick, by_tick[t].zmp_reference) for t in ticks_sorted]
+            )
+            steady_from = min(self.steady_from_s, float(times[-1]))
+            out[role] = zmp_tracking_errors(times, reference, measured, steady_from).as_dict()
+        out["robots"] = {
+            r: {
+                "responsive": rb.responsive,
+                "missed_ticks": rb.missed,
+                "last_command_tick": rb.last_command_tick,
+            }
+            for r, rb in self.robots.items()
+        }
+        return out

@@ -1,0 +1,295 @@
+"""The shared MuJoCo world as MJCF, generated from common/robot's NAO facts.
+
+Two NAO-scale humanoids from primitives (capsules, boxes, spheres) with NAO's joints, limits
+and masses; position actuators with the gains and torque limits physics-notes.md found to walk;
+four FSR pads per sole at NAO's sensor positions (the sole touches the ground through them, and
+a touch sensor on each reads its normal force); a torso IMU; the ground; a 1 m stretcher with
+handles, resting on two stands, to be held by `connect` equality constraints switched on at
+grasp and off at release. Angles are radians throughout (<compiler angle="radian"/>: MJCF's
+default is degrees — physics-notes pitfall 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from common.robot import nao
+from common.robot.nao import ARM_JOINTS, FSR_ORDER, LEG_JOINTS, Side, fsr_positions, joint_limit
+
+TIMESTEP_S = 0.001
+PAD_RADIUS = 0.004  # FSR pads: the sole's contact points
+SOLE_Z = -nao.FOOT_HEIGHT  # sole plane in the foot (ankle) frame
+HEAD_LIMITS = {"HeadYaw": (-2.0857, 2.0857), "HeadPitch": (-0.672, 0.515)}
+
+# (kp N·m/rad, kv N·m·s/rad, torque limit N·m) — physics-notes.md "values that worked"
+LEG_SERVO = (300.0, 3.0, 15.0)
+ARM_SERVO = (30.0, 0.3, 6.0)
+HEAD_SERVO = (10.0, 0.1, 2.0)
+
+# collision groups: robots 1, stretcher 2, stands 4; the floor meets all
+ROBOT_BITS, STRETCHER_BITS, STAND_BITS = 1, 2, 4
+
+
+@dataclass(frozen=True)
+class RobotPlacement:
+    """A robot's name (prefix of every element) and its pose on the floor."""
+
+    name: str
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+
+@dataclass(frozen=True)
+class StretcherSpec:
+    """A 1 m stretcher: two poles along x (world), handles at both ends, on two stands."""
+
+    length_m: float = 1.0
+    width_m: float = 0.22  # between the poles (the robots' hands)
+    mass_kg: float = 0.5
+    center_xy: tuple[float, float] = (0.5, 0.0)
+    height_m: float = 0.20  # pole axis above the floor, on the stands
+    handle_inset_m: float = 0.18  # handles this far in from each end (at the hands)
+
+
+@dataclass(frozen=True)
+class WorldSpec:
+    robots: tuple[RobotPlacement, ...]
+    stretcher: StretcherSpec | None = field(default_factory=StretcherSpec)
+    friction: float = 1.0
+
+
+def joint_name(robot: str, side: Side, joint: str) -> str:
+    return f"{robot}_{'L' if side is Side.LEFT else 'R'}{joint}"
+
+
+def _fmt(values: tuple[float, ...] | list[float] | np.ndarray) -> str:
+    return " ".join(f"{float(v):.6g}" for v in values)
+
+
+def _joint(name: str, axis: tuple[float, float, float], low: float, high: float) -> str:
+    return (
+        f'<joint name="{name}" type="hinge" axis="{_fmt(axis)}" range="{low:.6g} {high:.6g}"'
+        ' limited="true" damping="0.3" armature="0.005"/>'
+    )
+
+
+def _leg(robot: str, side: Side) -> str:
+    s = side.sign
+    names = {j: joint_name(robot, side, j) for j in LEG_JOINTS}
+    limits = {j: joint_limit(side, j) for j in LEG_JOINTS}
+    axis_hyp = (0.0, float(np.sqrt(0.5)), -s * float(np.sqrt(0.5)))
+    pads = []
+    for corner, (x, y) in zip(FSR_ORDER, fsr_positions(side), strict=True):
+        z = SOLE_Z + PAD_RADIUS
+        pad = f"{robot}_fsr_{side.value}_{corner}"
+        pads.append(
+            f'<geom name="{pad}" type="sphere" size="{PAD_RADIUS}" pos="{x:.6g} {y:.6g} {z:.6g}"'
+            f' mass="0.001" contype="{ROBOT_BITS}" conaffinity="{ROBOT_BITS}"/>'
+            f'<site name="{pad}" type="sphere" size="{PAD_RADIUS * 1.6}"'
+            f' pos="{x:.6g} {y:.6g} {z:.6g}"/>'
+        )
+    foot_z = SOLE_Z + 2 * PAD_RADIUS + 0.005
+
+    def j(name: str) -> str:
+        axis = axis_hyp if name == "HipYawPitch" else AXES[name]
+        return _joint(names[name], axis, limits[name].low, limits[name].high)
+
+    return f"""
+<body name="{robot}_{side.value}_pelvis" pos="0 {s * nao.HIP_OFFSET_Y:.6g} {-nao.HIP_OFFSET_Z:.6g}">
+  {j("HipYawPitch")}
+  <geom type="sphere" size="0.012" mass="0.06981" contype="0" conaffinity="0"/>
+  <body name="{robot}_{side.value}_hip">
+    {j("HipRoll")}
+    <geom type="sphere" size="0.014" mass="0.14053" contype="0" conaffinity="0"/>
+    <body name="{robot}_{side.value}_thigh">
+      {j("HipPitch")}
+      <geom type="capsule" size="0.022" fromto="0 0 -0.01 0 0 {-nao.THIGH_LENGTH + 0.01:.6g}"
+            mass="0.38968" contype="{ROBOT_BITS}" conaffinity="0"/>
+      <body name="{robot}_{side.value}_tibia" pos="0 0 {-nao.THIGH_LENGTH:.6g}">
+        {j("KneePitch")}
+        <geom type="capsule" size="0.02" fromto="0 0 -0.01 0 0 {-nao.TIBIA_LENGTH + 0.01:.6g}"
+              mass="0.30142" contype="{ROBOT_BITS}" conaffinity="0"/>
+        <body name="{robot}_{side.value}_ankle" pos="0 0 {-nao.TIBIA_LENGTH:.6g}">
+          {j("AnklePitch")}
+          <geom type="sphere" size="0.012" mass="0.13416" contype="0" conaffinity="0"/>
+          <body name="{robot}_{side.value}_foot">
+            {j("AnkleRoll")}
+            <geom name="{robot}_{side.value}_sole" type="box" size="0.0785 0.044 0.005"
+                  pos="0.0315 {s * 0.006:.6g} {foot_z:.6g}" mass="0.17184"
+                  contype="{ROBOT_BITS}" conaffinity="{ROBOT_BITS}"/>
+            {"".join(pads)}
+          </body>
+        </body>
+      </body>
+    </body>
+  </body>
+</body>"""
+
+
+AXES: dict[str, tuple[float, float, float]] = {
+    "HipRoll": (1.0, 0.0, 0.0),
+    "HipPitch": (0.0, 1.0, 0.0),
+    "KneePitch": (0.0, 1.0, 0.0),
+    "AnklePitch": (0.0, 1.0, 0.0),
+    "AnkleRoll": (1.0, 0.0, 0.0),
+    "ShoulderPitch": (0.0, 1.0, 0.0),
+    "ShoulderRoll": (0.0, 0.0, 1.0),
+    "ElbowYaw": (1.0, 0.0, 0.0),
+    "ElbowRoll": (0.0, 0.0, 1.0),
+    "WristYaw": (1.0, 0.0, 0.0),
+}
+
+
+def _arm(robot: str, side: Side) -> str:
+    s = side.sign
+    names = {j: joint_name(robot, side, j) for j in ARM_JOINTS}
+    limits = {j: joint_limit(side, j) for j in ARM_JOINTS}
+
+    def j(name: str) -> str:
+        return _joint(names[name], AXES[name], limits[name].low, limits[name].high)
+
+    upper, lower, hand = nao.UPPER_ARM_LENGTH, nao.LOWER_ARM_LENGTH, nao.HAND_OFFSET_X
+    return f"""
+<body name="{robot}_{side.value}_shoulder"
+      pos="0 {s * nao.SHOULDER_OFFSET_Y:.6g} {nao.SHOULDER_OFFSET_Z:.6g}">
+  {j("ShoulderPitch")}
+  <geom type="sphere" size="0.012" mass="0.09304" contype="0" conaffinity="0"/>
+  <body name="{robot}_{side.value}_biceps">
+    {j("ShoulderRoll")}
+    <geom type="capsule" size="0.016" fromto="0.01 0 0 {upper - 0.01:.6g} 0 0" mass="0.15777"
+          contype="0" conaffinity="0"/>
+    <body name="{robot}_{side.value}_elbow" pos="{upper:.6g} {s * nao.ELBOW_OFFSET_Y:.6g} 0">
+      {j("ElbowYaw")}
+      <geom type="sphere" size="0.01" mass="0.06483" contype="0" conaffinity="0"/>
+      <body name="{robot}_{side.value}_forearm">
+        {j("ElbowRoll")}
+        <geom type="capsule" size="0.014" fromto="0.005 0 0 {lower:.6g} 0 0" mass="0.07761"
+              contype="0" conaffinity="0"/>
+        <body name="{robot}_{side.value}_wrist" pos="{lower:.6g} 0 0">
+          {j("WristYaw")}
+          <geom type="capsule" size="0.014" fromto="0 0 0 {hand:.6g} 0 0" mass="0.18533"
+                contype="0" conaffinity="0"/>
+          <site name="{robot}_{side.value}_hand" pos="{hand:.6g} 0 {-nao.HAND_OFFSET_Z:.6g}"
+                size="0.008"/>
+        </body>
+      </body>
+    </body>
+  </body>
+</body>"""
+
+
+def _robot(placement: RobotPlacement) -> str:
+    name = placement.name
+    head_yaw, head_pitch = f"{name}_HeadYaw", f"{name}_HeadPitch"
+    limbs = "".join(_leg(name, side) + _arm(name, side) for side in Side)
+    quat = (np.cos(placement.yaw_rad / 2), 0.0, 0.0, np.sin(placement.yaw_rad / 2))
+    return f"""
+<body name="{name}_torso" pos="{placement.x_m:.6g} {placement.y_m:.6g} 0.32" quat="{_fmt(quat)}">
+  <freejoint name="{name}_root"/>
+  <geom name="{name}_torso" type="box" size="0.045 0.055 0.065" pos="-0.004 0 0.043"
+        mass="1.04956" contype="{ROBOT_BITS}" conaffinity="0"/>
+  <site name="{name}_imu" pos="0 0 0" size="0.01"/>
+  <body name="{name}_neck" pos="0 0 {nao.NECK_OFFSET_Z:.6g}">
+    {_joint(head_yaw, (0.0, 0.0, 1.0), *HEAD_LIMITS["HeadYaw"])}
+    <geom type="sphere" size="0.01" mass="0.07842" contype="0" conaffinity="0"/>
+    <body name="{name}_head">
+      {_joint(head_pitch, (0.0, 1.0, 0.0), *HEAD_LIMITS["HeadPitch"])}
+      <geom name="{name}_head" type="sphere" size="0.055" pos="-0.001 0 0.053" mass="0.60533"
+            contype="0" conaffinity="0"/>
+    </body>
+  </body>
+  {limbs}
+</body>"""
+
+
+def robot_joint_names(robot: str) -> list[str]:
+    """The robot's actuated joints in JOINT_ORDER (then the head)."""
+    return [f"{robot}_{j}" for j in nao.JOINT_ORDER] + [f"{robot}_HeadYaw", f"{robot}_HeadPitch"]
+
+
+def _servo(joint: str) -> tuple[float, float, float]:
+    bare = joint.split("_", 1)[1]
+    if bare.startswith("Head"):
+        return HEAD_SERVO
+    return LEG_SERVO if bare[1:] in LEG_JOINTS else ARM_SERVO
+
+
+def _actuators_and_sensors(robot: str) -> tuple[str, str]:
+    actuators = []
+    for joint in robot_joint_names(robot):
+        kp, kv, limit = _servo(joint)
+        actuators.append(
+            f'<position name="{joint}" joint="{joint}" kp="{kp}" kv="{kv}"'
+            f' forcerange="{-limit} {limit}" forcelimited="true"/>'
+        )
+    sensors = [
+        f'<gyro name="{robot}_gyro" site="{robot}_imu"/>',
+        f'<accelerometer name="{robot}_accelerometer" site="{robot}_imu"/>',
+        f'<framequat name="{robot}_orientation" objtype="site" objname="{robot}_imu"/>',
+    ]
+    for side in Side:
+        for corner in FSR_ORDER:
+            pad = f"{robot}_fsr_{side.value}_{corner}"
+            sensors.append(f'<touch name="{pad}" site="{pad}"/>')
+    for joint in robot_joint_names(robot):
+        sensors.append(f'<jointpos name="{joint}_q" joint="{joint}"/>')
+    return "".join(actuators), "".join(sensors)
+
+
+def _stretcher(spec: StretcherSpec) -> str:
+    cx, cy = spec.center_xy
+    half_l, half_w = spec.length_m / 2, spec.width_m / 2
+    poles = "".join(
+        f'<geom name="stretcher_pole_{i}" type="capsule" size="0.012" '
+        f'fromto="{-half_l:.6g} {y:.6g} 0 {half_l:.6g} {y:.6g} 0" mass="{spec.mass_kg * 0.35:.6g}"'
+        f' contype="{STRETCHER_BITS}" conaffinity="{STAND_BITS}"/>'
+        for i, y in enumerate((-half_w, half_w))
+    )
+    bed = (
+        f'<geom name="stretcher_bed" type="box" size="{half_l - 0.22:.6g} {half_w:.6g} 0.004"'
+        f' mass="{spec.mass_kg * 0.3:.6g}" contype="{STRETCHER_BITS}" conaffinity="{STAND_BITS}"/>'
+    )
+    handles = "".join(
+        f'<site name="stretcher_handle_{end}_{side}" pos="{x:.6g} {y:.6g} 0" size="0.01"/>'
+        for end, x in (
+            ("near", -half_l + spec.handle_inset_m),
+            ("far", half_l - spec.handle_inset_m),
+        )
+        for side, y in (("left", half_w), ("right", -half_w))
+    )
+    stand_half = (spec.height_m - 0.012) / 2
+    stands = "".join(
+        f'<geom name="stand_{i}" type="box" size="0.03 {half_w + 0.04:.6g} {stand_half:.6g}"'
+        f' pos="{cx + dx:.6g} {cy:.6g} {stand_half:.6g}"'
+        f' contype="{STAND_BITS}" conaffinity="{STRETCHER_BITS}" rgba="0.5 0.4 0.3 1"/>'
+        for i, dx in enumerate((-0.15, 0.15))
+    )
+    body = (
+        f'<body name="stretcher" pos="{cx:.6g} {cy:.6g} {spec.height_m:.6g}">'
+        f'<freejoint name="stretcher_root"/>{poles}{bed}{handles}</body>'
+    )
+    return stands + body
+
+
+def world_xml(spec: WorldSpec) -> str:
+    """The whole world as an MJCF document."""
+    robots = "".join(_robot(r) for r in spec.robots)
+    parts = [_actuators_and_sensors(r.name) for r in spec.robots]
+    stretcher = _stretcher(spec.stretcher) if spec.stretcher else ""
+    all_bits = ROBOT_BITS | STRETCHER_BITS | STAND_BITS
+    return f"""<mujoco model="tandem">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{TIMESTEP_S}" integrator="implicitfast" cone="elliptic"/>
+  <default><geom friction="{spec.friction} 0.005 0.0001" solref="0.004 1"/></default>
+  <worldbody>
+    <light pos="0 0 3" dir="0 0 -1"/>
+    <geom name="floor" type="plane" size="5 5 0.1" contype="{all_bits}" conaffinity="{all_bits}"/>
+    {robots}
+    {stretcher}
+  </worldbody>
+  <actuator>{"".join(a for a, _ in parts)}</actuator>
+  <sensor>{"".join(s for _, s in parts)}</sensor>
+</mujoco>"""
