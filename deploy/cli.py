@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from common.errors import TandemError
 
@@ -94,8 +94,12 @@ def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: s
         p.add_argument("--seed", type=int, help="seed of the impairments")
 
 
-def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser("plant", help="run the kinematic LIPM world (both robots' hardware)")
+def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: str) -> None:
+    helps = {
+        "plant": "run the kinematic LIPM world (both robots' hardware)",
+        "simhost": "run the MuJoCo world (both robots and the stretcher in physics)",
+    }
+    p = sub.add_parser(name, help=helps[name])
     _add_process_options(p, default_mode="router")  # it routes between the robots
     p.add_argument("--metrics-out", metavar="FILE", help="write the run's metrics (JSON)")
     p.add_argument("--max-sim-s", type=float, help="stop after this much sim time")
@@ -114,7 +118,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_gains(sub)
     _add_robot(sub, "leader")
     _add_robot(sub, "follower")
-    _add_plant(sub)
+    _add_plant(sub, "plant")
+    _add_plant(sub, "simhost")
     return parser
 
 
@@ -181,10 +186,16 @@ def _run_plant(args: argparse.Namespace) -> int:
     from common.runtime import run_until_signalled
     from common.scenario import load_scenario
     from simhost.lipm_world import LipmWorld
+    from simhost.lockstep import LockstepWorld
 
-    _logging("plant")
+    _logging(args.command)
     scenario = load_scenario(args.scenario)
-    world = LipmWorld(
+    kind: type[LockstepWorld[Any]] = LipmWorld
+    if args.command == "simhost":
+        from simhost.mujoco_world import MujocoWorld
+
+        kind = MujocoWorld
+    world = kind(
         scenario,
         args.run,
         _session(args),
@@ -192,7 +203,7 @@ def _run_plant(args: argparse.Namespace) -> int:
         args.max_sim_s,
         Path(args.metrics_out) if args.metrics_out else None,
     )
-    return run_until_signalled(world.run, "plant", interrupted_status=130)
+    return run_until_signalled(world.run, args.command, interrupted_status=130)
 
 
 def _run_offline(args: argparse.Namespace) -> int:
@@ -249,6 +260,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "leader": _run_robot,
         "follower": _run_robot,
         "plant": _run_plant,
+        "simhost": _run_plant,
     }
     try:
         return handlers[args.command](args)

@@ -17,7 +17,15 @@ from common.control.lipm import Array, CartTableModel, rest_state
 from common.control.preview import LoopMode, Measurement, ReferenceTrack
 from common.errors import TandemError
 from common.protocol.messages import Sensors
-from common.robot.body import CoMObserver, centre_of_pressure, com_from_stance, legs_ik, sole_pose
+from common.robot.body import (
+    CoMObserver,
+    SensorError,
+    centre_of_pressure,
+    com_from_stance,
+    legs_ik,
+    sole_pose,
+)
+from common.robot.leg_ik import KinematicsError
 from common.robot.motion import Motion
 from common.robot.nao import ARM_JOINTS, JOINT_ORDER, LEG_JOINTS, Side
 
@@ -81,6 +89,9 @@ class BodyControl:
         self.observer = CoMObserver(model, rest_state(start_com_m))
         self._last_jerk: Array = np.zeros(2)
         self._started = False
+        self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
+        self.ik_failure: str | None = None
+        self.last_targets: list[float] | None = None
 
     def measure(self, k: int, sensors: Sensors) -> Measurement:
         """CoM state from the joint angles (stance leg FK + observer); ZMP from the FSRs."""
@@ -97,18 +108,33 @@ class BodyControl:
         self._started = True
         state = self.observer.correct(com)
         fsr_feet = self.motion.feet(sensors.fsr_tick * ts)
-        zmp = centre_of_pressure(
-            {Side.LEFT: sensors.fsr_left, Side.RIGHT: sensors.fsr_right},
-            {side: fsr_feet[side][:2] for side in Side},
-        )
+        try:
+            zmp = centre_of_pressure(
+                {Side.LEFT: sensors.fsr_left, Side.RIGHT: sensors.fsr_right},
+                {side: fsr_feet[side][:2] for side in Side},
+            )
+            self.airborne_ticks = 0
+        except SensorError:
+            # no weight on the soles (a fall, or a world still settling): the model's ZMP
+            # stands in, and the caller stops the robot if it lasts
+            self.airborne_ticks += 1
+            zmp = self.model.zmp(state)
         return Measurement(state.copy(), zmp, sensors.fsr_tick)
 
     def command(self, k: int, output: ControlOutput) -> list[float]:
-        """Joint targets reaching the controller's CoM target at tick k+1."""
+        """Joint targets reaching the controller's CoM target at tick k+1; if the legs cannot
+        reach it, the last targets are held and `ik_failure` says why (the caller stops)."""
         t_next = (k + 1) * self.model.ts_s
         target = output.next_state(self.model)[0]
-        legs = legs_ik(target, self.model.com_height_m, self.motion.feet(t_next))
-        return join_joints(legs, self.motion.arm_angles(t_next))
+        try:
+            legs = legs_ik(target, self.model.com_height_m, self.motion.feet(t_next))
+        except KinematicsError as exc:
+            self.ik_failure = str(exc)
+            if self.last_targets is None:
+                raise
+            return self.last_targets
+        self.last_targets = join_joints(legs, self.motion.arm_angles(t_next))
+        return self.last_targets
 
     def step(self, k: int, sensors: Sensors, leader: LeaderSample | None) -> TickResult:
         measured = self.measure(k, sensors)

@@ -28,7 +28,7 @@ from common.control.follower import FollowerController, LeaderSample
 from common.control.gains import ControllerKind, gains_for
 from common.control.leader import LeaderController
 from common.control.lipm import rest_state
-from common.control.preview import LoopMode, ReferenceTrack
+from common.control.preview import ReferenceTrack
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
 from common.protocol.messages import (
@@ -53,6 +53,7 @@ from common.transport.plan_exchange import PlanServer, agree_plan
 log = logging.getLogger("tandem.robot")
 
 EXIT_OK, EXIT_STOPPED, EXIT_INTERRUPTED = 0, 3, 130
+AIRBORNE_TICKS = 5  # soles without weight this long: stop
 
 
 @dataclass(frozen=True)
@@ -156,7 +157,7 @@ class RobotProcess:
         start = own.gait.start_zmp_m
         if self.role == "leader":
             controller: LeaderController | FollowerController = LeaderController(
-                model, gains, leader_track, LoopMode.CLOSED, rest_state(start)
+                model, gains, leader_track, scenario.controller.loop, rest_state(start)
             )
         else:
             controller = FollowerController(
@@ -165,7 +166,7 @@ class RobotProcess:
                 leader_track,
                 scenario.follower_pose,
                 scenario.formation,
-                LoopMode.CLOSED,
+                scenario.controller.loop,
                 rest_state(start),
                 scenario.controller.deviation_filter_s,
             )
@@ -321,7 +322,7 @@ class RobotProcess:
             now = self.clock.now_ns()
             executor.poll(now)
             peer = feed.visible(now)
-            reason = self._safety_reason(k, peer)
+            reason = self._safety_reason(k, peer, body)
             if reason is not None:
                 self.stop(k, reason, body, executor)
             leader_sample = None
@@ -339,8 +340,11 @@ class RobotProcess:
             cmd_out.put(
                 JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
             )
-            if done or (
-                stopping and self.standing_tick is not None and k >= self.standing_tick + 10
+            gave_up = stopping and self.stop_tick is not None and k > self.stop_tick + 300
+            if (
+                done
+                or gave_up
+                or (stopping and self.standing_tick is not None and k >= self.standing_tick + 10)
             ):
                 status = EXIT_OK if done else EXIT_STOPPED
                 emit(
@@ -405,9 +409,13 @@ class RobotProcess:
             )
             return False
 
-    def _safety_reason(self, k: int, peer: RobotState | None) -> str | None:
+    def _safety_reason(self, k: int, peer: RobotState | None, body: BodyControl) -> str | None:
         if self.stop_reason is not None:
             return None
+        if body.ik_failure is not None:
+            return f"the legs cannot reach the CoM target: {body.ik_failure}"
+        if body.airborne_ticks > AIRBORNE_TICKS:
+            return f"no weight on the soles for {body.airborne_ticks} ticks (fallen?)"
         deadline = self.scenario.safety.deadline_ticks
         if not self.world_alive:
             return "the world (simhost) is gone"

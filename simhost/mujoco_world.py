@@ -1,0 +1,190 @@
+"""simhost's MuJoCo world: both robots and the stretcher in physics, playing the robots'
+hardware over the lockstep protocol (simhost/lockstep.py).
+
+The robots are free-floating and stand by contact, on four FSR pads per sole; position servos
+take the joint targets. Each tick the world steps ⌈Ts / 1 ms⌉ physics steps. A target beyond a
+joint's limit is clamped to it and counted (it never reaches the physics as is); a NaN cannot
+arrive (the decoder refuses it). No assistance force exists.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from common.control.formation import Pose2
+from common.control.lipm import Array
+from common.plant import RobotMismatch
+from common.protocol.messages import Sensors
+from common.robot.body_control import standing_joints
+from common.robot.motion import Motion
+from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
+from common.scenario import Scenario
+from common.transport.config import SessionConfig
+from simhost.lockstep import LockstepWorld, WorldRobot
+from simhost.mjcf import PAD_RADIUS, TIMESTEP_S, RobotPlacement, WorldSpec, world_xml
+
+FALL_TORSO_HEIGHT_M = 0.18  # the torso origin stands ≈ 0.30 m high
+FALL_TILT_RAD = 0.6
+SETTLE_S = 0.5  # physics-notes: a robot placed on its soles settles in < 0.5 s
+
+
+@dataclass
+class MujocoRobot(WorldRobot):
+    """A robot's handles into the shared MuJoCo model."""
+
+    model: mujoco.MjModel | None = None
+    data: mujoco.MjData | None = None
+    actuators: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    qpos: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    low: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    high: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    torso: int = 0
+    fsr: dict[Side, list[int]] = field(default_factory=dict)
+    gyro: int = 0
+    accelerometer: int = 0
+    orientation: int = 0
+    clamped: int = 0
+    fell_at_tick: int | None = None
+
+    def apply(self, positions: list[float]) -> None:
+        assert self.data is not None
+        target = np.asarray(positions, dtype=float)
+        clipped = np.clip(target, self.low, self.high)
+        if np.any(np.abs(clipped - target) > 1e-9):
+            self.clamped += 1
+        self.data.ctrl[self.actuators] = clipped
+
+    def hold(self) -> None:
+        """The servos keep their last targets."""
+
+    def com(self) -> Array:
+        assert self.data is not None
+        return self.pose.to_local(self.data.subtree_com[self.torso][:2])
+
+    def tilt_rad(self) -> float:
+        assert self.data is not None
+        z_axis = self.data.xmat[self.torso].reshape(3, 3)[:, 2]
+        return float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
+
+
+class MujocoWorld(LockstepWorld[MujocoRobot]):
+    """Both robots and the stretcher in MuJoCo, lockstep."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        run: str,
+        session: SessionConfig,
+        command_timeout_s: float = 0.5,
+        max_sim_s: float | None = None,
+        metrics_out: Path | None = None,
+    ) -> None:
+        pose = scenario.follower_pose
+        spec = WorldSpec(
+            (
+                RobotPlacement("leader", 0.0, 0.0, 0.0),
+                RobotPlacement("follower", pose.x_m, pose.y_m, pose.theta_rad),
+            )
+        )
+        self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
+        self.data = mujoco.MjData(self.model)
+        self.substeps = max(1, round(scenario.model.ts_s / TIMESTEP_S))
+        super().__init__(scenario, run, session, command_timeout_s, max_sim_s, metrics_out)
+        self._place_on_floor()
+        for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the pads before tick 0
+            mujoco.mj_step(self.model, self.data)
+
+    def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> MujocoRobot:
+        m, d = self.model, self.data
+        scenario = self.scenario
+        gait = scenario.leader_gait if role == "leader" else scenario.follower_gait
+        joints = standing_joints(
+            Motion(gait, self.epoch_ns), gait.start_zmp_m, scenario.model.com_height_m
+        )
+        names = [f"{role}_{j}" for j in JOINT_ORDER]
+        actuators = np.array([m.actuator(n).id for n in names])
+        qpos = np.array([m.joint(n).qposadr[0] for n in names])
+        low = np.array([m.jnt_range[m.joint(n).id][0] for n in names])
+        high = np.array([m.jnt_range[m.joint(n).id][1] for n in names])
+        d.qpos[qpos] = joints
+        d.ctrl[actuators] = joints
+        fsr = {
+            side: [int(m.sensor(f"{role}_fsr_{side.value}_{c}").adr[0]) for c in FSR_ORDER]
+            for side in Side
+        }
+        return MujocoRobot(
+            role=role,
+            pose=pose,
+            model=m,
+            data=d,
+            actuators=actuators,
+            qpos=qpos,
+            low=low,
+            high=high,
+            torso=m.body(f"{role}_torso").id,
+            fsr=fsr,
+            gyro=int(m.sensor(f"{role}_gyro").adr[0]),
+            accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
+            orientation=int(m.sensor(f"{role}_orientation").adr[0]),
+        )
+
+    def _place_on_floor(self) -> None:
+        """Lower each robot until its lowest FSR pad touches the floor (physics-notes 5)."""
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        for role in self.robots:
+            pads = [m.geom(f"{role}_fsr_{s.value}_{c}").id for s in Side for c in FSR_ORDER]
+            lowest = min(d.geom_xpos[g][2] for g in pads) - PAD_RADIUS
+            root = m.joint(f"{role}_root").qposadr[0]
+            d.qpos[root + 2] -= lowest
+        mujoco.mj_forward(m, d)
+
+    def sensors(self, robot: MujocoRobot, k: int) -> Sensors:
+        d = self.data
+        q = d.qpos[robot.qpos]
+        w, x, y, z = d.sensordata[robot.orientation : robot.orientation + 4]
+        roll = float(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
+        pitch = float(np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0)))
+        forces = {
+            side: tuple(float(max(d.sensordata[a], 0.0)) for a in robot.fsr[side]) for side in Side
+        }
+        gyro = d.sensordata[robot.gyro : robot.gyro + 3]
+        accelerometer = d.sensordata[robot.accelerometer : robot.accelerometer + 3]
+        return Sensors(
+            **self.stamper.header(),
+            tick=k,
+            joint_angles=[float(v) for v in q],
+            fsr_left=forces[Side.LEFT],  # type: ignore[arg-type]
+            fsr_right=forces[Side.RIGHT],  # type: ignore[arg-type]
+            gyro=tuple(float(v) for v in gyro),  # type: ignore[arg-type]
+            accelerometer=tuple(float(v) for v in accelerometer),  # type: ignore[arg-type]
+            torso_angle=(roll, pitch),
+            sim_ns=self.clock.now_ns(),
+            fsr_tick=k,
+        )
+
+    def advance(self) -> None:
+        for _ in range(self.substeps):
+            mujoco.mj_step(self.model, self.data)
+        for robot in self.robots.values():
+            if robot.fell_at_tick is None and (
+                self.data.xpos[robot.torso][2] < FALL_TORSO_HEIGHT_M
+                or robot.tilt_rad() > FALL_TILT_RAD
+            ):
+                robot.fell_at_tick = len(self.com_world[robot.role])
+                self.log_fall(robot)
+
+    def log_fall(self, robot: MujocoRobot) -> None:
+        import logging
+
+        logging.getLogger("tandem.world").error(
+            "the %s FELL at tick %s: torso at %.3f m, tilt %.2f rad",
+            robot.role,
+            robot.fell_at_tick,
+            self.data.xpos[robot.torso][2],
+            robot.tilt_rad(),
+        )
