@@ -19,7 +19,6 @@ from common.robot import nao
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, LEG_JOINTS, Side, fsr_positions, joint_limit
 
 TIMESTEP_S = 0.001
-PAD_RADIUS = 0.004  # FSR pads: the sole's contact points
 SOLE_Z = -nao.FOOT_HEIGHT  # sole plane in the foot (ankle) frame
 HEAD_LIMITS = {"HeadYaw": (-2.0857, 2.0857), "HeadPitch": (-0.672, 0.515)}
 
@@ -81,17 +80,29 @@ def _leg(robot: str, side: Side) -> str:
     names = {j: joint_name(robot, side, j) for j in LEG_JOINTS}
     limits = {j: joint_limit(side, j) for j in LEG_JOINTS}
     axis_hyp = (0.0, float(np.sqrt(0.5)), -s * float(np.sqrt(0.5)))
+    # The sole box is what touches the ground (physics-notes: 0.157 × 0.088 m, 3 cm ahead of
+    # the ankle). Each FSR reads the quarter of the sole around it: a touch site over that
+    # quarter catches the contact forces there, as a NAO sole's FSR bears its corner's load.
+    sole_x, sole_y = (
+        nao.SOLE_X,
+        (nao.SOLE_Y_LEFT if side is Side.LEFT else (-nao.SOLE_Y_LEFT[1], -nao.SOLE_Y_LEFT[0])),
+    )
+    fsr = fsr_positions(side)
+    split_x = float(np.mean([x for x, _ in fsr]))
+    split_y = float(np.mean([y for _, y in fsr]))
     pads = []
-    for corner, (x, y) in zip(FSR_ORDER, fsr_positions(side), strict=True):
-        z = SOLE_Z + PAD_RADIUS
+    for corner, (x, y) in zip(FSR_ORDER, fsr, strict=True):
+        x0, x1 = (split_x, sole_x[1]) if x > split_x else (sole_x[0], split_x)
+        y0, y1 = (split_y, sole_y[1]) if y > split_y else (sole_y[0], split_y)
         pad = f"{robot}_fsr_{side.value}_{corner}"
         pads.append(
-            f'<geom name="{pad}" type="sphere" size="{PAD_RADIUS}" pos="{x:.6g} {y:.6g} {z:.6g}"'
-            f' mass="0.001" contype="{ROBOT_BITS}" conaffinity="{ROBOT_BITS}"/>'
-            f'<site name="{pad}" type="sphere" size="{PAD_RADIUS * 1.6}"'
-            f' pos="{x:.6g} {y:.6g} {z:.6g}"/>'
+            f'<site name="{pad}" type="box" size="{(x1 - x0) / 2 + 0.002:.6g}'
+            f' {(y1 - y0) / 2 + 0.002:.6g} 0.006"'
+            f' pos="{(x0 + x1) / 2:.6g} {(y0 + y1) / 2:.6g} {SOLE_Z:.6g}"/>'
         )
-    foot_z = SOLE_Z + 2 * PAD_RADIUS + 0.005
+    sole_center = ((sole_x[0] + sole_x[1]) / 2, (sole_y[0] + sole_y[1]) / 2)
+    sole_half = ((sole_x[1] - sole_x[0]) / 2, (sole_y[1] - sole_y[0]) / 2)
+    foot_z = SOLE_Z + 0.005
 
     def j(name: str) -> str:
         axis = axis_hyp if name == "HipYawPitch" else AXES[name]
@@ -117,8 +128,9 @@ def _leg(robot: str, side: Side) -> str:
           <geom type="sphere" size="0.012" mass="0.13416" contype="0" conaffinity="0"/>
           <body name="{robot}_{side.value}_foot">
             {j("AnkleRoll")}
-            <geom name="{robot}_{side.value}_sole" type="box" size="0.0785 0.044 0.005"
-                  pos="0.0315 {s * 0.006:.6g} {foot_z:.6g}" mass="0.17184"
+            <geom name="{robot}_{side.value}_sole" type="box"
+                  size="{sole_half[0]:.6g} {sole_half[1]:.6g} 0.005"
+                  pos="{sole_center[0]:.6g} {sole_center[1]:.6g} {foot_z:.6g}" mass="0.17184"
                   contype="{ROBOT_BITS}" conaffinity="{ROBOT_BITS}"/>
             {"".join(pads)}
           </body>

@@ -25,7 +25,7 @@ from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from simhost.lockstep import LockstepWorld, WorldRobot
-from simhost.mjcf import PAD_RADIUS, TIMESTEP_S, RobotPlacement, WorldSpec, world_xml
+from simhost.mjcf import TIMESTEP_S, RobotPlacement, WorldSpec, world_xml
 
 FALL_TORSO_HEIGHT_M = 0.18  # the torso origin stands ≈ 0.30 m high
 FALL_TILT_RAD = 0.6
@@ -137,8 +137,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         m, d = self.model, self.data
         mujoco.mj_kinematics(m, d)
         for role in self.robots:
-            pads = [m.geom(f"{role}_fsr_{s.value}_{c}").id for s in Side for c in FSR_ORDER]
-            lowest = min(d.geom_xpos[g][2] for g in pads) - PAD_RADIUS
+            soles = [m.geom(f"{role}_{s.value}_sole").id for s in Side]
+            lowest = min(d.geom_xpos[g][2] - m.geom_size[g][2] for g in soles)
             root = m.joint(f"{role}_root").qposadr[0]
             d.qpos[root + 2] -= lowest
         mujoco.mj_forward(m, d)

@@ -10,6 +10,7 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 from common.robot import nao  # noqa: E402
+from common.robot.body import centre_of_pressure, fsr_sites_world  # noqa: E402
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side, joint_limit  # noqa: E402
 from common.scenario import Scenario  # noqa: E402
 from common.transport.config import SessionConfig  # noqa: E402
@@ -48,10 +49,10 @@ def test_each_robot_has_nao_mass_joints_limits_and_sensors(model: object) -> Non
     assert m.opt.timestep == 0.001
 
 
-def test_both_robots_stand_on_their_fsr_pads(paper: Scenario) -> None:
+def test_both_robots_stand_on_their_soles(paper: Scenario) -> None:
     """From the standing IK pose, after 2 s of physics with the servos holding it: torso
-    height within 5 mm of its start, tilt < 0.03 rad, the pads carry the weight (±3 %), and
-    the centre of pressure lies inside the pads' polygon."""
+    height within 5 mm of its start, tilt < 0.03 rad, the FSRs carry the weight (±3 %), and
+    the centre of pressure they measure lies inside the FSR polygon."""
     world = MujocoWorld(paper, "mjcf-test", SessionConfig())
     start = {r: world.data.xpos[robot.torso][2] for r, robot in world.robots.items()}
     for _ in range(200):
@@ -64,18 +65,15 @@ def test_both_robots_stand_on_their_fsr_pads(paper: Scenario) -> None:
         weight = world.model.body_subtreemass[robot.torso] * 9.81
         assert total == pytest.approx(weight, rel=0.03)
         assert robot.fell_at_tick is None
-    pads = np.array(
-        [
-            world.data.geom_xpos[world.model.geom(f"leader_fsr_{s.value}_{c}").id][:2]
-            for s in Side
-            for c in FSR_ORDER
-        ]
-    )
-    reading = world.sensors(world.robots["leader"], 0)
-    forces = np.array([*reading.fsr_left, *reading.fsr_right])
-    cop = forces @ pads / forces.sum()
-    assert pads[:, 0].min() < cop[0] < pads[:, 0].max()
-    assert pads[:, 1].min() < cop[1] < pads[:, 1].max()
+    leader = world.robots["leader"]
+    ankles = {
+        side: world.data.xpos[world.model.body(f"leader_{side.value}_foot").id][:2] for side in Side
+    }
+    reading = world.sensors(leader, 0)
+    cop = centre_of_pressure({Side.LEFT: reading.fsr_left, Side.RIGHT: reading.fsr_right}, ankles)
+    sites = np.vstack([fsr_sites_world(side, ankles[side]) for side in Side])
+    assert sites[:, 0].min() < cop[0] < sites[:, 0].max()
+    assert sites[:, 1].min() < cop[1] < sites[:, 1].max()
 
 
 def test_targets_beyond_the_limits_are_clamped_and_counted(paper: Scenario) -> None:

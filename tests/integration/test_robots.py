@@ -218,3 +218,40 @@ async def test_leader_without_follower_aborts_cleanly(tmp_path: Path) -> None:
     assert "no ack" in leader.of_kind("stopping")[0]["reason"]
     assert not leader.of_kind("action")
     assert b"is the follower running" in leader.stderr
+
+
+async def test_the_task_completes_in_mujoco_physics_open_loop(tmp_path: Path) -> None:
+    """simhost (MuJoCo) instead of the LIPM world, the same robot processes: with the CoM plan
+    run open loop both robots grasp, lift, walk the paper's footsteps and stand again without
+    falling. (Closed loop on the FSR ZMP still tips over at the first single support:
+    docs/physics.md; the stabiliser is issue 8's.)"""
+    scenario = tmp_path / "open.toml"
+    scenario.write_text(PAPER.read_text().replace('loop = "closed"', 'loop = "open"'))
+    port = free_port()
+    run = f"t{uuid.uuid4().hex[:8]}"
+    endpoint = f"tcp/127.0.0.1:{port}"
+    metrics = tmp_path / "physics.json"
+    world = PeerProcess(
+        "deploy.cli",
+        "simhost",
+        str(scenario),
+        "--run",
+        run,
+        "--listen",
+        endpoint,
+        "--metrics-out",
+        str(metrics),
+    )
+    follower = PeerProcess(
+        "deploy.cli", "follower", str(scenario), "--run", run, "--connect", endpoint
+    )
+    leader = PeerProcess("deploy.cli", "leader", str(scenario), "--run", run, "--connect", endpoint)
+    async with world:
+        await world.wait_for("ready")
+        async with follower, leader:
+            t = Trio(world, leader, follower, metrics)
+            codes = await t.wait_all()
+    assert codes == {"plant": 0, "leader": 0, "follower": 0}
+    assert b"FELL" not in world.stderr
+    assert [e["command"] for e in leader.of_kind("action")][-1] == "stand"
+    assert t.metrics()["ticks"] > 1700
