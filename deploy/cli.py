@@ -70,6 +70,13 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
         help=f"Zenoh session mode (default {default_mode})",
     )
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
+    p.add_argument(
+        "--rerun",
+        default="save",
+        metavar="save|spawn|connect=URL|off",
+        help="where this process logs (default: save runs/<run>/<role>.rrd)",
+    )
+    p.add_argument("--rerun-dir", metavar="DIR", help="where --rerun save writes (runs/<run>)")
 
 
 def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: str) -> None:
@@ -175,6 +182,8 @@ def _run_robot(args: argparse.Namespace) -> int:
         session=_session(args),
         kind=ControllerKind(args.kind),
         naive=getattr(args, "follower", "predictive") == "naive",
+        rerun=args.rerun,
+        rerun_dir=args.rerun_dir,
     )
     process = RobotProcess(scenario, options)
     return run_until_signalled(process.run, args.command, interrupted_status=130)
@@ -195,6 +204,10 @@ def _run_plant(args: argparse.Namespace) -> int:
         from simhost.mujoco_world import MujocoWorld
 
         kind = MujocoWorld
+    from common.viz.recorder import RunRecorder
+
+    directory = Path(args.rerun_dir or f"runs/{args.run}")
+    recorder = RunRecorder(args.run, "simhost", args.rerun, directory, scenario.model.ts_s)
     world = kind(
         scenario,
         args.run,
@@ -202,6 +215,7 @@ def _run_plant(args: argparse.Namespace) -> int:
         args.command_timeout_s,
         args.max_sim_s,
         Path(args.metrics_out) if args.metrics_out else None,
+        recorder,
     )
     return run_until_signalled(world.run, args.command, interrupted_status=130)
 

@@ -33,6 +33,7 @@ from common.robot.task import task_actions, task_end_ns
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.transport.node import Subscription, ZenohNode
+from common.viz.recorder import RunRecorder
 
 log = logging.getLogger("tandem.world")
 
@@ -87,6 +88,7 @@ class LockstepWorld(ABC, Generic[R]):
         command_timeout_s: float = 0.5,
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
+        recorder: RunRecorder | None = None,
     ) -> None:
         self.scenario = scenario
         self.keys = RunKeys(run)
@@ -113,6 +115,7 @@ class LockstepWorld(ABC, Generic[R]):
         self.stamper = Stamper("simhost", self.clock.now_ns)
         self.com_world: dict[str, list[Array]] = {r: [] for r in self.robots}
         self.states: dict[str, dict[int, RobotState]] = {r: {} for r in self.robots}
+        self.recorder = recorder or RunRecorder(run, "simhost", "off", Path("."), self.ts_s)
 
     @abstractmethod
     def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> R:
@@ -195,6 +198,7 @@ class LockstepWorld(ABC, Generic[R]):
                 r: node.subscribe(self.keys.state(r), RobotState, 100_000) for r in self.robots
             }
             watcher = asyncio.create_task(self._watch(node))
+            self.log_scene()
             print(json.dumps({"event": "ready", "role": "simhost"}), flush=True)
             k = 0
             for k in range(self.max_ticks):
@@ -211,6 +215,9 @@ class LockstepWorld(ABC, Generic[R]):
                 self.advance()
                 for role, robot in self.robots.items():
                     self.com_world[role].append(robot.pose.to_world(robot.com()))
+                    com = self.com_world[role][-1]
+                    self.recorder.pose(k, f"world/{role}/com", [com[0], com[1], 0.0])
+                self.log_bodies(k)
                 await self._await_states(states, k)
                 self.clock.advance_to(self.clock.now_ns() + round(self.ts_s * 1e9))
                 if self._over():
@@ -219,11 +226,43 @@ class LockstepWorld(ABC, Generic[R]):
             self._record(states)
             watcher.cancel()
         metrics = self.metrics(k + 1)
+        self.log_metrics()
+        self.recorder.close()
         if self.metrics_out is not None:
             self.metrics_out.write_text(json.dumps(metrics, indent=2))
             self.write_trace(self.metrics_out.with_suffix(".trace.npz"))
         print(json.dumps({"event": "summary", "role": "simhost", **metrics}), flush=True)
         return 0
+
+    def log_bodies(self, k: int) -> None:
+        """Log the bodies' poses of tick k (a world with bodies says how)."""
+
+    def log_scene(self) -> None:
+        """Log what does not move: the frame convention, the footsteps."""
+        import rerun as rr
+
+        if not self.recorder.enabled:
+            return
+        self.recorder.static("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
+        for role, robot in self.robots.items():
+            gait = self.scenario.leader_gait if role == "leader" else self.scenario.follower_gait
+            points = np.array([robot.pose.to_world(step.point) for step in gait.footsteps])
+            self.recorder.static(
+                f"world/{role}/footsteps",
+                rr.Points3D(np.column_stack([points, np.zeros(len(points))]), radii=0.01),
+            )
+
+    def log_metrics(self) -> None:
+        """The pair's errors over the run, as series."""
+        if not self.recorder.enabled or min(len(v) for v in self.com_world.values()) < 3:
+            return
+        leader = np.array(self.com_world["leader"])
+        follower = np.array(self.com_world["follower"])
+        n = min(len(leader), len(follower))
+        error = follower[:n] - leader[:n] - self.scenario.formation.position_offset_m
+        for k in range(n):
+            self.recorder.scalar(k, "pair/displacement_error/x", error[k, 0])
+            self.recorder.scalar(k, "pair/displacement_error/y", error[k, 1])
 
     async def _watch(self, node: ZenohNode) -> None:
         """A robot whose liveliness token goes is not waited for any more."""

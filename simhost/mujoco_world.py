@@ -24,6 +24,7 @@ from common.robot.motion import Motion
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
+from common.viz.recorder import RunRecorder
 from simhost.lockstep import LockstepWorld, WorldRobot
 from simhost.mjcf import TIMESTEP_S, RobotPlacement, WorldSpec, world_xml
 
@@ -82,6 +83,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         command_timeout_s: float = 0.5,
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
+        recorder: RunRecorder | None = None,
     ) -> None:
         pose = scenario.follower_pose
         spec = WorldSpec(
@@ -93,7 +95,9 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
         self.data = mujoco.MjData(self.model)
         self.substeps = max(1, round(scenario.model.ts_s / TIMESTEP_S))
-        super().__init__(scenario, run, session, command_timeout_s, max_sim_s, metrics_out)
+        super().__init__(
+            scenario, run, session, command_timeout_s, max_sim_s, metrics_out, recorder
+        )
         self._place_on_floor()
         for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the pads before tick 0
             mujoco.mj_step(self.model, self.data)
@@ -177,6 +181,56 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             ):
                 robot.fell_at_tick = len(self.com_world[robot.role])
                 self.log_fall(robot)
+
+    def _logged_bodies(self) -> list[int]:
+        """Every body but the world."""
+        return list(range(1, self.model.nbody))
+
+    def log_scene(self) -> None:
+        """Each geom as its primitive, fixed in its body's entity."""
+        super().log_scene()
+        if not self.recorder.enabled:
+            return
+        import rerun as rr
+
+        m = self.model
+        for geom in range(m.ngeom):
+            body = int(m.geom_bodyid[geom])
+            if body == 0:
+                continue
+            size = m.geom_size[geom]
+            kind = m.geom_type[geom]
+            if kind == mujoco.mjtGeom.mjGEOM_BOX:
+                shape: object = rr.Boxes3D(half_sizes=[size])
+            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3])
+            elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                shape = rr.Capsules3D(
+                    lengths=[2 * size[1]], radii=[size[0]], translations=[[0.0, 0.0, -size[1]]]
+                )
+            else:
+                continue
+            w, x, y, z = m.geom_quat[geom]
+            path = f"world/bodies/{m.body(body).name}/geom_{geom}"
+            self.recorder.static(
+                path,
+                rr.Transform3D(
+                    translation=m.geom_pos[geom], quaternion=rr.Quaternion(xyzw=[x, y, z, w])
+                ),
+            )
+            self.recorder.static(f"{path}/shape", shape)
+
+    def log_bodies(self, k: int) -> None:
+        if not self.recorder.enabled:
+            return
+        d = self.data
+        for body in self._logged_bodies():
+            w, x, y, z = d.xquat[body]
+            self.recorder.pose(
+                k, f"world/bodies/{self.model.body(body).name}", d.xpos[body].copy(), [x, y, z, w]
+            )
+        for role, robot in self.robots.items():
+            self.recorder.scalar(k, f"world/{role}/tilt_rad", robot.tilt_rad())
 
     def log_fall(self, robot: MujocoRobot) -> None:
         import logging

@@ -19,6 +19,7 @@ import asyncio
 import json
 import logging
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -49,6 +50,7 @@ from common.transport.config import SessionConfig
 from common.transport.impairment import ImpairedLink
 from common.transport.node import Subscription, ZenohNode
 from common.transport.plan_exchange import PlanServer, agree_plan
+from common.viz.recorder import RunRecorder
 
 log = logging.getLogger("tandem.robot")
 
@@ -64,6 +66,8 @@ class RobotOptions:
     kind: ControllerKind = ControllerKind.IMPROVED
     naive: bool = False  # follower: use the latest leader state as if it were current
     plan_deadline_s: float = 5.0
+    rerun: str = "off"  # save | spawn | connect=URL | off
+    rerun_dir: str | None = None
 
 
 @dataclass
@@ -134,6 +138,10 @@ class RobotProcess:
         self.peer_alive = True
         self.world_alive = True
         self.plan_refused: str | None = None
+        directory = Path(options.rerun_dir or f"runs/{options.run}")
+        self.recorder = RunRecorder(
+            options.run, self.role, options.rerun, directory, scenario.model.ts_s
+        )
 
     # --- construction -------------------------------------------------------------------
     def _motion(self, own: bool) -> Motion:
@@ -253,7 +261,10 @@ class RobotProcess:
                 plan_id=self.plan.plan_id,
                 actions=[a.command for a in self.actions],
             )
-            status = await self._loop(node, sensors, peer_states, state_out, cmd_out, executor)
+            try:
+                status = await self._loop(node, sensors, peer_states, state_out, cmd_out, executor)
+            finally:
+                self.recorder.close()
             watcher.cancel()
             return status
 
@@ -337,6 +348,7 @@ class RobotProcess:
             done = (not stopping) and now >= end_ns and executor.finished
             state = self._state(k, body, result, stopping, done)
             state_out.put(state)
+            self._log(k, state, feed)
             cmd_out.put(
                 JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
             )
@@ -381,6 +393,23 @@ class RobotProcess:
             "%s: no sensors from the world within %.1f s: is simhost running?", self.role, timeout_s
         )
         return None
+
+    def _log(self, k: int, state: RobotState, feed: PeerFeed) -> None:
+        """This tick's own view into the run's recording."""
+        recorder = self.recorder
+        if not recorder.enabled:
+            return
+        role = self.role
+        for axis, i in (("x", 0), ("y", 1)):
+            recorder.scalar(k, f"{role}/zmp/measured/{axis}", state.zmp_measured[i])
+            recorder.scalar(k, f"{role}/zmp/reference/{axis}", state.zmp_reference[i])
+            recorder.scalar(
+                k, f"{role}/zmp/error/{axis}", state.zmp_measured[i] - state.zmp_reference[i]
+            )
+        recorder.scalar(k, f"{role}/com/estimate/x", state.com_x[0])
+        recorder.scalar(k, f"{role}/com/estimate/y", state.com_y[0])
+        if feed.latest is not None:
+            recorder.scalar(k, f"network/{self.peer}_to_{role}/age_ticks", k - feed.latest.tick)
 
     def _drain(self, peer_states: Subscription[RobotState], feed: PeerFeed) -> None:
         for state in peer_states.take_all():

@@ -60,7 +60,7 @@ async def trio(
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
     metrics = tmp_path / f"{run}.json"
-    common = ("--run", run)
+    common = ("--run", run, "--rerun", "off")
     plant = PeerProcess(
         "deploy.cli",
         "plant",
@@ -207,8 +207,12 @@ async def test_leader_without_follower_aborts_cleanly(tmp_path: Path) -> None:
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
-    plant = PeerProcess("deploy.cli", "plant", str(PAPER), "--run", run, "--listen", endpoint)
-    leader = PeerProcess("deploy.cli", "leader", str(PAPER), "--run", run, "--connect", endpoint)
+    plant = PeerProcess(
+        "deploy.cli", "plant", str(PAPER), "--run", run, "--listen", endpoint, "--rerun", "off"
+    )
+    leader = PeerProcess(
+        "deploy.cli", "leader", str(PAPER), "--run", run, "--connect", endpoint, "--rerun", "off"
+    )
     async with plant:
         await plant.wait_for("ready")
         async with leader:
@@ -224,28 +228,28 @@ async def test_the_task_completes_in_mujoco_physics_open_loop(tmp_path: Path) ->
     """simhost (MuJoCo) instead of the LIPM world, the same robot processes: with the CoM plan
     run open loop both robots grasp, lift, walk the paper's footsteps and stand again without
     falling. (Closed loop on the FSR ZMP still tips over at the first single support:
-    docs/physics.md; the stabiliser is issue 8's.)"""
+    docs/physics.md; the stabiliser is issue 8's.) Every process saves its view of the run;
+    merged with `rerun rrd merge` and read back with Rerun's own reader, the recording holds
+    both robots' bodies, the stretcher and the metric series."""
     scenario = tmp_path / "open.toml"
     scenario.write_text(PAPER.read_text().replace('loop = "closed"', 'loop = "open"'))
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
     metrics = tmp_path / "physics.json"
+    common = ("--run", run, "--rerun", "save", "--rerun-dir", str(tmp_path))
     world = PeerProcess(
         "deploy.cli",
         "simhost",
         str(scenario),
-        "--run",
-        run,
+        *common,
         "--listen",
         endpoint,
         "--metrics-out",
         str(metrics),
     )
-    follower = PeerProcess(
-        "deploy.cli", "follower", str(scenario), "--run", run, "--connect", endpoint
-    )
-    leader = PeerProcess("deploy.cli", "leader", str(scenario), "--run", run, "--connect", endpoint)
+    follower = PeerProcess("deploy.cli", "follower", str(scenario), *common, "--connect", endpoint)
+    leader = PeerProcess("deploy.cli", "leader", str(scenario), *common, "--connect", endpoint)
     async with world:
         await world.wait_for("ready")
         async with follower, leader:
@@ -255,3 +259,27 @@ async def test_the_task_completes_in_mujoco_physics_open_loop(tmp_path: Path) ->
     assert b"FELL" not in world.stderr
     assert [e["command"] for e in leader.of_kind("action")][-1] == "stand"
     assert t.metrics()["ticks"] > 1700
+
+    from rerun.chunk import RrdReader
+
+    from common.viz.recorder import merge_recordings
+
+    merged = merge_recordings(
+        [tmp_path / f"{role}.rrd" for role in ("simhost", "leader", "follower")],
+        tmp_path / "run.rrd",
+    )
+    reader = RrdReader(merged)
+    (recording,) = reader.recordings()
+    assert recording.application_id == "tandem" and recording.recording_id == run
+    paths = {chunk.entity_path for chunk in reader.stream()}
+    for expected in (
+        "/world/bodies/leader_torso",
+        "/world/bodies/follower_torso",
+        "/world/bodies/leader_left_foot",
+        "/world/bodies/stretcher",
+        "/pair/displacement_error/x",
+        "/leader/zmp/measured/x",
+        "/follower/zmp/error/y",
+        "/network/leader_to_follower/age_ticks",
+    ):
+        assert expected in paths, expected

@@ -1,0 +1,1 @@
+"""Everything streams to Rerun: one recording per run, shared by every process."""
