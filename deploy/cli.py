@@ -110,6 +110,12 @@ def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: s
     _add_process_options(p, default_mode="router")  # it routes between the robots
     p.add_argument("--metrics-out", metavar="FILE", help="write the run's metrics (JSON)")
     p.add_argument("--max-sim-s", type=float, help="stop after this much sim time")
+    if name == "simhost":
+        p.add_argument(
+            "--grasp",
+            action="store_true",
+            help="hold the stretcher (connect constraints) from grasp to release",
+        )
     p.add_argument(
         "--command-timeout-s",
         type=float,
@@ -216,6 +222,7 @@ def _run_plant(args: argparse.Namespace) -> int:
         args.max_sim_s,
         Path(args.metrics_out) if args.metrics_out else None,
         recorder,
+        **({"grasp": args.grasp} if args.command == "simhost" else {}),
     )
     return run_until_signalled(world.run, args.command, interrupted_status=130)
 

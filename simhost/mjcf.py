@@ -58,6 +58,11 @@ class WorldSpec:
     robots: tuple[RobotPlacement, ...]
     stretcher: StretcherSpec | None = field(default_factory=StretcherSpec)
     friction: float = 1.0
+    grips: tuple[tuple[str, str], ...] = ()  # (hand site, handle site): connect, off at start
+
+
+def grip_name(hand: str) -> str:
+    return f"grip_{hand}"
 
 
 def joint_name(robot: str, side: Side, joint: str) -> str:
@@ -302,6 +307,12 @@ def world_xml(spec: WorldSpec) -> str:
     {robots}
     {stretcher}
   </worldbody>
+  <equality>{
+        "".join(
+            f'<connect name="{grip_name(hand)}" site1="{hand}" site2="{handle}" active="false"/>'
+            for hand, handle in spec.grips
+        )
+    }</equality>
   <actuator>{"".join(a for a, _ in parts)}</actuator>
   <sensor>{"".join(s for _, s in parts)}</sensor>
 </mujoco>"""

@@ -9,24 +9,35 @@ arrive (the decoder refuses it). No assistance force exists.
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from common.clock import from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
 from common.plant import RobotMismatch
 from common.protocol.messages import Sensors
+from common.robot.arm import REACH, mirrored
 from common.robot.body_control import standing_joints
 from common.robot.motion import Motion
-from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
+from common.robot.nao import ARM_JOINTS, FSR_ORDER, JOINT_ORDER, Side
+from common.robot.task import task_actions
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.viz.recorder import RunRecorder
 from simhost.lockstep import LockstepWorld, WorldRobot
-from simhost.mjcf import TIMESTEP_S, RobotPlacement, WorldSpec, world_xml
+from simhost.mjcf import (
+    TIMESTEP_S,
+    RobotPlacement,
+    StretcherSpec,
+    WorldSpec,
+    grip_name,
+    world_xml,
+)
 
 FALL_TORSO_HEIGHT_M = 0.18  # the torso origin stands ≈ 0.30 m high
 FALL_TILT_RAD = 0.6
@@ -72,6 +83,67 @@ class MujocoRobot(WorldRobot):
         return float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
 
 
+def grip_ticks(scenario: Scenario, epoch_ns: int) -> tuple[int, int]:
+    """Ticks at which the hands close on the handles (the grasp's end) and open (release)."""
+    actions = task_actions(epoch_ns, scenario.task, scenario.leader_gait)
+    by_command = {a.command: a for a in actions}
+    ts_ns = scenario.model.ts_s * 1e9
+    grasp = by_command["grasp"]
+    grasp_end = from_datetime(grasp.execute_at) + grasp.params.get("duration_s", 0.0) * 1e9
+    release = from_datetime(by_command["release"].execute_at)
+    return round((grasp_end - epoch_ns) / ts_ns), round((release - epoch_ns) / ts_ns)
+
+
+def stretcher_at_the_hands(scenario: Scenario, placements: tuple[RobotPlacement, ...]) -> WorldSpec:
+    """A world whose stretcher handles sit where the hands are when grasping (physics-notes
+    pitfall 7: build once, read the hands, put the handles exactly there)."""
+    probe_spec = WorldSpec(placements)
+    model = mujoco.MjModel.from_xml_string(world_xml(probe_spec))
+    data = mujoco.MjData(model)
+    for placement in placements:
+        role = placement.name
+        gait = scenario.leader_gait if role == "leader" else scenario.follower_gait
+        legs = standing_joints(Motion(gait, 0), gait.start_zmp_m, scenario.model.com_height_m)
+        for name, value in zip(JOINT_ORDER, legs, strict=True):
+            data.qpos[model.joint(f"{role}_{name}").qposadr[0]] = value
+        for side in Side:
+            for joint, value in zip(ARM_JOINTS, mirrored(REACH, side), strict=True):
+                prefix = "L" if side is Side.LEFT else "R"
+                data.qpos[model.joint(f"{role}_{prefix}{joint}").qposadr[0]] = value
+    mujoco.mj_kinematics(model, data)
+    for placement in placements:  # the soles on the floor, as the world will put them
+        soles = [model.geom(f"{placement.name}_{s.value}_sole").id for s in Side]
+        lowest = min(data.geom_xpos[g][2] - model.geom_size[g][2] for g in soles)
+        data.qpos[model.joint(f"{placement.name}_root").qposadr[0] + 2] -= lowest
+    mujoco.mj_kinematics(model, data)
+    hands = {
+        f"{p.name}_{s.value}_hand": data.site_xpos[model.site(f"{p.name}_{s.value}_hand").id]
+        for p in placements
+        for s in Side
+    }
+    leader = [hands["leader_left_hand"], hands["leader_right_hand"]]
+    follower = [hands["follower_left_hand"], hands["follower_right_hand"]]
+    near_x = float(np.mean([h[0] for h in leader]))
+    far_x = float(np.mean([h[0] for h in follower]))
+    width = float(np.mean([abs(a[1] - b[1]) for a, b in (leader, follower)]))
+    height = float(np.mean([h[2] for h in hands.values()]))
+    length = 1.0
+    stretcher = StretcherSpec(
+        length_m=length,
+        width_m=width,
+        center_xy=((near_x + far_x) / 2, 0.0),
+        height_m=height,
+        handle_inset_m=(length - (far_x - near_x)) / 2,
+    )
+    grips = (
+        ("leader_left_hand", "stretcher_handle_near_left"),
+        ("leader_right_hand", "stretcher_handle_near_right"),
+        ("follower_left_hand", "stretcher_handle_far_right"),
+        ("follower_right_hand", "stretcher_handle_far_left"),
+    )
+    return WorldSpec(placements, stretcher, grips=grips)
+
+
 class MujocoWorld(LockstepWorld[MujocoRobot]):
     """Both robots and the stretcher in MuJoCo, lockstep."""
 
@@ -84,22 +156,26 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,
+        grasp: bool = False,
     ) -> None:
         pose = scenario.follower_pose
-        spec = WorldSpec(
-            (
-                RobotPlacement("leader", 0.0, 0.0, 0.0),
-                RobotPlacement("follower", pose.x_m, pose.y_m, pose.theta_rad),
-            )
+        self.grasp = grasp  # hold the stretcher between grasp and release (not walking yet)
+        placements = (
+            RobotPlacement("leader", 0.0, 0.0, 0.0),
+            RobotPlacement("follower", pose.x_m, pose.y_m, pose.theta_rad),
         )
+        spec = stretcher_at_the_hands(scenario, placements)
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
         self.data = mujoco.MjData(self.model)
+        self.grips = [self.model.equality(grip_name(hand)).id for hand, _ in spec.grips]
+        self.grasp_tick, self.release_tick = grip_ticks(scenario, self.epoch_ns_of())
+        self.tick = 0
         self.substeps = max(1, round(scenario.model.ts_s / TIMESTEP_S))
         super().__init__(
             scenario, run, session, command_timeout_s, max_sim_s, metrics_out, recorder
         )
         self._place_on_floor()
-        for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the pads before tick 0
+        for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the soles before tick 0
             mujoco.mj_step(self.model, self.data)
 
     def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> MujocoRobot:
@@ -171,7 +247,19 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             fsr_tick=k,
         )
 
+    def epoch_ns_of(self) -> int:
+        from common.clock import SIM_EPOCH, from_datetime
+
+        return from_datetime(SIM_EPOCH)
+
     def advance(self) -> None:
+        self.tick += 1
+        if self.grasp and self.tick in (self.grasp_tick, self.release_tick):
+            held = self.tick == self.grasp_tick
+            self.data.eq_active[self.grips] = 1 if held else 0
+            logging.getLogger("tandem.world").info(
+                "tick %d: stretcher %s", self.tick, "grasped" if held else "released"
+            )
         for _ in range(self.substeps):
             mujoco.mj_step(self.model, self.data)
         for robot in self.robots.values():
@@ -233,8 +321,6 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             self.recorder.scalar(k, f"world/{role}/tilt_rad", robot.tilt_rad())
 
     def log_fall(self, robot: MujocoRobot) -> None:
-        import logging
-
         logging.getLogger("tandem.world").error(
             "the %s FELL at tick %s: torso at %.3f m, tilt %.2f rad",
             robot.role,
