@@ -50,6 +50,7 @@ class RobotBookkeeping:
     responsive: bool = True
     gone: bool = False  # its liveliness token disappeared: do not wait for it
     missed: int = 0
+    malformed: int = 0  # commands of the right tick with the wrong number of joints
     last_command_tick: int = -1
 
 
@@ -116,6 +117,7 @@ class LockstepWorld(ABC, Generic[R]):
         self.com_world: dict[str, list[Array]] = {r: [] for r in self.robots}
         self.states: dict[str, dict[int, RobotState]] = {r: {} for r in self.robots}
         self.recorder = recorder or RunRecorder(run, "simhost", "off", Path("."), self.ts_s)
+        self.rejections: dict[str, int] = {}
 
     @abstractmethod
     def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> R:
@@ -158,10 +160,21 @@ class LockstepWorld(ABC, Generic[R]):
                     except TimeoutError:
                         resend()  # a robot that joined late, or a lost sample
                         continue
-                    if command.tick == k and len(command.positions) == len(JOINT_ORDER):
-                        robot.apply(command.positions)
-                        robot.last_command_tick = k
-                        return
+                    if command.tick != k:
+                        continue
+                    if len(command.positions) != len(JOINT_ORDER):
+                        robot.malformed += 1
+                        log.error(
+                            "tick %d: the %s sent %d joint targets, not %d: ignored",
+                            k,
+                            robot.role,
+                            len(command.positions),
+                            len(JOINT_ORDER),
+                        )
+                        continue
+                    robot.apply(command.positions)
+                    robot.last_command_tick = k
+                    return
         except TimeoutError:
             robot.responsive = False
             robot.missed += 1
@@ -225,6 +238,7 @@ class LockstepWorld(ABC, Generic[R]):
             await asyncio.sleep(0.1)
             self._record(states)
             watcher.cancel()
+            self.rejections = dict(node.rejections.counts)
         metrics = self.metrics(k + 1)
         self.log_metrics()
         self.recorder.close()
@@ -277,6 +291,22 @@ class LockstepWorld(ABC, Generic[R]):
                     log.error("the %s's liveliness token is gone", role)
                     self.robots[role].gone = True
 
+    def _robots_report(self) -> dict[str, Any]:
+        """What each robot's hardware interface saw: silence, bad commands."""
+        return {
+            "robots": {
+                r: {
+                    "responsive": rb.responsive,
+                    "missed_ticks": rb.missed,
+                    "last_command_tick": rb.last_command_tick,
+                    "malformed_commands": rb.malformed,
+                    "clamped_commands": getattr(rb, "clamped", 0),
+                }
+                for r, rb in self.robots.items()
+            },
+            "rejected_messages": dict(self.rejections),
+        }
+
     def write_trace(self, path: Path) -> None:
         """Per-tick series of the run (numpy .npz): true CoM in the world, what robots said."""
         series: dict[str, Array] = {}
@@ -315,6 +345,7 @@ class LockstepWorld(ABC, Generic[R]):
                 "ticks": ticks,
                 "sim_s": ticks * ts,
                 "error": "the run ended before it began",
+                **self._robots_report(),
             }
 
         def state_of(x: Array) -> Array:
@@ -350,12 +381,5 @@ class LockstepWorld(ABC, Generic[R]):
             )
             steady_from = min(self.steady_from_s, float(times[-1]))
             out[role] = zmp_tracking_errors(times, reference, measured, steady_from).as_dict()
-        out["robots"] = {
-            r: {
-                "responsive": rb.responsive,
-                "missed_ticks": rb.missed,
-                "last_command_tick": rb.last_command_tick,
-            }
-            for r, rb in self.robots.items()
-        }
+        out.update(self._robots_report())
         return out

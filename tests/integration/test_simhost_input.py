@@ -1,0 +1,94 @@
+"""simhost never steps on garbage: bad commands are refused or clamped, and counted."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import uuid
+from pathlib import Path
+
+import msgspec
+
+from common.clock import WallClock
+from common.protocol.codec import Stamper
+from common.protocol.keys import RunKeys
+from common.protocol.messages import JointCommand, Sensors
+from common.robot.nao import JOINT_ORDER, Side, joint_limit
+from common.transport.config import SessionConfig
+from common.transport.node import ZenohNode
+
+from .harness import ROOT, PeerProcess, free_port
+
+KNEE = JOINT_ORDER.index("LKneePitch")
+
+
+async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
+    """This test plays both robots. Tick 0: garbage bytes, a NaN target, a command with five
+    joints, then a command with the knee far past its limit (for the leader); a good one for
+    the follower. The world steps (tick 1 arrives) with the knee clamped, counts each bad
+    command, then — both 'robots' falling silent — holds their commands, reports, exits 0."""
+    port = free_port()
+    run = f"t{uuid.uuid4().hex[:8]}"
+    endpoint = f"tcp/127.0.0.1:{port}"
+    keys = RunKeys(run)
+    world = PeerProcess(
+        "deploy.cli",
+        "simhost",
+        str(ROOT / "scenarios" / "paper.toml"),
+        "--run",
+        run,
+        "--listen",
+        endpoint,
+        "--rerun",
+        "off",
+        "--max-sim-s",
+        "1.0",
+    )
+    async with world:
+        await world.wait_for("ready")
+        clock = WallClock()
+        async with ZenohNode(SessionConfig(connect=(endpoint,)), clock) as node:
+            stamper = Stamper("tool", clock.now_ns)
+            sensors = {r: node.subscribe(keys.sensors(r), Sensors) for r in ("leader", "follower")}
+            commands = {r: node.publisher(keys.cmd(r)) for r in ("leader", "follower")}
+            # the world re-sends a tick's sensors only to the robot it is waiting for: the
+            # leader first, then the follower
+            first_leader = await sensors["leader"].next(20.0)
+            assert first_leader.tick == 0
+            standing = list(first_leader.joint_angles)
+            leader = commands["leader"]
+            leader.put_raw(b"\xde\xad\xbe\xef")
+            leader.put_raw(
+                msgspec.msgpack.encode(
+                    {
+                        "type": "JointCommand",
+                        "sender": "leader",
+                        "seq": 0,
+                        "sent_ns": 0,
+                        "tick": 0,
+                        "positions": [math.nan] * len(JOINT_ORDER),
+                    }
+                )
+            )
+            leader.put(JointCommand(**stamper.header(), tick=0, positions=[0.0] * 5))
+            bent = list(standing)
+            bent[KNEE] = 3.0  # rad: past 2.1126
+            leader.put(JointCommand(**stamper.header(), tick=0, positions=bent))
+            first_follower = await sensors["follower"].next(20.0)
+            commands["follower"].put(
+                JointCommand(
+                    **stamper.header(), tick=0, positions=list(first_follower.joint_angles)
+                )
+            )
+            while (reading := await sensors["leader"].next(10.0)).tick < 1:
+                pass
+            assert reading.joint_angles[KNEE] <= joint_limit(Side.LEFT, "KneePitch").high + 1e-6
+        assert world.process is not None
+        status = await asyncio.wait_for(world.process.wait(), 60)
+    assert status == 0
+    summary = world.of_kind("summary")[0]
+    leader_report = summary["robots"]["leader"]
+    assert leader_report["malformed_commands"] == 1
+    assert leader_report["clamped_commands"] == 1
+    assert summary["rejected_messages"][keys.cmd("leader")] == 2
+    assert b"holding its last command" in world.stderr
