@@ -93,6 +93,10 @@ class Scenario:
     links: dict[str, ImpairmentConfig] = field(default_factory=dict)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
 
+    def gait_of(self, role: str) -> GaitPlan:
+        """A robot's walk in its own frame: the leader's, or the follower's mirror of it."""
+        return self.leader_gait if role == "leader" else self.follower_gait
+
     def link(self, name: str) -> ImpairmentConfig:
         """A directed link's impairments ("leader_to_follower", "follower_to_leader")."""
         return self.links.get(name, ImpairmentConfig())

@@ -108,7 +108,7 @@ class LipmWorld(LockstepWorld[SimulatedRobot]):
 
     def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> SimulatedRobot:
         scenario = self.scenario
-        gait = scenario.leader_gait if role == "leader" else scenario.follower_gait
+        gait = scenario.gait_of(role)
         motion = Motion(gait, self.epoch_ns)
         start = gait.start_zmp_m
         slope = np.deg2rad(np.asarray(scenario.world.floor_slope_deg))

@@ -259,7 +259,7 @@ class LockstepWorld(ABC, Generic[R]):
             return
         self.recorder.static("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
         for role, robot in self.robots.items():
-            gait = self.scenario.leader_gait if role == "leader" else self.scenario.follower_gait
+            gait = self.scenario.gait_of(role)
             points = np.array([robot.pose.to_world(step.point) for step in gait.footsteps])
             self.recorder.static(
                 f"world/{role}/footsteps",

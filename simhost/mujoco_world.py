@@ -102,7 +102,7 @@ def stretcher_at_the_hands(scenario: Scenario, placements: tuple[RobotPlacement,
     data = mujoco.MjData(model)
     for placement in placements:
         role = placement.name
-        gait = scenario.leader_gait if role == "leader" else scenario.follower_gait
+        gait = scenario.gait_of(role)
         legs = standing_joints(Motion(gait, 0), gait.start_zmp_m, scenario.model.com_height_m)
         for name, value in zip(JOINT_ORDER, legs, strict=True):
             data.qpos[model.joint(f"{role}_{name}").qposadr[0]] = value
@@ -181,7 +181,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
     def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> MujocoRobot:
         m, d = self.model, self.data
         scenario = self.scenario
-        gait = scenario.leader_gait if role == "leader" else scenario.follower_gait
+        gait = scenario.gait_of(role)
         joints = standing_joints(
             Motion(gait, self.epoch_ns), gait.start_zmp_m, scenario.model.com_height_m
         )

@@ -145,10 +145,8 @@ class RobotProcess:
 
     # --- construction -------------------------------------------------------------------
     def _motion(self, own: bool) -> Motion:
-        gait = self.scenario.leader_gait
-        if own and self.role == "follower":
-            gait = self.scenario.follower_gait
-        return Motion(gait, self.epoch_ns)
+        """This robot's walk (own), or the leader's (the shared plan's reference)."""
+        return Motion(self.scenario.gait_of(self.role if own else "leader"), self.epoch_ns)
 
     def _body(self) -> BodyControl:
         scenario = self.scenario
