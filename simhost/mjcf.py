@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from common.robot import nao
+from common.robot.links import HEAD, NECK, SOLE_BOX_HALF_Z, TORSO, arm_links, leg_links
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, LEG_JOINTS, Side, fsr_positions, joint_limit
 
 TIMESTEP_S = 0.001
@@ -82,6 +83,7 @@ def _joint(name: str, axis: tuple[float, float, float], low: float, high: float)
 
 def _leg(robot: str, side: Side) -> str:
     s = side.sign
+    leg = leg_links(side)
     names = {j: joint_name(robot, side, j) for j in LEG_JOINTS}
     limits = {j: joint_limit(side, j) for j in LEG_JOINTS}
     axis_hyp = (0.0, float(np.sqrt(0.5)), -s * float(np.sqrt(0.5)))
@@ -105,9 +107,7 @@ def _leg(robot: str, side: Side) -> str:
             f' {(y1 - y0) / 2 + 0.002:.6g} 0.006"'
             f' pos="{(x0 + x1) / 2:.6g} {(y0 + y1) / 2:.6g} {SOLE_Z:.6g}"/>'
         )
-    sole_center = ((sole_x[0] + sole_x[1]) / 2, (sole_y[0] + sole_y[1]) / 2)
     sole_half = ((sole_x[1] - sole_x[0]) / 2, (sole_y[1] - sole_y[0]) / 2)
-    foot_z = SOLE_Z + 0.005
 
     def j(name: str) -> str:
         axis = axis_hyp if name == "HipYawPitch" else AXES[name]
@@ -116,26 +116,27 @@ def _leg(robot: str, side: Side) -> str:
     return f"""
 <body name="{robot}_{side.value}_pelvis" pos="0 {s * nao.HIP_OFFSET_Y:.6g} {-nao.HIP_OFFSET_Z:.6g}">
   {j("HipYawPitch")}
-  <geom type="sphere" size="0.012" mass="0.06981" contype="0" conaffinity="0"/>
+  <geom type="sphere" size="0.012" mass="{leg[0].mass_kg}" contype="0" conaffinity="0"/>
   <body name="{robot}_{side.value}_hip">
     {j("HipRoll")}
-    <geom type="sphere" size="0.014" mass="0.14053" contype="0" conaffinity="0"/>
+    <geom type="sphere" size="0.014" mass="{leg[1].mass_kg}" contype="0" conaffinity="0"/>
     <body name="{robot}_{side.value}_thigh">
       {j("HipPitch")}
       <geom type="capsule" size="0.022" fromto="0 0 -0.01 0 0 {-nao.THIGH_LENGTH + 0.01:.6g}"
-            mass="0.38968" contype="{ROBOT_BITS}" conaffinity="0"/>
+            mass="{leg[2].mass_kg}" contype="{ROBOT_BITS}" conaffinity="0"/>
       <body name="{robot}_{side.value}_tibia" pos="0 0 {-nao.THIGH_LENGTH:.6g}">
         {j("KneePitch")}
         <geom type="capsule" size="0.02" fromto="0 0 -0.01 0 0 {-nao.TIBIA_LENGTH + 0.01:.6g}"
-              mass="0.30142" contype="{ROBOT_BITS}" conaffinity="0"/>
+              mass="{leg[3].mass_kg}" contype="{ROBOT_BITS}" conaffinity="0"/>
         <body name="{robot}_{side.value}_ankle" pos="0 0 {-nao.TIBIA_LENGTH:.6g}">
           {j("AnklePitch")}
-          <geom type="sphere" size="0.012" mass="0.13416" contype="0" conaffinity="0"/>
+          <geom type="sphere" size="0.012" mass="{leg[4].mass_kg}" contype="0" conaffinity="0"/>
           <body name="{robot}_{side.value}_foot">
             {j("AnkleRoll")}
             <geom name="{robot}_{side.value}_sole" type="box"
-                  size="{sole_half[0]:.6g} {sole_half[1]:.6g} 0.005"
-                  pos="{sole_center[0]:.6g} {sole_center[1]:.6g} {foot_z:.6g}" mass="0.17184"
+                  size="{sole_half[0]:.6g} {sole_half[1]:.6g} {SOLE_BOX_HALF_Z}"
+                  pos="{_fmt(leg[5].com_m)}"
+                  mass="{leg[5].mass_kg}"
                   contype="{ROBOT_BITS}" conaffinity="{ROBOT_BITS}"/>
             {"".join(pads)}
           </body>
@@ -162,6 +163,7 @@ AXES: dict[str, tuple[float, float, float]] = {
 
 def _arm(robot: str, side: Side) -> str:
     s = side.sign
+    arm = arm_links()
     names = {j: joint_name(robot, side, j) for j in ARM_JOINTS}
     limits = {j: joint_limit(side, j) for j in ARM_JOINTS}
 
@@ -173,21 +175,21 @@ def _arm(robot: str, side: Side) -> str:
 <body name="{robot}_{side.value}_shoulder"
       pos="0 {s * nao.SHOULDER_OFFSET_Y:.6g} {nao.SHOULDER_OFFSET_Z:.6g}">
   {j("ShoulderPitch")}
-  <geom type="sphere" size="0.012" mass="0.09304" contype="0" conaffinity="0"/>
+  <geom type="sphere" size="0.012" mass="{arm[0].mass_kg}" contype="0" conaffinity="0"/>
   <body name="{robot}_{side.value}_biceps">
     {j("ShoulderRoll")}
-    <geom type="capsule" size="0.016" fromto="0.01 0 0 {upper - 0.01:.6g} 0 0" mass="0.15777"
-          contype="0" conaffinity="0"/>
+    <geom type="capsule" size="0.016" fromto="0.01 0 0 {upper - 0.01:.6g} 0 0"
+          mass="{arm[1].mass_kg}" contype="0" conaffinity="0"/>
     <body name="{robot}_{side.value}_elbow" pos="{upper:.6g} {s * nao.ELBOW_OFFSET_Y:.6g} 0">
       {j("ElbowYaw")}
-      <geom type="sphere" size="0.01" mass="0.06483" contype="0" conaffinity="0"/>
+      <geom type="sphere" size="0.01" mass="{arm[2].mass_kg}" contype="0" conaffinity="0"/>
       <body name="{robot}_{side.value}_forearm">
         {j("ElbowRoll")}
-        <geom type="capsule" size="0.014" fromto="0.005 0 0 {lower:.6g} 0 0" mass="0.07761"
-              contype="0" conaffinity="0"/>
+        <geom type="capsule" size="0.014" fromto="0.005 0 0 {lower - 0.005:.6g} 0 0"
+              mass="{arm[3].mass_kg}" contype="0" conaffinity="0"/>
         <body name="{robot}_{side.value}_wrist" pos="{lower:.6g} 0 0">
           {j("WristYaw")}
-          <geom type="capsule" size="0.014" fromto="0 0 0 {hand:.6g} 0 0" mass="0.18533"
+          <geom type="capsule" size="0.014" fromto="0 0 0 {hand:.6g} 0 0" mass="{arm[4].mass_kg}"
                 contype="0" conaffinity="0"/>
           <site name="{robot}_{side.value}_hand" pos="{hand:.6g} 0 {-nao.HAND_OFFSET_Z:.6g}"
                 size="0.008"/>
@@ -206,16 +208,16 @@ def _robot(placement: RobotPlacement) -> str:
     return f"""
 <body name="{name}_torso" pos="{placement.x_m:.6g} {placement.y_m:.6g} 0.32" quat="{_fmt(quat)}">
   <freejoint name="{name}_root"/>
-  <geom name="{name}_torso" type="box" size="0.045 0.055 0.065" pos="-0.004 0 0.043"
-        mass="1.04956" contype="{ROBOT_BITS}" conaffinity="0"/>
+  <geom name="{name}_torso" type="box" size="0.045 0.055 0.065" pos="{_fmt(TORSO.com_m)}"
+        mass="{TORSO.mass_kg}" contype="{ROBOT_BITS}" conaffinity="0"/>
   <site name="{name}_imu" pos="0 0 0" size="0.01"/>
   <body name="{name}_neck" pos="0 0 {nao.NECK_OFFSET_Z:.6g}">
     {_joint(head_yaw, (0.0, 0.0, 1.0), *HEAD_LIMITS["HeadYaw"])}
-    <geom type="sphere" size="0.01" mass="0.07842" contype="0" conaffinity="0"/>
+    <geom type="sphere" size="0.01" mass="{NECK.mass_kg}" contype="0" conaffinity="0"/>
     <body name="{name}_head">
       {_joint(head_pitch, (0.0, 1.0, 0.0), *HEAD_LIMITS["HeadPitch"])}
-      <geom name="{name}_head" type="sphere" size="0.055" pos="-0.001 0 0.053" mass="0.60533"
-            contype="0" conaffinity="0"/>
+      <geom name="{name}_head" type="sphere" size="0.055" pos="{_fmt(HEAD.com_m)}"
+            mass="{HEAD.mass_kg}" contype="0" conaffinity="0"/>
     </body>
   </body>
   {limbs}

@@ -10,7 +10,7 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 from common.robot import nao  # noqa: E402
-from common.robot.body import centre_of_pressure, fsr_sites_world  # noqa: E402
+from common.robot.body import centre_of_pressure, fsr_sites_world, whole_body_com  # noqa: E402
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side, joint_limit  # noqa: E402
 from common.scenario import Scenario  # noqa: E402
 from common.transport.config import SessionConfig  # noqa: E402
@@ -84,3 +84,22 @@ def test_targets_beyond_the_limits_are_clamped_and_counted(paper: Scenario) -> N
     robot.apply(targets)
     assert robot.clamped == 1
     assert world.data.ctrl[robot.actuators[3]] == pytest.approx(robot.high[3])
+
+
+def test_the_robots_whole_body_com_matches_mujocos(model: object, rng: np.random.Generator) -> None:
+    """whole_body_com (robot side: link table + FK) against MuJoCo's subtree CoM of the same
+    model, at random joint angles within the limits: equal to 1e-9 m. This checks the legs'
+    and arms' forward kinematics against MuJoCo's own tree."""
+    m = model
+    d = mujoco.MjData(m)
+    names = [f"leader_{j}" for j in JOINT_ORDER]
+    ids = [m.joint(n).id for n in names]
+    torso = m.body("leader_torso").id
+    for _ in range(10):
+        q = np.array([rng.uniform(*m.jnt_range[i]) for i in ids])
+        d.qpos[[m.jnt_qposadr[i] for i in ids]] = q
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        rotation = d.xmat[torso].reshape(3, 3)
+        expected = rotation.T @ (d.subtree_com[torso] - d.xpos[torso])
+        np.testing.assert_allclose(whole_body_com(q), expected, atol=1e-9)

@@ -16,11 +16,34 @@ from scipy.signal import place_poles
 
 from common.control.lipm import Array, CartTableModel
 from common.errors import TandemError
-from common.robot.kinematics import leg_fk, transform
+from common.robot import nao
+from common.robot.kinematics import arm_frames, leg_fk, leg_frames, transform
 from common.robot.leg_ik import leg_ik
-from common.robot.nao import Side, fsr_positions
+from common.robot.links import HEAD, NECK, TORSO, arm_links, leg_links, total_mass_kg
+from common.robot.nao import ARM_JOINTS, LEG_JOINTS, Side, fsr_positions
 
 COM_IN_TORSO = np.array([0.0, 0.0, -0.0355])
+
+
+def whole_body_com(joint_angles: Sequence[float] | Array) -> Array:
+    """The whole-body CoM (3,) in the torso frame from the 22 joint angles of JOINT_ORDER and
+    the link table (head at rest): Σ mᵢ·T_i·cᵢ / Σ mᵢ."""
+    q = np.asarray(joint_angles, dtype=float)
+    per_side = len(LEG_JOINTS) + len(ARM_JOINTS)
+    weighted = TORSO.mass_kg * np.asarray(TORSO.com_m)
+    neck = np.array([0.0, 0.0, nao.NECK_OFFSET_Z])
+    weighted = weighted + NECK.mass_kg * (neck + NECK.com_m)
+    weighted = weighted + HEAD.mass_kg * (neck + HEAD.com_m)
+    for i, side in enumerate(Side):
+        base = i * per_side
+        legs = leg_frames(side, q[base : base + len(LEG_JOINTS)])
+        arms = arm_frames(side, q[base + len(LEG_JOINTS) : base + per_side])
+        for frame, link in (
+            *zip(legs, leg_links(side), strict=True),
+            *zip(arms, arm_links(), strict=True),
+        ):
+            weighted = weighted + link.mass_kg * (frame @ np.append(link.com_m, 1.0))[:3]
+    return weighted / total_mass_kg()
 
 
 def torso_pose(com_m: Array, com_height_m: float) -> Array:

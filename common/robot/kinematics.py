@@ -88,20 +88,46 @@ def hip_offset(side: Side) -> Array:
     return np.array([0.0, side.sign * nao.HIP_OFFSET_Y, -nao.HIP_OFFSET_Z])
 
 
-def leg_after_yaw_pitch(q5: Sequence[float] | Array) -> Array:
-    """Sole pose in the frame after HipYawPitch: Rx(roll)·Ry(pitch)·Tz(−thigh)·Ry(knee)·
-    Tz(−tibia)·Ry(ankle pitch)·Rx(ankle roll)·Tz(−foot height)."""
-    hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll = q5
-    rotation = rot_x(hip_roll) @ rot_y(hip_pitch)
-    position = rotation @ np.array([0.0, 0.0, -nao.THIGH_LENGTH])
-    rotation = rotation @ rot_y(knee)
-    position = position + rotation @ np.array([0.0, 0.0, -nao.TIBIA_LENGTH])
-    rotation = rotation @ rot_y(ankle_pitch) @ rot_x(ankle_roll)
-    position = position + rotation @ np.array([0.0, 0.0, -nao.FOOT_HEIGHT])
-    return transform(rotation, position)
+def _rotation(matrix: Array) -> Array:
+    return transform(matrix, np.zeros(3))
+
+
+def _offset(x: float, y: float, z: float) -> Array:
+    return transform(np.eye(3), np.array([x, y, z]))
+
+
+def leg_frames(side: Side, q6: Sequence[float] | Array) -> list[Array]:
+    """Torso-frame pose of the link after each leg joint: pelvis (HipYawPitch), hip (roll),
+    thigh (pitch), tibia (knee), ankle (pitch), foot (roll)."""
+    hyp, roll, pitch, knee, ankle_pitch, ankle_roll = q6
+    pelvis = transform(rot_axis(hip_yaw_pitch_axis(side), hyp), hip_offset(side))
+    hip = pelvis @ _rotation(rot_x(roll))
+    thigh = hip @ _rotation(rot_y(pitch))
+    tibia = thigh @ _offset(0.0, 0.0, -nao.THIGH_LENGTH) @ _rotation(rot_y(knee))
+    ankle = tibia @ _offset(0.0, 0.0, -nao.TIBIA_LENGTH) @ _rotation(rot_y(ankle_pitch))
+    foot = ankle @ _rotation(rot_x(ankle_roll))
+    return [pelvis, hip, thigh, tibia, ankle, foot]
 
 
 def leg_fk(side: Side, q6: Sequence[float] | Array) -> Array:
     """Sole pose in the torso frame for the six leg joints (HipYawPitch first)."""
-    hyp = rot_axis(hip_yaw_pitch_axis(side), q6[0])
-    return transform(hyp, hip_offset(side)) @ leg_after_yaw_pitch(q6[1:])
+    return leg_frames(side, q6)[-1] @ _offset(0.0, 0.0, -nao.FOOT_HEIGHT)
+
+
+def arm_frames(side: Side, q5: Sequence[float] | Array) -> list[Array]:
+    """Torso-frame pose of the link after each arm joint: shoulder (pitch), biceps (roll),
+    elbow (yaw), forearm (roll), wrist (yaw)."""
+    s = side.sign
+    shoulder_pitch, shoulder_roll, elbow_yaw, elbow_roll, wrist_yaw = q5
+    shoulder = _offset(0.0, s * nao.SHOULDER_OFFSET_Y, nao.SHOULDER_OFFSET_Z) @ _rotation(
+        rot_y(shoulder_pitch)
+    )
+    biceps = shoulder @ _rotation(rot_z(shoulder_roll))
+    elbow = (
+        biceps
+        @ _offset(nao.UPPER_ARM_LENGTH, s * nao.ELBOW_OFFSET_Y, 0.0)
+        @ _rotation(rot_x(elbow_yaw))
+    )
+    forearm = elbow @ _rotation(rot_z(elbow_roll))
+    wrist = forearm @ _offset(nao.LOWER_ARM_LENGTH, 0.0, 0.0) @ _rotation(rot_x(wrist_yaw))
+    return [shoulder, biceps, elbow, forearm, wrist]
