@@ -21,8 +21,14 @@ from common.control.formation import Pose2
 from common.control.lipm import Array
 from common.plant import RobotMismatch
 from common.protocol.messages import Sensors
-from common.robot.body import COM_IN_TORSO, distribute_weight, sole_from_torso, sole_pose
-from common.robot.body_control import split_joints, standing_joints
+from common.robot.body import (
+    COM_IN_TORSO,
+    distribute_weight,
+    sole_from_torso,
+    sole_pose,
+    split_joints,
+)
+from common.robot.body_control import standing_joints
 from common.robot.kinematics import leg_fk
 from common.robot.motion import Motion
 from common.robot.nao import Side

@@ -20,24 +20,52 @@ from common.robot import nao
 from common.robot.kinematics import arm_frames, leg_fk, leg_frames, transform
 from common.robot.leg_ik import leg_ik
 from common.robot.links import HEAD, NECK, TORSO, arm_links, leg_links, total_mass_kg
-from common.robot.nao import ARM_JOINTS, LEG_JOINTS, Side, fsr_positions
+from common.robot.nao import ARM_JOINTS, JOINT_ORDER, LEG_JOINTS, Side, fsr_positions
 
 COM_IN_TORSO = np.array([0.0, 0.0, -0.0355])
+
+
+N_LEG, N_ARM = len(LEG_JOINTS), len(ARM_JOINTS)
+
+
+class HardwareError(TandemError):
+    """Hardware data (joint vectors, samples) the robot cannot use."""
+
+
+def split_joints(angles: Sequence[float] | Array) -> dict[str, Array]:
+    """The 22 angles of JOINT_ORDER as left/right legs and arms."""
+    if len(angles) != len(JOINT_ORDER):
+        raise HardwareError(f"expected {len(JOINT_ORDER)} joint angles, got {len(angles)}")
+    q = np.asarray(angles, dtype=float)
+    per_side = N_LEG + N_ARM
+    return {
+        "left_leg": q[:N_LEG],
+        "left_arm": q[N_LEG:per_side],
+        "right_leg": q[per_side : per_side + N_LEG],
+        "right_arm": q[per_side + N_LEG :],
+    }
+
+
+def join_joints(legs: dict[Side, Array], arms: dict[Side, Array]) -> list[float]:
+    return [
+        float(v)
+        for v in np.concatenate(
+            [legs[Side.LEFT], arms[Side.LEFT], legs[Side.RIGHT], arms[Side.RIGHT]]
+        )
+    ]
 
 
 def whole_body_com(joint_angles: Sequence[float] | Array) -> Array:
     """The whole-body CoM (3,) in the torso frame from the 22 joint angles of JOINT_ORDER and
     the link table (head at rest): Σ mᵢ·T_i·cᵢ / Σ mᵢ."""
-    q = np.asarray(joint_angles, dtype=float)
-    per_side = len(LEG_JOINTS) + len(ARM_JOINTS)
+    joints = split_joints(joint_angles)
     weighted = TORSO.mass_kg * np.asarray(TORSO.com_m)
     neck = np.array([0.0, 0.0, nao.NECK_OFFSET_Z])
     weighted = weighted + NECK.mass_kg * (neck + NECK.com_m)
     weighted = weighted + HEAD.mass_kg * (neck + HEAD.com_m)
-    for i, side in enumerate(Side):
-        base = i * per_side
-        legs = leg_frames(side, q[base : base + len(LEG_JOINTS)])
-        arms = arm_frames(side, q[base + len(LEG_JOINTS) : base + per_side])
+    for side in Side:
+        legs = leg_frames(side, joints[f"{side.value}_leg"])
+        arms = arm_frames(side, joints[f"{side.value}_arm"])
         for frame, link in (
             *zip(legs, leg_links(side), strict=True),
             *zip(arms, arm_links(), strict=True),

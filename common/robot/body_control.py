@@ -15,48 +15,21 @@ from common.control.follower import FollowerController, LeaderSample
 from common.control.leader import LeaderController
 from common.control.lipm import Array, CartTableModel, rest_state
 from common.control.preview import LoopMode, Measurement, ReferenceTrack
-from common.errors import TandemError
 from common.protocol.messages import Sensors
 from common.robot.body import (
     CoMObserver,
+    HardwareError,
     SensorError,
     centre_of_pressure,
     com_from_stance,
+    join_joints,
     legs_ik,
     sole_pose,
+    split_joints,
 )
 from common.robot.leg_ik import KinematicsError
 from common.robot.motion import Motion
-from common.robot.nao import ARM_JOINTS, JOINT_ORDER, LEG_JOINTS, Side
-
-N_LEG, N_ARM = len(LEG_JOINTS), len(ARM_JOINTS)
-
-
-class HardwareError(TandemError):
-    """Sensor data the robot cannot use."""
-
-
-def split_joints(angles: list[float]) -> dict[str, Array]:
-    """The 22 angles of JOINT_ORDER as left/right legs and arms."""
-    if len(angles) != len(JOINT_ORDER):
-        raise HardwareError(f"expected {len(JOINT_ORDER)} joint angles, got {len(angles)}")
-    q = np.asarray(angles, dtype=float)
-    per_side = N_LEG + N_ARM
-    return {
-        "left_leg": q[:N_LEG],
-        "left_arm": q[N_LEG:per_side],
-        "right_leg": q[per_side : per_side + N_LEG],
-        "right_arm": q[per_side + N_LEG :],
-    }
-
-
-def join_joints(legs: dict[Side, Array], arms: dict[Side, Array]) -> list[float]:
-    return [
-        float(v)
-        for v in np.concatenate(
-            [legs[Side.LEFT], arms[Side.LEFT], legs[Side.RIGHT], arms[Side.RIGHT]]
-        )
-    ]
+from common.robot.nao import Side
 
 
 def standing_joints(motion: Motion, com_m: Array, com_height_m: float) -> list[float]:
