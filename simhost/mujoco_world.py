@@ -94,6 +94,16 @@ def grip_ticks(scenario: Scenario, epoch_ns: int) -> tuple[int, int]:
     return round((grasp_end - epoch_ns) / ts_ns), round((release - epoch_ns) / ts_ns)
 
 
+def lower_onto_floor(model: mujoco.MjModel, data: mujoco.MjData, robots: list[str]) -> None:
+    """Lower each robot until the bottom of its lower (flat) sole touches the floor (physics-notes
+    pitfall 5: it then settles in < 0.5 s without bouncing)."""
+    mujoco.mj_kinematics(model, data)
+    for role in robots:
+        soles = [model.geom(f"{role}_{s.value}_sole").id for s in Side]
+        lowest = min(data.geom_xpos[g][2] - model.geom_size[g][2] for g in soles)
+        data.qpos[model.joint(f"{role}_root").qposadr[0] + 2] -= lowest
+
+
 def stretcher_at_the_hands(scenario: Scenario, placements: tuple[RobotPlacement, ...]) -> WorldSpec:
     """A world whose stretcher handles sit where the hands are when grasping (physics-notes
     pitfall 7: build once, read the hands, put the handles exactly there)."""
@@ -110,11 +120,7 @@ def stretcher_at_the_hands(scenario: Scenario, placements: tuple[RobotPlacement,
             for joint, value in zip(ARM_JOINTS, mirrored(REACH, side), strict=True):
                 prefix = "L" if side is Side.LEFT else "R"
                 data.qpos[model.joint(f"{role}_{prefix}{joint}").qposadr[0]] = value
-    mujoco.mj_kinematics(model, data)
-    for placement in placements:  # the soles on the floor, as the world will put them
-        soles = [model.geom(f"{placement.name}_{s.value}_sole").id for s in Side]
-        lowest = min(data.geom_xpos[g][2] - model.geom_size[g][2] for g in soles)
-        data.qpos[model.joint(f"{placement.name}_root").qposadr[0] + 2] -= lowest
+    lower_onto_floor(model, data, [p.name for p in placements])  # as the world will put them
     mujoco.mj_kinematics(model, data)
     hands = {
         f"{p.name}_{s.value}_hand": data.site_xpos[model.site(f"{p.name}_{s.value}_hand").id]
@@ -213,15 +219,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         )
 
     def _place_on_floor(self) -> None:
-        """Lower each robot until its lowest FSR pad touches the floor (physics-notes 5)."""
-        m, d = self.model, self.data
-        mujoco.mj_kinematics(m, d)
-        for role in self.robots:
-            soles = [m.geom(f"{role}_{s.value}_sole").id for s in Side]
-            lowest = min(d.geom_xpos[g][2] - m.geom_size[g][2] for g in soles)
-            root = m.joint(f"{role}_root").qposadr[0]
-            d.qpos[root + 2] -= lowest
-        mujoco.mj_forward(m, d)
+        lower_onto_floor(self.model, self.data, list(self.robots))
+        mujoco.mj_forward(self.model, self.data)
 
     def sensors(self, robot: MujocoRobot, k: int) -> Sensors:
         d = self.data
