@@ -22,6 +22,7 @@ from common.control.lipm import Array
 from common.plant import RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.arm import REACH, mirrored
+from common.robot.body import whole_body_com
 from common.robot.body_control import standing_joints
 from common.robot.motion import Motion
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, JOINT_ORDER, Side
@@ -104,6 +105,16 @@ def lower_onto_floor(model: mujoco.MjModel, data: mujoco.MjData, robots: list[st
         data.qpos[model.joint(f"{role}_root").qposadr[0] + 2] -= lowest
 
 
+def torso_placement(scenario: Scenario, role: str, pose: Pose2) -> RobotPlacement:
+    """Where a robot's torso stands so that its feet are where its gait starts: the start
+    pose puts the whole-body CoM (not the torso) over the start ZMP."""
+    gait = scenario.gait_of(role)
+    joints = standing_joints(Motion(gait, 0), gait.start_zmp_m, scenario.model.com_height_m)
+    own = np.asarray(gait.start_zmp_m) - whole_body_com(joints)[:2]
+    x, y = pose.to_world(own)
+    return RobotPlacement(role, float(x), float(y), pose.theta_rad)
+
+
 def stretcher_at_the_hands(scenario: Scenario, placements: tuple[RobotPlacement, ...]) -> WorldSpec:
     """A world whose stretcher handles sit where the hands are when grasping (physics-notes
     pitfall 7: build once, read the hands, put the handles exactly there)."""
@@ -167,8 +178,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         pose = scenario.follower_pose
         self.grasp = grasp  # hold the stretcher between grasp and release (not walking yet)
         placements = (
-            RobotPlacement("leader", 0.0, 0.0, 0.0),
-            RobotPlacement("follower", pose.x_m, pose.y_m, pose.theta_rad),
+            torso_placement(scenario, "leader", Pose2(0.0, 0.0, 0.0)),
+            torso_placement(scenario, "follower", pose),
         )
         spec = stretcher_at_the_hands(scenario, placements)
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))

@@ -17,7 +17,15 @@ from scipy.signal import place_poles
 from common.control.lipm import Array, CartTableModel
 from common.errors import TandemError
 from common.robot import nao
-from common.robot.kinematics import arm_frames, leg_fk, leg_frames, transform
+from common.robot.kinematics import (
+    arm_frames,
+    leg_fk,
+    leg_frames,
+    rot_x,
+    rot_y,
+    rot_z,
+    transform,
+)
 from common.robot.leg_ik import leg_ik
 from common.robot.links import HEAD, NECK, TORSO, arm_links, leg_links, total_mass_kg
 from common.robot.nao import ARM_JOINTS, JOINT_ORDER, LEG_JOINTS, Side, fsr_positions
@@ -95,12 +103,57 @@ def legs_ik(
     }
 
 
+WHOLE_BODY_IK_ITERATIONS = 6  # the CoM moves ≪ 1 µm after this many (test_robot.py)
+IK_CLAMP_RAD = 0.03  # joint targets this close beyond a limit are clamped, not refused
+
+
+def whole_body_ik(
+    com_m: Array,
+    com_height_m: float,
+    feet: dict[Side, Array],
+    arms: dict[Side, Array],
+    hip_yaw_pitch: float = 0.0,
+) -> dict[Side, Array]:
+    """Both legs' angles putting the whole-body CoM (whole_body_com, arms as given) at (x, y)
+    and com_height above the ground, torso upright: the torso is moved by the CoM's miss and
+    the legs solved again (the CoM in the torso frame depends on the legs only weakly)."""
+    offset = COM_IN_TORSO
+    target = np.array([com_m[0], com_m[1], com_height_m])
+    legs: dict[Side, Array] = {}
+    for _ in range(WHOLE_BODY_IK_ITERATIONS):
+        torso_inverse = np.linalg.inv(transform(np.eye(3), target - offset))
+        legs = {
+            side: leg_ik(side, torso_inverse @ sole_pose(feet[side]), hip_yaw_pitch, IK_CLAMP_RAD)
+            for side in Side
+        }
+        offset = whole_body_com(join_joints(legs, arms))
+    return legs
+
+
+def torso_rotation(roll_rad: float, pitch_rad: float, yaw_rad: float = 0.0) -> Array:
+    """The torso's world rotation from an IMU's roll and pitch (Rz·Ry·Rx)."""
+    return rot_z(yaw_rad) @ rot_y(pitch_rad) @ rot_x(roll_rad)
+
+
 def com_from_stance(
-    stance_sole_world: Array, side: Side, leg_angles: Sequence[float] | Array
+    stance_sole_world: Array,
+    side: Side,
+    leg_angles: Sequence[float] | Array,
+    com_in_torso: Array = COM_IN_TORSO,
+    torso_world_rotation: Array | None = None,
 ) -> Array:
-    """CoM position (3,) in the world from a stance sole's world pose and that leg's angles."""
-    torso_world = stance_sole_world @ np.linalg.inv(leg_fk(side, leg_angles))
-    return (torso_world @ np.append(COM_IN_TORSO, 1.0))[:3]
+    """CoM position (3,) in the world from a stance sole's world pose and that leg's angles.
+
+    With `torso_world_rotation` (from the IMU) the torso's orientation is measured, not
+    assumed from a flat sole: the CoM is placed from the sole along the measured torso, which
+    catches a foot rolling on its edge.
+    """
+    sole_in_torso = leg_fk(side, leg_angles)
+    if torso_world_rotation is None:
+        torso_world = stance_sole_world @ np.linalg.inv(sole_in_torso)
+        return (torso_world @ np.append(com_in_torso, 1.0))[:3]
+    lever = np.asarray(com_in_torso) - sole_in_torso[:3, 3]
+    return np.asarray(stance_sole_world[:3, 3] + torso_world_rotation @ lever)
 
 
 def sole_from_torso(torso_world: Array, side: Side, leg_angles: Sequence[float] | Array) -> Array:
@@ -154,19 +207,20 @@ def distribute_weight(
 class CoMObserver:
     """[x, ẋ, ẍ] per axis from measured CoM positions and the jerk the controller applied: a
     Luenberger observer on the cart-table (Eq. 10), X̂ ← A·X̂ + B·u, then
-    X̂ ← X̂ + L·(x_measured − x̂), with L placing the error poles at 0.5, 0.55, 0.6.
+    X̂ ← X̂ + L·(x_measured − x̂), with L placing the error poles at p, p + 0.05, p + 0.1
+    (p = 0.5 unless given: slower poles trust the model more than position-servo sag).
 
     (Reconstructing the state from positions alone, assuming constant jerk between samples, is
     exact in theory but numerically unstable: its error map has an eigenvalue −2 − √3.)
     """
 
-    POLES = (0.5, 0.55, 0.6)
+    POLE = 0.5  # the error poles are POLE, POLE + 0.05, POLE + 0.1
 
-    def __init__(self, model: CartTableModel, state: Array) -> None:
+    def __init__(self, model: CartTableModel, state: Array, pole: float = POLE) -> None:
         self.model = model
         self.state = np.array(state, dtype=float)
         measured = np.array([[1.0, 0.0, 0.0]])
-        placed = place_poles(model.A.T, measured.T, self.POLES)
+        placed = place_poles(model.A.T, measured.T, (pole, pole + 0.05, pole + 0.1))
         self.gain = placed.gain_matrix.T[:, 0]  # (3,)
 
     def predict(self, jerk: Array) -> Array:

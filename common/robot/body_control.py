@@ -23,18 +23,27 @@ from common.robot.body import (
     centre_of_pressure,
     com_from_stance,
     join_joints,
-    legs_ik,
     sole_pose,
     split_joints,
+    torso_rotation,
+    whole_body_com,
+    whole_body_ik,
 )
 from common.robot.leg_ik import KinematicsError
 from common.robot.motion import Motion
 from common.robot.nao import Side
+from common.robot.stabiliser import Corrections, Stabiliser, StabiliserConfig
 
 
 def standing_joints(motion: Motion, com_m: Array, com_height_m: float) -> list[float]:
-    """Joint angles of the initial stand: CoM over com_m, feet where the gait starts."""
-    return join_joints(legs_ik(com_m, com_height_m, motion.feet(0.0)), motion.arm_angles(0.0))
+    """Joint angles of the initial stand: the whole-body CoM over com_m, feet where the gait
+    starts."""
+    arms = motion.arm_angles(0.0)
+    return join_joints(whole_body_ik(com_m, com_height_m, motion.feet(0.0), arms), arms)
+
+
+USE_IMU = False
+LOADED_N = 1.0  # a sole carrying less than this does not locate the body
 
 
 @dataclass
@@ -55,11 +64,16 @@ class BodyControl:
         motion: Motion,
         controller: PreviewController,
         start_com_m: Array,
+        stabiliser: StabiliserConfig | None = None,
+        observer_pole: float = CoMObserver.POLE,
     ) -> None:
         self.model = model
         self.motion = motion
         self.controller = controller
-        self.observer = CoMObserver(model, rest_state(start_com_m))
+        self.observer = CoMObserver(model, rest_state(start_com_m), observer_pole)
+        self.stabiliser = None if stabiliser is None else Stabiliser(stabiliser, model.ts_s)
+        self._sensors: Sensors | None = None
+        self._zmp: Array = np.zeros(2)
         self._last_jerk: Array = np.zeros(2)
         self._started = False
         self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
@@ -67,15 +81,12 @@ class BodyControl:
         self.last_targets: list[float] | None = None
 
     def measure(self, k: int, sensors: Sensors) -> Measurement:
-        """CoM state from the joint angles (stance leg FK + observer); ZMP from the FSRs."""
+        """CoM state from the joint angles and the IMU (the whole-body CoM placed from each
+        loaded sole along the measured torso, weighted by the sole's load; observer); ZMP
+        from the FSRs."""
         ts = self.model.ts_s
         t = k * ts
-        joints = split_joints(sensors.joint_angles)
-        support = self.motion.support(t)
-        stance = Side.RIGHT if support == "right" else Side.LEFT
-        feet = self.motion.feet(t)
-        leg = joints["left_leg"] if stance is Side.LEFT else joints["right_leg"]
-        com = com_from_stance(sole_pose(feet[stance]), stance, leg)[:2]
+        com = self.com_position(t, sensors)[:2]
         if self._started:
             self.observer.predict(self._last_jerk)
         self._started = True
@@ -92,22 +103,83 @@ class BodyControl:
             # stands in, and the caller stops the robot if it lasts
             self.airborne_ticks += 1
             zmp = self.model.zmp(state)
+        self._sensors, self._zmp = sensors, zmp
         return Measurement(state.copy(), zmp, sensors.fsr_tick)
+
+    def com_position(self, t_s: float, sensors: Sensors) -> Array:
+        """The whole-body CoM (3,) in this robot's frame from its sensors at time t."""
+        joints = split_joints(sensors.joint_angles)
+        com_in_torso = whole_body_com(sensors.joint_angles)
+        rotation = torso_rotation(*sensors.torso_angle) if USE_IMU else None
+        feet = self.motion.feet(t_s)
+        loads = {Side.LEFT: sum(sensors.fsr_left), Side.RIGHT: sum(sensors.fsr_right)}
+        support = self.motion.support(t_s)
+        if loads[Side.LEFT] < LOADED_N and loads[Side.RIGHT] < LOADED_N:
+            stance = Side.RIGHT if support == "right" else Side.LEFT
+            loads = {side: float(side is stance) for side in Side}
+        weights = {
+            side: max(load, 0.0) if load >= LOADED_N else 0.0 for side, load in loads.items()
+        }
+        total = sum(weights.values())
+        com = np.zeros(3)
+        for side, weight in weights.items():
+            if weight > 0:
+                leg = joints[f"{side.value}_leg"]
+                sole = sole_pose(np.append(feet[side][:2], 0.0))
+                com += weight / total * com_from_stance(sole, side, leg, com_in_torso, rotation)
+        return com
 
     def command(self, k: int, output: ControlOutput) -> list[float]:
         """Joint targets reaching the controller's CoM target at tick k+1; if the legs cannot
         reach it, the last targets are held and `ik_failure` says why (the caller stops)."""
         t_next = (k + 1) * self.model.ts_s
-        target = output.next_state(self.model)[0]
+        planned = output.next_state(self.model)
+        target = planned[0]
+        feet = self.motion.feet(t_next)
+        corrections = self._stabilise(k, planned)
+        if corrections is not None:
+            target = target + corrections.com_m
+            feet = {
+                side: xyz + np.array([0.0, 0.0, corrections.sole_z_m[side]])
+                for side, xyz in feet.items()
+            }
         try:
-            legs = legs_ik(target, self.model.com_height_m, self.motion.feet(t_next))
+            arms = self.motion.arm_angles(t_next)
+            legs = whole_body_ik(target, self.model.com_height_m, feet, arms)
+            if corrections is not None:
+                legs = {
+                    side: angles + np.r_[0, 0, 0, 0, corrections.ankle_rad[side]]
+                    for side, angles in legs.items()
+                }
         except KinematicsError as exc:
             self.ik_failure = str(exc)
             if self.last_targets is None:
                 raise
             return self.last_targets
-        self.last_targets = join_joints(legs, self.motion.arm_angles(t_next))
+        self.last_targets = join_joints(legs, arms)
         return self.last_targets
+
+    def _stabilise(self, k: int, planned: Array) -> Corrections | None:
+        """The stabiliser's corrections for the next targets (None when it is off)."""
+        if self.stabiliser is None or self._sensors is None:
+            return None
+        t = k * self.model.ts_s
+        feet = self.motion.feet(t)
+        inset = self.motion.gait.zmp_inset_m
+        ankles = {side: xyz[:2] for side, xyz in feet.items()}
+        feet_zmp: dict[Side, Array] = {
+            side: ankles[side] - np.array([0.0, side.sign * inset]) for side in Side
+        }
+        sensors = self._sensors
+        return self.stabiliser.step(
+            self.model.zmp(planned),
+            self._zmp,
+            self.motion.support(t),
+            ankles,
+            feet_zmp,
+            {Side.LEFT: sensors.fsr_left, Side.RIGHT: sensors.fsr_right},
+            sensors.gyro,
+        )
 
     def step(self, k: int, sensors: Sensors, leader: LeaderSample | None) -> TickResult:
         measured = self.measure(k, sensors)

@@ -42,11 +42,14 @@ def _xz_angle(x: float, z: float) -> float:
     return float(np.arctan2(x, z))
 
 
-def leg_ik(side: Side, sole_in_torso: Array, hip_yaw_pitch: float = 0.0) -> Array:
+def leg_ik(
+    side: Side, sole_in_torso: Array, hip_yaw_pitch: float = 0.0, clamp_rad: float = 0.0
+) -> Array:
     """Six leg joint angles (HipYawPitch first) putting the sole at the given torso-frame pose.
 
     Raises UnreachableError (too far, too close, or needing yaw) and JointLimitError (naming
-    the joint, the value and the limits).
+    the joint, the value and the limits). An angle at most `clamp_rad` beyond its limit is
+    clamped to it instead (the sole then misses its pose by that much).
     """
     a, b = nao.THIGH_LENGTH, nao.TIBIA_LENGTH
     hyp = rot_axis(hip_yaw_pitch_axis(side), hip_yaw_pitch)
@@ -79,8 +82,10 @@ def leg_ik(side: Side, sole_in_torso: Array, hip_yaw_pitch: float = 0.0) -> Arra
     angles = np.array([hip_yaw_pitch, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll])
     for joint, value in zip(LEG_JOINTS, angles, strict=True):
         limit = joint_limit(side, joint)
-        if not limit.contains(value):
+        if not limit.contains(value, clamp_rad):
             raise JointLimitError(
                 f"{limit.name} = {value:.4f} rad is outside [{limit.low}, {limit.high}]"
             )
-    return angles
+    lows = [joint_limit(side, j).low for j in LEG_JOINTS]
+    highs = [joint_limit(side, j).high for j in LEG_JOINTS]
+    return np.clip(angles, lows, highs) if clamp_rad > 0 else angles
