@@ -105,6 +105,7 @@ def legs_ik(
 
 WHOLE_BODY_IK_ITERATIONS = 6  # the CoM moves ≪ 1 µm after this many (test_robot.py)
 IK_CLAMP_RAD = 0.03  # joint targets this close beyond a limit are clamped, not refused
+IK_YAW_TOLERANCE = 2e-3  # a levelled swing sole may miss this much yaw (sin, ≈ 0.1°)
 
 
 def whole_body_ik(
@@ -113,19 +114,24 @@ def whole_body_ik(
     feet: dict[Side, Array],
     arms: dict[Side, Array],
     hip_yaw_pitch: float = 0.0,
+    sole_rotations: dict[Side, Array] | None = None,
 ) -> dict[Side, Array]:
     """Both legs' angles putting the whole-body CoM (whole_body_com, arms as given) at (x, y)
     and com_height above the ground, torso upright: the torso is moved by the CoM's miss and
-    the legs solved again (the CoM in the torso frame depends on the legs only weakly)."""
+    the legs solved again (the CoM in the torso frame depends on the legs only weakly).
+    `sole_rotations` turns a sole in the torso frame (e.g. to keep a swing foot level while
+    the torso tilts)."""
     offset = COM_IN_TORSO
     target = np.array([com_m[0], com_m[1], com_height_m])
     legs: dict[Side, Array] = {}
     for _ in range(WHOLE_BODY_IK_ITERATIONS):
         torso_inverse = np.linalg.inv(transform(np.eye(3), target - offset))
-        legs = {
-            side: leg_ik(side, torso_inverse @ sole_pose(feet[side]), hip_yaw_pitch, IK_CLAMP_RAD)
-            for side in Side
-        }
+        legs = {}
+        for side in Side:
+            sole = torso_inverse @ sole_pose(feet[side])
+            if sole_rotations is not None and side in sole_rotations:
+                sole[:3, :3] = sole_rotations[side] @ sole[:3, :3]
+            legs[side] = leg_ik(side, sole, hip_yaw_pitch, IK_CLAMP_RAD, IK_YAW_TOLERANCE)
         offset = whole_body_com(join_joints(legs, arms))
     return legs
 

@@ -145,7 +145,9 @@ class BodyControl:
             }
         try:
             arms = self.motion.arm_angles(t_next)
-            legs = whole_body_ik(target, self.model.com_height_m, feet, arms)
+            legs = whole_body_ik(
+                target, self.model.com_height_m, feet, arms, sole_rotations=self._level(t_next)
+            )
             if corrections is not None:
                 legs = {
                     side: angles + np.r_[0, 0, 0, 0, corrections.ankle_rad[side]]
@@ -158,6 +160,19 @@ class BodyControl:
             return self.last_targets
         self.last_targets = join_joints(legs, arms)
         return self.last_targets
+
+    def _level(self, t_s: float) -> dict[Side, Array] | None:
+        """The swing sole's turn in the torso frame that keeps it level under the measured
+        torso tilt (stabiliser `swing_level`); None in double support or when off."""
+        if self.stabiliser is None or self._sensors is None:
+            return None
+        share = self.stabiliser.config.swing_level
+        support = self.motion.support(t_s)
+        if share <= 0 or support not in ("left", "right"):
+            return None
+        roll, pitch = self._sensors.torso_angle
+        swing = Side(support).other
+        return {swing: torso_rotation(share * roll, share * pitch).T}
 
     def _stabilise(self, k: int, planned: Array) -> Corrections | None:
         """The stabiliser's corrections for the next targets (None when it is off)."""

@@ -24,6 +24,7 @@ from common.robot.kinematics import (
 from common.robot.nao import LEG_JOINTS, Side, joint_limit
 
 YAW_TOLERANCE = 1e-6  # rad of residual hip yaw accepted
+REACH_CLAMP_M = 0.002  # when clamping: a sole this far beyond a straight leg is reached short
 
 
 class KinematicsError(TandemError):
@@ -43,13 +44,19 @@ def _xz_angle(x: float, z: float) -> float:
 
 
 def leg_ik(
-    side: Side, sole_in_torso: Array, hip_yaw_pitch: float = 0.0, clamp_rad: float = 0.0
+    side: Side,
+    sole_in_torso: Array,
+    hip_yaw_pitch: float = 0.0,
+    clamp_rad: float = 0.0,
+    yaw_tolerance: float = YAW_TOLERANCE,
 ) -> Array:
     """Six leg joint angles (HipYawPitch first) putting the sole at the given torso-frame pose.
 
     Raises UnreachableError (too far, too close, or needing yaw) and JointLimitError (naming
     the joint, the value and the limits). An angle at most `clamp_rad` beyond its limit is
-    clamped to it instead (the sole then misses its pose by that much).
+    clamped to it instead (the sole then misses its pose by that much); a sole turned in roll
+    and pitch may need a little yaw the leg does not have: up to `yaw_tolerance` (sin) is
+    left out.
     """
     a, b = nao.THIGH_LENGTH, nao.TIBIA_LENGTH
     hyp = rot_axis(hip_yaw_pitch_axis(side), hip_yaw_pitch)
@@ -57,6 +64,8 @@ def leg_ik(
     sole = hyp.T @ (sole_in_torso[:3, 3] - hip_offset(side))
     ankle = sole + rotation @ np.array([0.0, 0.0, nao.FOOT_HEIGHT])
     reach = float(np.linalg.norm(ankle))
+    if clamp_rad > 0 and a + b < reach <= a + b + REACH_CLAMP_M:
+        ankle, reach = ankle * (a + b) / reach, a + b  # a straight knee, the sole a hair short
     if not abs(a - b) <= reach <= a + b:
         raise UnreachableError(
             f"{side} ankle {reach * 1e3:.1f} mm from the hip: reachable {abs(a - b) * 1e3:.1f}"
@@ -72,7 +81,7 @@ def leg_ik(
     ankle_pitch = _xz_angle(v_x, v_z) - _xz_angle(w_x, w_z) - knee
     ankle_pitch = float((ankle_pitch + np.pi) % (2 * np.pi) - np.pi)
     m = rotation @ rot_x(ankle_roll).T @ rot_y(knee + ankle_pitch).T  # = Rx(hip roll)·Ry(pitch)
-    if abs(m[0, 1]) > YAW_TOLERANCE:
+    if abs(m[0, 1]) > yaw_tolerance:
         raise UnreachableError(
             f"{side} sole yaw needs {np.degrees(np.arcsin(np.clip(m[0, 1], -1, 1))):.2f}° of hip "
             f"yaw beyond HipYawPitch = {hip_yaw_pitch:.4f} rad"

@@ -46,6 +46,7 @@ class StabiliserConfig:
     force_leak_s: float = 0.5
     force_limit_m: float = 0.01
     gyro_damping_s: float = 0.0  # ankle Δθ per rad/s of torso rate (body posture damping)
+    swing_level: float = 0.0  # share of the measured torso tilt the swing sole undoes (0–1)
     foot_margin_m: float = 0.005  # desired CoP stays this far inside a foot's FSR polygon
     observer_pole: float = 0.5  # CoM observer: error poles p, p+0.05, p+0.1 per tick
 
@@ -67,6 +68,8 @@ class StabiliserConfig:
         ):
             if getattr(self, name) < 0:
                 out.append(f"{name}: must be ≥ 0")
+        if not 0 <= self.swing_level <= 1:
+            out.append("swing_level: must lie in [0, 1]")
         if not 0 <= self.observer_pole <= 0.89:
             out.append("observer_pole: must lie in [0, 0.89]")
         return out
