@@ -22,6 +22,7 @@ from common.control.lipm import STANDARD_GRAVITY_MPS2, CartTableModel
 from common.control.preview import LoopMode
 from common.errors import ControlError, ScenarioError
 from common.plant import NAO_MASS_KG, Push, RobotMismatch, WorldMismatch
+from common.robot.stabiliser import StabiliserConfig
 from common.robot.task import TaskTiming
 from common.transport.impairment import (
     ImpairmentConfig,
@@ -92,6 +93,8 @@ class Scenario:
     task: TaskTiming = field(default_factory=TaskTiming)
     links: dict[str, ImpairmentConfig] = field(default_factory=dict)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
+    stabiliser: StabiliserConfig = field(default_factory=StabiliserConfig)
+    stabiliser_on: bool = False  # the robots run the stabiliser (`--stabiliser` overrides)
 
     def gait_of(self, role: str) -> GaitPlan:
         """A robot's walk in its own frame: the leader's, or the follower's mirror of it."""
@@ -400,6 +403,16 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
     sensor_timeout = safety_f.get("sensor_timeout_s", _number, 1.5, _positive)
     peer_wait = safety_f.get("peer_wait_s", _number, 0.3, _non_negative)
     safety_f.finish()
+
+    stabiliser_f = root.sub("stabiliser", required=False)
+    stabiliser_on = stabiliser_f.get("enabled", _boolean, False)
+    stabiliser_values = {
+        name: stabiliser_f.get(name, _number, getattr(StabiliserConfig(), name))
+        for name in StabiliserConfig.__dataclass_fields__
+    }
+    stabiliser_f.finish()
+    stabiliser = StabiliserConfig(**{k: float(v or 0.0) for k, v in stabiliser_values.items()})
+    problems.extend(f"stabiliser.{why}" for why in stabiliser.problems())
     root.finish()
 
     footsteps = _footsteps(start or (0.0, 0.0), points or [], Foot(first or "left"), problems)
@@ -449,6 +462,8 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
         safety=SafetyConfig(
             deadline or 15, sensor_timeout or 1.0, 0.3 if peer_wait is None else peer_wait
         ),
+        stabiliser=stabiliser,
+        stabiliser_on=bool(stabiliser_on),
     )
 
 

@@ -88,6 +88,11 @@ def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: s
         default="improved",
         help="controller: with or without the cumulative error",
     )
+    p.add_argument(
+        "--stabiliser",
+        choices=["on", "off"],
+        help="the sole-sensor stabiliser (default: the scenario's [stabiliser] enabled)",
+    )
     if role == "follower":
         p.add_argument(
             "--follower",
@@ -190,6 +195,7 @@ def _run_robot(args: argparse.Namespace) -> int:
         naive=getattr(args, "follower", "predictive") == "naive",
         rerun=args.rerun,
         rerun_dir=args.rerun_dir,
+        stabiliser=None if args.stabiliser is None else args.stabiliser == "on",
     )
     process = RobotProcess(scenario, options)
     return run_until_signalled(process.run, args.command, interrupted_status=130)

@@ -68,6 +68,7 @@ class RobotOptions:
     plan_deadline_s: float = 5.0
     rerun: str = "off"  # save | spawn | connect=URL | off
     rerun_dir: str | None = None
+    stabiliser: bool | None = None  # run the sole-sensor stabiliser (None: as the scenario says)
 
 
 @dataclass
@@ -176,7 +177,11 @@ class RobotProcess:
                 rest_state(start),
                 scenario.controller.deviation_filter_s,
             )
-        return BodyControl(model, own, controller, start)
+        on = scenario.stabiliser_on if self.options.stabiliser is None else self.options.stabiliser
+        if not on:
+            return BodyControl(model, own, controller, start)
+        config = scenario.stabiliser
+        return BodyControl(model, own, controller, start, config, config.observer_pole)
 
     # --- safety -----------------------------------------------------------------------------
     def stop(self, k: int, reason: str, body: BodyControl | None, executor: PlanExecutor) -> None:
