@@ -22,11 +22,11 @@ from common.control.lipm import Array
 from common.plant import RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.body import (
-    COM_IN_TORSO,
     distribute_weight,
     sole_from_torso,
     sole_pose,
     split_joints,
+    whole_body_com,
 )
 from common.robot.body_control import standing_joints
 from common.robot.kinematics import leg_fk
@@ -76,7 +76,7 @@ class SimulatedRobot(WorldRobot):
 
     def com_now(self) -> Array:
         torso = self._torso_on(self._stance())
-        return (torso @ np.append(COM_IN_TORSO, 1.0))[:2]
+        return (torso @ np.append(whole_body_com(self.joints), 1.0))[:2]
 
     def com(self) -> Array:
         return np.asarray(self.com_history[-1])
@@ -95,7 +95,7 @@ class SimulatedRobot(WorldRobot):
         self.contacts[stance] = True
         self.contacts[other] = bool(sole[2] <= CONTACT_M)
         self.feet[other] = np.array([sole[0], sole[1], max(sole[2], 0.0)])
-        self.com_history.append((torso @ np.append(COM_IN_TORSO, 1.0))[:2])
+        self.com_history.append((torso @ np.append(whole_body_com(self.joints), 1.0))[:2])
 
     def true_zmp_previous(self, ts_s: float) -> Array:
         """ZMP of the previous tick from the central difference of the CoM."""
