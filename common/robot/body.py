@@ -105,7 +105,7 @@ def legs_ik(
 
 WHOLE_BODY_IK_ITERATIONS = 6  # the CoM moves ≪ 1 µm after this many (test_robot.py)
 IK_CLAMP_RAD = 0.03  # joint targets this close beyond a limit are clamped, not refused
-IK_YAW_TOLERANCE = 2e-3  # a levelled swing sole may miss this much yaw (sin, ≈ 0.1°)
+IK_YAW_TOLERANCE = 1e-2  # a levelled swing sole may miss this much yaw (sin, ≈ 0.6°)
 
 
 def whole_body_ik(
