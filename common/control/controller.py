@@ -46,6 +46,16 @@ class PreviewController:
         self.mode = mode
         self.law = PreviewLaw(gains)
         self._model_state = np.array(initial_state, dtype=float)
+        self.preview_offset: Array | None = None  # (n, 2) subtracted from the preview
+
+    def offset_window(self, k: int) -> Array:
+        """preview_offset(k+1 … k+N_L) (N_L, 2); zero where none is given."""
+        steps = self.law.gains.preview_steps
+        out = np.zeros((steps, 2))
+        if self.preview_offset is not None:
+            part = self.preview_offset[k + 1 : k + 1 + steps]
+            out[: len(part)] = part
+        return out
 
     def _observe(self, k: int, measured: Measurement | None) -> tuple[Array, Array, int]:
         """(X(k), p, the tick p belongs to): the model's in open loop, measured in closed."""

@@ -95,4 +95,6 @@ class FollowerController(PreviewController):
         error = formation_error(zmp, {LEADER_NODE: reference}, FOLLOWER_NODE)
         predicted = self.reference.window(k) + self._filtered_deviation(leader)
         preview = follower_reference(predicted, self.pose, self.formation)
+        if self.preview_offset is not None:
+            preview = preview - self.offset_window(k)
         return self._act(state, error, reference, preview)

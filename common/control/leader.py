@@ -13,4 +13,7 @@ class LeaderController(PreviewController):
         """Control for tick k: e = p − p_ref at the tick the measured ZMP belongs to."""
         state, zmp, zmp_tick = self._observe(k, measured)
         reference = self.reference.at(zmp_tick)
-        return self._act(state, zmp - reference, reference, self.reference.window(k))
+        preview = self.reference.window(k)
+        if self.preview_offset is not None:
+            preview = preview - self.offset_window(k)
+        return self._act(state, zmp - reference, reference, preview)

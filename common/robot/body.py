@@ -63,14 +63,13 @@ def join_joints(legs: dict[Side, Array], arms: dict[Side, Array]) -> list[float]
     ]
 
 
-def whole_body_com(joint_angles: Sequence[float] | Array) -> Array:
-    """The whole-body CoM (3,) in the torso frame from the 22 joint angles of JOINT_ORDER and
-    the link table (head at rest): Σ mᵢ·T_i·cᵢ / Σ mᵢ."""
+def link_coms(joint_angles: Sequence[float] | Array) -> tuple[Array, Array]:
+    """Every link's mass (n,) and CoM (n, 3) in the torso frame from the 22 joint angles of
+    JOINT_ORDER and the link table (head at rest)."""
     joints = split_joints(joint_angles)
-    weighted = TORSO.mass_kg * np.asarray(TORSO.com_m)
     neck = np.array([0.0, 0.0, nao.NECK_OFFSET_Z])
-    weighted = weighted + NECK.mass_kg * (neck + NECK.com_m)
-    weighted = weighted + HEAD.mass_kg * (neck + HEAD.com_m)
+    masses = [TORSO.mass_kg, NECK.mass_kg, HEAD.mass_kg]
+    points = [np.asarray(TORSO.com_m), neck + NECK.com_m, neck + HEAD.com_m]
     for side in Side:
         legs = leg_frames(side, joints[f"{side.value}_leg"])
         arms = arm_frames(side, joints[f"{side.value}_arm"])
@@ -78,8 +77,15 @@ def whole_body_com(joint_angles: Sequence[float] | Array) -> Array:
             *zip(legs, leg_links(side), strict=True),
             *zip(arms, arm_links(), strict=True),
         ):
-            weighted = weighted + link.mass_kg * (frame @ np.append(link.com_m, 1.0))[:3]
-    return weighted / total_mass_kg()
+            masses.append(link.mass_kg)
+            points.append((frame @ np.append(link.com_m, 1.0))[:3])
+    return np.array(masses), np.array(points)
+
+
+def whole_body_com(joint_angles: Sequence[float] | Array) -> Array:
+    """The whole-body CoM (3,) in the torso frame: Σ mᵢ·T_i·cᵢ / Σ mᵢ over link_coms."""
+    masses, points = link_coms(joint_angles)
+    return np.asarray(masses @ points / total_mass_kg())
 
 
 def torso_pose(com_m: Array, com_height_m: float) -> Array:
@@ -115,6 +121,7 @@ def whole_body_ik(
     arms: dict[Side, Array],
     hip_yaw_pitch: float = 0.0,
     sole_rotations: dict[Side, Array] | None = None,
+    iterations: int = WHOLE_BODY_IK_ITERATIONS,
 ) -> dict[Side, Array]:
     """Both legs' angles putting the whole-body CoM (whole_body_com, arms as given) at (x, y)
     and com_height above the ground, torso upright: the torso is moved by the CoM's miss and
@@ -124,7 +131,7 @@ def whole_body_ik(
     offset = COM_IN_TORSO
     target = np.array([com_m[0], com_m[1], com_height_m])
     legs: dict[Side, Array] = {}
-    for _ in range(WHOLE_BODY_IK_ITERATIONS):
+    for _ in range(iterations):
         torso_inverse = np.linalg.inv(transform(np.eye(3), target - offset))
         legs = {}
         for side in Side:

@@ -29,7 +29,7 @@ from common.control.follower import FollowerController, LeaderSample
 from common.control.gains import ControllerKind, gains_for
 from common.control.leader import LeaderController
 from common.control.lipm import rest_state
-from common.control.preview import ReferenceTrack
+from common.control.preview import LoopMode, ReferenceTrack
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
 from common.protocol.messages import (
@@ -44,6 +44,7 @@ from common.protocol.messages import (
 from common.protocol.plan import PlanError, PlanExecutor, build_plan
 from common.robot.body_control import BodyControl
 from common.robot.motion import Motion
+from common.robot.multibody import multibody_zmp_offset, planned_com
 from common.robot.task import task_actions, task_end_ns
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
@@ -181,6 +182,12 @@ class RobotProcess:
         if not on:
             return BodyControl(model, own, controller, start)
         config = scenario.stabiliser
+        if config.multibody_feedforward > 0:
+            own_track = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
+            dry = LeaderController(model, gains, own_track, LoopMode.OPEN, rest_state(start))
+            plan = planned_com(dry, len(ticks))
+            offset = multibody_zmp_offset(model, own, plan)
+            controller.preview_offset = config.multibody_feedforward * offset
         return BodyControl(model, own, controller, start, config, config.observer_pole)
 
     # --- safety -----------------------------------------------------------------------------

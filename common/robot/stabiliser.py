@@ -39,7 +39,8 @@ class StabiliserConfig:
     com_zmp_gain_per_s: float = 4.0  # Δẋ per metre of ZMP error (1/s)
     com_leak_s: float = 1.0  # time constant bringing the CoM offset back to the plan
     com_limit_m: float = 0.02  # |Δx| per axis
-    ankle_gain_rad_per_ms: float = 2.0  # Δθ̇ (rad/s) per metre of a foot's CoP error
+    ankle_pitch_gain_rad_per_ms: float = 2.0  # Δθ̇ (rad/s) per metre of a foot's CoP error
+    ankle_roll_gain_rad_per_ms: float = 2.0
     ankle_leak_s: float = 0.5
     ankle_limit_rad: float = 0.1
     force_gain_m_per_ns: float = 2e-4  # Δż (m/s) per newton of force-difference error
@@ -47,6 +48,7 @@ class StabiliserConfig:
     force_limit_m: float = 0.01
     gyro_damping_s: float = 0.0  # ankle Δθ per rad/s of torso rate (body posture damping)
     swing_level: float = 0.0  # share of the measured torso tilt the swing sole undoes (0–1)
+    multibody_feedforward: float = 0.0  # share of the links' ZMP the preview corrects (0–1)
     foot_margin_m: float = 0.005  # desired CoP stays this far inside a foot's FSR polygon
     observer_pole: float = 0.5  # CoM observer: error poles p, p+0.05, p+0.1 per tick
 
@@ -59,7 +61,8 @@ class StabiliserConfig:
         for name in (
             "com_zmp_gain_per_s",
             "com_limit_m",
-            "ankle_gain_rad_per_ms",
+            "ankle_pitch_gain_rad_per_ms",
+            "ankle_roll_gain_rad_per_ms",
             "ankle_limit_rad",
             "force_gain_m_per_ns",
             "force_limit_m",
@@ -68,6 +71,8 @@ class StabiliserConfig:
         ):
             if getattr(self, name) < 0:
                 out.append(f"{name}: must be ≥ 0")
+        if not 0 <= self.multibody_feedforward <= 1:
+            out.append("multibody_feedforward: must lie in [0, 1]")
         if not 0 <= self.swing_level <= 1:
             out.append("swing_level: must lie in [0, 1]")
         if not 0 <= self.observer_pole <= 0.89:
@@ -167,7 +172,8 @@ class Stabiliser:
                 weight = min(1.0, load / max(sum(loads.values()), LOADED_N))
                 # pitch (about +y) presses the toes down: CoP forward; roll (about +x) lifts
                 # the +y edge: CoP towards −y
-                drive = c.ankle_gain_rad_per_ms * weight * np.array([error[0], -error[1]])
+                gains = np.array([c.ankle_pitch_gain_rad_per_ms, -c.ankle_roll_gain_rad_per_ms])
+                drive = gains * weight * error
             else:
                 drive = np.zeros(2)
             self._integrated[side] = delta = np.clip(
