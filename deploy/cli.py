@@ -121,6 +121,7 @@ def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: s
             action="store_true",
             help="hold the stretcher (connect constraints) from grasp to release",
         )
+        p.add_argument("--friction", type=float, default=1.0, help="floor friction coefficient")
     p.add_argument(
         "--command-timeout-s",
         type=float,
@@ -228,7 +229,7 @@ def _run_plant(args: argparse.Namespace) -> int:
         args.max_sim_s,
         Path(args.metrics_out) if args.metrics_out else None,
         recorder,
-        **({"grasp": args.grasp} if args.command == "simhost" else {}),
+        **({"grasp": args.grasp, "friction": args.friction} if args.command == "simhost" else {}),
     )
     return run_until_signalled(world.run, args.command, interrupted_status=130)
 

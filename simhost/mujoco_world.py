@@ -115,7 +115,9 @@ def torso_placement(scenario: Scenario, role: str, pose: Pose2) -> RobotPlacemen
     return RobotPlacement(role, float(x), float(y), pose.theta_rad)
 
 
-def stretcher_at_the_hands(scenario: Scenario, placements: tuple[RobotPlacement, ...]) -> WorldSpec:
+def stretcher_at_the_hands(
+    scenario: Scenario, placements: tuple[RobotPlacement, ...], friction: float = 1.0
+) -> WorldSpec:
     """A world whose stretcher handles sit where the hands are when grasping (physics-notes
     pitfall 7: build once, read the hands, put the handles exactly there)."""
     probe_spec = WorldSpec(placements)
@@ -158,7 +160,7 @@ def stretcher_at_the_hands(scenario: Scenario, placements: tuple[RobotPlacement,
         ("follower_left_hand", "stretcher_handle_far_right"),
         ("follower_right_hand", "stretcher_handle_far_left"),
     )
-    return WorldSpec(placements, stretcher, grips=grips)
+    return WorldSpec(placements, stretcher, friction=friction, grips=grips)
 
 
 class MujocoWorld(LockstepWorld[MujocoRobot]):
@@ -174,6 +176,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,
         grasp: bool = False,
+        friction: float = 1.0,
     ) -> None:
         pose = scenario.follower_pose
         self.grasp = grasp  # hold the stretcher between grasp and release (not walking yet)
@@ -181,7 +184,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             torso_placement(scenario, "leader", Pose2(0.0, 0.0, 0.0)),
             torso_placement(scenario, "follower", pose),
         )
-        spec = stretcher_at_the_hands(scenario, placements)
+        spec = stretcher_at_the_hands(scenario, placements, friction)
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
         self.data = mujoco.MjData(self.model)
         self.grips = [self.model.equality(grip_name(hand)).id for hand, _ in spec.grips]
@@ -270,8 +273,11 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             logging.getLogger("tandem.world").info(
                 "tick %d: stretcher %s", self.tick, "grasped" if held else "released"
             )
-        for _ in range(self.substeps):
+        pushed = self._push_forces(self.tick - 1)
+        for step in range(self.substeps):
             mujoco.mj_step(self.model, self.data)
+            if step == 0 and pushed:
+                self.data.xfrc_applied[:] = 0.0  # an impulse: one physics step long
         for robot in self.robots.values():
             if robot.fell_at_tick is None and (
                 self.data.xpos[robot.torso][2] < FALL_TORSO_HEIGHT_M
@@ -279,6 +285,24 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             ):
                 robot.fell_at_tick = len(self.com_world[robot.role])
                 self.log_fall(robot)
+
+    def _push_forces(self, k: int) -> bool:
+        """Pushes of the scenario (`[plant.<role>] pushes`, time from tick 0, impulse in the
+        leader's frame) due in tick k: each as a force on its robot's torso for one physics
+        step (F = J / dt). True when one is applied."""
+        t0, t1 = k * self.ts_s, (k + 1) * self.ts_s
+        bodies = {"leader": self.scenario.leader_body, "follower": self.scenario.follower_body}
+        pushed = False
+        for role, robot in self.robots.items():
+            for push in bodies[role].pushes:
+                if t0 <= push.time_s < t1:
+                    force = np.array([*push.impulse_ns, 0.0]) / TIMESTEP_S
+                    self.data.xfrc_applied[robot.torso, :3] += force
+                    pushed = True
+                    logging.getLogger("tandem.world").info(
+                        "tick %d: push of %s N·s on the %s's torso", k, push.impulse_ns, role
+                    )
+        return pushed
 
     def _logged_bodies(self) -> list[int]:
         """Every body but the world."""
