@@ -22,10 +22,10 @@ from common.control.lipm import Array
 from common.plant import RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.arm import REACH, mirrored
-from common.robot.body import whole_body_com
+from common.robot.body import join_joints, whole_body_com, whole_body_ik
 from common.robot.body_control import standing_joints
 from common.robot.motion import Motion
-from common.robot.nao import ARM_JOINTS, FSR_ORDER, JOINT_ORDER, Side
+from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
 from common.robot.task import task_actions
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
@@ -126,13 +126,22 @@ def stretcher_at_the_hands(
     for placement in placements:
         role = placement.name
         gait = scenario.gait_of(role)
-        legs = standing_joints(Motion(gait, 0), gait.start_zmp_m, scenario.model.com_height_m)
-        for name, value in zip(JOINT_ORDER, legs, strict=True):
+        zc = scenario.model.com_height_m
+        rest = standing_joints(Motion(gait, 0), gait.start_zmp_m, zc)
+        # at the grasp's end the arms reach and the whole-body IK has moved the torso back
+        # to keep the CoM over the start: the hands are where that pose puts them
+        reach = {side: np.array(mirrored(REACH, side)) for side in Side}
+        feet = Motion(gait, 0).feet(0.0)
+        joints = join_joints(whole_body_ik(gait.start_zmp_m, zc, feet, reach), reach)
+        shift_own = whole_body_com(rest)[:2] - whole_body_com(joints)[:2]
+        heading = placement.yaw_rad
+        rotation = np.array(
+            [[np.cos(heading), -np.sin(heading)], [np.sin(heading), np.cos(heading)]]
+        )
+        root = model.joint(f"{role}_root").qposadr[0]
+        data.qpos[root : root + 2] += rotation @ shift_own
+        for name, value in zip(JOINT_ORDER, joints, strict=True):
             data.qpos[model.joint(f"{role}_{name}").qposadr[0]] = value
-        for side in Side:
-            for joint, value in zip(ARM_JOINTS, mirrored(REACH, side), strict=True):
-                prefix = "L" if side is Side.LEFT else "R"
-                data.qpos[model.joint(f"{role}_{prefix}{joint}").qposadr[0]] = value
     lower_onto_floor(model, data, [p.name for p in placements])  # as the world will put them
     mujoco.mj_kinematics(model, data)
     hands = {
@@ -188,6 +197,9 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
         self.data = mujoco.MjData(self.model)
         self.grips = [self.model.equality(grip_name(hand)).id for hand, _ in spec.grips]
+        self.grip_sites = [
+            (self.model.site(hand).id, self.model.site(handle).id) for hand, handle in spec.grips
+        ]
         self.grasp_tick, self.release_tick = grip_ticks(scenario, self.epoch_ns_of())
         self.tick = 0
         self.substeps = max(1, round(scenario.model.ts_s / TIMESTEP_S))
@@ -269,6 +281,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         self.tick += 1
         if self.grasp and self.tick in (self.grasp_tick, self.release_tick):
             held = self.tick == self.grasp_tick
+            if held:
+                self._stretcher_to_the_hands()
             self.data.eq_active[self.grips] = 1 if held else 0
             logging.getLogger("tandem.world").info(
                 "tick %d: stretcher %s", self.tick, "grasped" if held else "released"
@@ -285,6 +299,18 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             ):
                 robot.fell_at_tick = len(self.com_world[robot.role])
                 self.log_fall(robot)
+
+    def _stretcher_to_the_hands(self) -> None:
+        """The hands close on the handles where the hands are: the stretcher (resting on its
+        stands) is moved by the handles' mean miss (millimetres: the robots sink into the
+        floor's soft contact) so that the grip constraints do not yank the robots."""
+        d = self.data
+        miss = np.mean(
+            [d.site_xpos[hand] - d.site_xpos[handle] for hand, handle in self.grip_sites], axis=0
+        )
+        root = self.model.joint("stretcher_root").qposadr[0]
+        d.qpos[root : root + 3] += miss
+        mujoco.mj_forward(self.model, d)
 
     def _push_forces(self, k: int) -> bool:
         """Pushes of the scenario (`[plant.<role>] pushes`, time from tick 0, impulse in the
