@@ -227,12 +227,16 @@ async def test_leader_without_follower_aborts_cleanly(tmp_path: Path) -> None:
 async def test_the_task_completes_in_mujoco_physics_open_loop(tmp_path: Path) -> None:
     """simhost (MuJoCo) instead of the LIPM world, the same robot processes: with the CoM plan
     run open loop both robots grasp, lift, walk the paper's footsteps and stand again without
-    falling. (Closed loop on the FSR ZMP still tips over at the first single support:
-    docs/physics.md; the stabiliser is issue 8's.) Every process saves its view of the run;
+    falling (the stabiliser off: closed loop on the FSR ZMP it tips over at the first single
+    support, docs/physics.md; with it, the next test). Every process saves its view of the run;
     merged with `rerun rrd merge` and read back with Rerun's own reader, the recording holds
     both robots' bodies, the stretcher and the metric series."""
     scenario = tmp_path / "open.toml"
-    scenario.write_text(PAPER.read_text().replace('loop = "closed"', 'loop = "open"'))
+    scenario.write_text(
+        PAPER.read_text()
+        .replace('loop = "closed"', 'loop = "open"')
+        .replace("enabled = true", "enabled = false")
+    )
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
@@ -283,3 +287,35 @@ async def test_the_task_completes_in_mujoco_physics_open_loop(tmp_path: Path) ->
         "/network/leader_to_follower/age_ticks",
     ):
         assert expected in paths, expected
+
+
+async def test_the_walk_completes_in_mujoco_physics_closed_loop_with_the_stabiliser(
+    tmp_path: Path,
+) -> None:
+    """simhost (MuJoCo), the paper's scenario closed loop (DMPC on the measured ZMP and the
+    estimated CoM) with the sole-sensor stabiliser (issue 8): both robots walk the task and
+    stand without falling; in steady state both robots' measured ZMP is within 1 cm of its
+    reference per axis, and the leader's also in every single support (docs/physics.md)."""
+    port = free_port()
+    run = f"t{uuid.uuid4().hex[:8]}"
+    endpoint = f"tcp/127.0.0.1:{port}"
+    metrics = tmp_path / "physics.json"
+    common = ("--run", run, "--rerun", "off")
+    world = PeerProcess(
+        "deploy.cli", "simhost", str(PAPER), *common, "--listen", endpoint,
+        "--metrics-out", str(metrics),
+    )  # fmt: skip
+    robot_args = (str(PAPER), *common, "--connect", endpoint, "--stabiliser", "on")
+    follower = PeerProcess("deploy.cli", "follower", *robot_args)
+    leader = PeerProcess("deploy.cli", "leader", *robot_args)
+    async with world:
+        await world.wait_for("ready")
+        async with follower, leader:
+            t = Trio(world, leader, follower, metrics)
+            codes = await t.wait_all()
+    assert codes == {"plant": 0, "leader": 0, "follower": 0}
+    assert b"FELL" not in world.stderr
+    report = t.metrics()
+    for role in ("leader", "follower"):
+        steady = report[role]["zmp_steady_max_m"]
+        assert steady["x"] <= 0.01 and steady["y"] <= 0.01, (role, steady)
