@@ -19,7 +19,7 @@ import numpy as np
 from common.clock import from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
-from common.plant import RobotMismatch
+from common.plant import NAO_MASS_KG, RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.arm import REACH, mirrored
 from common.robot.body import join_joints, whole_body_com, whole_body_ik
@@ -195,6 +195,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         )
         spec = stretcher_at_the_hands(scenario, placements, friction)
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
+        self._scale_masses(scenario)
         self.data = mujoco.MjData(self.model)
         self.grips = [self.model.equality(grip_name(hand)).id for hand, _ in spec.grips]
         self.grip_sites = [
@@ -299,6 +300,19 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             ):
                 robot.fell_at_tick = len(self.com_world[robot.role])
                 self.log_fall(robot)
+
+    def _scale_masses(self, scenario: Scenario) -> None:
+        """`[plant.<role>] mass_kg`: the body is that heavy (every link scaled, the CoM where it
+        was) while the robot's own model keeps NAO's mass."""
+        m = self.model
+        for role, body in (("leader", scenario.leader_body), ("follower", scenario.follower_body)):
+            scale = body.mass_kg / NAO_MASS_KG
+            if abs(scale - 1.0) < 1e-9:
+                continue
+            ids = [b for b in range(m.nbody) if m.body(b).name.startswith(f"{role}_")]
+            m.body_mass[ids] *= scale
+            m.body_inertia[ids] *= scale
+        mujoco.mj_setConst(m, mujoco.MjData(m))
 
     def _stretcher_to_the_hands(self) -> None:
         """The hands close on the handles where the hands are: the stretcher (resting on its

@@ -319,3 +319,48 @@ async def test_the_walk_completes_in_mujoco_physics_closed_loop_with_the_stabili
     for role in ("leader", "follower"):
         steady = report[role]["zmp_steady_max_m"]
         assert steady["x"] <= 0.01 and steady["y"] <= 0.01, (role, steady)
+
+
+def _with_body_mass(text: str, mass_kg: float) -> str:
+    """Both bodies `mass_kg` heavy in simhost; the robots' own model stays NAO's."""
+    for role in ("leader", "follower"):
+        text = text.replace(f"[plant.{role}]\n", f"[plant.{role}]\nmass_kg = {mass_kg}\n", 1)
+    return text
+
+
+@pytest.mark.parametrize(
+    ("case", "mass_kg", "world_args"),
+    [
+        ("friction 0.5", None, ("--friction", "0.5")),
+        ("bodies 10 % heavier than the model", 5.305 * 1.1, ()),
+        ("bodies 10 % lighter than the model", 5.305 * 0.9, ()),
+    ],
+)
+async def test_the_stabilised_walk_holds_at_low_friction_and_with_mass_error(
+    tmp_path: Path, case: str, mass_kg: float | None, world_args: tuple[str, ...]
+) -> None:
+    """Issue 8's robustness: closed loop with the stabiliser, the task completes without a
+    fall on a floor of friction 0.5, and with bodies ±10 % off the mass of the robots' model."""
+    scenario = tmp_path / "robust.toml"
+    text = PAPER.read_text()
+    scenario.write_text(text if mass_kg is None else _with_body_mass(text, mass_kg))
+    port = free_port()
+    run = f"t{uuid.uuid4().hex[:8]}"
+    endpoint = f"tcp/127.0.0.1:{port}"
+    metrics = tmp_path / "physics.json"
+    common = ("--run", run, "--rerun", "off")
+    world = PeerProcess(
+        "deploy.cli", "simhost", str(scenario), *common, "--listen", endpoint,
+        "--metrics-out", str(metrics), *world_args,
+    )  # fmt: skip
+    robot_args = (str(scenario), *common, "--connect", endpoint, "--stabiliser", "on")
+    follower = PeerProcess("deploy.cli", "follower", *robot_args)
+    leader = PeerProcess("deploy.cli", "leader", *robot_args)
+    async with world:
+        await world.wait_for("ready")
+        async with follower, leader:
+            t = Trio(world, leader, follower, metrics)
+            codes = await t.wait_all()
+    assert codes == {"plant": 0, "leader": 0, "follower": 0}, case
+    assert b"FELL" not in world.stderr, case
+    assert [e["command"] for e in leader.of_kind("action")][-1] == "stand"
