@@ -42,7 +42,6 @@ def standing_joints(motion: Motion, com_m: Array, com_height_m: float) -> list[f
     return join_joints(whole_body_ik(com_m, com_height_m, motion.feet(0.0), arms), arms)
 
 
-USE_IMU = False
 LOADED_N = 1.0  # a sole carrying less than this does not locate the body
 
 
@@ -81,9 +80,9 @@ class BodyControl:
         self.last_targets: list[float] | None = None
 
     def measure(self, k: int, sensors: Sensors) -> Measurement:
-        """CoM state from the joint angles and the IMU (the whole-body CoM placed from each
-        loaded sole along the measured torso, weighted by the sole's load; observer); ZMP
-        from the FSRs."""
+        """CoM state from the joint angles (the whole-body CoM placed from each loaded sole,
+        flat, weighted by the sole's load; observer); ZMP from the FSRs. (Placing it along the
+        IMU's torso tilt instead was tried in physics and tracked worse: docs/physics.md.)"""
         ts = self.model.ts_s
         t = k * ts
         com = self.com_position(t, sensors)[:2]
@@ -110,7 +109,6 @@ class BodyControl:
         """The whole-body CoM (3,) in this robot's frame from its sensors at time t."""
         joints = split_joints(sensors.joint_angles)
         com_in_torso = whole_body_com(sensors.joint_angles)
-        rotation = torso_rotation(*sensors.torso_angle) if USE_IMU else None
         feet = self.motion.feet(t_s)
         loads = {Side.LEFT: sum(sensors.fsr_left), Side.RIGHT: sum(sensors.fsr_right)}
         support = self.motion.support(t_s)
@@ -126,7 +124,7 @@ class BodyControl:
             if weight > 0:
                 leg = joints[f"{side.value}_leg"]
                 sole = sole_pose(np.append(feet[side][:2], 0.0))
-                com += weight / total * com_from_stance(sole, side, leg, com_in_torso, rotation)
+                com += weight / total * com_from_stance(sole, side, leg, com_in_torso)
         return com
 
     def command(self, k: int, output: ControlOutput) -> list[float]:
