@@ -26,7 +26,7 @@ def test_paper_scenario_holds_section_4_3(paper: Scenario) -> None:
     assert given == PAPER_FOOTSTEPS
     assert [s.foot for s in paper.leader_gait.given_footsteps][:2] == [Foot.LEFT, Foot.RIGHT]
     assert paper.leader_gait.start_zmp_m.tolist() == [0.0, 0.0]
-    assert paper.stabiliser_on and paper.stabiliser.observer_pole == pytest.approx(0.85)
+    assert not paper.stabiliser_on and paper.stabiliser.observer_pole == pytest.approx(0.85)
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -59,7 +59,7 @@ def _edited(old: str, new: str) -> str:
         ("com_height_m = 0.28", "com_height_m = nan", "plant.leader.com_height_m"),
         ("seed = 1", "seed = 1.5", "plant.seed: expected an integer"),
         ("[metrics]", "[metric]", "metric: unknown field"),
-        ("enabled = true", "enabled = 1", "stabiliser.enabled: expected true or false"),
+        ("enabled = false", "enabled = 0", "stabiliser.enabled: expected true or false"),
         ("com_leak_s = 1.0", "com_leak_s = 0.0", "stabiliser.com_leak_s: must be > 0"),
         ("gyro_damping_s = 0.03", "gyro_damping_s = -1.0", "stabiliser.gyro_damping_s: must be"),
         ("swing_level = 0.5", "swing_level = 2.0", "stabiliser.swing_level: must lie in"),

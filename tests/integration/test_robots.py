@@ -232,11 +232,7 @@ async def test_the_task_completes_in_mujoco_physics_open_loop(tmp_path: Path) ->
     merged with `rerun rrd merge` and read back with Rerun's own reader, the recording holds
     both robots' bodies, the stretcher and the metric series."""
     scenario = tmp_path / "open.toml"
-    scenario.write_text(
-        PAPER.read_text()
-        .replace('loop = "closed"', 'loop = "open"')
-        .replace("enabled = true", "enabled = false")
-    )
+    scenario.write_text(PAPER.read_text().replace('loop = "closed"', 'loop = "open"'))
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
