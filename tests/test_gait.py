@@ -58,9 +58,10 @@ def test_swing_foot_lifts_and_lands_on_target(paper: Scenario) -> None:
     assert first.swing is Foot.LEFT and first.support is Foot.RIGHT
     mid = gait.feet_at((first.t0_s + first.t1_s) / 2)
     assert mid[Foot.LEFT][2] == pytest.approx(gait.timing.swing_height_m)
-    np.testing.assert_allclose(mid[Foot.RIGHT], [0.0, -0.05, 0.0])  # ZMP point + 2 cm inset
+    inset = gait.zmp_inset_m
+    np.testing.assert_allclose(mid[Foot.RIGHT], [0.0, -0.03 - inset, 0.0])  # ZMP point + inset
     landed = gait.feet_at(first.t1_s)
-    np.testing.assert_allclose(landed[Foot.LEFT], [0.08, 0.05, 0.0], atol=1e-12)
+    np.testing.assert_allclose(landed[Foot.LEFT], [0.08, 0.03 + inset, 0.0], atol=1e-12)
     heights = [gait.feet_at(t)[f][2] for t in np.linspace(0, gait.duration_s, 400) for f in Foot]
     assert min(heights) >= 0.0
 
