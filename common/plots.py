@@ -22,7 +22,7 @@ LABEL = {
 AXES = ("X", "Y")
 
 
-def _save(fig: Figure, path: Path, written: list[Path]) -> None:
+def save_figure(fig: Figure, path: Path, written: list[Path]) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -41,7 +41,7 @@ def _zmp_time(run: OfflineRun, trace: RobotTrace, title: str, path: Path, out: l
     axes[0].set_title(title)
     axes[0].legend(loc="best", fontsize=8)
     axes[1].set_xlabel("time [s]")
-    _save(fig, path, out)
+    save_figure(fig, path, out)
 
 
 def _zmp_plane(trace: RobotTrace, title: str, path: Path, out: list[Path]) -> None:
@@ -58,10 +58,10 @@ def _zmp_plane(trace: RobotTrace, title: str, path: Path, out: list[Path]) -> No
     ax.axis("equal")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    _save(fig, path, out)
+    save_figure(fig, path, out)
 
 
-def _series(
+def series_figure(
     times: Array, series: dict[str, Array], ylabel: str, title: str, path: Path, out: list[Path]
 ) -> None:
     """Two stacked X/Y panels with one line per named (n, 2) series."""
@@ -74,7 +74,7 @@ def _series(
     axes[0].set_title(title)
     axes[0].legend(fontsize=8)
     axes[1].set_xlabel("time [s]")
-    _save(fig, path, out)
+    save_figure(fig, path, out)
 
 
 def write_paper_figures(
@@ -116,7 +116,7 @@ def write_paper_figures(
             root / f"fig{fplane_fig}_follower_zmp_xy_{kind}.png",
             out,
         )
-    _series(
+    series_figure(
         base.times_s,
         {
             "reference [24]": base.leader.measured_zmp_m - base.leader.reference_zmp_m,
@@ -135,7 +135,7 @@ def write_paper_figures(
             (("displacement", "[m]"), ("velocity", "[m/s]"), ("acceleration", "[m/s²]"))
         ):
             follower = run.follower_com_world[:, j] - (offset if j == 0 else 0.0)
-            _series(
+            series_figure(
                 run.times_s,
                 {"leader": run.leader.com_state[:, j], "follower (− formation offset)": follower},
                 unit,
@@ -148,7 +148,7 @@ def write_paper_figures(
             (("displacement", "[m]"), ("velocity", "[m/s]"), ("acceleration", "[m/s²]"))
         ):
             number = first + 3 + j
-            _series(
+            series_figure(
                 run.times_s,
                 {"follower − leader − Δ": errors[j]},
                 unit,

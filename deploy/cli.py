@@ -116,11 +116,68 @@ def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: s
             action="store_true",
             help="hold the stretcher (connect constraints) from grasp to release",
         )
+    p.add_argument("--real-time", action="store_true", help="pace the ticks to the wall clock")
     p.add_argument(
         "--command-timeout-s",
         type=float,
         default=0.5,
         help="wall time to wait for a robot's command before holding its last",
+    )
+
+
+def _add_router(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "router",
+        help="run a Zenoh router for processes on separate hosts (docs/deploy.md)",
+        description="A Zenoh router: robots and the world connect to it as clients or peers.",
+    )
+    p.add_argument(
+        "--listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="endpoint to listen on (repeatable; default tcp/0.0.0.0:7447 unless --zenoh-config)",
+    )
+    p.add_argument(
+        "--connect", action="append", default=[], metavar="ENDPOINT", help="another router"
+    )
+    p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config (TLS, ACL)")
+
+
+def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="run a scenario with the world, leader and follower as separate processes",
+        description="Starts simhost, leader and follower (and a router with --router) on this "
+        "machine, runs the scenario in sim time, writes runs/<id>/ (run.rrd, metrics.json, "
+        "report.md), prints a summary table. Exit status 0 when both robots finished the task.",
+    )
+    p.add_argument("--scenario", default="scenarios/paper.toml", help="scenario TOML file")
+    p.add_argument(
+        "--world",
+        choices=["lipm", "mujoco"],
+        default="lipm",
+        help="the kinematic LIPM world (default) or MuJoCo physics (docs/physics.md)",
+    )
+    p.add_argument("--kind", choices=["improved", "baseline"], default="improved")
+    p.add_argument("--follower", choices=["predictive", "naive"], default="predictive")
+    p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
+    p.add_argument("--jitter", type=float, help="leader→follower jitter, uniform ± [s]")
+    p.add_argument("--loss", type=float, help="leader→follower Bernoulli loss [0-1]")
+    p.add_argument("--seed", type=int, help="seed of the impairments")
+    p.add_argument("--real-time", action="store_true", help="pace the world to the wall clock")
+    p.add_argument(
+        "--rerun",
+        default="save",
+        metavar="save|spawn|connect=URL|off",
+        help="save (default: runs/<id>/run.rrd), a live viewer, or none",
+    )
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
+    p.add_argument("--run", help="run id (default demo-<UTC time>-<random>)")
+    p.add_argument("--runs-dir", default="runs", help="where runs/<id>/ goes")
+    p.add_argument("--router", action="store_true", help="route through a separate router")
+    p.add_argument(
+        "--timeout-s", type=float, default=900.0, help="wall-time limit of the whole run"
     )
 
 
@@ -133,6 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robot(sub, "follower")
     _add_plant(sub, "plant")
     _add_plant(sub, "simhost")
+    _add_router(sub)
+    _add_demo(sub)
     return parser
 
 
@@ -222,9 +281,52 @@ def _run_plant(args: argparse.Namespace) -> int:
         args.max_sim_s,
         Path(args.metrics_out) if args.metrics_out else None,
         recorder,
+        real_time=args.real_time,
         **({"grasp": args.grasp} if args.command == "simhost" else {}),
     )
     return run_until_signalled(world.run, args.command, interrupted_status=130)
+
+
+def _run_router(args: argparse.Namespace) -> int:
+    from common.runtime import run_until_signalled
+    from common.transport.config import Mode, SessionConfig
+    from deploy.router import serve
+
+    _logging("router")
+    listen = tuple(args.listen) or (() if args.zenoh_config else ("tcp/0.0.0.0:7447",))
+    session = SessionConfig(Mode.ROUTER, listen, tuple(args.connect), config_file=args.zenoh_config)
+    return run_until_signalled(lambda: serve(session), "router", interrupted_status=0)
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    import shlex
+    from pathlib import Path
+
+    from common.runtime import run_until_signalled
+    from deploy.demo import DemoOptions, run_demo
+
+    _logging("demo")
+    link_args: list[str] = []
+    for flag in ("delay", "jitter", "loss", "seed"):
+        value = getattr(args, flag)
+        if value is not None:
+            link_args += [f"--{flag}", str(value)]
+    options = DemoOptions(
+        scenario=Path(args.scenario),
+        world=args.world,
+        kind=args.kind,
+        follower=args.follower,
+        link_args=tuple(link_args),
+        real_time=args.real_time,
+        rerun=args.rerun,
+        as_json=args.json,
+        run=args.run,
+        runs_dir=Path(args.runs_dir),
+        router=args.router,
+        timeout_s=args.timeout_s,
+        command=shlex.join(["tandem", *sys.argv[1:]]),
+    )
+    return run_until_signalled(lambda: run_demo(options), "demo", interrupted_status=130)
 
 
 def _run_offline(args: argparse.Namespace) -> int:
@@ -282,6 +384,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "follower": _run_robot,
         "plant": _run_plant,
         "simhost": _run_plant,
+        "router": _run_router,
+        "demo": _run_demo,
     }
     try:
         return handlers[args.command](args)

@@ -39,6 +39,7 @@ log = logging.getLogger("tandem.world")
 
 CONTACT_M = 1e-4  # a sole this close to the ground is on it
 RESEND_S = 0.2  # wall: re-send a tick's sensors while waiting for a robot's command
+PROGRESS_S = 0.5  # sim: how often a `progress` event reports the run so far
 
 
 @dataclass
@@ -90,8 +91,10 @@ class LockstepWorld(ABC, Generic[R]):
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,
+        real_time: bool = False,
     ) -> None:
         self.scenario = scenario
+        self.real_time = real_time  # pace the ticks to the wall clock (else: as fast as lockstep)
         self.keys = RunKeys(run)
         self.session = session
         self.command_timeout_s = command_timeout_s
@@ -102,6 +105,7 @@ class LockstepWorld(ABC, Generic[R]):
         self.ts_s = model.ts_s
         actions = task_actions(self.epoch_ns, scenario.task, scenario.leader_gait)
         end_s = (task_end_ns(actions) - self.epoch_ns) / 1e9
+        self.task_end_s = end_s
         self.max_ticks = round((max_sim_s or end_s + 15.0) / self.ts_s)
         self.task_start_tick = round(
             (from_datetime(actions[0].execute_at) - self.epoch_ns) / 1e9 / self.ts_s
@@ -213,8 +217,12 @@ class LockstepWorld(ABC, Generic[R]):
             watcher = asyncio.create_task(self._watch(node))
             self.log_scene()
             print(json.dumps({"event": "ready", "role": "simhost"}), flush=True)
+            loop = asyncio.get_running_loop()
+            wall_start = loop.time()
             k = 0
             for k in range(self.max_ticks):
+                if self.real_time:
+                    await asyncio.sleep(max(0.0, wall_start + k * self.ts_s - loop.time()))
                 clock_out.put(
                     SimClockTick(**self.stamper.header(), tick=k, sim_ns=self.clock.now_ns())
                 )
@@ -232,6 +240,8 @@ class LockstepWorld(ABC, Generic[R]):
                     self.recorder.pose(k, f"world/{role}/com", [com[0], com[1], 0.0])
                 self.log_bodies(k)
                 await self._await_states(states, k)
+                if k % round(PROGRESS_S / self.ts_s) == 0:
+                    self.report_progress(k)
                 self.clock.advance_to(self.clock.now_ns() + round(self.ts_s * 1e9))
                 if self._over():
                     break
@@ -266,15 +276,41 @@ class LockstepWorld(ABC, Generic[R]):
                 rr.Points3D(np.column_stack([points, np.zeros(len(points))]), radii=0.01),
             )
 
+    def displacement_error(self) -> Array:
+        """(n, 2): follower − leader − Δ of the bodies' true CoM in the world, tick by tick."""
+        n = min(len(v) for v in self.com_world.values())
+        leader = np.array(self.com_world["leader"][:n]).reshape(n, 2)
+        follower = np.array(self.com_world["follower"][:n]).reshape(n, 2)
+        return np.asarray(follower - leader - self.scenario.formation.position_offset_m)
+
+    def report_progress(self, k: int) -> None:
+        """A `progress` event: sim time, the pair's error now and worst since the task began,
+        each robot's latest |ZMP error| (what a supervisor shows live)."""
+        error = self.displacement_error()[self.task_start_tick :]
+        zmp: dict[str, list[float]] = {}
+        for role, by_tick in self.states.items():
+            if by_tick:
+                last = by_tick[max(by_tick)]
+                error = np.subtract(last.zmp_measured, last.zmp_reference)
+                zmp[role] = np.abs(error).tolist()
+        event = {
+            "event": "progress",
+            "role": "simhost",
+            "tick": k,
+            "sim_s": k * self.ts_s,
+            "task_end_s": self.task_end_s,
+            "pair_error_m": np.abs(error[-1]).tolist() if len(error) else None,
+            "pair_error_max_m": np.abs(error).max(axis=0).tolist() if len(error) else None,
+            "zmp_error_m": zmp,
+        }
+        print(json.dumps(event), flush=True)
+
     def log_metrics(self) -> None:
         """The pair's errors over the run, as series."""
         if not self.recorder.enabled or min(len(v) for v in self.com_world.values()) < 3:
             return
-        leader = np.array(self.com_world["leader"])
-        follower = np.array(self.com_world["follower"])
-        n = min(len(leader), len(follower))
-        error = follower[:n] - leader[:n] - self.scenario.formation.position_offset_m
-        for k in range(n):
+        error = self.displacement_error()
+        for k in range(len(error)):
             self.recorder.scalar(k, "pair/displacement_error/x", error[k, 0])
             self.recorder.scalar(k, "pair/displacement_error/y", error[k, 1])
 
@@ -301,6 +337,7 @@ class LockstepWorld(ABC, Generic[R]):
                     "last_command_tick": rb.last_command_tick,
                     "malformed_commands": rb.malformed,
                     "clamped_commands": getattr(rb, "clamped", 0),
+                    "fell_at_tick": getattr(rb, "fell_at_tick", None),
                 }
                 for r, rb in self.robots.items()
             },

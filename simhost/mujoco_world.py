@@ -163,6 +163,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,
         grasp: bool = False,
+        real_time: bool = False,
     ) -> None:
         pose = scenario.follower_pose
         self.grasp = grasp  # hold the stretcher between grasp and release (not walking yet)
@@ -178,7 +179,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         self.tick = 0
         self.substeps = max(1, round(scenario.model.ts_s / TIMESTEP_S))
         super().__init__(
-            scenario, run, session, command_timeout_s, max_sim_s, metrics_out, recorder
+            scenario, run, session, command_timeout_s, max_sim_s, metrics_out, recorder, real_time
         )
         self._place_on_floor()
         for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the soles before tick 0

@@ -1,0 +1,238 @@
+"""`tandem demo`: the world, the leader and the follower (and a router) as separate processes.
+
+Each is a real OS process speaking real Zenoh on loopback, exactly as on separate hosts
+(docs/deploy.md); the demo only starts them, shows their progress, and gathers the run into
+`runs/<id>/`: `run.rrd` (the processes' recordings merged), `metrics.json`, `report.md` with
+figures, and each process's log.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import logging
+import secrets
+import shlex
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from common.errors import TandemError
+from common.report import format_table
+from common.run_report import run_metrics, write_latency_figure, write_report, write_run_figures
+from common.scenario import Scenario, load_scenario
+from common.viz.recorder import merge_recordings, parse_target, rerun_binary
+from deploy.progress import ProgressView
+from deploy.supervisor import Child, ChildError, free_port
+
+log = logging.getLogger("tandem.demo")
+
+WORLD_COMMANDS = {"lipm": "plant", "mujoco": "simhost"}
+ROBOTS = ("follower", "leader")  # the follower first: it must hear the leader's plan
+READY_TIMEOUT_S = 60.0
+STOP_TIMEOUT_S = 5.0
+
+
+class DemoError(TandemError):
+    """The demo could not start or finish a run; says which process and why."""
+
+
+@dataclass(frozen=True)
+class DemoOptions:
+    scenario: Path
+    world: str = "lipm"
+    kind: str = "improved"
+    follower: str = "predictive"
+    link_args: tuple[str, ...] = ()  # --delay/--jitter/--loss/--seed for the follower
+    real_time: bool = False
+    rerun: str = "save"
+    as_json: bool = False
+    run: str | None = None
+    runs_dir: Path = Path("runs")
+    router: bool = False
+    timeout_s: float = 900.0
+    command: str = "tandem demo"
+
+
+@dataclass
+class DemoRun:
+    """One demo's processes and where its files go."""
+
+    options: DemoOptions
+    scenario: Scenario
+    run: str
+    directory: Path
+    view: ProgressView
+    children: dict[str, Child] = field(default_factory=dict)
+
+    def _argv(self, *args: str) -> list[str]:
+        return [sys.executable, "-m", "deploy.cli", *args]
+
+    def _child(self, name: str, *args: str) -> Child:
+        child = Child(
+            name,
+            self._argv(*args),
+            log_path=self.directory / f"{name}.log",
+            on_event=self.view.on_event,
+            own_session=True,  # Ctrl-C reaches the demo, which stops them in order
+        )
+        self.children[name] = child
+        return child
+
+    async def _start(self, child: Child, ready: bool) -> None:
+        await child.start()
+        if ready:
+            try:
+                await child.wait_for("ready", READY_TIMEOUT_S)
+            except (ChildError, TimeoutError) as exc:
+                raise DemoError(
+                    f"the {child.name} did not come up ({exc}); its log "
+                    f"{child.log_path}:\n{child.log_tail()}"
+                ) from exc
+
+    async def start(self) -> None:
+        o = self.options
+        endpoint = f"tcp/127.0.0.1:{free_port()}"
+        common = ("--run", self.run, "--rerun", o.rerun, "--rerun-dir", str(self.directory))
+        scenario = str(o.scenario)
+        world_net: tuple[str, ...] = ("--listen", endpoint)
+        if o.router:
+            await self._start(self._child("router", "router", "--listen", endpoint), ready=True)
+            world_net = ("--mode", "client", "--connect", endpoint)
+        world_args = [WORLD_COMMANDS[o.world], scenario, *common, *world_net]
+        world_args += ["--metrics-out", str(self.directory / "world.json")]
+        if o.real_time:
+            world_args.append("--real-time")
+        await self._start(self._child("simhost", *world_args), ready=True)
+        robot_args = (scenario, *common, "--connect", endpoint, "--kind", o.kind)
+        follower = ("--follower", o.follower, *o.link_args)
+        await self._start(self._child("follower", "follower", *robot_args, *follower), False)
+        await self._start(self._child("leader", "leader", *robot_args), False)
+
+    async def wait(self) -> dict[str, int]:
+        """Every process but the router, to its end; then the router is stopped."""
+        names = [n for n in self.children if n != "router"]
+        async with asyncio.timeout(self.options.timeout_s):
+            codes = await asyncio.gather(*(self.children[n].wait() for n in names))
+        if "router" in self.children:
+            await self.children["router"].stop(signal.SIGINT, STOP_TIMEOUT_S)
+        return dict(zip(names, codes, strict=True))
+
+    async def stop_all(self) -> None:
+        """SIGINT to whatever still runs (robots first, then the world, then the router)."""
+        for name in ("leader", "follower", "simhost", "router"):
+            child = self.children.get(name)
+            if child is not None and child.process is not None:
+                await child.stop(signal.SIGINT, STOP_TIMEOUT_S)
+
+    def merge(self) -> Path | None:
+        if parse_target(self.options.rerun)[0] != "save":
+            return None
+        parts = [self.directory / f"{name}.rrd" for name in ("simhost", *ROBOTS)]
+        try:
+            return merge_recordings(parts, self.directory / "run.rrd")
+        except (TandemError, OSError) as exc:
+            log.error("could not merge the recordings: %s", exc)
+            return None
+
+    def summary(self, name: str) -> dict[str, Any] | None:
+        events = self.children[name].of_kind("summary") if name in self.children else []
+        return events[-1] if events else None
+
+    def results(self) -> dict[str, Any]:
+        world_file = self.directory / "world.json"
+        if not world_file.exists():
+            raise DemoError(
+                f"the world wrote no metrics ({world_file}); its log:\n"
+                f"{self.children['simhost'].log_tail()}"
+            )
+        world = json.loads(world_file.read_text())
+        metrics = run_metrics(
+            self.run,
+            self.options.world,
+            self.options.kind,
+            world,
+            {r: self.summary(r) for r in ROBOTS},
+        )
+        (self.directory / "metrics.json").write_text(json.dumps(metrics, indent=2))
+        figures: list[Path] = []
+        trace = world_file.with_suffix(".trace.npz")
+        if trace.exists():
+            figures = write_run_figures(
+                trace,
+                self.scenario.model.ts_s,
+                self.scenario.formation.position_offset_m,
+                self.directory,
+            )
+        for name in ("leader_to_follower", "follower_to_leader"):
+            figure = write_latency_figure(
+                metrics["network"][name], name, self.directory / f"latency_{name}.png"
+            )
+            if figure is not None:
+                figures.append(figure)
+        write_report(metrics, figures, self.options.command, self.directory / "report.md")
+        return metrics
+
+
+def _new_run_id() -> str:
+    return time.strftime("demo-%Y%m%d-%H%M%S-", time.gmtime()) + secrets.token_hex(2)
+
+
+def _explain(codes: dict[str, int], run: DemoRun) -> str:
+    lines = []
+    for name, code in codes.items():
+        if code != 0:
+            summary = run.summary(name) or {}
+            reason = summary.get("reason") or "see its log"
+            lines.append(f"{name} exited {code}: {reason} ({run.directory / (name + '.log')})")
+    return "\n".join(lines)
+
+
+async def run_demo(options: DemoOptions) -> int:
+    """Run one scenario across separate processes; 0 when every process finished the task."""
+    scenario = load_scenario(options.scenario)  # a bad file stops here, before any process
+    parse_target(options.rerun)
+    run_id = options.run or _new_run_id()
+    directory = options.runs_dir / run_id
+    if directory.exists():
+        raise DemoError(f"{directory} exists already: give another --run")
+    directory.mkdir(parents=True)
+    view = ProgressView(sys.stderr)
+    run = DemoRun(options, scenario, run_id, directory, view)
+    print(f"tandem demo: run {run_id} → {directory}/ ({options.world} world)", file=sys.stderr)
+    try:
+        await run.start()
+        codes = await run.wait()
+    except TimeoutError as exc:
+        await run.stop_all()
+        raise DemoError(f"the run took longer than {options.timeout_s:.0f} s (wall)") from exc
+    except asyncio.CancelledError:
+        await run.stop_all()
+        merged = run.merge()
+        print(
+            f"\ntandem demo: interrupted; processes stopped; logs in {directory}/"
+            + (f", partial recording {merged}" if merged else ""),
+            file=sys.stderr,
+        )
+        raise
+    finally:
+        await run.stop_all()
+    view.finish()
+    merged = run.merge()
+    metrics = run.results()
+    if options.as_json:
+        print(json.dumps(metrics, indent=2))
+    else:
+        if metrics["results"]:
+            print(format_table(metrics))
+        print(f"\nfiles: {directory}/metrics.json, {directory}/report.md")
+        if merged is not None:
+            print(f"open the recording: {shlex.quote(rerun_binary())} {merged}")
+    failures = _explain(codes, run)
+    if failures:
+        print(f"tandem demo: the run did not finish:\n{failures}", file=sys.stderr)
+        return 1
+    return 0
