@@ -10,6 +10,7 @@ from common.errors import TandemError
 ROBOTS = ("leader", "follower")
 ROLES = ("leader", "follower", "simhost", "router", "tool")
 _RUN_ID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
+ANY_RUN = "*"  # RunKeys(ANY_RUN): the same keys in every run (access control rules)
 
 
 class KeyExprError(TandemError):
@@ -24,7 +25,7 @@ class RunKeys:
     run: str
 
     def __post_init__(self) -> None:
-        if not _RUN_ID.match(self.run):
+        if self.run != ANY_RUN and not _RUN_ID.match(self.run):
             raise KeyExprError(f"run id {self.run!r} must be 1-64 of A-Z a-z 0-9 _ -")
 
     @property
