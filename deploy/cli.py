@@ -66,10 +66,12 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
     p.add_argument(
         "--mode",
         choices=["peer", "client", "router"],
-        default=default_mode,
-        help=f"Zenoh session mode (default {default_mode})",
+        default=None,
+        help=f"Zenoh session mode (default {default_mode}; client with --tls)",
     )
+    p.set_defaults(default_mode=default_mode)
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
+    _add_tls(p)
     p.add_argument(
         "--rerun",
         default="save",
@@ -77,6 +79,15 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
         help="where this process logs (default: save runs/<run>/<role>.rrd)",
     )
     p.add_argument("--rerun-dir", metavar="DIR", help="where --rerun save writes (runs/<run>)")
+
+
+def _add_tls(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--tls",
+        metavar="DIR",
+        help="mutual TLS with this role's certificate from DIR (ca.pem, ROLE.pem, "
+        "ROLE-key.pem; docs/deploy.md); endpoints are then tls/HOST:PORT",
+    )
 
 
 def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: str) -> None:
@@ -141,7 +152,8 @@ def _add_router(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     p.add_argument(
         "--connect", action="append", default=[], metavar="ENDPOINT", help="another router"
     )
-    p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config (TLS, ACL)")
+    p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
+    _add_tls(p)
 
 
 def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -181,6 +193,19 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
 
 
+def _add_zenoh_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "zenoh-config",
+        help="print a role's Zenoh config with mutual TLS (the router's with access control)",
+        description="The JSON5 config `--tls` builds, for a router of your own (zenohd) or to "
+        "read what the access control allows. Certificate paths are written as given.",
+    )
+    p.add_argument("role", choices=["router", "leader", "follower", "simhost"])
+    p.add_argument("--tls", metavar="DIR", required=True, help="certificate directory")
+    p.add_argument("--listen", action="append", default=[], metavar="ENDPOINT")
+    p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tandem", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -192,14 +217,25 @@ def build_parser() -> argparse.ArgumentParser:
     _add_plant(sub, "simhost")
     _add_router(sub)
     _add_demo(sub)
+    _add_zenoh_config(sub)
     return parser
 
 
 def _session(args: argparse.Namespace) -> SessionConfig:
-    from common.transport.config import Mode, SessionConfig
+    from common.transport.config import Mode, SessionConfig, mode_in_file
 
+    role = "simhost" if args.command in ("plant", "simhost") else args.command
+    mode = args.mode or ("client" if args.tls else None)
+    if mode is None and args.zenoh_config:
+        mode = mode_in_file(args.zenoh_config)  # the file's, unless --mode says otherwise
+    mode = mode or args.default_mode
     return SessionConfig(
-        Mode(args.mode), tuple(args.listen), tuple(args.connect), config_file=args.zenoh_config
+        Mode(mode),
+        tuple(args.listen),
+        tuple(args.connect),
+        config_file=args.zenoh_config,
+        tls_dir=args.tls,
+        role=role,
     )
 
 
@@ -293,8 +329,16 @@ def _run_router(args: argparse.Namespace) -> int:
     from deploy.router import serve
 
     _logging("router")
-    listen = tuple(args.listen) or (() if args.zenoh_config else ("tcp/0.0.0.0:7447",))
-    session = SessionConfig(Mode.ROUTER, listen, tuple(args.connect), config_file=args.zenoh_config)
+    default = "tls/0.0.0.0:7447" if args.tls else "tcp/0.0.0.0:7447"
+    listen = tuple(args.listen) or (() if args.zenoh_config else (default,))
+    session = SessionConfig(
+        Mode.ROUTER,
+        listen,
+        tuple(args.connect),
+        config_file=args.zenoh_config,
+        tls_dir=args.tls,
+        role="router",
+    )
     return run_until_signalled(lambda: serve(session), "router", interrupted_status=0)
 
 
@@ -327,6 +371,24 @@ def _run_demo(args: argparse.Namespace) -> int:
         command=shlex.join(["tandem", *sys.argv[1:]]),
     )
     return run_until_signalled(lambda: run_demo(options), "demo", interrupted_status=130)
+
+
+def _run_zenoh_config(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.transport.security import TlsFiles, tls_config
+
+    mode = "router" if args.role == "router" else "client"
+    document = tls_config(
+        args.role,
+        mode,
+        tuple(args.listen),
+        tuple(args.connect),
+        TlsFiles(Path(args.tls)),
+        check_files=False,
+    )
+    print(json.dumps(document, indent=2))
+    return 0
 
 
 def _run_offline(args: argparse.Namespace) -> int:
@@ -386,6 +448,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "simhost": _run_plant,
         "router": _run_router,
         "demo": _run_demo,
+        "zenoh-config": _run_zenoh_config,
     }
     try:
         return handlers[args.command](args)

@@ -324,7 +324,10 @@ class LockstepWorld(ABC, Generic[R]):
                     seen.add(role)
                     self.robots[role].gone = False
                 elif role in seen:
-                    log.error("the %s's liveliness token is gone", role)
+                    if self._finished(role):
+                        log.info("the %s has finished and left", role)
+                    else:
+                        log.error("the %s's liveliness token is gone", role)
                     self.robots[role].gone = True
 
     def _robots_report(self) -> dict[str, Any]:
@@ -362,14 +365,12 @@ class LockstepWorld(ABC, Generic[R]):
     def _over(self) -> bool:
         """Both robots finished, stopped or gone."""
 
-        def done(role: str) -> bool:
-            robot = self.robots[role]
-            if not robot.responsive:
-                return True
-            last = self.states[role].get(max(self.states[role], default=-1))
-            return last is not None and last.finished
+        return all(not self.robots[r].responsive or self._finished(r) for r in self.robots)
 
-        return all(done(role) for role in self.robots)
+    def _finished(self, role: str) -> bool:
+        """The robot's last state says it finished the task."""
+        last = self.states[role].get(max(self.states[role], default=-1))
+        return last is not None and last.finished
 
     def metrics(self, ticks: int) -> dict[str, Any]:
         """Pair errors from the bodies' true CoM; ZMP errors from what the robots reported."""

@@ -1,0 +1,61 @@
+"""A distributed run's metrics document and the live progress line."""
+
+from __future__ import annotations
+
+import io
+from typing import Any
+
+from common.run_report import run_metrics
+from deploy.progress import ProgressView
+
+ZMP = {"zmp_max_m": {"x": 0.01, "y": 0.0}, "zmp_rms_m": {"x": 0.0, "y": 0.0}}
+WORLD: dict[str, Any] = {
+    "scenario": "paper-4.3",
+    "sim_s": 17.4,
+    "pair": {"displacement_error_max_m": {"x": 0.002, "y": 0.001}},
+    "leader": ZMP,
+    "follower": ZMP,
+    "robots": {"leader": {"fell_at_tick": 812}, "follower": {"fell_at_tick": None}},
+    "rejected_messages": {"tandem/r/leader/cmd": 2},
+}
+
+
+def test_metrics_have_the_offline_shape_plus_network_and_safety() -> None:
+    follower = {"status": 3, "reason": "peer silent", "stop_tick": 900, "link": {"sent": 5}}
+    metrics = run_metrics("r", "mujoco", "improved", WORLD, {"leader": None, "follower": follower})
+    assert set(metrics["results"]["improved"]) == {"leader", "follower", "pair"}
+    assert metrics["network"]["leader_to_follower"] == {"sent": 5}
+    assert metrics["network"]["follower_to_leader"] is None
+    assert metrics["network"]["rejected_messages"]["simhost"] == {"tandem/r/leader/cmd": 2}
+    assert metrics["safety"]["leader"]["status"] is None  # it said nothing: not made up
+    assert metrics["safety"]["follower"]["stop_reason"] == "peer silent"
+    assert metrics["safety"]["falls"] == {"leader": 812}
+
+
+def test_a_world_that_ended_before_the_run_gives_no_results_but_says_why() -> None:
+    world = {"scenario": "s", "ticks": 1, "sim_s": 0.01, "error": "the run ended before it began"}
+    metrics = run_metrics("r", "lipm", "improved", world, {})
+    assert metrics["results"] == {} and metrics["error"] == world["error"]
+
+
+def test_the_progress_line_follows_the_plan_and_the_errors() -> None:
+    out = io.StringIO()
+    view = ProgressView(out, interactive=False)
+    view.on_event("leader", {"event": "plan", "actions": ["stand", "grasp", "lift", "walk"]})
+    view.on_event("leader", {"event": "action", "command": "stand"})
+    progress = {
+        "event": "progress",
+        "sim_s": 8.0,
+        "task_end_s": 16.0,
+        "pair_error_m": [0.001, 0.0005],
+        "pair_error_max_m": [0.002, 0.001],
+        "zmp_error_m": {"leader": [0.0004, 0.0], "follower": [0.0, 0.0006]},
+    }
+    view.on_event("simhost", progress)
+    view.on_event("leader", {"event": "action", "command": "grasp"})
+    line = out.getvalue().splitlines()[-1]
+    assert "2/4 grasp" in line and "t   8.0/16.0 s" in line
+    assert "ZMP err L  0.40 mm" in line and "pair  1.00 mm (max 2.00)" in line
+    assert "############" in line  # half of the bar
+    view.on_event("follower", {"event": "stopping", "tick": 5, "reason": "leader silent"})
+    assert "follower STOPPING at tick 5: leader silent" in out.getvalue()
