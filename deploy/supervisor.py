@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import asyncio
 import json
+import logging
 import signal
 import socket
 import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
+
+log = logging.getLogger("tandem.supervisor")
 
 EventHandler = Callable[[str, dict[str, Any]], None]
 
@@ -89,7 +92,10 @@ class Child:
             self.events.append(event)
             self._arrived.set()
             if self.on_event is not None:
-                self.on_event(self.name, event)
+                try:
+                    self.on_event(self.name, event)
+                except Exception:  # a display bug must not stop the reading of events
+                    log.exception("%s: handling the event %s failed", self.name, event)
         self._arrived.set()  # end of output: wake waiters so they see the exit
 
     @property

@@ -291,8 +291,7 @@ class LockstepWorld(ABC, Generic[R]):
         for role, by_tick in self.states.items():
             if by_tick:
                 last = by_tick[max(by_tick)]
-                error = np.subtract(last.zmp_measured, last.zmp_reference)
-                zmp[role] = np.abs(error).tolist()
+                zmp[role] = np.abs(np.subtract(last.zmp_measured, last.zmp_reference)).tolist()
         event = {
             "event": "progress",
             "role": "simhost",
