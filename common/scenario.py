@@ -62,8 +62,11 @@ class SafetyConfig:
     """Application deadlines (design.md, Safety): Zenoh's 10 s lease is far too slow."""
 
     deadline_ticks: int = 15  # peer's stream silent this long → both stop
-    sensor_timeout_s: float = 1.5  # wall: no world tick this long → the world is gone
-    peer_wait_s: float = 0.3  # wall: lockstep wait for the peer's state before going on
+    sensor_timeout_s: float = 3.0  # wall: no world tick this long → the world is gone
+    peer_wait_s: float = 1.0  # wall: lockstep wait for the peer's state before going on
+    command_timeout_s: float = 2.0  # wall: the world holds a silent robot's command after this
+    # The wall waits detect a hung process; they nest (peer < command < sensor) so that one
+    # robot waiting for the other is never taken for a silent robot, nor the world for gone.
 
 
 @dataclass(frozen=True)
@@ -396,10 +399,20 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
     network_f.finish()
 
     safety_f = root.sub("safety", required=False)
-    deadline = safety_f.get("deadline_ticks", _integer, 15, lambda v: None if v >= 1 else "≥ 1")
-    sensor_timeout = safety_f.get("sensor_timeout_s", _number, 1.5, _positive)
-    peer_wait = safety_f.get("peer_wait_s", _number, 0.3, _non_negative)
+    safe = SafetyConfig()
+    deadline = safety_f.get(
+        "deadline_ticks", _integer, safe.deadline_ticks, lambda v: None if v >= 1 else "≥ 1"
+    )
+    sensor_timeout = safety_f.get("sensor_timeout_s", _number, safe.sensor_timeout_s, _positive)
+    peer_wait = safety_f.get("peer_wait_s", _number, safe.peer_wait_s, _non_negative)
+    command_timeout = safety_f.get("command_timeout_s", _number, safe.command_timeout_s, _positive)
     safety_f.finish()
+    waits = (peer_wait, command_timeout, sensor_timeout)
+    if None not in waits and not waits[0] < waits[1] < waits[2]:  # type: ignore[operator]
+        problems.append(
+            "safety: peer_wait_s < command_timeout_s < sensor_timeout_s must hold "
+            f"(got {peer_wait} s, {command_timeout} s, {sensor_timeout} s)"
+        )
     root.finish()
 
     footsteps = _footsteps(start or (0.0, 0.0), points or [], Foot(first or "left"), problems)
@@ -410,6 +423,8 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
     assert pose is not None and start is not None and stance is not None and inset is not None
     assert step_s is not None and ds_ratio is not None and stand0 is not None
     assert stand1 is not None and swing_h is not None and close is not None
+    assert deadline is not None and sensor_timeout is not None and peer_wait is not None
+    assert command_timeout is not None
     try:
         model = CartTableModel(ts, zc, g)
         controller = ControllerConfig(
@@ -446,9 +461,7 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
         metrics=MetricsConfig(settle or 0.0),
         task=TaskTiming(**{k: float(v or 0.0) for k, v in task_values.items()}),
         links=links,
-        safety=SafetyConfig(
-            deadline or 15, sensor_timeout or 1.0, 0.3 if peer_wait is None else peer_wait
-        ),
+        safety=SafetyConfig(deadline, sensor_timeout, peer_wait, command_timeout),
     )
 
 

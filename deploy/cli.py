@@ -131,8 +131,8 @@ def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: s
     p.add_argument(
         "--command-timeout-s",
         type=float,
-        default=0.5,
-        help="wall time to wait for a robot's command before holding its last",
+        help="wall time to wait for a robot's command before holding its last "
+        "(default: the scenario's safety.command_timeout_s)",
     )
 
 

@@ -231,6 +231,8 @@ async def run_demo(options: DemoOptions) -> int:
         print(f"\nfiles: {directory}/metrics.json, {directory}/report.md")
         if merged is not None:
             print(f"open the recording: {shlex.quote(rerun_binary())} {merged}")
+        elif options.rerun != "off":
+            print(f"the recording was streamed ({options.rerun})")
     failures = _explain(codes, run)
     if failures:
         print(f"tandem demo: the run did not finish:\n{failures}", file=sys.stderr)

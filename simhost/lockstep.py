@@ -87,7 +87,7 @@ class LockstepWorld(ABC, Generic[R]):
         scenario: Scenario,
         run: str,
         session: SessionConfig,
-        command_timeout_s: float = 0.5,
+        command_timeout_s: float | None = None,
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,
@@ -97,7 +97,8 @@ class LockstepWorld(ABC, Generic[R]):
         self.real_time = real_time  # pace the ticks to the wall clock (else: as fast as lockstep)
         self.keys = RunKeys(run)
         self.session = session
-        self.command_timeout_s = command_timeout_s
+        # wall: a robot silent this long is reported and its last command held
+        self.command_timeout_s = command_timeout_s or scenario.safety.command_timeout_s
         self.metrics_out = metrics_out
         self.clock = SimClock()
         self.epoch_ns = from_datetime(SIM_EPOCH)

@@ -158,7 +158,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         scenario: Scenario,
         run: str,
         session: SessionConfig,
-        command_timeout_s: float = 0.5,
+        command_timeout_s: float | None = None,
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,

@@ -58,6 +58,11 @@ def _edited(old: str, new: str) -> str:
         ("com_height_m = 0.28", "com_height_m = nan", "plant.leader.com_height_m"),
         ("seed = 1", "seed = 1.5", "plant.seed: expected an integer"),
         ("[metrics]", "[metric]", "metric: unknown field"),
+        (
+            "[metrics]",
+            "[safety]\npeer_wait_s = 2.5\n[metrics]",
+            "safety: peer_wait_s < command_timeout_s < sensor_timeout_s",
+        ),
     ],
 )
 def test_bad_field_is_named_with_the_file(tmp_path: Path, old: str, new: str, field: str) -> None:
