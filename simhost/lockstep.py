@@ -33,6 +33,7 @@ from common.robot.task import task_actions, task_end_ns
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.transport.node import Subscription, ZenohNode
+from common.viz.blueprint import run_blueprint
 from common.viz.recorder import RunRecorder
 
 log = logging.getLogger("tandem.world")
@@ -221,7 +222,10 @@ class LockstepWorld(ABC, Generic[R]):
             loop = asyncio.get_running_loop()
             wall_start = loop.time()
             k = 0
+            timed_from = wall_start  # tick 1 on: tick 0 waits for the robots to agree a plan
             for k in range(self.max_ticks):
+                if k == 1:
+                    timed_from = loop.time()
                 if self.real_time:
                     await asyncio.sleep(max(0.0, wall_start + k * self.ts_s - loop.time()))
                 clock_out.put(
@@ -246,11 +250,17 @@ class LockstepWorld(ABC, Generic[R]):
                 self.clock.advance_to(self.clock.now_ns() + round(self.ts_s * 1e9))
                 if self._over():
                     break
+            loop_wall_s = loop.time() - timed_from
             await asyncio.sleep(0.1)
             self._record(states)
             watcher.cancel()
             self.rejections = dict(node.rejections.counts)
         metrics = self.metrics(k + 1)
+        metrics["loop"] = {
+            "ticks_timed": k,
+            "wall_s": loop_wall_s,
+            "real_time_factor": k * self.ts_s / loop_wall_s if loop_wall_s > 0 else None,
+        }
         self.log_metrics()
         self.recorder.close()
         if self.metrics_out is not None:
@@ -268,6 +278,7 @@ class LockstepWorld(ABC, Generic[R]):
 
         if not self.recorder.enabled:
             return
+        self.recorder.blueprint(run_blueprint())
         self.recorder.static("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
         for role, robot in self.robots.items():
             gait = self.scenario.gait_of(role)

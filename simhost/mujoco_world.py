@@ -104,6 +104,15 @@ def lower_onto_floor(model: mujoco.MjModel, data: mujoco.MjData, robots: list[st
         data.qpos[model.joint(f"{role}_root").qposadr[0] + 2] -= lowest
 
 
+def robot_placements(scenario: Scenario) -> tuple[RobotPlacement, ...]:
+    """The leader at the origin, the follower at its pose in the leader's frame."""
+    pose = scenario.follower_pose
+    return (
+        RobotPlacement("leader", 0.0, 0.0, 0.0),
+        RobotPlacement("follower", pose.x_m, pose.y_m, pose.theta_rad),
+    )
+
+
 def stretcher_at_the_hands(scenario: Scenario, placements: tuple[RobotPlacement, ...]) -> WorldSpec:
     """A world whose stretcher handles sit where the hands are when grasping (physics-notes
     pitfall 7: build once, read the hands, put the handles exactly there)."""
@@ -165,13 +174,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         grasp: bool = False,
         real_time: bool = False,
     ) -> None:
-        pose = scenario.follower_pose
         self.grasp = grasp  # hold the stretcher between grasp and release (not walking yet)
-        placements = (
-            RobotPlacement("leader", 0.0, 0.0, 0.0),
-            RobotPlacement("follower", pose.x_m, pose.y_m, pose.theta_rad),
-        )
-        spec = stretcher_at_the_hands(scenario, placements)
+        spec = stretcher_at_the_hands(scenario, robot_placements(scenario))
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
         self.data = mujoco.MjData(self.model)
         self.grips = [self.model.equality(grip_name(hand)).id for hand, _ in spec.grips]

@@ -112,6 +112,11 @@ class RunRecorder:
         if self.enabled:
             self.stream.log(path, archetype, static=True)
 
+    def blueprint(self, blueprint: Any) -> None:
+        """The viewer layout of the run (only one process sends it)."""
+        if self.enabled:
+            self.stream.send_blueprint(blueprint)
+
     def text(self, k: int, path: str, message: str, level: str = "INFO") -> None:
         if self.enabled:
             self._time(k)

@@ -283,3 +283,6 @@ async def test_the_task_completes_in_mujoco_physics_open_loop(tmp_path: Path) ->
         "/network/leader_to_follower/age_ticks",
     ):
         assert expected in paths, expected
+    (blueprint,) = reader.blueprints()  # the world's layout of the views rides along
+    layout = {chunk.entity_path.split("/")[1] for chunk in reader.stream(store=blueprint)}
+    assert {"viewport", "view", "container"} <= layout, layout
