@@ -40,6 +40,7 @@ log = logging.getLogger("tandem.world")
 
 CONTACT_M = 1e-4  # a sole this close to the ground is on it
 RESEND_S = 0.2  # wall: re-send a tick's sensors while waiting for a robot's command
+STATE_WAIT_S = 0.05  # wall: how long a tick waits for a robot's state after its command
 PROGRESS_S = 0.5  # sim: how often a `progress` event reports the run so far
 
 
@@ -194,13 +195,21 @@ class LockstepWorld(ABC, Generic[R]):
             robot.hold()
 
     async def _await_states(self, states: dict[str, Subscription[RobotState]], k: int) -> None:
-        """Record the robots' states of tick k (waiting up to 50 ms wall for stragglers)."""
+        """Record the robots' states of tick k: they leave just before the commands, so they
+        are here or about to be (waiting up to STATE_WAIT_S wall for stragglers)."""
         self._record(states)
-        for _ in range(10):
-            if all(k in self.states[r] or not self.robots[r].responsive for r in self.robots):
-                return
-            await asyncio.sleep(0.005)
-            self._record(states)
+        loop = asyncio.get_running_loop()
+        give_up = loop.time() + STATE_WAIT_S
+        for role, subscription in states.items():
+            while k not in self.states[role] and self.robots[role].responsive:
+                remaining = give_up - loop.time()
+                if remaining <= 0:
+                    return
+                try:
+                    state = await subscription.next(remaining)
+                except TimeoutError:
+                    return
+                self.states[role][state.tick] = state
 
     def _record(self, states: dict[str, Subscription[RobotState]]) -> None:
         for role, subscription in states.items():
