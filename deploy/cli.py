@@ -72,13 +72,20 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
     p.set_defaults(default_mode=default_mode)
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
     _add_tls(p)
-    p.add_argument(
-        "--rerun",
-        default="save",
-        metavar="save|spawn|connect=URL|off",
-        help="where this process logs (default: save runs/<run>/<role>.rrd)",
-    )
+    _add_rerun(p, "where this process logs (default: save runs/<run>/<role>.rrd)")
     p.add_argument("--rerun-dir", metavar="DIR", help="where --rerun save writes (runs/<run>)")
+
+
+def _add_link_impairments(p: argparse.ArgumentParser) -> None:
+    """The leader → follower link's injected impairments (the scenario's, overridden)."""
+    p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
+    p.add_argument("--jitter", type=float, help="leader→follower jitter, uniform ± [s]")
+    p.add_argument("--loss", type=float, help="leader→follower Bernoulli loss [0-1]")
+    p.add_argument("--seed", type=int, help="seed of the impairments")
+
+
+def _add_rerun(p: argparse.ArgumentParser, help_text: str) -> None:
+    p.add_argument("--rerun", default="save", metavar="save|spawn|connect=URL|off", help=help_text)
 
 
 def _add_tls(p: argparse.ArgumentParser) -> None:
@@ -106,10 +113,7 @@ def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: s
             default="predictive",
             help="use tick stamps and the plan to predict the leader, or the latest state as-is",
         )
-        p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
-        p.add_argument("--jitter", type=float, help="leader→follower jitter, uniform ± [s]")
-        p.add_argument("--loss", type=float, help="leader→follower Bernoulli loss [0-1]")
-        p.add_argument("--seed", type=int, help="seed of the impairments")
+        _add_link_impairments(p)
 
 
 def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: str) -> None:
@@ -173,17 +177,9 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--kind", choices=["improved", "baseline"], default="improved")
     p.add_argument("--follower", choices=["predictive", "naive"], default="predictive")
-    p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
-    p.add_argument("--jitter", type=float, help="leader→follower jitter, uniform ± [s]")
-    p.add_argument("--loss", type=float, help="leader→follower Bernoulli loss [0-1]")
-    p.add_argument("--seed", type=int, help="seed of the impairments")
+    _add_link_impairments(p)
     p.add_argument("--real-time", action="store_true", help="pace the world to the wall clock")
-    p.add_argument(
-        "--rerun",
-        default="save",
-        metavar="save|spawn|connect=URL|off",
-        help="save (default: runs/<id>/run.rrd), a live viewer, or none",
-    )
+    _add_rerun(p, "save (default: runs/<id>/run.rrd), a live viewer, or none")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
     p.add_argument("--run", help="run id (default demo-<UTC time>-<random>)")
     p.add_argument("--runs-dir", default="runs", help="where runs/<id>/ goes")
