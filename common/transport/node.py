@@ -190,7 +190,10 @@ class Publisher:
         self.key = key
         self.link = link
         self._clock = node.clock
-        self._publisher = node.session.declare_publisher(key, express=True)
+        # not `express`: an express message is a batch of its own, and a link's queue holds
+        # only a few batches, so a receiver starved of CPU for a millisecond made Zenoh drop
+        # lockstep commands (congestion control DROP); batched, the queue holds hundreds
+        self._publisher = node.session.declare_publisher(key)
         self._pending = _Pending()
         self._closed = False
 

@@ -32,8 +32,8 @@ def tandem(*args: str) -> list[str]:
 
 
 @asynccontextmanager
-async def started(hosts: Hosts, name: str, argv: list[str]) -> AsyncIterator[Child]:
-    child = Child(name, hosts.argv(name, argv), cwd=ROOT)
+async def started(hosts: Hosts, name: str, argv: list[str], logs: Path) -> AsyncIterator[Child]:
+    child = Child(name, hosts.argv(name, argv), cwd=ROOT, log_path=logs / f"{name}.log")
     await child.start()
     try:
         yield child
@@ -67,17 +67,25 @@ async def test_each_process_on_its_own_host_through_the_router(
         tls = ("--tls", str(certs))
     client = ("--run", run, "--rerun", "off", "--mode", "client", "--connect", router, *tls)
     router_argv = tandem("router", "--listen", router, *tls)
-    async with started(hosts, "router", router_argv) as r:
+    async with started(hosts, "router", router_argv, tmp_path) as r:
         await r.wait_for("ready", 30)
         world_argv = tandem("plant", str(PAPER), *client, "--metrics-out", str(metrics))
-        async with started(hosts, "simhost", world_argv) as world:
+        async with started(hosts, "simhost", world_argv, tmp_path) as world:
             await world.wait_for("ready", 30)
             async with (
-                started(hosts, "follower", tandem("follower", str(PAPER), *client)) as follower,
-                started(hosts, "leader", tandem("leader", str(PAPER), *client)) as leader,
+                started(
+                    hosts, "follower", tandem("follower", str(PAPER), *client), tmp_path
+                ) as follower,
+                started(hosts, "leader", tandem("leader", str(PAPER), *client), tmp_path) as leader,
             ):
                 async with asyncio.timeout(120):
                     codes = [await c.wait() for c in (leader, follower, world)]
     assert codes == [0, 0, 0], (leader.log_tail(), follower.log_tail(), world.log_tail())
     pair = json.loads(metrics.read_text())["pair"]["displacement_error_max_m"]
-    assert pair["x"] <= 0.004 and pair["y"] <= 0.004
+    warnings = [
+        line
+        for name in ("simhost", "leader", "follower")
+        for line in (tmp_path / f"{name}.log").read_text().splitlines()
+        if " WARNING " in line or " ERROR " in line
+    ]
+    assert pair["x"] <= 0.004 and pair["y"] <= 0.004, warnings
