@@ -81,6 +81,12 @@ def _add_link_impairments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
     p.add_argument("--jitter", type=float, help="leader→follower jitter, uniform ± [s]")
     p.add_argument("--loss", type=float, help="leader→follower Bernoulli loss [0-1]")
+    p.add_argument(
+        "--burst",
+        type=float,
+        metavar="MESSAGES",
+        help="lose --loss of the messages in bursts this long on average (Gilbert-Elliott)",
+    )
     p.add_argument("--seed", type=int, help="seed of the impairments")
 
 
@@ -202,6 +208,20 @@ def _add_zenoh_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT")
 
 
+def _add_sweep(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="latency-injection experiments: a grid of impairments x designs x seeds",
+        description="Each cell is a full distributed run (world, leader, follower over Zenoh). "
+        "results.csv gets one row per run as it ends; a killed sweep resumes from it. "
+        "report.md and figures at the end (docs/experiments.md).",
+    )
+    p.add_argument("grid", help="grid file (TOML [sweep] table; deploy/sweeps/)")
+    p.add_argument("--out", required=True, help="the sweep's folder (results.csv, report.md)")
+    p.add_argument("--jobs", type=int, help="runs at a time (default: half the cores, at least 1)")
+    p.add_argument("--timeout-s", type=float, default=600.0, help="wall-time limit per run")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tandem", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -214,6 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_router(sub)
     _add_demo(sub)
     _add_zenoh_config(sub)
+    _add_sweep(sub)
     return parser
 
 
@@ -241,13 +262,18 @@ def _with_link_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenar
     from common.transport.impairment import Jitter, JitterKind, Loss
 
     base = scenario.link("leader_to_follower")
-    if all(v is None for v in (args.delay, args.jitter, args.loss, args.seed)):
+    if all(v is None for v in (args.delay, args.jitter, args.loss, args.burst, args.seed)):
         return scenario
+    loss = base.loss
+    if args.burst is not None:
+        loss = Loss.in_bursts(base.loss.rate if args.loss is None else args.loss, args.burst)
+    elif args.loss is not None:
+        loss = Loss(rate=args.loss)
     link = dataclasses.replace(
         base,
         delay_s=base.delay_s if args.delay is None else args.delay,
         jitter=base.jitter if args.jitter is None else Jitter(JitterKind.UNIFORM, args.jitter),
-        loss=base.loss if args.loss is None else Loss(rate=args.loss),
+        loss=loss,
         seed=base.seed if args.seed is None else args.seed,
     )
     return dataclasses.replace(scenario, links={**scenario.links, "leader_to_follower": link})
@@ -347,7 +373,7 @@ def _run_demo(args: argparse.Namespace) -> int:
 
     _logging("demo")
     link_args: list[str] = []
-    for flag in ("delay", "jitter", "loss", "seed"):
+    for flag in ("delay", "jitter", "loss", "burst", "seed"):
         value = getattr(args, flag)
         if value is not None:
             link_args += [f"--{flag}", str(value)]
@@ -385,6 +411,22 @@ def _run_zenoh_config(args: argparse.Namespace) -> int:
     )
     print(json.dumps(document, indent=2))
     return 0
+
+
+def _run_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.runtime import run_until_signalled
+    from deploy.sweep import SweepOptions, run_sweep
+
+    _logging("sweep")
+    options = SweepOptions(Path(args.grid), Path(args.out), timeout_s=args.timeout_s)
+    if args.jobs is not None:
+        if args.jobs < 1:
+            print("tandem sweep: --jobs must be at least 1", file=sys.stderr)
+            return 2
+        options = SweepOptions(options.grid, options.out, args.jobs, args.timeout_s)
+    return run_until_signalled(lambda: run_sweep(options), "sweep", interrupted_status=130)
 
 
 def _run_offline(args: argparse.Namespace) -> int:
@@ -445,6 +487,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "router": _run_router,
         "demo": _run_demo,
         "zenoh-config": _run_zenoh_config,
+        "sweep": _run_sweep,
     }
     try:
         return handlers[args.command](args)

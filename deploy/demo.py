@@ -55,6 +55,7 @@ class DemoOptions:
     router: bool = False
     timeout_s: float = 900.0
     command: str = "tandem demo"
+    figures: bool = True  # report.md's PNGs (a sweep's cells skip them)
 
 
 @dataclass
@@ -126,7 +127,12 @@ class DemoRun:
         for name in ("leader", "follower", "simhost", "router"):
             child = self.children.get(name)
             if child is not None and child.process is not None:
-                await child.stop(signal.SIGINT, STOP_TIMEOUT_S)
+                try:
+                    await child.stop(signal.SIGINT, STOP_TIMEOUT_S)
+                except Exception:  # stopping one must not leave the others running
+                    log.exception("stopping the %s failed", name)
+                    if child.process.returncode is None:
+                        child.process.kill()
 
     def merge(self) -> Path | None:
         if parse_target(self.options.rerun)[0] != "save":
@@ -160,6 +166,9 @@ class DemoRun:
         (self.directory / "metrics.json").write_text(json.dumps(metrics, indent=2))
         figures: list[Path] = []
         trace = world_file.with_suffix(".trace.npz")
+        if not self.options.figures:
+            write_report(metrics, [], self.options.command, self.directory / "report.md")
+            return metrics
         if trace.exists():
             figures = write_run_figures(
                 trace,
@@ -191,8 +200,24 @@ def _explain(codes: dict[str, int], run: DemoRun) -> str:
     return "\n".join(lines)
 
 
-async def run_demo(options: DemoOptions) -> int:
-    """Run one scenario across separate processes; 0 when every process finished the task."""
+@dataclass(frozen=True)
+class RunOutcome:
+    """What one run left: each process's exit status, the metrics, why it failed (if so)."""
+
+    run: str
+    directory: Path
+    codes: dict[str, int]
+    metrics: dict[str, Any]
+    merged: Path | None
+    failures: str  # "" when every process finished the task
+
+    @property
+    def ok(self) -> bool:
+        return not self.failures
+
+
+async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
+    """Start the run's processes, wait for their end, gather `runs/<id>/`."""
     scenario = load_scenario(options.scenario)  # a bad file stops here, before any process
     parse_target(options.rerun)
     run_id = options.run or _new_run_id()
@@ -200,9 +225,7 @@ async def run_demo(options: DemoOptions) -> int:
     if directory.exists():
         raise DemoError(f"{directory} exists already: give another --run")
     directory.mkdir(parents=True)
-    view = ProgressView(sys.stderr)
     run = DemoRun(options, scenario, run_id, directory, view)
-    print(f"tandem demo: run {run_id} → {directory}/ ({options.world} world)", file=sys.stderr)
     try:
         await run.start()
         codes = await run.wait()
@@ -212,29 +235,34 @@ async def run_demo(options: DemoOptions) -> int:
     except asyncio.CancelledError:
         await run.stop_all()
         merged = run.merge()
-        print(
-            f"\ntandem demo: interrupted; processes stopped; logs in {directory}/"
-            + (f", partial recording {merged}" if merged else ""),
-            file=sys.stderr,
-        )
+        view.interrupted(directory, merged)
         raise
     finally:
         await run.stop_all()
-    view.finish()
     merged = run.merge()
     metrics = run.results()
+    return RunOutcome(run_id, directory, codes, metrics, merged, _explain(codes, run))
+
+
+async def run_demo(options: DemoOptions) -> int:
+    """Run one scenario across separate processes; 0 when every process finished the task."""
+    view = ProgressView(sys.stderr)
+    where = options.runs_dir / (options.run or "<id>")
+    print(f"tandem demo: {options.world} world, files into {where}/", file=sys.stderr)
+    outcome = await run_once(options, view)
+    view.finish()
+    metrics, directory = outcome.metrics, outcome.directory
     if options.as_json:
         print(json.dumps(metrics, indent=2))
     else:
         if metrics["results"]:
             print(format_table(metrics))
         print(f"\nfiles: {directory}/metrics.json, {directory}/report.md")
-        if merged is not None:
-            print(f"open the recording: {shlex.quote(rerun_binary())} {merged}")
+        if outcome.merged is not None:
+            print(f"open the recording: {shlex.quote(rerun_binary())} {outcome.merged}")
         elif options.rerun != "off":
             print(f"the recording was streamed ({options.rerun})")
-    failures = _explain(codes, run)
-    if failures:
-        print(f"tandem demo: the run did not finish:\n{failures}", file=sys.stderr)
+    if not outcome.ok:
+        print(f"tandem demo: the run did not finish:\n{outcome.failures}", file=sys.stderr)
         return 1
     return 0

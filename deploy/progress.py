@@ -7,6 +7,7 @@ one line is redrawn in place; elsewhere (CI logs, pipes) a line is printed per a
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Any, TextIO
 
 BAR_WIDTH = 24
@@ -77,6 +78,16 @@ class ProgressView:
     def _clear(self) -> None:
         if self.interactive:
             self.stream.write("\r\x1b[2K")
+
+    def interrupted(self, directory: Path, merged: Path | None) -> None:
+        """Ctrl-C: where what was left went."""
+        self._clear()
+        print(
+            f"\ntandem: interrupted; processes stopped; logs in {directory}/"
+            + (f", partial recording {merged}" if merged else ""),
+            file=self.stream,
+            flush=True,
+        )
 
     def finish(self) -> None:
         """End the live line (the table follows)."""

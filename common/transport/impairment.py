@@ -81,6 +81,17 @@ class Loss:
     def gilbert_elliott(self) -> bool:
         return self.p_good_to_bad > 0
 
+    @classmethod
+    def in_bursts(cls, rate: float, mean_burst: float) -> Loss:
+        """Gilbert–Elliott losing `rate` of the messages in bursts of `mean_burst` on average
+        (p_bg = 1 / burst, p_gb = rate · p_bg / (1 − rate))."""
+        if mean_burst < 1.0:
+            raise ImpairmentError(f"a mean burst is at least one message, got {mean_burst}")
+        if not 0.0 <= rate < 1.0:
+            raise ImpairmentError(f"a burst loss rate must be in [0, 1), got {rate}")
+        leave = 1.0 / mean_burst
+        return cls(rate=rate, p_good_to_bad=rate * leave / (1.0 - rate), p_bad_to_good=leave)
+
 
 @dataclass(frozen=True)
 class Window:
