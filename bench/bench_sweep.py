@@ -46,7 +46,7 @@ def main() -> None:
         first.wait()
         killed_at = time.monotonic() - start
         before = {r["cell"]: (out / "runs" / r["cell"] / "world.json").stat().st_mtime_ns
-                  for r in rows(out)}  # fmt: skip
+                  for r in rows(out) if r["status"] == "ok"}  # fmt: skip
         status = sweep(out, args.jobs).wait()
         total = time.monotonic() - start
         table = rows(out)

@@ -61,7 +61,8 @@ class ControllerConfig:
 class SafetyConfig:
     """Application deadlines (design.md, Safety): Zenoh's 10 s lease is far too slow."""
 
-    deadline_ticks: int = 15  # peer's stream silent this long → both stop
+    deadline_ticks: int = 15  # no new state from the peer this long → both stop
+    max_age_ticks: int = 50  # the peer's newest state older than this → both stop
     sensor_timeout_s: float = 3.0  # wall: no world tick this long → the world is gone
     peer_wait_s: float = 1.0  # wall: lockstep wait for the peer's state before going on
     command_timeout_s: float = 2.0  # wall: the world holds a silent robot's command after this
@@ -403,6 +404,9 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
     deadline = safety_f.get(
         "deadline_ticks", _integer, safe.deadline_ticks, lambda v: None if v >= 1 else "≥ 1"
     )
+    max_age = safety_f.get(
+        "max_age_ticks", _integer, safe.max_age_ticks, lambda v: None if v >= 1 else "≥ 1"
+    )
     sensor_timeout = safety_f.get("sensor_timeout_s", _number, safe.sensor_timeout_s, _positive)
     peer_wait = safety_f.get("peer_wait_s", _number, safe.peer_wait_s, _non_negative)
     command_timeout = safety_f.get("command_timeout_s", _number, safe.command_timeout_s, _positive)
@@ -424,7 +428,7 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
     assert step_s is not None and ds_ratio is not None and stand0 is not None
     assert stand1 is not None and swing_h is not None and close is not None
     assert deadline is not None and sensor_timeout is not None and peer_wait is not None
-    assert command_timeout is not None
+    assert command_timeout is not None and max_age is not None
     try:
         model = CartTableModel(ts, zc, g)
         controller = ControllerConfig(
@@ -461,7 +465,7 @@ def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
         metrics=MetricsConfig(settle or 0.0),
         task=TaskTiming(**{k: float(v or 0.0) for k, v in task_values.items()}),
         links=links,
-        safety=SafetyConfig(deadline, sensor_timeout, peer_wait, command_timeout),
+        safety=SafetyConfig(deadline, max_age, sensor_timeout, peer_wait, command_timeout),
     )
 
 

@@ -69,10 +69,15 @@ class Cell:
 
     @property
     def key(self) -> str:
-        burst = f"-b{self.burst:g}" if self.burst else ""
+        """Its name, and its run id (so only A-Z a-z 0-9 _ -: 2.5 is written 2p5)."""
+
+        def tag(value: float) -> str:
+            return f"{value:g}".replace(".", "p").replace("-", "m")
+
+        burst = f"-b{tag(self.burst)}" if self.burst else ""
         return (
-            f"d{self.delay_s * 1e3:g}ms-j{self.jitter_s * 1e3:g}ms-l{self.loss:g}{burst}"
-            f"-{self.follower}-{self.kind}-s{self.seed}"
+            f"d{tag(self.delay_s * 1e3)}ms-j{tag(self.jitter_s * 1e3)}ms-l{tag(self.loss * 100)}pc"
+            f"{burst}-{self.follower}-{self.kind}-s{self.seed}"
         )
 
     def link_args(self) -> tuple[str, ...]:

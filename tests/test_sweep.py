@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from common.protocol.keys import RunKeys
 from deploy.sweep import COLUMNS, Grid, SweepError, load_grid, read_results
 
 
@@ -21,6 +22,9 @@ def test_the_grid_is_the_product_of_its_axes_and_each_cell_has_its_own_key() -> 
     cells = grid.cells()
     assert len(cells) == 2 * 2 * 2 * 2 * 3
     assert len({c.key for c in cells}) == len(cells)
+    for cell in cells:  # a key is the cell's run id: it must be a valid one
+        RunKeys(cell.key)
+    assert cells[-1].key == "d100ms-j0ms-l10pc-b5-predictive-improved-s3"
     burst = next(c for c in cells if c.burst == 5.0 and c.loss == 0.1)
     assert burst.link_args()[-2:] == ("--burst", "5.0")
 

@@ -83,6 +83,7 @@ class PeerFeed:
     _pending: list[tuple[int, int, RobotState]] = field(default_factory=list)
     duplicates: int = 0
     stale: int = 0
+    latest_arrival_ns: int | None = None  # when the newest visible state arrived (sim)
 
     def offer(self, state: RobotState) -> None:
         if state.tick <= self.raw_latest_tick:
@@ -109,7 +110,13 @@ class PeerFeed:
                 self.stale += 1
                 continue
             self.latest = state
+            self.latest_arrival_ns = arrive_ns
         return self.latest
+
+    def silent_ticks(self, now_ns: int) -> int:
+        """Ticks since a new state last arrived (since the epoch when none has yet)."""
+        since = self.epoch_ns if self.latest_arrival_ns is None else self.latest_arrival_ns
+        return (now_ns - since) // self.ts_ns
 
 
 def emit(event: str, **fields: Any) -> None:
@@ -331,7 +338,7 @@ class RobotProcess:
             now = self.clock.now_ns()
             executor.poll(now)
             peer = feed.visible(now)
-            reason = self._safety_reason(k, peer, body)
+            reason = self._safety_reason(k, peer, feed.silent_ticks(now), body)
             if reason is not None:
                 self.stop(k, reason, body, executor)
             leader_sample = None
@@ -436,7 +443,9 @@ class RobotProcess:
             )
             return False
 
-    def _safety_reason(self, k: int, peer: RobotState | None, body: BodyControl) -> str | None:
+    def _safety_reason(
+        self, k: int, peer: RobotState | None, silent_ticks: int, body: BodyControl
+    ) -> str | None:
         if self.stop_reason is not None:
             return None
         if body.ik_failure is not None:
@@ -450,11 +459,19 @@ class RobotProcess:
             return f"the {self.peer}'s liveliness token is gone (process lost)"
         if peer is not None and peer.stopping:
             return f"the {self.peer} is stopping"
-        last = peer.tick if peer is not None else 0
-        if k - last > deadline:
+        if peer is None:  # the first state is as late as the link is slow: the age limit
+            deadline = self.scenario.safety.max_age_ticks
+        if silent_ticks > deadline:
+            last = peer.tick if peer is not None else None
             return (
-                f"the {self.peer}'s state is {k - last} ticks old (deadline {deadline}): "
-                f"last tick {last}, now {k}"
+                f"the {self.peer}'s state stream is silent: no new state for {silent_ticks} "
+                f"ticks (deadline {deadline}); newest of tick {last}, now {k}"
+            )
+        age_limit = self.scenario.safety.max_age_ticks
+        if peer is not None and k - peer.tick > age_limit:
+            return (
+                f"the {self.peer}'s newest state is {k - peer.tick} ticks old "
+                f"(limit {age_limit}): tick {peer.tick}, now {k}"
             )
         return None
 

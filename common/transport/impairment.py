@@ -62,7 +62,7 @@ class Loss:
     p_gb / (p_gb + p_bg).
     """
 
-    rate: float = 0.0
+    rate: float = 0.0  # Bernoulli only: with Gilbert–Elliott the chain sets the rate
     p_good_to_bad: float = 0.0
     p_bad_to_good: float = 1.0
     loss_good: float = 0.0

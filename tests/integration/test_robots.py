@@ -178,7 +178,7 @@ async def test_one_way_partition_stops_both_together(tmp_path: Path) -> None:
     t, codes = await _run(tmp_path, scenario=scenario)
     assert codes["leader"] == 3 and codes["follower"] == 3
     follower_stop = t.follower.of_kind("stopping")[0]
-    assert "leader's state is" in follower_stop["reason"]
+    assert "leader's state stream is silent" in follower_stop["reason"]
     assert "follower is stopping" in t.leader.of_kind("stopping")[0]["reason"]
     for robot in (t.leader, t.follower):
         assert robot.of_kind("standing")[0]["tick"] - 600 <= TICKS_PER_S

@@ -49,8 +49,8 @@ async def test_a_killed_sweep_resumes_without_redoing_finished_runs(tmp_path: Pa
     for cell, stamp in stamps.items():  # the finished runs were not run again
         assert (tmp_path / "runs" / cell / "world.json").stat().st_mtime_ns == stamp
     assert all(r["status"] == "ok" for r in table.values())
-    predictive = float(table["d100ms-j0ms-l0-predictive-improved-s1"]["pair_max_m"])
-    naive = float(table["d100ms-j0ms-l0-naive-improved-s1"]["pair_max_m"])
+    predictive = float(table["d100ms-j0ms-l0pc-predictive-improved-s1"]["pair_max_m"])
+    naive = float(table["d100ms-j0ms-l0pc-naive-improved-s1"]["pair_max_m"])
     assert predictive <= 0.004 and naive > 2 * predictive
     assert (tmp_path / "pair_error_vs_delay.png").stat().st_size > 0
     assert "predictive" in (tmp_path / "report.md").read_text()
