@@ -66,17 +66,41 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
     p.add_argument(
         "--mode",
         choices=["peer", "client", "router"],
-        default=default_mode,
-        help=f"Zenoh session mode (default {default_mode})",
+        default=None,
+        help=f"Zenoh session mode (default {default_mode}; client with --tls)",
     )
+    p.set_defaults(default_mode=default_mode)
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
-    p.add_argument(
-        "--rerun",
-        default="save",
-        metavar="save|spawn|connect=URL|off",
-        help="where this process logs (default: save runs/<run>/<role>.rrd)",
-    )
+    _add_tls(p)
+    _add_rerun(p, "where this process logs (default: save runs/<run>/<role>.rrd)")
     p.add_argument("--rerun-dir", metavar="DIR", help="where --rerun save writes (runs/<run>)")
+
+
+def _add_link_impairments(p: argparse.ArgumentParser) -> None:
+    """The leader → follower link's injected impairments (the scenario's, overridden)."""
+    p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
+    p.add_argument("--jitter", type=float, help="leader→follower jitter, uniform ± [s]")
+    p.add_argument("--loss", type=float, help="leader→follower Bernoulli loss [0-1]")
+    p.add_argument(
+        "--burst",
+        type=float,
+        metavar="MESSAGES",
+        help="lose --loss of the messages in bursts this long on average (Gilbert-Elliott)",
+    )
+    p.add_argument("--seed", type=int, help="seed of the impairments")
+
+
+def _add_rerun(p: argparse.ArgumentParser, help_text: str) -> None:
+    p.add_argument("--rerun", default="save", metavar="save|spawn|connect=URL|off", help=help_text)
+
+
+def _add_tls(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--tls",
+        metavar="DIR",
+        help="mutual TLS with this role's certificate from DIR (ca.pem, ROLE.pem, "
+        "ROLE-key.pem; docs/deploy.md); endpoints are then tls/HOST:PORT",
+    )
 
 
 def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: str) -> None:
@@ -100,10 +124,7 @@ def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: s
             default="predictive",
             help="use tick stamps and the plan to predict the leader, or the latest state as-is",
         )
-        p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
-        p.add_argument("--jitter", type=float, help="leader→follower jitter, uniform ± [s]")
-        p.add_argument("--loss", type=float, help="leader→follower Bernoulli loss [0-1]")
-        p.add_argument("--seed", type=int, help="seed of the impairments")
+        _add_link_impairments(p)
 
 
 def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: str) -> None:
@@ -122,12 +143,94 @@ def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: s
             help="hold the stretcher (connect constraints) from grasp to release",
         )
         p.add_argument("--friction", type=float, default=1.0, help="floor friction coefficient")
+    p.add_argument("--real-time", action="store_true", help="pace the ticks to the wall clock")
     p.add_argument(
         "--command-timeout-s",
         type=float,
-        default=0.5,
-        help="wall time to wait for a robot's command before holding its last",
+        help="wall time to wait for a robot's command before holding its last "
+        "(default: the scenario's safety.command_timeout_s)",
     )
+
+
+def _add_router(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "router",
+        help="run a Zenoh router for processes on separate hosts (docs/deploy.md)",
+        description="A Zenoh router: robots and the world connect to it as clients or peers.",
+    )
+    p.add_argument(
+        "--listen",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="endpoint to listen on (repeatable; default tcp/0.0.0.0:7447 unless --zenoh-config)",
+    )
+    p.add_argument(
+        "--connect", action="append", default=[], metavar="ENDPOINT", help="another router"
+    )
+    p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
+    _add_tls(p)
+
+
+def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "demo",
+        help="run a scenario with the world, leader and follower as separate processes",
+        description="Starts simhost, leader and follower (and a router with --router) on this "
+        "machine, runs the scenario in sim time, writes runs/<id>/ (run.rrd, metrics.json, "
+        "report.md), prints a summary table. Exit status 0 when both robots finished the task.",
+    )
+    p.add_argument("--scenario", default="scenarios/paper.toml", help="scenario TOML file")
+    p.add_argument(
+        "--world",
+        choices=["lipm", "mujoco"],
+        default="lipm",
+        help="the kinematic LIPM world (default) or MuJoCo physics (docs/physics.md)",
+    )
+    p.add_argument("--kind", choices=["improved", "baseline"], default="improved")
+    p.add_argument("--follower", choices=["predictive", "naive"], default="predictive")
+    _add_link_impairments(p)
+    p.add_argument(
+        "--stabiliser",
+        choices=["on", "off"],
+        help="the robots' sole-sensor stabiliser (default: on in MuJoCo, else the scenario's)",
+    )
+    p.add_argument("--real-time", action="store_true", help="pace the world to the wall clock")
+    _add_rerun(p, "save (default: runs/<id>/run.rrd), a live viewer, or none")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
+    p.add_argument("--run", help="run id (default demo-<UTC time>-<random>)")
+    p.add_argument("--runs-dir", default="runs", help="where runs/<id>/ goes")
+    p.add_argument("--router", action="store_true", help="route through a separate router")
+    p.add_argument(
+        "--timeout-s", type=float, default=900.0, help="wall-time limit of the whole run"
+    )
+
+
+def _add_zenoh_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "zenoh-config",
+        help="print a role's Zenoh config with mutual TLS (the router's with access control)",
+        description="The JSON5 config `--tls` builds, for a router of your own (zenohd) or to "
+        "read what the access control allows. Certificate paths are written as given.",
+    )
+    p.add_argument("role", choices=["router", "leader", "follower", "simhost"])
+    p.add_argument("--tls", metavar="DIR", required=True, help="certificate directory")
+    p.add_argument("--listen", action="append", default=[], metavar="ENDPOINT")
+    p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT")
+
+
+def _add_sweep(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="latency-injection experiments: a grid of impairments x designs x seeds",
+        description="Each cell is a full distributed run (world, leader, follower over Zenoh). "
+        "results.csv gets one row per run as it ends; a killed sweep resumes from it. "
+        "report.md and figures at the end (docs/experiments.md).",
+    )
+    p.add_argument("grid", help="grid file (TOML [sweep] table; deploy/sweeps/)")
+    p.add_argument("--out", required=True, help="the sweep's folder (results.csv, report.md)")
+    p.add_argument("--jobs", type=int, help="runs at a time (default: half the cores, at least 1)")
+    p.add_argument("--timeout-s", type=float, default=600.0, help="wall-time limit per run")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -139,14 +242,28 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robot(sub, "follower")
     _add_plant(sub, "plant")
     _add_plant(sub, "simhost")
+    _add_router(sub)
+    _add_demo(sub)
+    _add_zenoh_config(sub)
+    _add_sweep(sub)
     return parser
 
 
 def _session(args: argparse.Namespace) -> SessionConfig:
-    from common.transport.config import Mode, SessionConfig
+    from common.transport.config import Mode, SessionConfig, mode_in_file
 
+    role = "simhost" if args.command in ("plant", "simhost") else args.command
+    mode = args.mode or ("client" if args.tls else None)
+    if mode is None and args.zenoh_config:
+        mode = mode_in_file(args.zenoh_config)  # the file's, unless --mode says otherwise
+    mode = mode or args.default_mode
     return SessionConfig(
-        Mode(args.mode), tuple(args.listen), tuple(args.connect), config_file=args.zenoh_config
+        Mode(mode),
+        tuple(args.listen),
+        tuple(args.connect),
+        config_file=args.zenoh_config,
+        tls_dir=args.tls,
+        role=role,
     )
 
 
@@ -156,13 +273,18 @@ def _with_link_overrides(scenario: Scenario, args: argparse.Namespace) -> Scenar
     from common.transport.impairment import Jitter, JitterKind, Loss
 
     base = scenario.link("leader_to_follower")
-    if all(v is None for v in (args.delay, args.jitter, args.loss, args.seed)):
+    if all(v is None for v in (args.delay, args.jitter, args.loss, args.burst, args.seed)):
         return scenario
+    loss = base.loss
+    if args.burst is not None:
+        loss = Loss.in_bursts(base.loss.rate if args.loss is None else args.loss, args.burst)
+    elif args.loss is not None:
+        loss = Loss(rate=args.loss)
     link = dataclasses.replace(
         base,
         delay_s=base.delay_s if args.delay is None else args.delay,
         jitter=base.jitter if args.jitter is None else Jitter(JitterKind.UNIFORM, args.jitter),
-        loss=base.loss if args.loss is None else Loss(rate=args.loss),
+        loss=loss,
         seed=base.seed if args.seed is None else args.seed,
     )
     return dataclasses.replace(scenario, links={**scenario.links, "leader_to_follower": link})
@@ -229,9 +351,95 @@ def _run_plant(args: argparse.Namespace) -> int:
         args.max_sim_s,
         Path(args.metrics_out) if args.metrics_out else None,
         recorder,
+        real_time=args.real_time,
         **({"grasp": args.grasp, "friction": args.friction} if args.command == "simhost" else {}),
     )
     return run_until_signalled(world.run, args.command, interrupted_status=130)
+
+
+def _run_router(args: argparse.Namespace) -> int:
+    from common.runtime import run_until_signalled
+    from common.transport.config import Mode, SessionConfig
+    from deploy.router import serve
+
+    _logging("router")
+    default = "tls/0.0.0.0:7447" if args.tls else "tcp/0.0.0.0:7447"
+    listen = tuple(args.listen) or (() if args.zenoh_config else (default,))
+    session = SessionConfig(
+        Mode.ROUTER,
+        listen,
+        tuple(args.connect),
+        config_file=args.zenoh_config,
+        tls_dir=args.tls,
+        role="router",
+    )
+    return run_until_signalled(lambda: serve(session), "router", interrupted_status=0)
+
+
+def _run_demo(args: argparse.Namespace) -> int:
+    import shlex
+    from pathlib import Path
+
+    from common.runtime import run_until_signalled
+    from deploy.demo import DemoOptions, run_demo
+
+    _logging("demo")
+    link_args: list[str] = []
+    for flag in ("delay", "jitter", "loss", "burst", "seed"):
+        value = getattr(args, flag)
+        if value is not None:
+            link_args += [f"--{flag}", str(value)]
+    options = DemoOptions(
+        scenario=Path(args.scenario),
+        world=args.world,
+        kind=args.kind,
+        follower=args.follower,
+        link_args=tuple(link_args),
+        real_time=args.real_time,
+        rerun=args.rerun,
+        as_json=args.json,
+        run=args.run,
+        runs_dir=Path(args.runs_dir),
+        router=args.router,
+        timeout_s=args.timeout_s,
+        stabiliser=args.stabiliser,
+        command=shlex.join(["tandem", *sys.argv[1:]]),
+    )
+    return run_until_signalled(lambda: run_demo(options), "demo", interrupted_status=130)
+
+
+def _run_zenoh_config(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.transport.security import TlsFiles, tls_config
+
+    mode = "router" if args.role == "router" else "client"
+    document = tls_config(
+        args.role,
+        mode,
+        tuple(args.listen),
+        tuple(args.connect),
+        TlsFiles(Path(args.tls)),
+        check_files=False,
+    )
+    print(json.dumps(document, indent=2))
+    return 0
+
+
+def _run_sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.runtime import run_until_signalled
+    from deploy.sweep import SweepOptions, run_sweep
+
+    _logging("sweep")
+    options = SweepOptions(Path(args.grid), Path(args.out), timeout_s=args.timeout_s)
+    if args.jobs is not None:
+        if args.jobs < 1:
+            print("tandem sweep: --jobs must be at least 1", file=sys.stderr)
+            return 2
+        options = SweepOptions(options.grid, options.out, args.jobs, args.timeout_s)
+    return run_until_signalled(lambda: run_sweep(options), "sweep", interrupted_status=130)
 
 
 def _run_offline(args: argparse.Namespace) -> int:
@@ -289,6 +497,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "follower": _run_robot,
         "plant": _run_plant,
         "simhost": _run_plant,
+        "router": _run_router,
+        "demo": _run_demo,
+        "zenoh-config": _run_zenoh_config,
+        "sweep": _run_sweep,
     }
     try:
         return handlers[args.command](args)

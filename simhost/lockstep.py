@@ -33,12 +33,15 @@ from common.robot.task import task_actions, task_end_ns
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.transport.node import Subscription, ZenohNode
+from common.viz.blueprint import run_blueprint
 from common.viz.recorder import RunRecorder
 
 log = logging.getLogger("tandem.world")
 
 CONTACT_M = 1e-4  # a sole this close to the ground is on it
 RESEND_S = 0.2  # wall: re-send a tick's sensors while waiting for a robot's command
+STATE_WAIT_S = 0.05  # wall: how long a tick waits for a robot's state after its command
+PROGRESS_S = 0.5  # sim: how often a `progress` event reports the run so far
 
 
 @dataclass
@@ -86,15 +89,18 @@ class LockstepWorld(ABC, Generic[R]):
         scenario: Scenario,
         run: str,
         session: SessionConfig,
-        command_timeout_s: float = 0.5,
+        command_timeout_s: float | None = None,
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,
+        real_time: bool = False,
     ) -> None:
         self.scenario = scenario
+        self.real_time = real_time  # pace the ticks to the wall clock (else: as fast as lockstep)
         self.keys = RunKeys(run)
         self.session = session
-        self.command_timeout_s = command_timeout_s
+        # wall: a robot silent this long is reported and its last command held
+        self.command_timeout_s = command_timeout_s or scenario.safety.command_timeout_s
         self.metrics_out = metrics_out
         self.clock = SimClock()
         self.epoch_ns = from_datetime(SIM_EPOCH)
@@ -102,6 +108,7 @@ class LockstepWorld(ABC, Generic[R]):
         self.ts_s = model.ts_s
         actions = task_actions(self.epoch_ns, scenario.task, scenario.leader_gait)
         end_s = (task_end_ns(actions) - self.epoch_ns) / 1e9
+        self.task_end_s = end_s
         self.max_ticks = round((max_sim_s or end_s + 15.0) / self.ts_s)
         self.task_start_tick = round(
             (from_datetime(actions[0].execute_at) - self.epoch_ns) / 1e9 / self.ts_s
@@ -188,13 +195,21 @@ class LockstepWorld(ABC, Generic[R]):
             robot.hold()
 
     async def _await_states(self, states: dict[str, Subscription[RobotState]], k: int) -> None:
-        """Record the robots' states of tick k (waiting up to 50 ms wall for stragglers)."""
+        """Record the robots' states of tick k: they leave just before the commands, so they
+        are here or about to be (waiting up to STATE_WAIT_S wall for stragglers)."""
         self._record(states)
-        for _ in range(10):
-            if all(k in self.states[r] or not self.robots[r].responsive for r in self.robots):
-                return
-            await asyncio.sleep(0.005)
-            self._record(states)
+        loop = asyncio.get_running_loop()
+        give_up = loop.time() + STATE_WAIT_S
+        for role, subscription in states.items():
+            while k not in self.states[role] and self.robots[role].responsive:
+                remaining = give_up - loop.time()
+                if remaining <= 0:
+                    return
+                try:
+                    state = await subscription.next(remaining)
+                except TimeoutError:
+                    return
+                self.states[role][state.tick] = state
 
     def _record(self, states: dict[str, Subscription[RobotState]]) -> None:
         for role, subscription in states.items():
@@ -213,8 +228,15 @@ class LockstepWorld(ABC, Generic[R]):
             watcher = asyncio.create_task(self._watch(node))
             self.log_scene()
             print(json.dumps({"event": "ready", "role": "simhost"}), flush=True)
+            loop = asyncio.get_running_loop()
+            wall_start = loop.time()
             k = 0
+            timed_from = wall_start  # tick 1 on: tick 0 waits for the robots to agree a plan
             for k in range(self.max_ticks):
+                if k == 1:
+                    timed_from = loop.time()
+                if self.real_time:
+                    await asyncio.sleep(max(0.0, wall_start + k * self.ts_s - loop.time()))
                 clock_out.put(
                     SimClockTick(**self.stamper.header(), tick=k, sim_ns=self.clock.now_ns())
                 )
@@ -232,14 +254,22 @@ class LockstepWorld(ABC, Generic[R]):
                     self.recorder.pose(k, f"world/{role}/com", [com[0], com[1], 0.0])
                 self.log_bodies(k)
                 await self._await_states(states, k)
+                if k % round(PROGRESS_S / self.ts_s) == 0:
+                    self.report_progress(k)
                 self.clock.advance_to(self.clock.now_ns() + round(self.ts_s * 1e9))
                 if self._over():
                     break
+            loop_wall_s = loop.time() - timed_from
             await asyncio.sleep(0.1)
             self._record(states)
             watcher.cancel()
             self.rejections = dict(node.rejections.counts)
         metrics = self.metrics(k + 1)
+        metrics["loop"] = {
+            "ticks_timed": k,
+            "wall_s": loop_wall_s,
+            "real_time_factor": k * self.ts_s / loop_wall_s if loop_wall_s > 0 else None,
+        }
         self.log_metrics()
         self.recorder.close()
         if self.metrics_out is not None:
@@ -257,6 +287,7 @@ class LockstepWorld(ABC, Generic[R]):
 
         if not self.recorder.enabled:
             return
+        self.recorder.blueprint(run_blueprint())
         self.recorder.static("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
         for role, robot in self.robots.items():
             gait = self.scenario.gait_of(role)
@@ -266,15 +297,40 @@ class LockstepWorld(ABC, Generic[R]):
                 rr.Points3D(np.column_stack([points, np.zeros(len(points))]), radii=0.01),
             )
 
+    def displacement_error(self) -> Array:
+        """(n, 2): follower − leader − Δ of the bodies' true CoM in the world, tick by tick."""
+        n = min(len(v) for v in self.com_world.values())
+        leader = np.array(self.com_world["leader"][:n]).reshape(n, 2)
+        follower = np.array(self.com_world["follower"][:n]).reshape(n, 2)
+        return np.asarray(follower - leader - self.scenario.formation.position_offset_m)
+
+    def report_progress(self, k: int) -> None:
+        """A `progress` event: sim time, the pair's error now and worst since the task began,
+        each robot's latest |ZMP error| (what a supervisor shows live)."""
+        error = self.displacement_error()[self.task_start_tick :]
+        zmp: dict[str, list[float]] = {}
+        for role, by_tick in self.states.items():
+            if by_tick:
+                last = by_tick[max(by_tick)]
+                zmp[role] = np.abs(np.subtract(last.zmp_measured, last.zmp_reference)).tolist()
+        event = {
+            "event": "progress",
+            "role": "simhost",
+            "tick": k,
+            "sim_s": k * self.ts_s,
+            "task_end_s": self.task_end_s,
+            "pair_error_m": np.abs(error[-1]).tolist() if len(error) else None,
+            "pair_error_max_m": np.abs(error).max(axis=0).tolist() if len(error) else None,
+            "zmp_error_m": zmp,
+        }
+        print(json.dumps(event), flush=True)
+
     def log_metrics(self) -> None:
         """The pair's errors over the run, as series."""
         if not self.recorder.enabled or min(len(v) for v in self.com_world.values()) < 3:
             return
-        leader = np.array(self.com_world["leader"])
-        follower = np.array(self.com_world["follower"])
-        n = min(len(leader), len(follower))
-        error = follower[:n] - leader[:n] - self.scenario.formation.position_offset_m
-        for k in range(n):
+        error = self.displacement_error()
+        for k in range(len(error)):
             self.recorder.scalar(k, "pair/displacement_error/x", error[k, 0])
             self.recorder.scalar(k, "pair/displacement_error/y", error[k, 1])
 
@@ -288,7 +344,10 @@ class LockstepWorld(ABC, Generic[R]):
                     seen.add(role)
                     self.robots[role].gone = False
                 elif role in seen:
-                    log.error("the %s's liveliness token is gone", role)
+                    if self._finished(role):
+                        log.info("the %s has finished and left", role)
+                    else:
+                        log.error("the %s's liveliness token is gone", role)
                     self.robots[role].gone = True
 
     def _robots_report(self) -> dict[str, Any]:
@@ -301,6 +360,7 @@ class LockstepWorld(ABC, Generic[R]):
                     "last_command_tick": rb.last_command_tick,
                     "malformed_commands": rb.malformed,
                     "clamped_commands": getattr(rb, "clamped", 0),
+                    "fell_at_tick": getattr(rb, "fell_at_tick", None),
                 }
                 for r, rb in self.robots.items()
             },
@@ -325,14 +385,12 @@ class LockstepWorld(ABC, Generic[R]):
     def _over(self) -> bool:
         """Both robots finished, stopped or gone."""
 
-        def done(role: str) -> bool:
-            robot = self.robots[role]
-            if not robot.responsive:
-                return True
-            last = self.states[role].get(max(self.states[role], default=-1))
-            return last is not None and last.finished
+        return all(not self.robots[r].responsive or self._finished(r) for r in self.robots)
 
-        return all(done(role) for role in self.robots)
+    def _finished(self, role: str) -> bool:
+        """The robot's last state says it finished the task."""
+        last = self.states[role].get(max(self.states[role], default=-1))
+        return last is not None and last.finished
 
     def metrics(self, ticks: int) -> dict[str, Any]:
         """Pair errors from the bodies' true CoM; ZMP errors from what the robots reported."""

@@ -115,6 +115,14 @@ def torso_placement(scenario: Scenario, role: str, pose: Pose2) -> RobotPlacemen
     return RobotPlacement(role, float(x), float(y), pose.theta_rad)
 
 
+def robot_placements(scenario: Scenario) -> tuple[RobotPlacement, ...]:
+    """Both robots' torsos: the leader's frame is the world's, the follower at its pose."""
+    return (
+        torso_placement(scenario, "leader", Pose2(0.0, 0.0, 0.0)),
+        torso_placement(scenario, "follower", scenario.follower_pose),
+    )
+
+
 def stretcher_at_the_hands(
     scenario: Scenario, placements: tuple[RobotPlacement, ...], friction: float = 1.0
 ) -> WorldSpec:
@@ -180,20 +188,16 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         scenario: Scenario,
         run: str,
         session: SessionConfig,
-        command_timeout_s: float = 0.5,
+        command_timeout_s: float | None = None,
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,
         grasp: bool = False,
         friction: float = 1.0,
+        real_time: bool = False,
     ) -> None:
-        pose = scenario.follower_pose
         self.grasp = grasp  # hold the stretcher between grasp and release (not walking yet)
-        placements = (
-            torso_placement(scenario, "leader", Pose2(0.0, 0.0, 0.0)),
-            torso_placement(scenario, "follower", pose),
-        )
-        spec = stretcher_at_the_hands(scenario, placements, friction)
+        spec = stretcher_at_the_hands(scenario, robot_placements(scenario), friction)
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
         self._scale_masses(scenario)
         self.data = mujoco.MjData(self.model)
@@ -205,7 +209,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         self.tick = 0
         self.substeps = max(1, round(scenario.model.ts_s / TIMESTEP_S))
         super().__init__(
-            scenario, run, session, command_timeout_s, max_sim_s, metrics_out, recorder
+            scenario, run, session, command_timeout_s, max_sim_s, metrics_out, recorder, real_time
         )
         self._place_on_floor()
         for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the soles before tick 0

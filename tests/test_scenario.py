@@ -65,6 +65,11 @@ def _edited(old: str, new: str) -> str:
         ("swing_level = 0.5", "swing_level = 2.0", "stabiliser.swing_level: must lie in"),
         ("observer_pole = 0.85", "observer_pole = 0.95", "stabiliser.observer_pole: must lie"),
         ("swing_level = 0.5", "swing_level = 0.5\nswing = 1.0", "stabiliser.swing: unknown field"),
+        (
+            "[metrics]",
+            "[safety]\npeer_wait_s = 2.5\n[metrics]",
+            "safety: peer_wait_s < command_timeout_s < sensor_timeout_s",
+        ),
     ],
 )
 def test_bad_field_is_named_with_the_file(tmp_path: Path, old: str, new: str, field: str) -> None:

@@ -178,7 +178,7 @@ async def test_one_way_partition_stops_both_together(tmp_path: Path) -> None:
     t, codes = await _run(tmp_path, scenario=scenario)
     assert codes["leader"] == 3 and codes["follower"] == 3
     follower_stop = t.follower.of_kind("stopping")[0]
-    assert "leader's state is" in follower_stop["reason"]
+    assert "leader's state stream is silent" in follower_stop["reason"]
     assert "follower is stopping" in t.leader.of_kind("stopping")[0]["reason"]
     for robot in (t.leader, t.follower):
         assert robot.of_kind("standing")[0]["tick"] - 600 <= TICKS_PER_S
@@ -283,6 +283,9 @@ async def test_the_task_completes_in_mujoco_physics_open_loop(tmp_path: Path) ->
         "/network/leader_to_follower/age_ticks",
     ):
         assert expected in paths, expected
+    (blueprint,) = reader.blueprints()  # the world's layout of the views rides along
+    layout = {chunk.entity_path.split("/")[1] for chunk in reader.stream(store=blueprint)}
+    assert {"viewport", "view", "container"} <= layout, layout
 
 
 async def test_the_walk_completes_in_mujoco_physics_closed_loop_with_the_stabiliser(
