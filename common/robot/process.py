@@ -338,13 +338,16 @@ class RobotProcess:
                 continue  # a re-sent sample of a tick already answered
             k = last_tick = reading.tick
             self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
-            # lockstep: the leader's state of the previous tick, unless the leader has gone
-            # quiet (then no more waiting until its states catch up again). The first ticks
-            # wait longer: the leader starts its loop only once the plan is acked.
+            # lockstep: the peer's state of the previous tick (it left before the peer's
+            # command, which the world needed before this tick), unless the peer has gone
+            # quiet (then no more waiting until its states catch up again). Both robots wait,
+            # so what each sees of the other is the same whatever the race: a leader that did
+            # not wait once took a follower starved of CPU for a silent one and stopped. The
+            # first ticks wait longer: the leader starts its loop only once the plan is acked.
             self._drain(peer_states, feed)
             if feed.raw_latest_tick >= k - 1:
                 peer_responsive = True
-            if self.role == "follower" and peer_responsive and k > 0:
+            if peer_responsive and k > 0:
                 wait_s = safety.peer_wait_s if k > 5 else 10.0
                 peer_responsive = await self._await_peer(peer_states, feed, k - 1, wait_s)
             now = self.clock.now_ns()
