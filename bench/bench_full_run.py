@@ -2,9 +2,8 @@
 processes over Zenoh) against raw MuJoCo stepping of the same model in one process, side by
 side in one run. Run by hand: `python bench/bench_full_run.py [--runs N]`.
 
-The physics run uses the paper's scenario open loop (`controller.loop = "open"`): closed loop
-the robots still tip over at the first single support (docs/physics.md), which would end the
-run early and flatter the figure. The LIPM world's run is the protocol's cost alone.
+Both runs are the paper's scenario closed loop; in MuJoCo with the robots' stabiliser on (as
+`tandem demo --world mujoco` runs it). The LIPM world's run is the protocol's cost alone.
 """
 
 from __future__ import annotations
@@ -66,14 +65,12 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=3, help="runs of each kind (median shown)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        open_loop = Path(tmp) / "paper-open.toml"
-        open_loop.write_text(PAPER.read_text().replace('loop = "closed"', 'loop = "open"'))
         results: dict[str, list[dict[str, float]]] = {"lipm": [], "mujoco": []}
         raw: list[float] = []
         for _ in range(args.runs):  # interleaved, so that load drifts hit every kind alike
-            results["mujoco"].append(full_run(open_loop, "mujoco", Path(tmp) / "runs"))
+            results["mujoco"].append(full_run(PAPER, "mujoco", Path(tmp) / "runs"))
             results["lipm"].append(full_run(PAPER, "lipm", Path(tmp) / "runs"))
-            raw.append(raw_real_time_factor(open_loop, results["mujoco"][-1]["sim_s"]))
+            raw.append(raw_real_time_factor(PAPER, results["mujoco"][-1]["sim_s"]))
     raw_rtf = statistics.median(raw)
     print(f"{'':40}{'real-time factor':>18}{'vs raw':>10}")
     print(f"{'raw MuJoCo stepping, one process':40}{raw_rtf:17.1f}×{1.0:10.2f}")

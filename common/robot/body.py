@@ -27,7 +27,7 @@ from common.robot.kinematics import (
     transform,
 )
 from common.robot.leg_ik import leg_ik
-from common.robot.links import HEAD, NECK, TORSO, arm_links, leg_links, total_mass_kg
+from common.robot.links import HEAD, NECK, TORSO, Link, arm_links, leg_links, total_mass_kg
 from common.robot.nao import ARM_JOINTS, JOINT_ORDER, LEG_JOINTS, Side, fsr_positions
 
 COM_IN_TORSO = np.array([0.0, 0.0, -0.0355])
@@ -83,9 +83,40 @@ def link_coms(joint_angles: Sequence[float] | Array) -> tuple[Array, Array]:
 
 
 def whole_body_com(joint_angles: Sequence[float] | Array) -> Array:
-    """The whole-body CoM (3,) in the torso frame: Σ mᵢ·T_i·cᵢ / Σ mᵢ over link_coms."""
-    masses, points = link_coms(joint_angles)
-    return np.asarray(masses @ points / total_mass_kg())
+    """The whole-body CoM (3,) in the torso frame: Σ mᵢ·T_i·cᵢ / Σ mᵢ over the link table."""
+    joints = split_joints(joint_angles)
+    legs = {side: joints[f"{side.value}_leg"] for side in Side}
+    arms = {side: joints[f"{side.value}_arm"] for side in Side}
+    return (_upper_moment(arms) + _legs_moment(legs)) / total_mass_kg()
+
+
+def _chain_moment(frames: list[Array], links: Sequence[Link]) -> Array:
+    """Σ m·(R c + p) of a chain's links (kg·m, torso frame)."""
+    rotations = np.array([f[:3, :3] for f in frames])
+    origins = np.array([f[:3, 3] for f in frames])
+    masses = np.array([link.mass_kg for link in links])
+    coms = np.array([link.com_m for link in links])
+    points = np.einsum("nij,nj->ni", rotations, coms) + origins
+    return np.asarray(masses @ points)
+
+
+def _upper_moment(arms: dict[Side, Array]) -> Array:
+    """Torso, neck, head (at rest) and both arms: what the legs do not move."""
+    neck = np.array([0.0, 0.0, nao.NECK_OFFSET_Z])
+    moment = (
+        TORSO.mass_kg * np.asarray(TORSO.com_m)
+        + NECK.mass_kg * (neck + NECK.com_m)
+        + HEAD.mass_kg * (neck + HEAD.com_m)
+    )
+    for side in Side:
+        moment = moment + _chain_moment(arm_frames(side, arms[side]), arm_links())
+    return np.asarray(moment)
+
+
+def _legs_moment(legs: dict[Side, Array]) -> Array:
+    return np.asarray(
+        sum(_chain_moment(leg_frames(side, legs[side]), leg_links(side)) for side in Side)
+    )
 
 
 def torso_pose(com_m: Array, com_height_m: float) -> Array:
@@ -110,6 +141,7 @@ def legs_ik(
 
 
 WHOLE_BODY_IK_ITERATIONS = 6  # the CoM moves ≪ 1 µm after this many (test_robot.py)
+WHOLE_BODY_IK_TOLERANCE_M = 1e-6  # stop once the CoM in the torso moves less than 1 µm
 IK_CLAMP_RAD = 0.03  # joint targets this close beyond a limit are clamped, not refused
 IK_YAW_TOLERANCE = 1e-2  # a levelled swing sole may miss this much yaw (sin, ≈ 0.6°)
 
@@ -124,12 +156,33 @@ def whole_body_ik(
     iterations: int = WHOLE_BODY_IK_ITERATIONS,
 ) -> dict[Side, Array]:
     """Both legs' angles putting the whole-body CoM (whole_body_com, arms as given) at (x, y)
-    and com_height above the ground, torso upright: the torso is moved by the CoM's miss and
-    the legs solved again (the CoM in the torso frame depends on the legs only weakly).
+    and com_height above the ground, torso upright (solve_whole_body from a cold start)."""
+    legs, _ = solve_whole_body(
+        com_m, com_height_m, feet, arms, hip_yaw_pitch, sole_rotations, iterations
+    )
+    return legs
+
+
+def solve_whole_body(
+    com_m: Array,
+    com_height_m: float,
+    feet: dict[Side, Array],
+    arms: dict[Side, Array],
+    hip_yaw_pitch: float = 0.0,
+    sole_rotations: dict[Side, Array] | None = None,
+    iterations: int = WHOLE_BODY_IK_ITERATIONS,
+    start_offset: Array | None = None,
+    tolerance_m: float = WHOLE_BODY_IK_TOLERANCE_M,
+) -> tuple[dict[Side, Array], Array]:
+    """whole_body_ik, and the CoM in the torso frame it converged to: the torso is moved by
+    the CoM's miss and the legs solved again (the CoM in the torso frame depends on the legs
+    only weakly), until the CoM moves less than `tolerance_m` or `iterations` are done. A
+    controller warm-starts from the previous tick's offset (one or two rounds instead of six).
     `sole_rotations` turns a sole in the torso frame (e.g. to keep a swing foot level while
     the torso tilts)."""
-    offset = COM_IN_TORSO
+    offset = COM_IN_TORSO if start_offset is None else np.asarray(start_offset)
     target = np.array([com_m[0], com_m[1], com_height_m])
+    upper = _upper_moment(arms)  # the arms do not move while the legs are solved
     legs: dict[Side, Array] = {}
     for _ in range(iterations):
         torso_inverse = np.linalg.inv(transform(np.eye(3), target - offset))
@@ -139,8 +192,12 @@ def whole_body_ik(
             if sole_rotations is not None and side in sole_rotations:
                 sole[:3, :3] = sole_rotations[side] @ sole[:3, :3]
             legs[side] = leg_ik(side, sole, hip_yaw_pitch, IK_CLAMP_RAD, IK_YAW_TOLERANCE)
-        offset = whole_body_com(join_joints(legs, arms))
-    return legs
+        moved = (upper + _legs_moment(legs)) / total_mass_kg()
+        converged = bool(np.max(np.abs(moved - offset)) < tolerance_m)
+        offset = moved
+        if converged:
+            break
+    return legs, offset
 
 
 def torso_rotation(roll_rad: float, pitch_rad: float, yaw_rad: float = 0.0) -> Array:

@@ -24,6 +24,7 @@ from common.robot.body import (
     com_from_stance,
     join_joints,
     sole_pose,
+    solve_whole_body,
     split_joints,
     torso_rotation,
     whole_body_com,
@@ -78,6 +79,7 @@ class BodyControl:
         self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
         self.ik_failure: str | None = None
         self.last_targets: list[float] | None = None
+        self._com_in_torso: Array | None = None  # the last IK's, to warm-start the next
 
     def measure(self, k: int, sensors: Sensors) -> Measurement:
         """CoM state from the joint angles (the whole-body CoM placed from each loaded sole,
@@ -143,8 +145,13 @@ class BodyControl:
             }
         try:
             arms = self.motion.arm_angles(t_next)
-            legs = whole_body_ik(
-                target, self.model.com_height_m, feet, arms, sole_rotations=self._level(t_next)
+            legs, self._com_in_torso = solve_whole_body(
+                target,
+                self.model.com_height_m,
+                feet,
+                arms,
+                sole_rotations=self._level(t_next),
+                start_offset=self._com_in_torso,
             )
             if corrections is not None:
                 legs = {
