@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from common.control.lipm import Array
 from common.plots import save_figure, series_figure
 from common.report import format_table
 
@@ -87,37 +88,70 @@ def versions() -> dict[str, str]:
     return found
 
 
+PAPER_FIGURES = {  # role → (ZMP against time, ZMP in XY): the paper's numbers (improved)
+    "leader": (13, 14),
+    "follower": (18, 19),
+}
+
+
 def write_run_figures(trace_path: Path, ts_s: float, offset_m: Any, out: Path) -> list[Path]:
-    """ZMP tracking of each robot and the pair's displacement error, from the world's trace."""
+    """One distributed run's equivalents of the paper's figures, from the world's trace:
+    each robot's ZMP tracking against time and in XY (Figs. 13/14, 18/19), both robots' ZMP
+    error (Fig. 15), the pair's CoM displacement, velocity and acceleration errors from the
+    bodies' true CoM (Figs. 29-31)."""
     written: list[Path] = []
     trace = np.load(trace_path)
+    errors: dict[str, Array] = {}
+    times: Array = np.zeros(0)
     for role in ROBOTS:
         if f"{role}_tick" not in trace or len(trace[f"{role}_tick"]) < 2:
             continue
         times = trace[f"{role}_tick"] * ts_s
+        reference, measured = trace[f"{role}_zmp_reference"], trace[f"{role}_zmp_measured"]
+        estimate = trace[f"{role}_com_estimate"]
+        time_fig, plane_fig = PAPER_FIGURES[role]
         series_figure(
             times,
-            {
-                "reference ZMP": trace[f"{role}_zmp_reference"],
-                "measured ZMP": trace[f"{role}_zmp_measured"],
-                "CoM (estimate)": trace[f"{role}_com_estimate"],
-            },
+            {"reference ZMP": reference, "measured ZMP": measured, "CoM (estimate)": estimate},
             "[m]",
-            f"{role}: ZMP tracking (own frame)",
+            f"Fig. {time_fig} (this run): {role} ZMP tracking, own frame",
             out / f"{role}_zmp.png",
             written,
         )
+        fig, ax = plt.subplots(figsize=(7, 4))
+        ax.plot(reference[:, 0], reference[:, 1], "k", lw=1.2, label="reference")
+        ax.plot(measured[:, 0], measured[:, 1], "g", lw=0.8, label="measured ZMP")
+        ax.plot(estimate[:, 0], estimate[:, 1], "r", lw=1.0, label="CoM (estimate)")
+        ax.set(xlabel="X [m]", ylabel="Y [m]", title=f"Fig. {plane_fig} (this run): {role} XY")
+        ax.axis("equal")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        save_figure(fig, out / f"{role}_zmp_xy.png", written)
+        errors[role] = measured - reference
+    if len(errors) == len(ROBOTS) and len({len(e) for e in errors.values()}) == 1:
+        series_figure(
+            times, errors, "error [m]", "Fig. 15 (this run): ZMP error", out / "zmp_error.png",
+            written,
+        )  # fmt: skip
     leader, follower = trace["leader_com_world"], trace["follower_com_world"]
     n = min(len(leader), len(follower))
-    if n >= 2:
-        series_figure(
-            np.arange(n) * ts_s,
-            {"follower − leader − Δ (true CoM)": follower[:n] - leader[:n] - np.asarray(offset_m)},
-            "[m]",
-            "pair CoM displacement error",
-            out / "pair_displacement_error.png",
-            written,
-        )
+    if n >= 3:
+        displacement = follower[:n] - leader[:n] - np.asarray(offset_m)
+        velocity = np.gradient(displacement, ts_s, axis=0)
+        acceleration = np.gradient(velocity, ts_s, axis=0)
+        for number, name, unit, values in (
+            (29, "displacement", "[m]", displacement),
+            (30, "velocity", "[m/s]", velocity),
+            (31, "acceleration", "[m/s²]", acceleration),
+        ):
+            series_figure(
+                np.arange(n) * ts_s,
+                {"follower − leader − Δ (true CoM)": values},
+                unit,
+                f"Fig. {number} (this run): pair CoM {name} error",
+                out / f"pair_{name}_error.png",
+                written,
+            )
     return written
 
 
