@@ -6,7 +6,6 @@ three-process run over Zenoh, then killed and resumed. Run by hand:
 from __future__ import annotations
 
 import argparse
-import csv
 import signal
 import subprocess
 import sys
@@ -14,16 +13,15 @@ import tempfile
 import time
 from pathlib import Path
 
+from deploy.sweep import read_results
+
 ROOT = Path(__file__).resolve().parents[1]
 GRID = ROOT / "deploy" / "sweeps" / "bench60.toml"
 
 
 def rows(out: Path) -> list[dict[str, str]]:
-    path = out / "results.csv"
-    if not path.exists():
-        return []
-    with path.open() as table:
-        return list(csv.DictReader(table))
+    """The finished runs' rows (the sweep's own reader)."""
+    return list(read_results(out / "results.csv").values())
 
 
 def sweep(out: Path, jobs: int) -> subprocess.Popen[bytes]:
@@ -53,11 +51,12 @@ def main() -> None:
         redone = [c for c, t in before.items()
                   if (out / "runs" / c / "world.json").stat().st_mtime_ns != t]  # fmt: skip
         ok = sum(r["status"] == "ok" for r in table)
+        lines = len((out / "results.csv").read_text().splitlines())
     print(f"60-run sweep, {args.jobs} at a time, killed after {len(before)} rows "
           f"({killed_at:.0f} s) and resumed")  # fmt: skip
     print(f"  wall time, kill and resume included: {total / 60:.1f} min (target < 10 min)")
     print(f"  per run: {total / len(table):.1f} s of wall for ≈ 10 s of sim time")
-    print(f"  rows: {len(table)}, distinct cells {len({r['cell'] for r in table})}, ok {ok}")
+    print(f"  rows: {lines - 1} (one per run), finished {len(table)}, ok {ok}")
     print(f"  runs redone after the resume: {len(redone)}; final status {status}")
 
 

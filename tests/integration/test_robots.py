@@ -19,6 +19,10 @@ from .harness import ROOT, PeerProcess, free_port
 
 PAPER = ROOT / "scenarios" / "paper.toml"
 TICKS_PER_S = 100
+STABILISED: dict[str, tuple[str, ...]] = {
+    "follower_args": ("--stabiliser", "on"),
+    "leader_args": ("--stabiliser", "on"),
+}
 JITTERY = ("--delay", "0.05", "--jitter", "0.02", "--loss", "0.05", "--seed", "7")
 
 
@@ -54,8 +58,11 @@ async def trio(
     scenario: Path = PAPER,
     follower_args: tuple[str, ...] = (),
     leader_args: tuple[str, ...] = (),
+    world: str = "plant",
+    world_args: tuple[str, ...] = (),
 ) -> AsyncIterator[Trio]:
-    """Start the world (router), then the follower and the leader; stop whatever is left."""
+    """Start the world (router; `plant` or `simhost`), then the follower and the leader; stop
+    whatever is left."""
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
@@ -63,13 +70,14 @@ async def trio(
     common = ("--run", run, "--rerun", "off")
     plant = PeerProcess(
         "deploy.cli",
-        "plant",
+        world,
         str(scenario),
         *common,
         "--listen",
         endpoint,
         "--metrics-out",
         str(metrics),
+        *world_args,
     )
     follower = PeerProcess(
         "deploy.cli", "follower", str(scenario), *common, "--connect", endpoint, *follower_args
@@ -295,25 +303,9 @@ async def test_the_walk_completes_in_mujoco_physics_closed_loop_with_the_stabili
     estimated CoM) with the sole-sensor stabiliser (issue 8): both robots walk the task and
     stand without falling; in steady state both robots' measured ZMP is within 1 cm of its
     reference per axis, and the leader's also in every single support (docs/physics.md)."""
-    port = free_port()
-    run = f"t{uuid.uuid4().hex[:8]}"
-    endpoint = f"tcp/127.0.0.1:{port}"
-    metrics = tmp_path / "physics.json"
-    common = ("--run", run, "--rerun", "off")
-    world = PeerProcess(
-        "deploy.cli", "simhost", str(PAPER), *common, "--listen", endpoint,
-        "--metrics-out", str(metrics),
-    )  # fmt: skip
-    robot_args = (str(PAPER), *common, "--connect", endpoint, "--stabiliser", "on")
-    follower = PeerProcess("deploy.cli", "follower", *robot_args)
-    leader = PeerProcess("deploy.cli", "leader", *robot_args)
-    async with world:
-        await world.wait_for("ready")
-        async with follower, leader:
-            t = Trio(world, leader, follower, metrics)
-            codes = await t.wait_all()
+    t, codes = await _run(tmp_path, world="simhost", **STABILISED)
     assert codes == {"plant": 0, "leader": 0, "follower": 0}
-    assert b"FELL" not in world.stderr
+    assert b"FELL" not in t.plant.stderr
     report = t.metrics()
     for role in ("leader", "follower"):
         steady = report[role]["zmp_steady_max_m"]
@@ -343,23 +335,9 @@ async def test_the_stabilised_walk_holds_at_low_friction_and_with_mass_error(
     scenario = tmp_path / "robust.toml"
     text = PAPER.read_text()
     scenario.write_text(text if mass_kg is None else _with_body_mass(text, mass_kg))
-    port = free_port()
-    run = f"t{uuid.uuid4().hex[:8]}"
-    endpoint = f"tcp/127.0.0.1:{port}"
-    metrics = tmp_path / "physics.json"
-    common = ("--run", run, "--rerun", "off")
-    world = PeerProcess(
-        "deploy.cli", "simhost", str(scenario), *common, "--listen", endpoint,
-        "--metrics-out", str(metrics), *world_args,
-    )  # fmt: skip
-    robot_args = (str(scenario), *common, "--connect", endpoint, "--stabiliser", "on")
-    follower = PeerProcess("deploy.cli", "follower", *robot_args)
-    leader = PeerProcess("deploy.cli", "leader", *robot_args)
-    async with world:
-        await world.wait_for("ready")
-        async with follower, leader:
-            t = Trio(world, leader, follower, metrics)
-            codes = await t.wait_all()
+    t, codes = await _run(
+        tmp_path, scenario=scenario, world="simhost", world_args=world_args, **STABILISED
+    )
     assert codes == {"plant": 0, "leader": 0, "follower": 0}, case
-    assert b"FELL" not in world.stderr, case
-    assert [e["command"] for e in leader.of_kind("action")][-1] == "stand"
+    assert b"FELL" not in t.plant.stderr, case
+    assert [e["command"] for e in t.leader.of_kind("action")][-1] == "stand"

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import asyncio
-import csv
 import signal
 from pathlib import Path
+
+from deploy.sweep import read_results
 
 from .harness import ROOT, PeerProcess
 
@@ -13,11 +14,8 @@ GRID = ROOT / "deploy" / "sweeps" / "smoke.toml"  # 2 delays x 2 follower design
 
 
 def rows(out: Path) -> list[dict[str, str]]:
-    path = out / "results.csv"
-    if not path.exists():
-        return []
-    with path.open() as table:
-        return list(csv.DictReader(table))
+    """The finished runs' rows (the sweep's own reader)."""
+    return list(read_results(out / "results.csv").values())
 
 
 async def sweep(out: Path, *args: str) -> PeerProcess:
@@ -45,7 +43,8 @@ async def test_a_killed_sweep_resumes_without_redoing_finished_runs(tmp_path: Pa
         assert await asyncio.wait_for(second.process.wait(), 180) == 0
     assert f"{len(done_before)} already in" in second.stderr.decode()
     table = {r["cell"]: r for r in rows(tmp_path)}
-    assert len(table) == len(rows(tmp_path)) == 4  # one row per run, none twice
+    lines = (tmp_path / "results.csv").read_text().splitlines()
+    assert len(table) == 4 and len(lines) == 1 + 4  # a header, one row per run, none twice
     for cell, stamp in stamps.items():  # the finished runs were not run again
         assert (tmp_path / "runs" / cell / "world.json").stat().st_mtime_ns == stamp
     assert all(r["status"] == "ok" for r in table.values())
