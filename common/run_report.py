@@ -18,7 +18,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from common.control.formation import FormationMatrix
 from common.control.lipm import Array
+from common.control.metrics import pair_errors, states_from_positions
 from common.plots import save_figure, series_figure
 from common.report import format_table
 
@@ -94,7 +96,9 @@ PAPER_FIGURES = {  # role → (ZMP against time, ZMP in XY): the paper's numbers
 }
 
 
-def write_run_figures(trace_path: Path, ts_s: float, offset_m: Any, out: Path) -> list[Path]:
+def write_run_figures(
+    trace_path: Path, ts_s: float, formation: FormationMatrix, out: Path
+) -> list[Path]:
     """One distributed run's equivalents of the paper's figures, from the world's trace:
     each robot's ZMP tracking against time and in XY (Figs. 13/14, 18/19), both robots' ZMP
     error (Fig. 15), the pair's CoM displacement, velocity and acceleration errors from the
@@ -136,13 +140,15 @@ def write_run_figures(trace_path: Path, ts_s: float, offset_m: Any, out: Path) -
     leader, follower = trace["leader_com_world"], trace["follower_com_world"]
     n = min(len(leader), len(follower))
     if n >= 3:
-        displacement = follower[:n] - leader[:n] - np.asarray(offset_m)
-        velocity = np.gradient(displacement, ts_s, axis=0)
-        acceleration = np.gradient(velocity, ts_s, axis=0)
+        pair = pair_errors(
+            states_from_positions(leader[:n], ts_s),
+            states_from_positions(follower[:n], ts_s),
+            formation,
+        )
         for number, name, unit, values in (
-            (29, "displacement", "[m]", displacement),
-            (30, "velocity", "[m/s]", velocity),
-            (31, "acceleration", "[m/s²]", acceleration),
+            (29, "displacement", "[m]", pair.displacement_m),
+            (30, "velocity", "[m/s]", pair.velocity_mps),
+            (31, "acceleration", "[m/s²]", pair.acceleration_mps2),
         ):
             series_figure(
                 np.arange(n) * ts_s,

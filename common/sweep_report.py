@@ -153,7 +153,7 @@ def write_sweep_report(
         written += write_run_figures(
             example / "world.trace.npz",
             scenario.model.ts_s,
-            scenario.formation.position_offset_m,
+            scenario.formation,
             out,
         )
     failed = [r for r in rows if r["status"] != "ok"]

@@ -177,7 +177,7 @@ class DemoRun:
             figures = write_run_figures(
                 trace,
                 self.scenario.model.ts_s,
-                self.scenario.formation.position_offset_m,
+                self.scenario.formation,
                 self.directory,
             )
         for name in ("leader_to_follower", "follower_to_leader"):

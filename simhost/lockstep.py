@@ -23,7 +23,12 @@ import numpy as np
 from common.clock import SIM_EPOCH, SimClock, from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
-from common.control.metrics import PairErrors, pair_errors, zmp_tracking_errors
+from common.control.metrics import (
+    PairErrors,
+    pair_errors,
+    states_from_positions,
+    zmp_tracking_errors,
+)
 from common.plant import RobotMismatch
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
@@ -406,13 +411,9 @@ class LockstepWorld(ABC, Generic[R]):
                 **self._robots_report(),
             }
 
-        def state_of(x: Array) -> Array:
-            velocity = np.gradient(x, ts, axis=0)
-            return np.stack([x, velocity, np.gradient(velocity, ts, axis=0)], axis=1)
-
         pair = pair_errors(
-            state_of(positions["leader"][:n]),
-            state_of(positions["follower"][:n]),
+            states_from_positions(positions["leader"][:n], ts),
+            states_from_positions(positions["follower"][:n], ts),
             self.scenario.formation,
         )
         # the task starts at its first action: before it the robots stand and settle

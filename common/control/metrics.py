@@ -65,6 +65,13 @@ class PairErrors:
         }
 
 
+def states_from_positions(positions_m: Array, ts_s: float) -> Array:
+    """(n, 3, 2) CoM states [x, ẋ, ẍ] from (n, 2) positions sampled every ts_s (central
+    differences): what a world measures of a body, for pair_errors."""
+    velocity = np.gradient(positions_m, ts_s, axis=0)
+    return np.stack([positions_m, velocity, np.gradient(velocity, ts_s, axis=0)], axis=1)
+
+
 def pair_errors(
     leader_com_world: Array, follower_com_world: Array, formation: FormationMatrix
 ) -> PairErrors:
