@@ -139,8 +139,10 @@ def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: s
     if name == "simhost":
         p.add_argument(
             "--grasp",
-            action="store_true",
-            help="hold the stretcher (connect constraints) from grasp to release",
+            action=argparse.BooleanOptionalAction,
+            default=True,
+            help="the hands hold the stretcher from the grasp to the release (default; "
+            "--no-grasp leaves it on its stands)",
         )
         p.add_argument("--friction", type=float, default=1.0, help="floor friction coefficient")
     p.add_argument("--real-time", action="store_true", help="pace the ticks to the wall clock")

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from common.control.lipm import Array
 from common.robot import nao
 from common.robot.links import HEAD, NECK, SOLE_BOX_HALF_Z, TORSO, arm_links, leg_links
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, LEG_JOINTS, Side, fsr_positions, joint_limit
@@ -43,6 +44,20 @@ class RobotPlacement:
 
 
 @dataclass(frozen=True)
+class GripCompliance:
+    """Each handle rides on a spring–damper mount in the stretcher's frame (x along the poles, y
+    across, z up): the compliance of a hand's grip on a handle. A rigid grip couples the two
+    position-servoed robots through ≈ 750 N/m of arm stiffness, so millimetres of disagreement
+    become newtons at the hands and centimetres of ZMP (docs/physics.md). The mount's spring
+    force is the hand's force on the stretcher: the world reports it (internal force)."""
+
+    stiffness_n_per_m: tuple[float, float, float] = (10.0, 10.0, 400.0)
+    damping_ns_per_m: float = 2.0
+    travel_m: float = 0.06  # each axis's range; a mount at its end stops hard (and is counted)
+    handle_mass_kg: float = 0.01
+
+
+@dataclass(frozen=True)
 class StretcherSpec:
     """A 1 m stretcher: two poles along x (world), handles at both ends, on two stands."""
 
@@ -52,6 +67,7 @@ class StretcherSpec:
     center_xy: tuple[float, float] = (0.5, 0.0)
     height_m: float = 0.20  # pole axis above the floor, on the stands
     handle_inset_m: float = 0.18  # handles this far in from each end (at the hands)
+    grip: GripCompliance = field(default_factory=lambda: GripCompliance())
 
 
 @dataclass(frozen=True)
@@ -64,6 +80,28 @@ class WorldSpec:
 
 def grip_name(hand: str) -> str:
     return f"grip_{hand}"
+
+
+def sole_extent(side: Side) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The sole box's (x range, y range) in the ankle frame."""
+    y_left = nao.SOLE_Y_LEFT
+    return nao.SOLE_X, (y_left if side is Side.LEFT else (-y_left[1], -y_left[0]))
+
+
+def _fsr_split(side: Side) -> tuple[float, float]:
+    """Where the sole's quarters meet: the middle of its FSRs."""
+    fsr = fsr_positions(side)
+    return float(np.mean([x for x, _ in fsr])), float(np.mean([y for _, y in fsr]))
+
+
+def sole_corners(side: Side) -> Array:
+    """(4, 2) the sole box's bottom corner in each FSR's quarter (FSR_ORDER), ankle frame:
+    where MuJoCo's box–plane contact puts that quarter's force."""
+    (x0, x1), (y0, y1) = sole_extent(side)
+    split_x, split_y = _fsr_split(side)
+    return np.array(
+        [(x1 if x > split_x else x0, y1 if y > split_y else y0) for x, y in fsr_positions(side)]
+    )
 
 
 def joint_name(robot: str, side: Side, joint: str) -> str:
@@ -90,13 +128,9 @@ def _leg(robot: str, side: Side) -> str:
     # The sole box is what touches the ground (physics-notes: 0.157 × 0.088 m, 3 cm ahead of
     # the ankle). Each FSR reads the quarter of the sole around it: a touch site over that
     # quarter catches the contact forces there, as a NAO sole's FSR bears its corner's load.
-    sole_x, sole_y = (
-        nao.SOLE_X,
-        (nao.SOLE_Y_LEFT if side is Side.LEFT else (-nao.SOLE_Y_LEFT[1], -nao.SOLE_Y_LEFT[0])),
-    )
+    sole_x, sole_y = sole_extent(side)
     fsr = fsr_positions(side)
-    split_x = float(np.mean([x for x, _ in fsr]))
-    split_y = float(np.mean([y for _, y in fsr]))
+    split_x, split_y = _fsr_split(side)
     pads = []
     for corner, (x, y) in zip(FSR_ORDER, fsr, strict=True):
         x0, x1 = (split_x, sole_x[1]) if x > split_x else (sole_x[0], split_x)
@@ -258,21 +292,46 @@ def _actuators_and_sensors(robot: str) -> tuple[str, str]:
     return "".join(actuators), "".join(sensors)
 
 
+HANDLE_AXES = ("x", "y", "z")
+
+
+def handle_joint_name(handle: str, axis: str) -> str:
+    return f"{handle}_{axis}"
+
+
+def _handle(name: str, x: float, y: float, grip: GripCompliance) -> str:
+    """A handle: a small body on three sprung slide joints, with the grip's site at its centre."""
+    joints = "".join(
+        f'<joint name="{handle_joint_name(name, axis)}" type="slide" axis="{direction}"'
+        f' stiffness="{k:.6g}" damping="{grip.damping_ns_per_m:.6g}"'
+        f' range="{-grip.travel_m:.6g} {grip.travel_m:.6g}"/>'
+        for axis, direction, k in zip(
+            HANDLE_AXES, ("1 0 0", "0 1 0", "0 0 1"), grip.stiffness_n_per_m, strict=True
+        )
+    )
+    return (
+        f'<body name="{name}" pos="{x:.6g} {y:.6g} 0">{joints}'
+        f'<geom type="sphere" size="0.014" mass="{grip.handle_mass_kg:.6g}" contype="0"'
+        f' conaffinity="0" rgba="0.2 0.2 0.2 1"/><site name="{name}" size="0.01"/></body>'
+    )
+
+
 def _stretcher(spec: StretcherSpec) -> str:
     cx, cy = spec.center_xy
     half_l, half_w = spec.length_m / 2, spec.width_m / 2
+    frame_kg = spec.mass_kg - 4 * spec.grip.handle_mass_kg  # the handles' mass is in the total
     poles = "".join(
         f'<geom name="stretcher_pole_{i}" type="capsule" size="0.012" '
-        f'fromto="{-half_l:.6g} {y:.6g} 0 {half_l:.6g} {y:.6g} 0" mass="{spec.mass_kg * 0.35:.6g}"'
+        f'fromto="{-half_l:.6g} {y:.6g} 0 {half_l:.6g} {y:.6g} 0" mass="{frame_kg * 0.35:.6g}"'
         f' contype="{STRETCHER_BITS}" conaffinity="{STAND_BITS}"/>'
         for i, y in enumerate((-half_w, half_w))
     )
     bed = (
         f'<geom name="stretcher_bed" type="box" size="{half_l - 0.22:.6g} {half_w:.6g} 0.004"'
-        f' mass="{spec.mass_kg * 0.3:.6g}" contype="{STRETCHER_BITS}" conaffinity="{STAND_BITS}"/>'
+        f' mass="{frame_kg * 0.3:.6g}" contype="{STRETCHER_BITS}" conaffinity="{STAND_BITS}"/>'
     )
     handles = "".join(
-        f'<site name="stretcher_handle_{end}_{side}" pos="{x:.6g} {y:.6g} 0" size="0.01"/>'
+        _handle(f"stretcher_handle_{end}_{side}", x, y, spec.grip)
         for end, x in (
             ("near", -half_l + spec.handle_inset_m),
             ("far", half_l - spec.handle_inset_m),

@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -22,7 +23,7 @@ from common.control.lipm import Array
 from common.plant import NAO_MASS_KG, RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.arm import REACH, mirrored
-from common.robot.body import join_joints, whole_body_com, whole_body_ik
+from common.robot.body import distribute_weight, join_joints, whole_body_com, whole_body_ik
 from common.robot.body_control import standing_joints
 from common.robot.motion import Motion
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
@@ -32,11 +33,14 @@ from common.transport.config import SessionConfig
 from common.viz.recorder import RunRecorder
 from simhost.lockstep import LockstepWorld, WorldRobot
 from simhost.mjcf import (
+    HANDLE_AXES,
     TIMESTEP_S,
     RobotPlacement,
     StretcherSpec,
     WorldSpec,
     grip_name,
+    handle_joint_name,
+    sole_corners,
     world_xml,
 )
 
@@ -56,6 +60,7 @@ class MujocoRobot(WorldRobot):
     low: np.ndarray = field(default_factory=lambda: np.zeros(0))
     high: np.ndarray = field(default_factory=lambda: np.zeros(0))
     torso: int = 0
+    feet: dict[Side, int] = field(default_factory=dict)  # the foot (ankle) bodies
     fsr: dict[Side, list[int]] = field(default_factory=dict)
     gyro: int = 0
     accelerometer: int = 0
@@ -82,6 +87,24 @@ class MujocoRobot(WorldRobot):
         assert self.data is not None
         z_axis = self.data.xmat[self.torso].reshape(3, 3)[:, 2]
         return float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
+
+
+def fsr_readings(side: Side, quarter_loads: Array) -> tuple[float, float, float, float]:
+    """A sole's four FSR readings (FSR_ORDER) from the normal loads on its quarters.
+
+    MuJoCo puts a box's contact forces at its corners, so a quarter's load acts at its corner
+    of the sole, not at its FSR: read as-is the FSRs would see the centre of pressure move
+    only (FSR spacing / sole length ≈ 0.64) as far as it does. The sole's load and true centre
+    of pressure are taken from the corners and spread over the four FSRs as a rigid plate on
+    four load cells does (common.robot.body.distribute_weight): exact inside the FSRs'
+    polygon, pinned to its edge outside it, as a real sole's FSRs are."""
+    total = float(quarter_loads.sum())
+    if total <= 0.0:
+        return (0.0, 0.0, 0.0, 0.0)
+    cop = quarter_loads @ sole_corners(side) / total
+    readings, _ = distribute_weight(cop, {side: np.zeros(2)}, total)
+    a, b, c, e = (float(v) for v in readings[side])
+    return (a, b, c, e)
 
 
 def grip_ticks(scenario: Scenario, epoch_ns: int) -> tuple[int, int]:
@@ -192,11 +215,11 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         max_sim_s: float | None = None,
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,
-        grasp: bool = False,
+        grasp: bool = True,
         friction: float = 1.0,
         real_time: bool = False,
     ) -> None:
-        self.grasp = grasp  # hold the stretcher between grasp and release (not walking yet)
+        self.grasp = grasp  # the hands hold the stretcher between grasp and release
         spec = stretcher_at_the_hands(scenario, robot_placements(scenario), friction)
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
         self._scale_masses(scenario)
@@ -205,6 +228,21 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         self.grip_sites = [
             (self.model.site(hand).id, self.model.site(handle).id) for hand, handle in spec.grips
         ]
+        self.stretcher = self.model.body("stretcher").id
+        self.handle_bodies = [self.model.body(handle).id for _, handle in spec.grips]
+        self.handle_joints = np.array(
+            [
+                self.model.joint(handle_joint_name(handle, axis)).id
+                for _, handle in spec.grips
+                for axis in HANDLE_AXES
+            ]
+        )
+        self.handle_qpos = self.model.jnt_qposadr[self.handle_joints]
+        self.handle_dofs = self.model.jnt_dofadr[self.handle_joints]
+        self.feet_series: dict[str, list[list[Array]]] = {"leader": [], "follower": []}
+        self.stretcher_series: dict[str, list[Any]] = {
+            k: [] for k in ("held", "tilt_rad", "internal_force_n", "hand_force_n", "height_m")
+        }
         self.grasp_tick, self.release_tick = grip_ticks(scenario, self.epoch_ns_of())
         self.tick = 0
         self.substeps = max(1, round(scenario.model.ts_s / TIMESTEP_S))
@@ -243,6 +281,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             low=low,
             high=high,
             torso=m.body(f"{role}_torso").id,
+            feet={side: m.body(f"{role}_{side.value}_foot").id for side in Side},
             fsr=fsr,
             gyro=int(m.sensor(f"{role}_gyro").adr[0]),
             accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
@@ -260,7 +299,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         roll = float(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
         pitch = float(np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0)))
         forces = {
-            side: tuple(float(max(d.sensordata[a], 0.0)) for a in robot.fsr[side]) for side in Side
+            side: fsr_readings(side, np.maximum(d.sensordata[robot.fsr[side]], 0.0))
+            for side in Side
         }
         gyro = d.sensordata[robot.gyro : robot.gyro + 3]
         accelerometer = d.sensordata[robot.accelerometer : robot.accelerometer + 3]
@@ -268,8 +308,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             **self.stamper.header(),
             tick=k,
             joint_angles=[float(v) for v in q],
-            fsr_left=forces[Side.LEFT],  # type: ignore[arg-type]
-            fsr_right=forces[Side.RIGHT],  # type: ignore[arg-type]
+            fsr_left=forces[Side.LEFT],
+            fsr_right=forces[Side.RIGHT],
             gyro=tuple(float(v) for v in gyro),  # type: ignore[arg-type]
             accelerometer=tuple(float(v) for v in accelerometer),  # type: ignore[arg-type]
             torso_angle=(roll, pitch),
@@ -297,6 +337,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             mujoco.mj_step(self.model, self.data)
             if step == 0 and pushed:
                 self.data.xfrc_applied[:] = 0.0  # an impulse: one physics step long
+        self._record_stretcher()
         for robot in self.robots.values():
             if robot.fell_at_tick is None and (
                 self.data.xpos[robot.torso][2] < FALL_TORSO_HEIGHT_M
@@ -321,14 +362,79 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
     def _stretcher_to_the_hands(self) -> None:
         """The hands close on the handles where the hands are: the stretcher (resting on its
         stands) is moved by the handles' mean miss (millimetres: the robots sink into the
-        floor's soft contact) so that the grip constraints do not yank the robots."""
-        d = self.data
+        floor's soft contact), then each handle's mount is rested where its hand is, so that
+        the grips close with no force."""
+        m, d = self.model, self.data
         miss = np.mean(
             [d.site_xpos[hand] - d.site_xpos[handle] for hand, handle in self.grip_sites], axis=0
         )
-        root = self.model.joint("stretcher_root").qposadr[0]
+        root = m.joint("stretcher_root").qposadr[0]
         d.qpos[root : root + 3] += miss
-        mujoco.mj_forward(self.model, d)
+        mujoco.mj_forward(m, d)
+        frame = d.xmat[self.stretcher].reshape(3, 3)
+        for (hand, handle), body in zip(self.grip_sites, self.handle_bodies, strict=True):
+            m.body_pos[body] += frame.T @ (d.site_xpos[hand] - d.site_xpos[handle])
+        mujoco.mj_forward(m, d)
+
+    def _record_stretcher(self) -> None:
+        held = bool(self.grasp) and self.grasp_tick <= self.tick < self.release_tick
+        forces = self.grip_forces()
+        self.stretcher_series["held"].append(float(held))
+        self.stretcher_series["tilt_rad"].append(self.stretcher_tilt_rad())
+        self.stretcher_series["internal_force_n"].append(self.internal_force_n())
+        self.stretcher_series["hand_force_n"].append(np.linalg.norm(forces, axis=1))
+        self.stretcher_series["height_m"].append(float(self.data.xpos[self.stretcher][2]))
+        for role, robot in self.robots.items():
+            self.feet_series[role].append(
+                [self.data.xpos[robot.feet[side]][:2].copy() for side in Side]
+            )
+
+    def world_metrics(self) -> dict[str, Any]:
+        """The stretcher while it is held: tilt, internal force, the hands' forces."""
+        series = {k: np.asarray(v) for k, v in self.stretcher_series.items()}
+        held = series["held"] > 0
+        if not held.any():
+            return {"stretcher": {"held_ticks": 0}}
+        return {
+            "stretcher": {
+                "held_ticks": int(held.sum()),
+                "tilt_max_deg": float(np.degrees(series["tilt_rad"][held].max())),
+                "internal_force_max_n": float(np.abs(series["internal_force_n"][held]).max()),
+                "hand_force_max_n": float(series["hand_force_n"][held].max()),
+                "lift_max_m": float(series["height_m"][held].max() - series["height_m"][0]),
+            }
+        }
+
+    def world_trace(self) -> dict[str, Array]:
+        series = {f"stretcher_{k}": np.asarray(v) for k, v in self.stretcher_series.items()}
+        for role, feet in self.feet_series.items():
+            series[f"{role}_feet_world"] = np.asarray(feet)  # (ticks, left/right, xy)
+        return series
+
+    def grip_forces(self) -> Array:
+        """(4, 3): each hand's force on the stretcher (world frame, N), in grip order: the
+        spring–damper force of its handle's mount (simhost/mjcf.py GripCompliance)."""
+        m, d = self.model, self.data
+        frame = d.xmat[self.stretcher].reshape(3, 3)
+        q = d.qpos[self.handle_qpos]
+        v = d.qvel[self.handle_dofs]
+        k = m.jnt_stiffness[self.handle_joints]
+        b = m.dof_damping[self.handle_dofs]
+        local = (k * q + b * v).reshape(4, 3)
+        return np.asarray(local @ frame.T)
+
+    def stretcher_tilt_rad(self) -> float:
+        """The stretcher's bed from level: the angle of its normal from the vertical."""
+        z_axis = self.data.xmat[self.stretcher].reshape(3, 3)[:, 2]
+        return float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
+
+    def internal_force_n(self) -> float:
+        """The stretcher's internal force along its poles: half the difference of the two
+        robots' pushes toward the other end (> 0 compression, < 0 tension)."""
+        forces = self.grip_forces()
+        axis = self.data.xmat[self.stretcher].reshape(3, 3)[:, 0]  # near (leader) → far
+        leader, follower = forces[:2].sum(axis=0), forces[2:].sum(axis=0)
+        return float((leader - follower) @ axis / 2)
 
     def _push_forces(self, k: int) -> bool:
         """Pushes of the scenario (`[plant.<role>] pushes`, time from tick 0, impulse in the
@@ -397,6 +503,9 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             )
         for role, robot in self.robots.items():
             self.recorder.scalar(k, f"world/{role}/tilt_rad", robot.tilt_rad())
+        series = self.stretcher_series
+        self.recorder.scalar(k, "world/stretcher/tilt_deg", np.degrees(series["tilt_rad"][-1]))
+        self.recorder.scalar(k, "world/stretcher/internal_force_n", series["internal_force_n"][-1])
 
     def log_fall(self, robot: MujocoRobot) -> None:
         logging.getLogger("tandem.world").error(

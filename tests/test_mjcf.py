@@ -10,12 +10,18 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 from common.robot import nao  # noqa: E402
-from common.robot.body import centre_of_pressure, fsr_sites_world, whole_body_com  # noqa: E402
-from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side, joint_limit  # noqa: E402
+from common.robot.arm import REACH, lifted, mirrored  # noqa: E402
+from common.robot.body import (  # noqa: E402
+    centre_of_pressure,
+    fsr_sites_world,
+    load_zmp_shift,
+    whole_body_com,
+)
+from common.robot.nao import ARM_JOINTS, FSR_ORDER, JOINT_ORDER, Side, joint_limit  # noqa: E402
 from common.scenario import Scenario  # noqa: E402
 from common.transport.config import SessionConfig  # noqa: E402
-from simhost.mjcf import RobotPlacement, WorldSpec, world_xml  # noqa: E402
-from simhost.mujoco_world import MujocoWorld  # noqa: E402
+from simhost.mjcf import RobotPlacement, WorldSpec, sole_corners, world_xml  # noqa: E402
+from simhost.mujoco_world import MujocoWorld, fsr_readings  # noqa: E402
 
 ROBOTS = (RobotPlacement("leader", 0.0, 0.0, 0.0), RobotPlacement("follower", 1.0, 0.0, math.pi))
 
@@ -103,3 +109,104 @@ def test_the_robots_whole_body_com_matches_mujocos(model: object, rng: np.random
         rotation = d.xmat[torso].reshape(3, 3)
         expected = rotation.T @ (d.subtree_com[torso] - d.xpos[torso])
         np.testing.assert_allclose(whole_body_com(q), expected, atol=1e-9)
+
+
+def _contact_cop(world: MujocoWorld, role: str) -> np.ndarray:
+    """The robot's true centre of pressure from MuJoCo's contact forces (x, y), world frame."""
+    m, d = world.model, world.data
+    force, moment = np.zeros(3), np.zeros(3)
+    for i in range(d.ncon):
+        contact = d.contact[i]
+        bodies = (m.geom_bodyid[contact.geom1], m.geom_bodyid[contact.geom2])
+        if not any(m.body(b).name.startswith(f"{role}_") for b in bodies):
+            continue
+        local = np.zeros(6)
+        mujoco.mj_contactForce(m, d, i, local)
+        f = contact.frame.reshape(3, 3).T @ local[:3]
+        force, moment = force + f, moment + np.cross(contact.pos, f)
+    return np.array([-moment[1] / force[2], moment[0] / force[2]])
+
+
+def _fsr_cop(world: MujocoWorld, role: str) -> np.ndarray:
+    robot = world.robots[role]
+    reading = world.sensors(robot, 0)
+    ankles = {side: world.data.xpos[robot.feet[side]][:2] for side in Side}
+    return centre_of_pressure({Side.LEFT: reading.fsr_left, Side.RIGHT: reading.fsr_right}, ankles)
+
+
+def _arms_to(world: MujocoWorld, pose: tuple[float, ...]) -> None:
+    """Both robots' arm servos to a pose (mirrored for the right arm)."""
+    m, d = world.model, world.data
+    for role in world.robots:
+        for side in Side:
+            for joint, value in zip(ARM_JOINTS, mirrored(pose, side), strict=True):
+                name = f"{role}_{'L' if side is Side.LEFT else 'R'}{joint}"
+                d.ctrl[m.actuator(name).id] = value
+
+
+def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
+    paper: Scenario,
+) -> None:
+    """Standing with the arms in the lifted carry pose, then with 0.25 kg hanging from the
+    hands (a downward force at the hand sites): the FSR centre of pressure equals the one
+    MuJoCo's contact forces give (0.2 mm), and the load moves it as load_zmp_shift predicts
+    from the joint angles (1 mm: the arms sag under the load, which the prediction leaves
+    out). Read as-is, the quarter loads would see only ≈ 0.64 of the shift."""
+    world = MujocoWorld(paper, "mjcf-test", SessionConfig(), grasp=False)
+    m, d = world.model, world.data
+    _arms_to(world, lifted(REACH, paper.task.lift_height_m))
+    for _ in range(150):
+        world.advance()
+    before = _fsr_cop(world, "leader")
+    assert np.allclose(before, _contact_cop(world, "leader"), atol=2e-4)
+    load_kg = 0.25
+    predicted = load_zmp_shift(d.qpos[world.robots["leader"].qpos], load_kg)
+    hands = [m.site(f"leader_{side.value}_hand").id for side in Side]
+    weight = np.array([0.0, 0.0, -load_kg * 9.81 / 2])
+    for _ in range(300):
+        d.qfrc_applied[:] = 0.0
+        for site in hands:
+            mujoco.mj_applyFT(
+                m, d, weight, np.zeros(3), d.site_xpos[site], m.site_bodyid[site], d.qfrc_applied
+            )
+        for _ in range(10):
+            mujoco.mj_step(m, d)
+    after = _fsr_cop(world, "leader")
+    assert np.allclose(after, _contact_cop(world, "leader"), atol=2e-4)
+    assert predicted[0] > 0.005  # the hands are well ahead of the CoM
+    assert np.allclose(after - before, predicted, atol=1e-3)
+
+
+def test_fsr_readings_spread_a_soles_load_at_its_true_centre_of_pressure() -> None:
+    """Quarter loads at the sole's corners → four FSR readings with the same total and the
+    same centre of pressure (inside the FSR polygon), none negative."""
+    rng = np.random.default_rng(3)
+    for side in Side:
+        corners = sole_corners(side)
+        sites = fsr_sites_world(side, np.zeros(2))
+        for _ in range(20):
+            loads = rng.uniform(5.0, 15.0, 4)
+            readings = np.array(fsr_readings(side, loads))
+            assert readings.sum() == pytest.approx(loads.sum(), rel=1e-6)
+            assert (readings >= 0).all()
+            true_cop = loads @ corners / loads.sum()
+            if sites[:, 0].min() < true_cop[0] < sites[:, 0].max():
+                assert readings @ sites / readings.sum() == pytest.approx(true_cop, abs=1e-6)
+        assert fsr_readings(side, np.zeros(4)) == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scenario) -> None:
+    """At the grasp's tick the handles' mounts are rested at the hands (the arms reaching,
+    the body as the servos hold it): the hands' force on the stretcher is its weight share at
+    most (0.5 kg / 4 per hand, 5 %: it still rests on its stands) and the internal force ≈ 0; the world's metrics carry the stretcher's tilt, forces and lift."""
+    world = MujocoWorld(paper, "mjcf-test", SessionConfig())
+    _arms_to(world, REACH)  # as the grasp leaves them: the hands at the handles
+    while world.tick < world.grasp_tick + 20:
+        world.advance()
+    share = 0.5 * 9.81 / 4
+    assert np.linalg.norm(world.grip_forces(), axis=1).max() <= share * 1.05
+    assert abs(world.internal_force_n()) < 0.05
+    stretcher = world.world_metrics()["stretcher"]
+    assert stretcher["held_ticks"] == 21  # the grasp tick and 20 more
+    assert stretcher["tilt_max_deg"] < 1.0
+    assert set(stretcher) >= {"internal_force_max_n", "hand_force_max_n", "lift_max_m"}
