@@ -6,8 +6,9 @@ reaches the ground, and computes the ZMP the body really has — from its CoM tr
 the scenario's mismatch (true CoM height, floor slope, unmodelled offsets) — and the four FSR
 forces per sole that produce it. The ZMP needs the CoM acceleration, which it takes as the
 central difference around the previous tick: the FSRs therefore report the previous tick
-(`Sensors.fsr_tick`), like a sensor pipeline one cycle behind. The tick protocol is
-simhost/lockstep.py's.
+(`Sensors.fsr_tick`), like a sensor pipeline one cycle behind. While the hands hold the load
+(the plan's lift to its place) the soles also carry the load's static moment
+(load_zmp_shift). The tick protocol is simhost/lockstep.py's.
 """
 
 from __future__ import annotations
@@ -17,12 +18,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from common.clock import from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
 from common.plant import RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.body import (
     distribute_weight,
+    load_zmp_shift,
     sole_from_torso,
     sole_pose,
     split_joints,
@@ -32,6 +35,7 @@ from common.robot.body_control import standing_joints
 from common.robot.kinematics import leg_fk
 from common.robot.motion import Motion
 from common.robot.nao import Side
+from common.robot.task import task_actions
 from simhost.lockstep import LockstepWorld, WorldRobot
 
 CONTACT_M = 1e-4  # a sole this close to the ground is on it
@@ -109,6 +113,8 @@ class SimulatedRobot(WorldRobot):
 class LipmWorld(LockstepWorld[SimulatedRobot]):
     """The kinematic LIPM world (see the module's docstring)."""
 
+    _load: Motion | None = None
+
     def advance(self) -> None:
         """Nothing moves between ticks: the bodies took their targets when commanded."""
 
@@ -132,8 +138,18 @@ class LipmWorld(LockstepWorld[SimulatedRobot]):
             mass_kg=mismatch.mass_kg,
         )
 
+    def _load_timeline(self) -> Motion:
+        """The plan's lift and place replayed: the load each robot's hands hold over time."""
+        motion = Motion(self.scenario.leader_gait, self.epoch_ns)
+        for action in task_actions(self.epoch_ns, self.scenario.task, self.scenario.leader_gait):
+            motion.on_action(action, motion.seconds(from_datetime(action.execute_at)))
+        return motion
+
     def sensors(self, robot: SimulatedRobot, k: int) -> Sensors:
-        zmp = robot.true_zmp_previous(self.ts_s)
+        if self._load is None:
+            self._load = self._load_timeline()
+        held = self._load.load_kg(max(k - 1, 0) * self.ts_s)
+        zmp = robot.true_zmp_previous(self.ts_s) + load_zmp_shift(robot.joints, held)
         contacts = {s: robot.feet[s][:2] for s in Side if robot.contacts[s]}
         forces, _ = distribute_weight(zmp, contacts, robot.mass_kg * robot.gravity)
         return Sensors(

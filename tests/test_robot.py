@@ -29,6 +29,7 @@ from common.robot.kinematics import (
 )
 from common.robot.leg_ik import JointLimitError, UnreachableError, leg_ik
 from common.robot.nao import Side
+from common.scenario import Scenario
 
 
 def test_dh_transform_is_rotz_transz_transx_rotx(rng: np.random.Generator) -> None:
@@ -167,3 +168,25 @@ def test_observer_recovers_the_cart_table_state(rng: np.random.Generator) -> Non
         estimate = observer.correct(state[0])
         if k > 100:
             np.testing.assert_allclose(estimate, state, atol=1e-9)
+
+
+def test_the_held_load_follows_the_plan_lift_and_place(paper: Scenario) -> None:
+    """Motion.load_kg from the plan's actions, replayed after the fact or live: nothing
+    before the lift, `load_kg` from its end to the place, nothing after the place; half way
+    up the lift, half of it (the trapezoid is symmetric)."""
+    from common.clock import from_datetime
+    from common.robot.motion import Motion
+    from common.robot.task import TaskTiming, task_actions
+
+    scenario = paper
+    timing = TaskTiming(load_kg=0.3)
+    motion = Motion(scenario.leader_gait, 0)
+    actions = task_actions(0, timing, scenario.leader_gait)
+    for action in actions:
+        motion.on_action(action, motion.seconds(from_datetime(action.execute_at)))
+    at = {a.command: motion.seconds(from_datetime(a.execute_at)) for a in actions}
+    assert motion.load_kg(at["grasp"]) == 0.0
+    assert motion.load_kg(at["lift"] + timing.lift_s / 2) == pytest.approx(0.15)
+    assert motion.load_kg(at["walk"]) == pytest.approx(0.3)
+    assert motion.load_kg(at["place"] - 0.01) == pytest.approx(0.3)
+    assert motion.load_kg(at["place"] + timing.place_s) == pytest.approx(0.0)

@@ -45,6 +45,12 @@ class PhaseKind(enum.StrEnum):
     SINGLE = "single_support"
 
 
+SWING_TRAVEL_FRACTION = 0.85
+"""A swing foot travels over the first 85 % of single support and comes straight down over
+the rest: a stance leg that sags under the body lands it early, but where it was planned
+(in MuJoCo, travelling to the end made the leader's steps land 3–4 mm short each)."""
+
+
 @dataclass(frozen=True)
 class Footstep:
     """A foot landing with its ZMP target at (x, y) m."""
@@ -221,9 +227,8 @@ class GaitPlan:
                 continue
             if t_s >= phase.t0_s:
                 tau = (t_s - phase.t0_s) / (phase.t1_s - phase.t0_s)
-                xy = phase.swing_from + float(minimum_jerk(tau)) * (
-                    phase.swing_to - phase.swing_from
-                )
+                travel = float(minimum_jerk(min(1.0, tau / SWING_TRAVEL_FRACTION)))
+                xy = phase.swing_from + travel * (phase.swing_to - phase.swing_from)
                 z = self.timing.swing_height_m * 64 * tau**3 * (1 - tau) ** 3
                 feet[phase.swing] = np.append(xy, z)
             break

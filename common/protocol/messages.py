@@ -88,9 +88,10 @@ class RobotState(Message, frozen=True):
     com_x: AxisState
     com_y: AxisState
     zmp_measured: Vec2  # the sole-sensor ZMP of tick zmp_tick (≤ tick)
-    zmp_reference: Vec2
+    zmp_reference: Vec2  # where the soles' ZMP should be: the body's reference + load shift
     support: Literal["double", "left", "right"]
     zmp_tick: Tick = 0
+    zmp_load_shift: Vec2 = (0.0, 0.0)  # the held load's part of zmp_measured
     stopping: bool = False
     finished: bool = False
 

@@ -39,7 +39,8 @@ COMMANDS: dict[str, CommandSpec] = {
     "stand": CommandSpec({"duration_s": (0.0, 600.0)}),
     "grasp": CommandSpec({"duration_s": (0.1, 30.0)}),
     "lift": CommandSpec(
-        {"height_m": (0.0, 0.3), "duration_s": (0.1, 30.0)}, frozenset({"height_m"})
+        {"height_m": (0.0, 0.3), "duration_s": (0.1, 30.0), "load_kg": (0.0, 5.0)},
+        frozenset({"height_m"}),
     ),
     "walk": CommandSpec({"steps": (1.0, 256.0), "step_s": (0.2, 5.0)}, frozenset({"steps"})),
     "place": CommandSpec({"height_m": (0.0, 0.3), "duration_s": (0.1, 30.0)}),

@@ -26,7 +26,7 @@ from common.robot.kinematics import (
     rot_z,
     transform,
 )
-from common.robot.leg_ik import leg_ik
+from common.robot.leg_ik import REACH_CLAMP_M, SWING_REACH_CLAMP_M, leg_ik
 from common.robot.links import HEAD, NECK, TORSO, Link, arm_links, leg_links, total_mass_kg
 from common.robot.nao import ARM_JOINTS, JOINT_ORDER, LEG_JOINTS, Side, fsr_positions
 
@@ -119,6 +119,24 @@ def _legs_moment(legs: dict[Side, Array]) -> Array:
     )
 
 
+def hand_positions(arms: dict[Side, Array]) -> dict[Side, Array]:
+    """Each hand's grip point (3,) in the torso frame (the wrist frame's hand offset)."""
+    grip = np.array([nao.HAND_OFFSET_X, 0.0, -nao.HAND_OFFSET_Z, 1.0])
+    return {side: (arm_frames(side, arms[side])[-1] @ grip)[:3] for side in Side}
+
+
+def load_zmp_shift(joint_angles: Sequence[float] | Array, load_kg: float) -> Array:
+    """(2,) how far a load held in the hands (load_kg shared by both, hanging still) moves the
+    ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright. The load's own
+    accelerations are left out (it moves with the torso at walking pace: ≪ 1 mm here)."""
+    if load_kg <= 0:
+        return np.zeros(2)
+    joints = split_joints(joint_angles)
+    hands = hand_positions({side: joints[f"{side.value}_arm"] for side in Side})
+    lever = np.mean([hands[side] for side in Side], axis=0) - whole_body_com(joint_angles)
+    return np.asarray(load_kg * lever[:2] / (total_mass_kg() + load_kg))
+
+
 def torso_pose(com_m: Array, com_height_m: float) -> Array:
     """Torso pose (upright) putting the CoM at (x, y) and com_height above the ground."""
     position = np.array([com_m[0], com_m[1], com_height_m]) - COM_IN_TORSO
@@ -173,13 +191,16 @@ def solve_whole_body(
     iterations: int = WHOLE_BODY_IK_ITERATIONS,
     start_offset: Array | None = None,
     tolerance_m: float = WHOLE_BODY_IK_TOLERANCE_M,
+    swing: Side | None = None,
 ) -> tuple[dict[Side, Array], Array]:
     """whole_body_ik, and the CoM in the torso frame it converged to: the torso is moved by
     the CoM's miss and the legs solved again (the CoM in the torso frame depends on the legs
     only weakly), until the CoM moves less than `tolerance_m` or `iterations` are done. A
     controller warm-starts from the previous tick's offset (one or two rounds instead of six).
     `sole_rotations` turns a sole in the torso frame (e.g. to keep a swing foot level while
-    the torso tilts)."""
+    the torso tilts). The `swing` leg may fall short of its sole by SWING_REACH_CLAMP_M (at
+    lift-off the trailing foot is furthest from the hip; a loaded leg only by
+    REACH_CLAMP_M)."""
     offset = COM_IN_TORSO if start_offset is None else np.asarray(start_offset)
     target = np.array([com_m[0], com_m[1], com_height_m])
     upper = _upper_moment(arms)  # the arms do not move while the legs are solved
@@ -191,7 +212,10 @@ def solve_whole_body(
             sole = torso_inverse @ sole_pose(feet[side])
             if sole_rotations is not None and side in sole_rotations:
                 sole[:3, :3] = sole_rotations[side] @ sole[:3, :3]
-            legs[side] = leg_ik(side, sole, hip_yaw_pitch, IK_CLAMP_RAD, IK_YAW_TOLERANCE)
+            reach_clamp = SWING_REACH_CLAMP_M if side is swing else REACH_CLAMP_M
+            legs[side] = leg_ik(
+                side, sole, hip_yaw_pitch, IK_CLAMP_RAD, IK_YAW_TOLERANCE, reach_clamp
+            )
         moved = (upper + _legs_moment(legs)) / total_mass_kg()
         converged = bool(np.max(np.abs(moved - offset)) < tolerance_m)
         offset = moved

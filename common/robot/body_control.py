@@ -23,6 +23,7 @@ from common.robot.body import (
     centre_of_pressure,
     com_from_stance,
     join_joints,
+    load_zmp_shift,
     sole_pose,
     solve_whole_body,
     split_joints,
@@ -50,9 +51,10 @@ LOADED_N = 1.0  # a sole carrying less than this does not locate the body
 class TickResult:
     jerk: Array
     output: ControlOutput
-    zmp_measured: Array
+    zmp_measured: Array  # the soles' (FSR) ZMP
     zmp_tick: int
     joint_targets: list[float]
+    load_shift: Array  # how far the held load moves the soles' ZMP from the body's own
 
 
 class BodyControl:
@@ -73,7 +75,8 @@ class BodyControl:
         self.observer = CoMObserver(model, rest_state(start_com_m), observer_pole)
         self.stabiliser = None if stabiliser is None else Stabiliser(stabiliser, model.ts_s)
         self._sensors: Sensors | None = None
-        self._zmp: Array = np.zeros(2)
+        self._zmp: Array = np.zeros(2)  # the soles' ZMP
+        self._load_shift: Array = np.zeros(2)
         self._last_jerk: Array = np.zeros(2)
         self._started = False
         self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
@@ -83,8 +86,10 @@ class BodyControl:
 
     def measure(self, k: int, sensors: Sensors) -> Measurement:
         """CoM state from the joint angles (the whole-body CoM placed from each loaded sole,
-        flat, weighted by the sole's load; observer); ZMP from the FSRs. (Placing it along the
-        IMU's torso tilt instead was tried in physics and tracked worse: docs/physics.md.)"""
+        flat, weighted by the sole's load; observer); the body's ZMP: the FSRs' less what the
+        held load adds (load_zmp_shift), so that the DMPC keeps the body's CoM on its plan and
+        the soles carry the load's moment. (Placing the CoM along the IMU's torso tilt instead
+        was tried in physics and tracked worse: docs/physics.md.)"""
         ts = self.model.ts_s
         t = k * ts
         com = self.com_position(t, sensors)[:2]
@@ -105,7 +110,8 @@ class BodyControl:
             self.airborne_ticks += 1
             zmp = self.model.zmp(state)
         self._sensors, self._zmp = sensors, zmp
-        return Measurement(state.copy(), zmp, sensors.fsr_tick)
+        self._load_shift = load_zmp_shift(sensors.joint_angles, self.motion.load_kg(t))
+        return Measurement(state.copy(), zmp - self._load_shift, sensors.fsr_tick)
 
     def com_position(self, t_s: float, sensors: Sensors) -> Array:
         """The whole-body CoM (3,) in this robot's frame from its sensors at time t."""
@@ -152,6 +158,7 @@ class BodyControl:
                 arms,
                 sole_rotations=self._level(t_next),
                 start_offset=self._com_in_torso,
+                swing=self.motion.swing_side(t_next),
             )
             if corrections is not None:
                 legs = {
@@ -159,7 +166,13 @@ class BodyControl:
                     for side, angles in legs.items()
                 }
         except KinematicsError as exc:
-            self.ik_failure = str(exc)
+            self.ik_failure = (
+                f"{exc} (CoM target {np.round(target * 1e3, 1).tolist()} mm, feet "
+                + ", ".join(
+                    f"{side.value} {np.round(xyz * 1e3, 1).tolist()}" for side, xyz in feet.items()
+                )
+                + f" mm, {self.motion.support(t_next)} support)"
+            )
             if self.last_targets is None:
                 raise
             return self.last_targets
@@ -172,11 +185,10 @@ class BodyControl:
         if self.stabiliser is None or self._sensors is None:
             return None
         share = self.stabiliser.config.swing_level
-        support = self.motion.support(t_s)
-        if share <= 0 or support not in ("left", "right"):
+        swing = self.motion.swing_side(t_s)
+        if share <= 0 or swing is None:
             return None
         roll, pitch = self._sensors.torso_angle
-        swing = Side(support).other
         return {swing: torso_rotation(share * roll, share * pitch).T}
 
     def _stabilise(self, k: int, planned: Array) -> Corrections | None:
@@ -191,8 +203,10 @@ class BodyControl:
             side: ankles[side] - np.array([0.0, side.sign * inset]) for side in Side
         }
         sensors = self._sensors
+        shift = self._load_shift  # the stabiliser works on the soles' ZMP
+        feet_zmp = {side: point + shift for side, point in feet_zmp.items()}
         return self.stabiliser.step(
-            self.model.zmp(planned),
+            self.model.zmp(planned) + shift,
             self._zmp,
             self.motion.support(t),
             ankles,
@@ -212,7 +226,9 @@ class BodyControl:
             output = self.controller.step(k, measured)
         self._last_jerk = output.jerk
         targets = self.command(k, output)
-        return TickResult(output.jerk, output, measured.zmp_m, sensors.fsr_tick, targets)
+        return TickResult(
+            output.jerk, output, self._zmp, sensors.fsr_tick, targets, self._load_shift.copy()
+        )
 
     def track_own_stop(self, k: int, horizon_ticks: int) -> None:
         """After a stop: track this robot's own (stopped) walk with Eq. 13, keeping the

@@ -25,6 +25,7 @@ from common.robot.nao import LEG_JOINTS, Side, joint_limit
 
 YAW_TOLERANCE = 1e-6  # rad of residual hip yaw accepted
 REACH_CLAMP_M = 0.002  # when clamping: a sole this far beyond a straight leg is reached short
+SWING_REACH_CLAMP_M = 0.012  # the same for a swing sole (in the air, a short reach is harmless)
 
 
 class KinematicsError(TandemError):
@@ -49,14 +50,16 @@ def leg_ik(
     hip_yaw_pitch: float = 0.0,
     clamp_rad: float = 0.0,
     yaw_tolerance: float = YAW_TOLERANCE,
+    reach_clamp_m: float = REACH_CLAMP_M,
 ) -> Array:
     """Six leg joint angles (HipYawPitch first) putting the sole at the given torso-frame pose.
 
     Raises UnreachableError (too far, too close, or needing yaw) and JointLimitError (naming
     the joint, the value and the limits). An angle at most `clamp_rad` beyond its limit is
-    clamped to it instead (the sole then misses its pose by that much); a sole turned in roll
-    and pitch may need a little yaw the leg does not have: up to `yaw_tolerance` (sin) is
-    left out.
+    clamped to it instead (the sole then misses its pose by that much), and a sole at most
+    `reach_clamp_m` beyond the straight leg is reached short along the hip–ankle line; a sole
+    turned in roll and pitch may need a little yaw the leg does not have: up to
+    `yaw_tolerance` (sin) is left out.
     """
     a, b = nao.THIGH_LENGTH, nao.TIBIA_LENGTH
     hyp = rot_axis(hip_yaw_pitch_axis(side), hip_yaw_pitch)
@@ -64,7 +67,7 @@ def leg_ik(
     sole = hyp.T @ (sole_in_torso[:3, 3] - hip_offset(side))
     ankle = sole + rotation @ np.array([0.0, 0.0, nao.FOOT_HEIGHT])
     reach = float(np.linalg.norm(ankle))
-    if clamp_rad > 0 and a + b < reach <= a + b + REACH_CLAMP_M:
+    if clamp_rad > 0 and a + b < reach <= a + b + reach_clamp_m:
         ankle, reach = ankle * (a + b) / reach, a + b  # a straight knee, the sole a hair short
     if not abs(a - b) <= reach <= a + b:
         raise UnreachableError(

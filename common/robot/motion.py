@@ -3,6 +3,7 @@ reference its controller tracks, where its feet go, what its arms do, and the st
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -12,11 +13,26 @@ from common.clock import from_datetime
 from common.control.gait import Foot, GaitPlan, PhaseKind
 from common.control.lipm import Array
 from common.protocol.messages import PlanAction
-from common.robot.arm import REACH, REST, ArmMotion, lifted
+from common.robot.arm import REACH, REST, ArmMotion, lifted, trapezoid
 from common.robot.nao import Side
 
 _NS = 1_000_000_000
 SIDE_OF = {Foot.LEFT: Side.LEFT, Foot.RIGHT: Side.RIGHT}
+
+
+@dataclass(frozen=True)
+class LoadShare:
+    """The carried mass going from `start` to `end` kg between t0 and t0 + duration (s), on
+    the arms' profile (the hands lift it)."""
+
+    start: float
+    end: float
+    t0_s: float
+    duration_s: float
+
+    def at(self, t_s: float) -> float:
+        s = trapezoid((t_s - self.t0_s) / self.duration_s) if self.duration_s > 0 else 1.0
+        return self.start + s * (self.end - self.start)
 
 
 class Motion:
@@ -27,6 +43,7 @@ class Motion:
         self.epoch_ns = epoch_ns
         self.walk_start_s: float | None = None
         self.arms = ArmMotion(REST, REST, 0.0, 0.0)
+        self.loads: list[LoadShare] = []  # in the order the actions came
         self.stopped_at_s: float | None = None
 
     def seconds(self, t_ns: int) -> float:
@@ -55,6 +72,16 @@ class Motion:
         }
         if action.command in targets:
             self.arms = ArmMotion(current, targets[action.command], t_s, duration)
+        if action.command in ("lift", "place"):
+            held = self.load_kg(t_s)
+            load = action.params.get("load_kg", 0.0) if action.command == "lift" else 0.0
+            self.loads.append(LoadShare(held, load, t_s, duration))
+
+    def load_kg(self, t_s: float) -> float:
+        """The mass this robot's hands carry at t: its share of the load, taken up over the
+        lift and set down over the place (the plan's `lift` says how much); 0 before."""
+        started = [share for share in self.loads if share.t0_s <= t_s]
+        return started[-1].at(t_s) if started else 0.0
 
     def stop(self, t_s: float) -> None:
         """Bring the walk to a stand as soon as it safely can; hold the arms (the load)."""
@@ -90,6 +117,13 @@ class Motion:
         if phase.kind is PhaseKind.SINGLE and phase.support is not None:
             return phase.support.value
         return "double"
+
+    def swing_side(self, t_s: float) -> Side | None:
+        """The foot in the air at t (None in double support)."""
+        phase = self.gait.phase_at(self.gait_time(t_s))
+        if phase.kind is PhaseKind.SINGLE and phase.support is not None:
+            return Side(phase.support.value).other
+        return None
 
     def arm_angles(self, t_s: float) -> dict[Side, Array]:
         return self.arms.at(t_s)

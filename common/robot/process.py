@@ -493,7 +493,7 @@ class RobotProcess:
     def _leader_sample(self, k: int, peer: RobotState | None) -> LeaderSample:
         if peer is None:  # nothing yet: the leader is where the plan says it stands
             return LeaderSample(0, np.asarray(self.scenario.leader_gait.start_zmp_m))
-        zmp = np.array(peer.zmp_measured)
+        zmp = np.subtract(peer.zmp_measured, peer.zmp_load_shift)  # the leader's body's ZMP
         tick = k if self.options.naive else peer.zmp_tick
         return LeaderSample(tick, zmp)
 
@@ -509,9 +509,10 @@ class RobotProcess:
             com_y=(float(x[0, 1]), float(x[1, 1]), float(x[2, 1])),
             zmp_measured=(float(result.zmp_measured[0]), float(result.zmp_measured[1])),
             zmp_reference=(
-                float(result.output.reference_m[0]),
-                float(result.output.reference_m[1]),
+                float(result.output.reference_m[0] + result.load_shift[0]),
+                float(result.output.reference_m[1] + result.load_shift[1]),
             ),
+            zmp_load_shift=(float(result.load_shift[0]), float(result.load_shift[1])),
             support=body.motion.support(t),  # type: ignore[arg-type]
             zmp_tick=result.zmp_tick,
             stopping=stopping,

@@ -21,6 +21,7 @@ class TaskTiming:
     grasp_s: float = 1.0
     lift_s: float = 1.0
     lift_height_m: float = 0.05
+    load_kg: float = 0.25  # each robot's share of what is lifted (half the 0.5 kg stretcher)
     place_s: float = 1.0
     release_s: float = 1.0
     final_stand_s: float = 1.0
@@ -31,7 +32,15 @@ def task_actions(start_ns: int, timing: TaskTiming, gait: GaitPlan) -> list[Plan
     rows: list[tuple[str, float, dict[str, float]]] = [
         ("stand", timing.lead_s, {}),
         ("grasp", timing.settle_s, {"duration_s": timing.grasp_s}),
-        ("lift", timing.grasp_s, {"height_m": timing.lift_height_m, "duration_s": timing.lift_s}),
+        (
+            "lift",
+            timing.grasp_s,
+            {
+                "height_m": timing.lift_height_m,
+                "duration_s": timing.lift_s,
+                "load_kg": timing.load_kg,
+            },
+        ),
         (
             "walk",
             timing.lift_s,
