@@ -25,6 +25,7 @@ from common.control.formation import Pose2
 from common.control.lipm import Array
 from common.control.metrics import (
     PairErrors,
+    middle_of_single_supports,
     pair_errors,
     states_from_positions,
     zmp_tracking_errors,
@@ -382,9 +383,12 @@ class LockstepWorld(ABC, Generic[R]):
             series[f"{role}_tick"] = np.array(ticks)
             series[f"{role}_zmp_measured"] = np.array([by_tick[t].zmp_measured for t in ticks])
             series[f"{role}_zmp_reference"] = np.array([by_tick[t].zmp_reference for t in ticks])
+            series[f"{role}_support"] = np.array([by_tick[t].support for t in ticks])
+            series[f"{role}_zmp_tick"] = np.array([by_tick[t].zmp_tick for t in ticks])
             series[f"{role}_com_estimate"] = np.array(
                 [(by_tick[t].com_x[0], by_tick[t].com_y[0]) for t in ticks]
             )
+        series.update(self.world_trace())
         np.savez(path, **series)  # type: ignore[arg-type]
 
     def _over(self) -> bool:
@@ -439,6 +443,19 @@ class LockstepWorld(ABC, Generic[R]):
                 [ref_at.get(by_tick[t].zmp_tick, by_tick[t].zmp_reference) for t in ticks_sorted]
             )
             steady_from = min(self.steady_from_s, float(times[-1]))
-            out[role] = zmp_tracking_errors(times, reference, measured, steady_from).as_dict()
+            # the support each measurement was taken in
+            support = [by_tick.get(by_tick[t].zmp_tick, by_tick[t]).support for t in ticks_sorted]
+            out[role] = zmp_tracking_errors(
+                times, reference, measured, steady_from, middle_of_single_supports(support)
+            ).as_dict()
         out.update(self._robots_report())
+        out.update(self.world_metrics())
         return out
+
+    def world_metrics(self) -> dict[str, Any]:
+        """What a world measures beyond the robots (a world with a stretcher says what)."""
+        return {}
+
+    def world_trace(self) -> dict[str, Array]:
+        """Per-tick series a world keeps beyond the robots' (for the trace file)."""
+        return {}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,27 +26,55 @@ class ZmpTrackingErrors:
     max_m: Array
     rms_m: Array
     steady_max_m: Array
+    mid_single_max_m: Array | None = None  # over the middle half of each single support
+    mid_single_rms_m: Array | None = None
 
     def as_dict(self) -> dict[str, dict[str, float]]:
-        return {
+        out = {
             "zmp_max_m": per_axis(self.max_m),
             "zmp_rms_m": per_axis(self.rms_m),
             "zmp_steady_max_m": per_axis(self.steady_max_m),
         }
+        if self.mid_single_max_m is not None and self.mid_single_rms_m is not None:
+            out["zmp_mid_single_support_max_m"] = per_axis(self.mid_single_max_m)
+            out["zmp_mid_single_support_rms_m"] = per_axis(self.mid_single_rms_m)
+        return out
+
+
+def middle_of_single_supports(support: Sequence[str]) -> Array:
+    """(n,) bool: the samples in the middle half of each run of "left" or "right" support
+    (away from the lift-off and the landing, where the ZMP jumps between the feet)."""
+    mask = np.zeros(len(support), dtype=bool)
+    start = 0
+    for i in range(1, len(support) + 1):
+        if i == len(support) or support[i] != support[start]:
+            if support[start] in ("left", "right"):
+                length = i - start
+                mask[start + length // 4 : start + length - length // 4] = True
+            start = i
+    return mask
 
 
 def zmp_tracking_errors(
-    times_s: Array, reference_m: Array, measured_m: Array, steady_from_s: float
+    times_s: Array,
+    reference_m: Array,
+    measured_m: Array,
+    steady_from_s: float,
+    mid_single: Array | None = None,
 ) -> ZmpTrackingErrors:
-    """Errors of a (n, 2) ZMP trajectory against its reference; steady state from a time."""
+    """Errors of a (n, 2) ZMP trajectory against its reference; steady state from a time;
+    mid single support over a mask (middle_of_single_supports) when one is given."""
     error = np.abs(np.asarray(measured_m) - np.asarray(reference_m))
     steady = np.asarray(times_s) >= steady_from_s
     if not steady.any():
         raise ControlError(f"no samples after the steady-state start {steady_from_s} s")
+    mid = None if mid_single is None or not np.any(mid_single) else error[np.asarray(mid_single)]
     return ZmpTrackingErrors(
         max_m=error.max(axis=0),
         rms_m=np.sqrt(np.mean(error**2, axis=0)),
         steady_max_m=error[steady].max(axis=0),
+        mid_single_max_m=None if mid is None else mid.max(axis=0),
+        mid_single_rms_m=None if mid is None else np.sqrt(np.mean(mid**2, axis=0)),
     )
 
 
