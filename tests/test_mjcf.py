@@ -198,7 +198,8 @@ def test_fsr_readings_spread_a_soles_load_at_its_true_centre_of_pressure() -> No
 def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scenario) -> None:
     """At the grasp's tick the handles' mounts are rested at the hands (the arms reaching,
     the body as the servos hold it): the hands' force on the stretcher is its weight share at
-    most (0.5 kg / 4 per hand, 5 %: it still rests on its stands) and the internal force ≈ 0; the world's metrics carry the stretcher's tilt, forces and lift."""
+    most (0.5 kg / 4 per hand, 5 %: it still rests on its stands) and the internal force
+    ≈ 0; the world's metrics carry the stretcher's tilt, forces and lift."""
     world = MujocoWorld(paper, "mjcf-test", SessionConfig())
     _arms_to(world, REACH)  # as the grasp leaves them: the hands at the handles
     while world.tick < world.grasp_tick + 20:
