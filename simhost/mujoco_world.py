@@ -61,6 +61,7 @@ class MujocoRobot(WorldRobot):
     high: np.ndarray = field(default_factory=lambda: np.zeros(0))
     torso: int = 0
     feet: dict[Side, int] = field(default_factory=dict)  # the foot (ankle) bodies
+    bodies: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # by body id
     fsr: dict[Side, list[int]] = field(default_factory=dict)
     gyro: int = 0
     accelerometer: int = 0
@@ -83,10 +84,13 @@ class MujocoRobot(WorldRobot):
         assert self.data is not None
         return self.pose.to_local(self.data.subtree_com[self.torso][:2])
 
-    def tilt_rad(self) -> float:
+    def torso_z_axis(self) -> Array:
+        """The torso's up axis in the world (x, y: its lean)."""
         assert self.data is not None
-        z_axis = self.data.xmat[self.torso].reshape(3, 3)[:, 2]
-        return float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
+        return np.asarray(self.data.xmat[self.torso].reshape(3, 3)[:, 2].copy())
+
+    def tilt_rad(self) -> float:
+        return float(np.arccos(np.clip(self.torso_z_axis()[2], -1.0, 1.0)))
 
 
 def fsr_readings(side: Side, quarter_loads: Array) -> tuple[float, float, float, float]:
@@ -240,6 +244,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         self.handle_qpos = self.model.jnt_qposadr[self.handle_joints]
         self.handle_dofs = self.model.jnt_dofadr[self.handle_joints]
         self.feet_series: dict[str, list[list[Array]]] = {"leader": [], "follower": []}
+        self.true_cop_series: dict[str, list[Array]] = {"leader": [], "follower": []}
+        self.torso_series: dict[str, list[Array]] = {"leader": [], "follower": []}
         self.stretcher_series: dict[str, list[Any]] = {
             k: [] for k in ("held", "tilt_rad", "internal_force_n", "hand_force_n", "height_m")
         }
@@ -282,6 +288,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             high=high,
             torso=m.body(f"{role}_torso").id,
             feet={side: m.body(f"{role}_{side.value}_foot").id for side in Side},
+            bodies=np.array([m.body(b).name.startswith(f"{role}_") for b in range(m.nbody)]),
             fsr=fsr,
             gyro=int(m.sensor(f"{role}_gyro").adr[0]),
             accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
@@ -376,6 +383,26 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             m.body_pos[body] += frame.T @ (d.site_xpos[hand] - d.site_xpos[handle])
         mujoco.mj_forward(m, d)
 
+    def true_cop(self, robot: MujocoRobot) -> Array:
+        """The robot's true centre of pressure (x, y), world frame, from MuJoCo's contact
+        forces on its bodies (what no sensor clips); NaN when nothing touches."""
+        m, d = self.model, self.data
+        force, moment = np.zeros(3), np.zeros(3)
+        local = np.zeros(6)
+        for i in range(d.ncon):
+            contact = d.contact[i]
+            if not (
+                robot.bodies[m.geom_bodyid[contact.geom1]]
+                or robot.bodies[m.geom_bodyid[contact.geom2]]
+            ):
+                continue
+            mujoco.mj_contactForce(m, d, i, local)
+            f = contact.frame.reshape(3, 3).T @ local[:3]
+            force, moment = force + f, moment + np.cross(contact.pos, f)
+        if force[2] <= 1e-9:
+            return np.full(2, np.nan)
+        return np.array([-moment[1] / force[2], moment[0] / force[2]])
+
     def _record_stretcher(self) -> None:
         held = bool(self.grasp) and self.grasp_tick <= self.tick < self.release_tick
         forces = self.grip_forces()
@@ -388,6 +415,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             self.feet_series[role].append(
                 [self.data.xpos[robot.feet[side]][:2].copy() for side in Side]
             )
+            self.true_cop_series[role].append(robot.pose.to_local(self.true_cop(robot)))
+            self.torso_series[role].append(robot.torso_z_axis())
 
     def world_metrics(self) -> dict[str, Any]:
         """The stretcher while it is held: tilt, internal force, the hands' forces."""
@@ -409,6 +438,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         series = {f"stretcher_{k}": np.asarray(v) for k, v in self.stretcher_series.items()}
         for role, feet in self.feet_series.items():
             series[f"{role}_feet_world"] = np.asarray(feet)  # (ticks, left/right, xy)
+            series[f"{role}_true_cop"] = np.asarray(self.true_cop_series[role])  # own frame
+            series[f"{role}_torso_z_axis"] = np.asarray(self.torso_series[role])  # world
         return series
 
     def grip_forces(self) -> Array:

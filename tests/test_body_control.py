@@ -39,3 +39,41 @@ def test_unreachable_com_target_holds_the_last_targets(paper: Scenario) -> None:
     assert held == reachable
     assert body.ik_failure is not None
     assert "mm from the hip" in body.ik_failure or "outside" in body.ik_failure
+
+
+def test_the_swing_foot_rides_the_stance_legs_measured_sag(paper: Scenario) -> None:
+    """Sensors whose left knee is 0.05 rad more bent than the last targets (the servo giving
+    under the body): the left sole sits higher in the torso frame, and the swing foot's
+    correction settles (low-pass) on exactly that offset — FK of the measured less FK of the
+    commanded leg — and is zero with the compensation off."""
+    from common.protocol.messages import Sensors
+    from common.robot.kinematics import leg_fk
+    from common.robot.nao import LEG_JOINTS, Side
+    from common.robot.stabiliser import Stabiliser, StabiliserConfig
+
+    body = _body(paper)
+    targets = body.command(0, _output(0.0))
+    knee = list(LEG_JOINTS).index("KneePitch")  # the left leg leads JOINT_ORDER
+    measured = list(targets)
+    measured[knee] += 0.05
+    body._sensors = Sensors(
+        sender="test",
+        seq=0,
+        sent_ns=0,
+        tick=0,
+        joint_angles=measured,
+        fsr_left=(10.0, 10.0, 10.0, 10.0),
+        fsr_right=(0.0, 0.0, 0.0, 0.0),
+        gyro=(0.0, 0.0, 0.0),
+        accelerometer=(0.0, 0.0, 9.81),
+        torso_angle=(0.0, 0.0),
+        sim_ns=0,
+        fsr_tick=0,
+    )
+    assert np.allclose(body._stance_sag(Side.LEFT), 0.0)  # no stabiliser: nothing
+    body.stabiliser = Stabiliser(StabiliserConfig(swing_sag_compensation=1.0), paper.model.ts_s)
+    for _ in range(200):
+        sag = body._stance_sag(Side.LEFT)
+    expected = leg_fk(Side.LEFT, measured[:6])[:3, 3] - leg_fk(Side.LEFT, targets[:6])[:3, 3]
+    assert expected[2] > 0.001  # a more bent knee lifts the sole towards the torso
+    assert np.allclose(sag, expected, atol=1e-9)

@@ -111,22 +111,6 @@ def test_the_robots_whole_body_com_matches_mujocos(model: object, rng: np.random
         np.testing.assert_allclose(whole_body_com(q), expected, atol=1e-9)
 
 
-def _contact_cop(world: MujocoWorld, role: str) -> np.ndarray:
-    """The robot's true centre of pressure from MuJoCo's contact forces (x, y), world frame."""
-    m, d = world.model, world.data
-    force, moment = np.zeros(3), np.zeros(3)
-    for i in range(d.ncon):
-        contact = d.contact[i]
-        bodies = (m.geom_bodyid[contact.geom1], m.geom_bodyid[contact.geom2])
-        if not any(m.body(b).name.startswith(f"{role}_") for b in bodies):
-            continue
-        local = np.zeros(6)
-        mujoco.mj_contactForce(m, d, i, local)
-        f = contact.frame.reshape(3, 3).T @ local[:3]
-        force, moment = force + f, moment + np.cross(contact.pos, f)
-    return np.array([-moment[1] / force[2], moment[0] / force[2]])
-
-
 def _fsr_cop(world: MujocoWorld, role: str) -> np.ndarray:
     robot = world.robots[role]
     reading = world.sensors(robot, 0)
@@ -158,7 +142,7 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     for _ in range(150):
         world.advance()
     before = _fsr_cop(world, "leader")
-    assert np.allclose(before, _contact_cop(world, "leader"), atol=2e-4)
+    assert np.allclose(before, world.true_cop(world.robots["leader"]), atol=2e-4)
     load_kg = 0.25
     predicted = load_zmp_shift(d.qpos[world.robots["leader"].qpos], load_kg)
     hands = [m.site(f"leader_{side.value}_hand").id for side in Side]
@@ -172,7 +156,7 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
         for _ in range(10):
             mujoco.mj_step(m, d)
     after = _fsr_cop(world, "leader")
-    assert np.allclose(after, _contact_cop(world, "leader"), atol=2e-4)
+    assert np.allclose(after, world.true_cop(world.robots["leader"]), atol=2e-4)
     assert predicted[0] > 0.005  # the hands are well ahead of the CoM
     assert np.allclose(after - before, predicted, atol=1e-3)
 

@@ -31,6 +31,7 @@ from common.robot.body import (
     whole_body_com,
     whole_body_ik,
 )
+from common.robot.kinematics import leg_fk
 from common.robot.leg_ik import KinematicsError
 from common.robot.motion import Motion
 from common.robot.nao import Side
@@ -45,6 +46,7 @@ def standing_joints(motion: Motion, com_m: Array, com_height_m: float) -> list[f
 
 
 LOADED_N = 1.0  # a sole carrying less than this does not locate the body
+SAG_FILTER_S = 0.03  # low-pass of the stance leg's sag
 
 
 @dataclass
@@ -77,6 +79,7 @@ class BodyControl:
         self._sensors: Sensors | None = None
         self._zmp: Array = np.zeros(2)  # the soles' ZMP
         self._load_shift: Array = np.zeros(2)
+        self._sag: Array = np.zeros(3)
         self._last_jerk: Array = np.zeros(2)
         self._started = False
         self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
@@ -149,6 +152,9 @@ class BodyControl:
                 side: xyz + np.array([0.0, 0.0, corrections.sole_z_m[side]])
                 for side, xyz in feet.items()
             }
+        swing = self.motion.swing_side(t_next)
+        if swing is not None:
+            feet[swing] = feet[swing] + self._stance_sag(swing.other)
         try:
             arms = self.motion.arm_angles(t_next)
             legs, self._com_in_torso = solve_whole_body(
@@ -178,6 +184,23 @@ class BodyControl:
             return self.last_targets
         self.last_targets = join_joints(legs, arms)
         return self.last_targets
+
+    def _stance_sag(self, stance: Side) -> Array:
+        """(3,) how far the stance sole sits from where the last targets put it, in the torso
+        frame (measured − commanded leg angles through the leg's FK): the servos give under
+        the body's weight, the torso rides that much lower, and a swing foot placed from the
+        plan would land early and short. Low-passed; zero without the stabiliser."""
+        if self.stabiliser is None or self._sensors is None or self.last_targets is None:
+            return np.zeros(3)
+        gain = self.stabiliser.config.swing_sag_compensation
+        if gain <= 0:
+            return np.zeros(3)
+        key = f"{stance.value}_leg"
+        measured = leg_fk(stance, split_joints(self._sensors.joint_angles)[key])[:3, 3]
+        commanded = leg_fk(stance, split_joints(self.last_targets)[key])[:3, 3]
+        alpha = self.model.ts_s / (self.model.ts_s + SAG_FILTER_S)
+        self._sag = self._sag + alpha * (gain * (measured - commanded) - self._sag)
+        return self._sag
 
     def _level(self, t_s: float) -> dict[Side, Array] | None:
         """The swing sole's turn in the torso frame that keeps it level under the measured

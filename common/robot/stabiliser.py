@@ -50,6 +50,7 @@ class StabiliserConfig:
     swing_level: float = 0.0  # share of the measured torso tilt the swing sole undoes (0–1)
     multibody_feedforward: float = 0.0  # share of the links' ZMP the preview corrects (0–1)
     foot_margin_m: float = 0.005  # desired CoP stays this far inside a foot's FSR polygon
+    swing_sag_compensation: float = 0.0  # the swing foot follows the stance leg's sag (share)
     observer_pole: float = 0.5  # CoM observer: error poles p, p+0.05, p+0.1 per tick
 
     def problems(self) -> list[str]:
@@ -73,8 +74,9 @@ class StabiliserConfig:
                 out.append(f"{name}: must be ≥ 0")
         if not 0 <= self.multibody_feedforward <= 1:
             out.append("multibody_feedforward: must lie in [0, 1]")
-        if not 0 <= self.swing_level <= 1:
-            out.append("swing_level: must lie in [0, 1]")
+        for name in ("swing_level", "swing_sag_compensation"):
+            if not 0 <= getattr(self, name) <= 1:
+                out.append(f"{name}: must lie in [0, 1]")
         if not 0 <= self.observer_pole <= 0.89:
             out.append("observer_pole: must lie in [0, 0.89]")
         return out
