@@ -59,7 +59,8 @@ class GripCompliance:
 
 @dataclass(frozen=True)
 class StretcherSpec:
-    """A 1 m stretcher: two poles along x (world), handles at both ends, on two stands."""
+    """A 1 m stretcher: two poles along x (world), handles at both ends, on two stands; two
+    more where the task places it. The stands touch only the stretcher."""
 
     length_m: float = 1.0
     width_m: float = 0.22  # between the poles (the robots' hands)
@@ -67,6 +68,7 @@ class StretcherSpec:
     center_xy: tuple[float, float] = (0.5, 0.0)
     height_m: float = 0.20  # pole axis above the floor, on the stands
     handle_inset_m: float = 0.18  # handles this far in from each end (at the hands)
+    destination_xy: tuple[float, float] | None = None  # a second pair of stands: the place
     grip: GripCompliance = field(default_factory=lambda: GripCompliance())
 
 
@@ -339,11 +341,12 @@ def _stretcher(spec: StretcherSpec) -> str:
         for side, y in (("left", half_w), ("right", -half_w))
     )
     stand_half = (spec.height_m - 0.012) / 2
+    places = [(cx, cy)] + ([] if spec.destination_xy is None else [spec.destination_xy])
     stands = "".join(
         f'<geom name="stand_{i}" type="box" size="0.03 {half_w + 0.04:.6g} {stand_half:.6g}"'
-        f' pos="{cx + dx:.6g} {cy:.6g} {stand_half:.6g}"'
+        f' pos="{x + dx:.6g} {y:.6g} {stand_half:.6g}"'
         f' contype="{STAND_BITS}" conaffinity="{STRETCHER_BITS}" rgba="0.5 0.4 0.3 1"/>'
-        for i, dx in enumerate((-0.15, 0.15))
+        for i, (x, y, dx) in enumerate((x, y, dx) for x, y in places for dx in (-0.15, 0.15))
     )
     body = (
         f'<body name="stretcher" pos="{cx:.6g} {cy:.6g} {spec.height_m:.6g}">'

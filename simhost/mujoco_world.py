@@ -191,12 +191,16 @@ def stretcher_at_the_hands(
     width = float(np.mean([abs(a[1] - b[1]) for a, b in (leader, follower)]))
     height = float(np.mean([h[2] for h in hands.values()]))
     length = 1.0
+    center = np.array([(near_x + far_x) / 2, 0.0])
+    gait = scenario.leader_gait  # the leader's frame is the world's
+    walked = np.mean(list(gait.final_feet_zmp.values()), axis=0) - np.asarray(gait.start_zmp_m)
     stretcher = StretcherSpec(
         length_m=length,
         width_m=width,
-        center_xy=((near_x + far_x) / 2, 0.0),
+        center_xy=(float(center[0]), float(center[1])),
         height_m=height,
         handle_inset_m=(length - (far_x - near_x)) / 2,
+        destination_xy=(float(center[0] + walked[0]), float(center[1] + walked[1])),
     )
     grips = (
         ("leader_left_hand", "stretcher_handle_near_left"),
@@ -233,6 +237,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             (self.model.site(hand).id, self.model.site(handle).id) for hand, handle in spec.grips
         ]
         self.stretcher = self.model.body("stretcher").id
+        assert spec.stretcher is not None and spec.stretcher.destination_xy is not None
+        self.destination_xy = spec.stretcher.destination_xy
         self.handle_bodies = [self.model.body(handle).id for _, handle in spec.grips]
         self.handle_joints = np.array(
             [
@@ -419,14 +425,20 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             self.torso_series[role].append(robot.torso_z_axis())
 
     def world_metrics(self) -> dict[str, Any]:
-        """The stretcher while it is held: tilt, internal force, the hands' forces."""
+        """The stretcher while it is held (tilt, internal force, the hands' forces, the lift)
+        and where it ends: how far from the place's stands (x, y), above them, and tilted."""
         series = {k: np.asarray(v) for k, v in self.stretcher_series.items()}
         held = series["held"] > 0
         if not held.any():
             return {"stretcher": {"held_ticks": 0}}
+        d = self.data
+        miss = d.xpos[self.stretcher][:2] - np.asarray(self.destination_xy)
         return {
             "stretcher": {
                 "held_ticks": int(held.sum()),
+                "final_miss_m": {"x": float(miss[0]), "y": float(miss[1])},
+                "final_height_m": float(series["height_m"][-1] - series["height_m"][0]),
+                "final_tilt_deg": float(np.degrees(series["tilt_rad"][-1])),
                 "tilt_max_deg": float(np.degrees(series["tilt_rad"][held].max())),
                 "internal_force_max_n": float(np.abs(series["internal_force_n"][held]).max()),
                 "hand_force_max_n": float(series["hand_force_n"][held].max()),

@@ -237,7 +237,8 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     scenario closed loop (DMPC on the measured ZMP and the estimated CoM) with the sole-sensor
     stabiliser (issue 8): both robots grasp, lift, carry the stretcher over the footsteps,
     place it and stand without falling. The stretcher is held from the grasp to the release,
-    lifted, within 5° of level, and the hands never pull or push it with more than 5 N; the
+    lifted, within 5° of level, the hands never pull or push it with more than 5 N, and it
+    ends level on the stands where the walk ends; the
     leader's measured ZMP is within 1 cm of its reference in steady state (docs/physics.md has
     the rest, which is not). Every process saves its view of the run; merged with `rerun rrd
     merge` and read back with Rerun's own reader, the recording holds both robots' bodies,
@@ -273,6 +274,9 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     stretcher = report["stretcher"]
     assert stretcher["held_ticks"] > 1000 and stretcher["lift_max_m"] > 0.02, stretcher
     assert stretcher["tilt_max_deg"] < 5.0 and stretcher["hand_force_max_n"] < 5.0, stretcher
+    # placed on the stands where the walk ends, level, within 2 cm of the plan's place
+    assert abs(stretcher["final_height_m"]) < 0.005 and stretcher["final_tilt_deg"] < 2.0
+    assert max(abs(v) for v in stretcher["final_miss_m"].values()) < 0.02, stretcher
     steady = report["leader"]["zmp_steady_max_m"]
     assert steady["x"] <= 0.01 and steady["y"] <= 0.01, steady
 
