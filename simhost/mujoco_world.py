@@ -393,7 +393,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         """The robot's true centre of pressure (x, y), world frame, from MuJoCo's contact
         forces on its bodies (what no sensor clips); NaN when nothing touches."""
         m, d = self.model, self.data
-        force, moment = np.zeros(3), np.zeros(3)
+        fz = mx = my = 0.0
         local = np.zeros(6)
         for i in range(d.ncon):
             contact = d.contact[i]
@@ -404,10 +404,13 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
                 continue
             mujoco.mj_contactForce(m, d, i, local)
             f = contact.frame.reshape(3, 3).T @ local[:3]
-            force, moment = force + f, moment + np.cross(contact.pos, f)
-        if force[2] <= 1e-9:
+            x, y, z = contact.pos
+            fz += f[2]
+            mx += y * f[2] - z * f[1]  # (p × f)_x
+            my += z * f[0] - x * f[2]  # (p × f)_y
+        if fz <= 1e-9:
             return np.full(2, np.nan)
-        return np.array([-moment[1] / force[2], moment[0] / force[2]])
+        return np.array([-my / fz, mx / fz])
 
     def _record_stretcher(self) -> None:
         held = bool(self.grasp) and self.grasp_tick <= self.tick < self.release_tick

@@ -170,6 +170,23 @@ def test_observer_recovers_the_cart_table_state(rng: np.random.Generator) -> Non
             np.testing.assert_allclose(estimate, state, atol=1e-9)
 
 
+def test_the_observer_gain_places_the_poles_as_scipy_does() -> None:
+    """observer_gain (Ackermann) against scipy.signal.place_poles on the dual system, and
+    the error matrix's eigenvalues are the poles asked for (1e-9)."""
+    from scipy.signal import place_poles
+
+    from common.robot.body import observer_gain
+
+    model = CartTableModel(0.01, 0.26)
+    for poles in ((0.5, 0.55, 0.6), (0.85, 0.9, 0.95), (0.2, 0.25, 0.3)):
+        gain = observer_gain(model.A, poles)
+        c = np.array([[1.0, 0.0, 0.0]])
+        expected = place_poles(model.A.T, c.T, poles).gain_matrix.T[:, 0]
+        np.testing.assert_allclose(gain, expected, rtol=1e-9, atol=1e-12)
+        eigenvalues = np.sort(np.linalg.eigvals(model.A - np.outer(gain, c[0])).real)
+        np.testing.assert_allclose(eigenvalues, poles, atol=1e-9)
+
+
 def test_the_held_load_follows_the_plan_lift_and_place(paper: Scenario) -> None:
     """Motion.load_kg from the plan's actions, replayed after the fact or live: nothing
     before the lift, `load_kg` from its end to the place, nothing after the place; half way

@@ -9,25 +9,26 @@ torso origin: NAO's CoM is 0.2975 m above the sole with straight legs, the torso
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import nnls
-from scipy.signal import place_poles
 
 from common.control.lipm import Array, CartTableModel
 from common.errors import TandemError
 from common.robot import nao
 from common.robot.kinematics import (
     arm_frames,
+    arm_rotations,
     leg_fk,
     leg_frames,
+    leg_rotations,
     rot_x,
     rot_y,
     rot_z,
     transform,
 )
 from common.robot.leg_ik import REACH_CLAMP_M, SWING_REACH_CLAMP_M, leg_ik
-from common.robot.links import HEAD, NECK, TORSO, Link, arm_links, leg_links, total_mass_kg
+from common.robot.links import HEAD, NECK, TORSO, arm_links, leg_links, total_mass_kg
 from common.robot.nao import ARM_JOINTS, JOINT_ORDER, LEG_JOINTS, Side, fsr_positions
 
 COM_IN_TORSO = np.array([0.0, 0.0, -0.0355])
@@ -90,16 +91,6 @@ def whole_body_com(joint_angles: Sequence[float] | Array) -> Array:
     return (_upper_moment(arms) + _legs_moment(legs)) / total_mass_kg()
 
 
-def _chain_moment(frames: list[Array], links: Sequence[Link]) -> Array:
-    """Σ m·(R c + p) of a chain's links (kg·m, torso frame)."""
-    rotations = np.array([f[:3, :3] for f in frames])
-    origins = np.array([f[:3, 3] for f in frames])
-    masses = np.array([link.mass_kg for link in links])
-    coms = np.array([link.com_m for link in links])
-    points = np.einsum("nij,nj->ni", rotations, coms) + origins
-    return np.asarray(masses @ points)
-
-
 def _upper_moment(arms: dict[Side, Array]) -> Array:
     """Torso, neck, head (at rest) and both arms: what the legs do not move."""
     neck = np.array([0.0, 0.0, nao.NECK_OFFSET_Z])
@@ -108,15 +99,37 @@ def _upper_moment(arms: dict[Side, Array]) -> Array:
         + NECK.mass_kg * (neck + NECK.com_m)
         + HEAD.mass_kg * (neck + HEAD.com_m)
     )
+    masses, coms = _arm_mass_table()
     for side in Side:
-        moment = moment + _chain_moment(arm_frames(side, arms[side]), arm_links())
+        rotations, origins = arm_rotations(side, arms[side])
+        moment = moment + masses @ ((rotations @ coms)[:, :, 0] + origins)
     return np.asarray(moment)
 
 
+@lru_cache(maxsize=1)
+def _arm_mass_table() -> tuple[Array, Array]:
+    """The arm links' masses (5,) and CoMs in their frames (5, 3, 1)."""
+    links = arm_links()
+    masses = np.array([link.mass_kg for link in links])
+    return masses, np.array([link.com_m for link in links])[:, :, None]
+
+
+@lru_cache(maxsize=2)
+def _leg_mass_table(side: Side) -> tuple[Array, Array]:
+    """The leg links' masses (6,) and CoMs in their frames (6, 3, 1)."""
+    links = leg_links(side)
+    masses = np.array([link.mass_kg for link in links])
+    return masses, np.array([link.com_m for link in links])[:, :, None]
+
+
 def _legs_moment(legs: dict[Side, Array]) -> Array:
-    return np.asarray(
-        sum(_chain_moment(leg_frames(side, legs[side]), leg_links(side)) for side in Side)
-    )
+    """Σ m·(R c + p) over both legs' links (kg·m, torso frame)."""
+    moment = np.zeros(3)
+    for side in Side:
+        rotations, origins = leg_rotations(side, legs[side])
+        masses, coms = _leg_mass_table(side)
+        moment += masses @ ((rotations @ coms)[:, :, 0] + origins)
+    return moment
 
 
 def hand_positions(arms: dict[Side, Array]) -> dict[Side, Array]:
@@ -291,11 +304,25 @@ def distribute_weight(
     sites = np.vstack([fsr_sites_world(side, contacts[side]) for side in sides])
     matrix = np.vstack([sites.T, np.ones(len(sites))])
     target = np.array([zmp_m[0], zmp_m[1], 1.0])
+    from scipy.optimize import nnls  # worlds only: the robots never import scipy.optimize
+
     weights, residual = nnls(matrix * np.array([[10.0], [10.0], [1.0]]), target * [10, 10, 1])
     forces: dict[Side, Array] = {side: np.zeros(4) for side in Side}
     for i, side in enumerate(sides):
         forces[side] = weights[4 * i : 4 * i + 4] * weight_n
     return forces, bool(residual < 1e-6)
+
+
+def observer_gain(a: Array, poles: Sequence[float]) -> Array:
+    """L (3,) placing eig(A − L·C) at the poles for C = [1, 0, 0] (the position measured):
+    Ackermann's formula, L = φ(A)·O⁻¹·e₃ with φ the poles' polynomial and O = [C; CA; CA²]
+    (what scipy.signal.place_poles gives for one output, without importing scipy.signal's
+    0.7 s at every robot's start)."""
+    c = np.array([1.0, 0.0, 0.0])
+    observability = np.array([c, c @ a, c @ a @ a])
+    coefficients = np.poly(poles)  # φ(s) = s³ + c₁s² + c₂s + c₃
+    phi = sum(coef * np.linalg.matrix_power(a, 3 - i) for i, coef in enumerate(coefficients))
+    return np.asarray(phi @ np.linalg.solve(observability, np.array([0.0, 0.0, 1.0])))
 
 
 class CoMObserver:
@@ -313,9 +340,7 @@ class CoMObserver:
     def __init__(self, model: CartTableModel, state: Array, pole: float = POLE) -> None:
         self.model = model
         self.state = np.array(state, dtype=float)
-        measured = np.array([[1.0, 0.0, 0.0]])
-        placed = place_poles(model.A.T, measured.T, (pole, pole + 0.05, pole + 0.1))
-        self.gain = placed.gain_matrix.T[:, 0]  # (3,)
+        self.gain = observer_gain(model.A, (pole, pole + 0.05, pole + 0.1))  # (3,)
 
     def predict(self, jerk: Array) -> Array:
         self.state = self.model.step(self.state, jerk)

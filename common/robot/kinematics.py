@@ -6,6 +6,7 @@ Homogeneous 4×4 transforms; frames: x forward, y left, z up.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import lru_cache
 
 import numpy as np
 
@@ -72,11 +73,23 @@ def rot_axis(axis: Array, angle: float) -> Array:
     return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * (kx @ kx)
 
 
+_IDENTITY3 = np.eye(3)
+
+
 def transform(rotation: Array, translation: Array) -> Array:
-    out = np.eye(4)
+    out = np.zeros((4, 4))
     out[:3, :3] = rotation
     out[:3, 3] = translation
+    out[3, 3] = 1.0
     return out
+
+
+@lru_cache(maxsize=2)
+def _hip_yaw_pitch_skew(side: Side) -> tuple[Array, Array]:
+    """K and K² of the HipYawPitch axis (Rodrigues, precomputed per side)."""
+    k = hip_yaw_pitch_axis(side)
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return kx, kx @ kx
 
 
 def hip_yaw_pitch_axis(side: Side) -> Array:
@@ -96,38 +109,63 @@ def _offset(x: float, y: float, z: float) -> Array:
     return transform(np.eye(3), np.array([x, y, z]))
 
 
+def hip_yaw_pitch_rotation(side: Side, angle: float) -> Array:
+    """rot_axis(hip_yaw_pitch_axis(side), angle), from the precomputed axis."""
+    kx, kx2 = _hip_yaw_pitch_skew(side)
+    return _IDENTITY3 + np.sin(angle) * kx + (1 - np.cos(angle)) * kx2
+
+
+def leg_rotations(side: Side, q6: Sequence[float] | Array) -> tuple[Array, Array]:
+    """(6, 3, 3) rotations and (6, 3) origins of leg_frames' links (the hot path of the IK's
+    CoM: composed as 3×3 rotations and offsets, not 4×4 products)."""
+    hyp, roll, pitch, knee, ankle_pitch, ankle_roll = (float(v) for v in q6)
+    pelvis = hip_yaw_pitch_rotation(side, hyp)
+    hip = pelvis @ rot_x(roll)
+    thigh = hip @ rot_y(pitch)
+    tibia = thigh @ rot_y(knee)
+    ankle = tibia @ rot_y(ankle_pitch)
+    foot = ankle @ rot_x(ankle_roll)
+    hip_at = hip_offset(side)
+    knee_at = hip_at - nao.THIGH_LENGTH * thigh[:, 2]
+    ankle_at = knee_at - nao.TIBIA_LENGTH * tibia[:, 2]
+    rotations = np.stack([pelvis, hip, thigh, tibia, ankle, foot])
+    origins = np.stack([hip_at, hip_at, hip_at, knee_at, ankle_at, ankle_at])
+    return rotations, origins
+
+
 def leg_frames(side: Side, q6: Sequence[float] | Array) -> list[Array]:
     """Torso-frame pose of the link after each leg joint: pelvis (HipYawPitch), hip (roll),
     thigh (pitch), tibia (knee), ankle (pitch), foot (roll)."""
-    hyp, roll, pitch, knee, ankle_pitch, ankle_roll = q6
-    pelvis = transform(rot_axis(hip_yaw_pitch_axis(side), hyp), hip_offset(side))
-    hip = pelvis @ _rotation(rot_x(roll))
-    thigh = hip @ _rotation(rot_y(pitch))
-    tibia = thigh @ _offset(0.0, 0.0, -nao.THIGH_LENGTH) @ _rotation(rot_y(knee))
-    ankle = tibia @ _offset(0.0, 0.0, -nao.TIBIA_LENGTH) @ _rotation(rot_y(ankle_pitch))
-    foot = ankle @ _rotation(rot_x(ankle_roll))
-    return [pelvis, hip, thigh, tibia, ankle, foot]
+    rotations, origins = leg_rotations(side, q6)
+    return [transform(r, p) for r, p in zip(rotations, origins, strict=True)]
 
 
 def leg_fk(side: Side, q6: Sequence[float] | Array) -> Array:
     """Sole pose in the torso frame for the six leg joints (HipYawPitch first)."""
-    return leg_frames(side, q6)[-1] @ _offset(0.0, 0.0, -nao.FOOT_HEIGHT)
+    rotations, origins = leg_rotations(side, q6)
+    foot = rotations[-1]
+    return transform(foot, origins[-1] - nao.FOOT_HEIGHT * foot[:, 2])
+
+
+def arm_rotations(side: Side, q5: Sequence[float] | Array) -> tuple[Array, Array]:
+    """(5, 3, 3) rotations and (5, 3) origins of arm_frames' links (3×3 compositions)."""
+    s = side.sign
+    shoulder_pitch, shoulder_roll, elbow_yaw, elbow_roll, wrist_yaw = (float(v) for v in q5)
+    shoulder = rot_y(shoulder_pitch)
+    biceps = shoulder @ rot_z(shoulder_roll)
+    elbow = biceps @ rot_x(elbow_yaw)
+    forearm = elbow @ rot_z(elbow_roll)
+    wrist = forearm @ rot_x(wrist_yaw)
+    shoulder_at = np.array([0.0, s * nao.SHOULDER_OFFSET_Y, nao.SHOULDER_OFFSET_Z])
+    elbow_at = shoulder_at + biceps @ np.array([nao.UPPER_ARM_LENGTH, s * nao.ELBOW_OFFSET_Y, 0.0])
+    wrist_at = elbow_at + nao.LOWER_ARM_LENGTH * forearm[:, 0]
+    rotations = np.stack([shoulder, biceps, elbow, forearm, wrist])
+    origins = np.stack([shoulder_at, shoulder_at, elbow_at, elbow_at, wrist_at])
+    return rotations, origins
 
 
 def arm_frames(side: Side, q5: Sequence[float] | Array) -> list[Array]:
     """Torso-frame pose of the link after each arm joint: shoulder (pitch), biceps (roll),
     elbow (yaw), forearm (roll), wrist (yaw)."""
-    s = side.sign
-    shoulder_pitch, shoulder_roll, elbow_yaw, elbow_roll, wrist_yaw = q5
-    shoulder = _offset(0.0, s * nao.SHOULDER_OFFSET_Y, nao.SHOULDER_OFFSET_Z) @ _rotation(
-        rot_y(shoulder_pitch)
-    )
-    biceps = shoulder @ _rotation(rot_z(shoulder_roll))
-    elbow = (
-        biceps
-        @ _offset(nao.UPPER_ARM_LENGTH, s * nao.ELBOW_OFFSET_Y, 0.0)
-        @ _rotation(rot_x(elbow_yaw))
-    )
-    forearm = elbow @ _rotation(rot_z(elbow_roll))
-    wrist = forearm @ _offset(nao.LOWER_ARM_LENGTH, 0.0, 0.0) @ _rotation(rot_x(wrist_yaw))
-    return [shoulder, biceps, elbow, forearm, wrist]
+    rotations, origins = arm_rotations(side, q5)
+    return [transform(r, p) for r, p in zip(rotations, origins, strict=True)]

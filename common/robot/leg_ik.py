@@ -9,6 +9,8 @@ remaining rotation. A target that would need hip yaw beyond HipYawPitch is unrea
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from common.control.lipm import Array
@@ -16,8 +18,7 @@ from common.errors import TandemError
 from common.robot import nao
 from common.robot.kinematics import (
     hip_offset,
-    hip_yaw_pitch_axis,
-    rot_axis,
+    hip_yaw_pitch_rotation,
     rot_x,
     rot_y,
 )
@@ -62,7 +63,7 @@ def leg_ik(
     `yaw_tolerance` (sin) is left out.
     """
     a, b = nao.THIGH_LENGTH, nao.TIBIA_LENGTH
-    hyp = rot_axis(hip_yaw_pitch_axis(side), hip_yaw_pitch)
+    hyp = hip_yaw_pitch_rotation(side, hip_yaw_pitch)
     rotation = hyp.T @ sole_in_torso[:3, :3]
     sole = hyp.T @ (sole_in_torso[:3, 3] - hip_offset(side))
     ankle = sole + rotation @ np.array([0.0, 0.0, nao.FOOT_HEIGHT])
@@ -92,12 +93,20 @@ def leg_ik(
     hip_pitch = float(np.arctan2(m[0, 2], m[0, 0]))
     hip_roll = float(np.arctan2(m[2, 1], m[1, 1]))
     angles = np.array([hip_yaw_pitch, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll])
-    for joint, value in zip(LEG_JOINTS, angles, strict=True):
+    lows, highs = _leg_limits(side)
+    outside = (angles < lows - clamp_rad) | (angles > highs + clamp_rad)
+    if outside.any():
+        joint = LEG_JOINTS[int(np.argmax(outside))]
         limit = joint_limit(side, joint)
-        if not limit.contains(value, clamp_rad):
-            raise JointLimitError(
-                f"{limit.name} = {value:.4f} rad is outside [{limit.low}, {limit.high}]"
-            )
-    lows = [joint_limit(side, j).low for j in LEG_JOINTS]
-    highs = [joint_limit(side, j).high for j in LEG_JOINTS]
+        value = angles[LEG_JOINTS.index(joint)]
+        raise JointLimitError(
+            f"{limit.name} = {value:.4f} rad is outside [{limit.low}, {limit.high}]"
+        )
     return np.clip(angles, lows, highs) if clamp_rad > 0 else angles
+
+
+@lru_cache(maxsize=2)
+def _leg_limits(side: Side) -> tuple[Array, Array]:
+    """The leg joints' lower and upper limits (LEG_JOINTS order)."""
+    limits = [joint_limit(side, j) for j in LEG_JOINTS]
+    return np.array([lim.low for lim in limits]), np.array([lim.high for lim in limits])

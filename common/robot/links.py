@@ -8,6 +8,7 @@ and the robot estimates its whole-body CoM from it and its joint angles.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 from common.robot import nao
 from common.robot.nao import Side
@@ -35,6 +36,7 @@ def sole_center(side: Side) -> tuple[float, float]:
 SOLE_BOX_HALF_Z = 0.005
 
 
+@lru_cache(maxsize=2)
 def leg_links(side: Side) -> tuple[Link, ...]:
     """The links moved by HipYawPitch, HipRoll, HipPitch, KneePitch, AnklePitch, AnkleRoll."""
     x, y = sole_center(side)
@@ -48,6 +50,7 @@ def leg_links(side: Side) -> tuple[Link, ...]:
     )
 
 
+@lru_cache(maxsize=1)
 def arm_links() -> tuple[Link, ...]:
     """The links moved by ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll, WristYaw."""
     return (
@@ -59,6 +62,7 @@ def arm_links() -> tuple[Link, ...]:
     )
 
 
+@lru_cache(maxsize=1)
 def total_mass_kg() -> float:
     legs = sum(link.mass_kg for side in Side for link in leg_links(side))
     arms = 2 * sum(link.mass_kg for link in arm_links())

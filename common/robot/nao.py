@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from functools import lru_cache
 
 NECK_OFFSET_Z = 0.1265
 SHOULDER_OFFSET_Y = 0.098
@@ -83,6 +84,7 @@ _LEFT_LIMITS = {
 _MIRRORED = {"HipRoll", "AnkleRoll", "ShoulderRoll", "ElbowRoll", "ElbowYaw"}
 
 
+@lru_cache(maxsize=64)
 def joint_limit(side: Side, joint: str) -> JointLimit:
     """Limits of a joint on one side (the right mirrors roll and elbow-yaw joints)."""
     low, high = _LEFT_LIMITS[joint]
