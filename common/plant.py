@@ -35,6 +35,7 @@ class RobotMismatch:
     zmp_offset_m: tuple[float, float] = (0.0, 0.0)  # unmodelled ZMP offset, own frame
     pushes: tuple[Push, ...] = ()
     mass_kg: float = NAO_MASS_KG
+    com_raise_m: float = 0.0  # simhost: the body's CoM this much above where its model puts it
 
 
 @dataclass(frozen=True)

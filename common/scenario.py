@@ -270,6 +270,7 @@ def _body(fields: _Fields) -> RobotMismatch:
         zmp_offset_m=(offset[0], offset[1]),
         pushes=fields.get("pushes", _pushes, ()) or (),
         mass_kg=fields.get("mass_kg", _number, NAO_MASS_KG, _positive) or NAO_MASS_KG,
+        com_raise_m=fields.get("com_raise_m", _number, 0.0) or 0.0,
     )
     fields.finish()
     return body
