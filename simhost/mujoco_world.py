@@ -43,6 +43,7 @@ from simhost.mjcf import (
     sole_corners,
     world_xml,
 )
+from simhost.support import convex_hull, margin_inside
 
 FALL_TORSO_HEIGHT_M = 0.18  # the torso origin stands ≈ 0.30 m high
 FALL_TILT_RAD = 0.6
@@ -62,6 +63,7 @@ class MujocoRobot(WorldRobot):
     torso: int = 0
     feet: dict[Side, int] = field(default_factory=dict)  # the foot (ankle) bodies
     bodies: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))  # by body id
+    soles: tuple[int, ...] = ()  # the sole geoms
     fsr: dict[Side, list[int]] = field(default_factory=dict)
     gyro: int = 0
     accelerometer: int = 0
@@ -252,6 +254,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         self.feet_series: dict[str, list[list[Array]]] = {"leader": [], "follower": []}
         self.true_cop_series: dict[str, list[Array]] = {"leader": [], "follower": []}
         self.torso_series: dict[str, list[Array]] = {"leader": [], "follower": []}
+        self.support_series: dict[str, list[Array]] = {"leader": [], "follower": []}
         self.stretcher_series: dict[str, list[Any]] = {
             k: [] for k in ("held", "tilt_rad", "internal_force_n", "hand_force_n", "height_m")
         }
@@ -295,6 +298,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             torso=m.body(f"{role}_torso").id,
             feet={side: m.body(f"{role}_{side.value}_foot").id for side in Side},
             bodies=np.array([m.body(b).name.startswith(f"{role}_") for b in range(m.nbody)]),
+            soles=tuple(m.geom(f"{role}_{side.value}_sole").id for side in Side),
             fsr=fsr,
             gyro=int(m.sensor(f"{role}_gyro").adr[0]),
             accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
@@ -431,6 +435,48 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             )
             self.true_cop_series[role].append(robot.pose.to_local(self.true_cop(robot)))
             self.torso_series[role].append(robot.torso_z_axis())
+            self.support_series[role].append(self.support_polygon(robot))
+
+    def support_polygon(self, robot: MujocoRobot) -> Array:
+        """(m, 2) the convex hull of the bottom corners of the robot's soles that touch the
+        floor now, world frame."""
+        m, d = self.model, self.data
+        touching = {int(g) for i in range(d.ncon) for g in (d.contact[i].geom1, d.contact[i].geom2)}
+        corners = []
+        for geom in robot.soles:
+            if geom in touching:
+                hx, hy, hz = m.geom_size[geom]
+                frame = d.geom_xmat[geom].reshape(3, 3)
+                for sx, sy in ((1, 1), (1, -1), (-1, 1), (-1, -1)):
+                    corners.append((d.geom_xpos[geom] + frame @ (sx * hx, sy * hy, -hz))[:2])
+        return convex_hull(np.array(corners).reshape(-1, 2))
+
+    def support_metrics(self) -> dict[str, Any]:
+        """Per robot, against the soles' true support polygon: the reported (FSR) ZMP's
+        smallest margin inside it and the ticks it lay outside (by > 1 mm); the true centre
+        of pressure's smallest margin (0: on the edge, the foot about to roll)."""
+        out: dict[str, Any] = {}
+        for role, robot in self.robots.items():
+            hulls = self.support_series[role]
+            if not hulls:
+                continue
+            margins = []
+            for state in self.states[role].values():
+                hull = hulls[min(max(state.zmp_tick - 1, 0), len(hulls) - 1)]
+                zmp = robot.pose.to_world(np.asarray(state.zmp_measured))
+                margins.append(margin_inside(hull, zmp))
+            cops = [
+                margin_inside(hull, robot.pose.to_world(cop))
+                for hull, cop in zip(hulls, self.true_cop_series[role], strict=True)
+                if not np.isnan(cop).any()
+            ]
+            finite = [v for v in margins if np.isfinite(v)]
+            out[role] = {
+                "zmp_min_margin_m": min(finite, default=None),
+                "zmp_outside_ticks": sum(1 for v in margins if v < -0.001),
+                "true_cop_min_margin_m": min((v for v in cops if np.isfinite(v)), default=None),
+            }
+        return {"support": out}
 
     def world_metrics(self) -> dict[str, Any]:
         """The stretcher while it is held (tilt, internal force, the hands' forces, the lift)
@@ -438,7 +484,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         series = {k: np.asarray(v) for k, v in self.stretcher_series.items()}
         held = series["held"] > 0
         if not held.any():
-            return {"stretcher": {"held_ticks": 0}}
+            return {"stretcher": {"held_ticks": 0}, **self.support_metrics()}
         d = self.data
         miss = d.xpos[self.stretcher][:2] - np.asarray(self.destination_xy)
         return {
@@ -451,7 +497,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
                 "internal_force_max_n": float(np.abs(series["internal_force_n"][held]).max()),
                 "hand_force_max_n": float(series["hand_force_n"][held].max()),
                 "lift_max_m": float(series["height_m"][held].max() - series["height_m"][0]),
-            }
+            },
+            **self.support_metrics(),
         }
 
     def world_trace(self) -> dict[str, Array]:

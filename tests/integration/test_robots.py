@@ -239,11 +239,11 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     stabiliser (issue 8): both robots grasp, lift, carry the stretcher over the footsteps,
     place it and stand without falling. The stretcher is held from the grasp to the release,
     lifted, within 5° of level, the hands never pull or push it with more than 5 N, and it
-    ends level on the stands where the walk ends; the
-    leader's measured ZMP is within 1 cm of its reference in steady state (docs/physics.md has
-    the rest, which is not). Every process saves its view of the run; merged with `rerun rrd
-    merge` and read back with Rerun's own reader, the recording holds both robots' bodies,
-    the stretcher and the metric series."""
+    ends level on the stands where the walk ends; both robots' measured (FSR) ZMP stays
+    inside the soles' true support polygon; the leader's is within 1 cm of its reference in
+    steady state (docs/physics.md has the rest, which is not). Every process saves its view
+    of the run; merged with `rerun rrd merge` and read back with Rerun's own reader, the
+    recording holds both robots' bodies, the stretcher and the metric series."""
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
@@ -280,6 +280,9 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     assert max(abs(v) for v in stretcher["final_miss_m"].values()) < 0.02, stretcher
     steady = report["leader"]["zmp_steady_max_m"]
     assert steady["x"] <= 0.01 and steady["y"] <= 0.01, steady
+    for role in ("leader", "follower"):  # the measured ZMP inside the soles' true support
+        support = report["support"][role]
+        assert support["zmp_outside_ticks"] == 0 and support["zmp_min_margin_m"] > 0, support
 
     from rerun.chunk import RrdReader
 
