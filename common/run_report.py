@@ -74,9 +74,37 @@ def run_metrics(
                 if h.get("fell_at_tick") is not None
             },
         },
+        **{key: world[key] for key in ("stretcher", "support") if key in world},
         **({"error": world["error"]} if "error" in world else {}),
         "versions": versions(),
     }
+
+
+def stretcher_lines(metrics: dict[str, Any]) -> list[str]:
+    """The stretcher section of report.md (a world that carries one says how it went)."""
+    stretcher = metrics.get("stretcher")
+    if not stretcher:
+        return []
+    if not stretcher.get("held_ticks"):
+        return ["## Stretcher", "", "Not held.", ""]
+    miss = stretcher["final_miss_m"]
+    lines = [
+        "## Stretcher",
+        "",
+        f"- held {stretcher['held_ticks']} ticks, lifted {stretcher['lift_max_m'] * 1e3:.1f} mm",
+        f"- tilt max {stretcher['tilt_max_deg']:.2f}°, internal force max "
+        f"{stretcher['internal_force_max_n']:.2f} N, hand force max "
+        f"{stretcher['hand_force_max_n']:.2f} N",
+        f"- ends {np.hypot(miss['x'], miss['y']) * 1e3:.1f} mm from its place, "
+        f"{stretcher['final_height_m'] * 1e3:+.1f} mm high, tilted "
+        f"{stretcher['final_tilt_deg']:.2f}°",
+    ]
+    for role, support in metrics.get("support", {}).items():
+        lines.append(
+            f"- {role}: measured ZMP outside the soles' support {support['zmp_outside_ticks']} "
+            f"ticks, smallest margin {(support['zmp_min_margin_m'] or 0) * 1e3:.1f} mm"
+        )
+    return [*lines, ""]
 
 
 def versions() -> dict[str, str]:
@@ -191,6 +219,7 @@ def write_report(metrics: dict[str, Any], figures: list[Path], command: str, pat
         s = metrics["safety"][role]
         lines.append(f"| {role} | {s['status']} | {s['stop_reason'] or '—'} | {s['stop_tick']} |")
     lines += ["", f"Falls: {metrics['safety']['falls'] or 'none'}.", ""]
+    lines += stretcher_lines(metrics)
     lines += ["## Network", ""]
     for name in ("leader_to_follower", "follower_to_leader"):
         link = metrics["network"][name]

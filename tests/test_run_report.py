@@ -59,3 +59,29 @@ def test_the_progress_line_follows_the_plan_and_the_errors() -> None:
     assert "############" in line  # half of the bar
     view.on_event("follower", {"event": "stopping", "tick": 5, "reason": "leader silent"})
     assert "follower STOPPING at tick 5: leader silent" in out.getvalue()
+
+
+def test_a_carried_stretcher_goes_into_the_metrics_and_the_report(tmp_path: Any) -> None:
+    """A world that carries the stretcher: its `stretcher` and `support` reach metrics.json
+    as they are, and report.md has a stretcher section with the tilt, forces and where it
+    ended; a world without one (LIPM) has neither."""
+    from common.run_report import stretcher_lines
+
+    stretcher = {
+        "held_ticks": 1130,
+        "final_miss_m": {"x": 0.003, "y": -0.004},
+        "final_height_m": 0.0,
+        "final_tilt_deg": 0.01,
+        "tilt_max_deg": 1.16,
+        "internal_force_max_n": 0.45,
+        "hand_force_max_n": 1.41,
+        "lift_max_m": 0.033,
+    }
+    support = {"leader": {"zmp_outside_ticks": 0, "zmp_min_margin_m": 0.0166}}
+    world = {**WORLD, "stretcher": stretcher, "support": support}
+    metrics = run_metrics("r", "mujoco", "improved", world, {})
+    assert metrics["stretcher"] == stretcher and metrics["support"] == support
+    text = "\n".join(stretcher_lines(metrics))
+    assert "tilt max 1.16°" in text and "ends 5.0 mm from its place" in text
+    assert "outside the soles' support 0 ticks, smallest margin 16.6 mm" in text
+    assert "stretcher" not in run_metrics("r", "lipm", "improved", WORLD, {})
