@@ -164,7 +164,7 @@ class BodyControl:
                 arms,
                 sole_rotations=self._level(t_next),
                 start_offset=self._com_in_torso,
-                swing=self.motion.swing_side(t_next),
+                swing=swing,
             )
             if corrections is not None:
                 legs = {
