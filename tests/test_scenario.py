@@ -26,7 +26,7 @@ def test_paper_scenario_holds_section_4_3(paper: Scenario) -> None:
     assert given == PAPER_FOOTSTEPS
     assert [s.foot for s in paper.leader_gait.given_footsteps][:2] == [Foot.LEFT, Foot.RIGHT]
     assert paper.leader_gait.start_zmp_m.tolist() == [0.0, 0.0]
-    assert not paper.stabiliser_on and paper.stabiliser.observer_pole == pytest.approx(0.85)
+    assert not paper.stabiliser_on and paper.stabiliser.observer_pole == pytest.approx(0.98)
 
 
 def _write(tmp_path: Path, text: str) -> Path:
@@ -63,7 +63,12 @@ def _edited(old: str, new: str) -> str:
         ("com_leak_s = 1.0", "com_leak_s = 0.0", "stabiliser.com_leak_s: must be > 0"),
         ("gyro_damping_s = 0.03", "gyro_damping_s = -1.0", "stabiliser.gyro_damping_s: must be"),
         ("swing_level = 0.5", "swing_level = 2.0", "stabiliser.swing_level: must lie in"),
-        ("observer_pole = 0.85", "observer_pole = 0.95", "stabiliser.observer_pole: must lie"),
+        ("observer_pole = 0.98", "observer_pole = 1.0", "stabiliser.observer_pole: must lie"),
+        (
+            "cumulative_error_y_share = 0.0",
+            "cumulative_error_y_share = 1.5",
+            "stabiliser.cumulative_error_y_share: must lie",
+        ),
         ("swing_level = 0.5", "swing_level = 0.5\nswing = 1.0", "stabiliser.swing: unknown field"),
         (
             "[metrics]",

@@ -47,6 +47,7 @@ class PreviewController:
         self.law = PreviewLaw(gains)
         self._model_state = np.array(initial_state, dtype=float)
         self.preview_offset: Array | None = None  # (n, 2) subtracted from the preview
+        self.error_share: Array = np.ones(2)  # of e(k) per axis the cumulative term sums
 
     def offset_window(self, k: int) -> Array:
         """preview_offset(k+1 … k+N_L) (N_L, 2); zero where none is given."""
@@ -67,7 +68,9 @@ class PreviewController:
         return measured.com_state, measured.zmp_m, zmp_tick
 
     def _act(self, state: Array, error: Array, reference: Array, preview: Array) -> ControlOutput:
-        """Apply the law; in open loop advance the controller's own model."""
+        """Apply the law (the error weighted per axis by `error_share`); in open loop advance
+        the controller's own model."""
+        error = error * self.error_share
         jerk = self.law.step(state, error, preview)
         if self.mode is LoopMode.OPEN:
             self._model_state = self.model.step(state, jerk)

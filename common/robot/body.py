@@ -328,8 +328,9 @@ def observer_gain(a: Array, poles: Sequence[float]) -> Array:
 class CoMObserver:
     """[x, ẋ, ẍ] per axis from measured CoM positions and the jerk the controller applied: a
     Luenberger observer on the cart-table (Eq. 10), X̂ ← A·X̂ + B·u, then
-    X̂ ← X̂ + L·(x_measured − x̂), with L placing the error poles at p, p + 0.05, p + 0.1
-    (p = 0.5 unless given: slower poles trust the model more than position-servo sag).
+    X̂ ← X̂ + L·(x_measured − x̂), with L placing the error poles at p, p + s, p + 2s, s =
+    min(0.05, (1 − p)/4) (p = 0.5 unless given: slower poles trust the model more than the
+    servos' lag and sag, which the measured CoM carries: docs/physics.md).
 
     (Reconstructing the state from positions alone, assuming constant jerk between samples, is
     exact in theory but numerically unstable: its error map has an eigenvalue −2 − √3.)
@@ -340,7 +341,8 @@ class CoMObserver:
     def __init__(self, model: CartTableModel, state: Array, pole: float = POLE) -> None:
         self.model = model
         self.state = np.array(state, dtype=float)
-        self.gain = observer_gain(model.A, (pole, pole + 0.05, pole + 0.1))  # (3,)
+        spread = min(0.05, (1.0 - pole) / 4)
+        self.gain = observer_gain(model.A, (pole, pole + spread, pole + 2 * spread))  # (3,)
 
     def predict(self, jerk: Array) -> Array:
         self.state = self.model.step(self.state, jerk)

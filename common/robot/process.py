@@ -189,6 +189,7 @@ class RobotProcess:
         if not on:
             return BodyControl(model, own, controller, start)
         config = scenario.stabiliser
+        controller.error_share = np.array([1.0, config.cumulative_error_y_share])
         if config.multibody_feedforward > 0:
             own_track = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
             dry = LeaderController(model, gains, own_track, LoopMode.OPEN, rest_state(start))

@@ -51,7 +51,8 @@ class StabiliserConfig:
     multibody_feedforward: float = 0.0  # share of the links' ZMP the preview corrects (0–1)
     foot_margin_m: float = 0.005  # desired CoP stays this far inside a foot's FSR polygon
     swing_sag_compensation: float = 0.0  # the swing foot follows the stance leg's sag (share)
-    observer_pole: float = 0.5  # CoM observer: error poles p, p+0.05, p+0.1 per tick
+    observer_pole: float = 0.5  # CoM observer: error poles from p per tick (CoMObserver)
+    cumulative_error_y_share: float = 1.0  # of the y ZMP error the cumulative term sums
 
     def problems(self) -> list[str]:
         """What is wrong with the values (empty when usable)."""
@@ -77,8 +78,10 @@ class StabiliserConfig:
         for name in ("swing_level", "swing_sag_compensation"):
             if not 0 <= getattr(self, name) <= 1:
                 out.append(f"{name}: must lie in [0, 1]")
-        if not 0 <= self.observer_pole <= 0.89:
-            out.append("observer_pole: must lie in [0, 0.89]")
+        if not 0 <= self.observer_pole <= 0.99:
+            out.append("observer_pole: must lie in [0, 0.99]")
+        if not 0 <= self.cumulative_error_y_share <= 1:
+            out.append("cumulative_error_y_share: must lie in [0, 1]")
         return out
 
 
