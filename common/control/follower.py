@@ -29,6 +29,27 @@ class LeaderSample:
     zmp_m: Array  # (2,)
 
 
+class _DeviationFilter:
+    """A first-order low-pass of the leader's deviation, stepped once per new leader tick
+    (time constant 0: the deviation as it is)."""
+
+    def __init__(self, ts_s: float, time_constant_s: float) -> None:
+        self.alpha = 1.0 if time_constant_s <= 0 else ts_s / (time_constant_s + ts_s)
+        self.value: Array | None = None
+        self.tick = -1
+
+    def update(self, tick: int, deviation: Array) -> Array:
+        if self.alpha >= 1.0:
+            return deviation
+        if self.value is None:
+            self.value = deviation.copy()
+        elif tick > self.tick:
+            keep = (1.0 - self.alpha) ** (tick - self.tick)
+            self.value = keep * self.value + (1.0 - keep) * deviation
+        self.tick = max(self.tick, tick)
+        return self.value
+
+
 class FollowerController(PreviewController):
     """Tracks the leader's actual ZMP (Eq. 17) plus the formation offset (Eq. 19) with Eq. 22.
 
@@ -60,9 +81,17 @@ class FollowerController(PreviewController):
         super().__init__(model, gains, leader_plan, mode, initial_state)
         self.pose = pose
         self.formation = formation
-        self._alpha = model.ts_s / (deviation_filter_s + model.ts_s)
-        self._deviation_lp: Array | None = None
-        self._filtered_tick = -1
+        self._preview_filter = _DeviationFilter(model.ts_s, deviation_filter_s)
+        self._reference_filter = _DeviationFilter(model.ts_s, 0.0)
+
+    def filter_reference(self, time_constant_s: float) -> None:
+        """Low-pass the leader's deviation in the reference itself too (not only in the
+        preview): the follower then follows the leader's slow deviations (its CoM lagging, a
+        bias) but not the fast ones its body makes alone (landing spikes, the ZMP's travel
+        under the foot). 0 (default): Eq. 17's actual ZMP."""
+        if time_constant_s < 0:
+            raise ControlError(f"reference filter must be ≥ 0 s, got {time_constant_s}")
+        self._reference_filter = _DeviationFilter(self.model.ts_s, time_constant_s)
 
     def _deviation(self, leader: LeaderSample) -> Array:
         """The leader's actual ZMP minus its plan at the sample's tick (leader frame)."""
@@ -70,20 +99,13 @@ class FollowerController(PreviewController):
 
     def _filtered_deviation(self, leader: LeaderSample) -> Array:
         """The leader's deviation from the plan, low-passed once per new leader tick."""
-        deviation = self._deviation(leader)
-        if self._deviation_lp is None:
-            self._deviation_lp = deviation.copy()
-        elif leader.tick > self._filtered_tick:
-            steps = leader.tick - self._filtered_tick
-            keep = (1.0 - self._alpha) ** steps
-            self._deviation_lp = keep * self._deviation_lp + (1.0 - keep) * deviation
-        self._filtered_tick = max(self._filtered_tick, leader.tick)
-        return self._deviation_lp
+        return self._preview_filter.update(leader.tick, self._deviation(leader))
 
     def reference_now(self, k: int, leader: LeaderSample) -> Array:
         """The follower's reference P1_ref(k) in its own frame (the sample carried along the
         plan to tick k, forward or back)."""
-        actual = self.reference.at(k) + self._deviation(leader)
+        deviation = self._reference_filter.update(leader.tick, self._deviation(leader))
+        actual = self.reference.at(k) + deviation
         return follower_reference(actual, self.pose, self.formation)
 
     def step(

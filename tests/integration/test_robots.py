@@ -241,7 +241,8 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     lifted, within 5° of level, the hands never pull or push it with more than 5 N, and it
     ends level on the stands where the walk ends; both robots' measured (FSR) ZMP stays
     inside the soles' true support polygon; the leader's is within 1 cm of its reference in
-    steady state (docs/physics.md has the rest, which is not). Every process saves its view
+    steady state and laterally in mid single support, and the pair within 2.5 cm
+    (docs/physics.md has the rest, which is not). Every process saves its view
     of the run; merged with `rerun rrd merge` and read back with Rerun's own reader, the
     recording holds both robots' bodies, the stretcher and the metric series."""
     port = free_port()
@@ -280,6 +281,9 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     assert max(abs(v) for v in stretcher["final_miss_m"].values()) < 0.02, stretcher
     steady = report["leader"]["zmp_steady_max_m"]
     assert steady["x"] <= 0.01 and steady["y"] <= 0.01, steady
+    assert report["leader"]["zmp_mid_single_support_max_m"]["y"] <= 0.01, report["leader"]
+    pair = report["pair"]["displacement_error_max_m"]  # 13.8 / 6.8 mm here: not yet the 4 mm
+    assert pair["x"] <= 0.025 and pair["y"] <= 0.025, pair
     for role in ("leader", "follower"):  # the measured ZMP inside the soles' true support
         support = report["support"][role]
         assert support["zmp_outside_ticks"] == 0 and support["zmp_min_margin_m"] > 0, support
