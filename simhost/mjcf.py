@@ -2,11 +2,11 @@
 
 Two NAO-scale humanoids from primitives (capsules, boxes, spheres) with NAO's joints, limits
 and masses; position actuators with the gains and torque limits physics-notes.md found to walk;
-four FSR pads per sole at NAO's sensor positions (the sole touches the ground through them, and
-a touch sensor on each reads its normal force); a torso IMU; the ground; a 1 m stretcher with
-handles, resting on two stands, to be held by `connect` equality constraints switched on at
-grasp and off at release. Angles are radians throughout (<compiler angle="radian"/>: MJCF's
-default is degrees — physics-notes pitfall 1).
+a box sole over NAO's sole outline with a touch sensor over each quarter around NAO's FSR
+positions; a torso IMU; the ground; a 1 m stretcher whose handles ride on compliant mounts
+(GripCompliance), resting on two stands, with two more where the task places it, held by
+`connect` equality constraints switched on at grasp and off at release. Angles are radians
+throughout (<compiler angle="radian"/>: MJCF's default is degrees — physics-notes pitfall 1).
 """
 
 from __future__ import annotations

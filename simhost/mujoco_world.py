@@ -1,10 +1,11 @@
-"""simhost's MuJoCo world: both robots and the stretcher in physics, playing the robots'
-hardware over the lockstep protocol (simhost/lockstep.py).
+"""simhost's MuJoCo world: both robots and the stretcher in physics, playing the robots' hardware
+over the lockstep protocol (simhost/lockstep.py).
 
-The robots are free-floating and stand by contact, on four FSR pads per sole; position servos
-take the joint targets. Each tick the world steps ⌈Ts / 1 ms⌉ physics steps. A target beyond a
-joint's limit is clamped to it and counted (it never reaches the physics as is); a NaN cannot
-arrive (the decoder refuses it). No assistance force exists.
+The robots are free-floating and stand by contact on their box soles (the FSRs read each sole's
+true centre of pressure: fsr_readings); position servos take the joint targets. Each tick the
+world steps ⌈Ts / 1 ms⌉ physics steps. A target beyond a joint's limit is clamped to it and
+counted (it never reaches the physics as is); a NaN cannot arrive (the decoder refuses it). No
+assistance force exists.
 """
 
 from __future__ import annotations
