@@ -16,7 +16,13 @@ from common.control.formation import Pose2
 from common.control.gains import ControllerKind, gains_for
 from common.control.leader import LeaderController
 from common.control.lipm import Array, rest_state
-from common.control.metrics import PairErrors, ZmpTrackingErrors, pair_errors, zmp_tracking_errors
+from common.control.metrics import (
+    PairErrors,
+    ZmpTrackingErrors,
+    middle_of_single_supports,
+    pair_errors,
+    zmp_tracking_errors,
+)
 from common.control.preview import LoopMode, ReferenceTrack
 from common.plant import LipmPlant
 from common.scenario import Scenario
@@ -45,22 +51,22 @@ class OfflineRun:
     follower: RobotTrace
     follower_com_world: Array
     steady_from_s: float
+    supports: dict[str, list[str]]  # per robot, per sample: "double", "left" or "right"
+
+    def _errors(self, role: str, trace: RobotTrace) -> ZmpTrackingErrors:
+        return zmp_tracking_errors(
+            self.times_s,
+            trace.reference_zmp_m,
+            trace.measured_zmp_m,
+            self.steady_from_s,
+            middle_of_single_supports(self.supports[role]),
+        )
 
     def leader_errors(self) -> ZmpTrackingErrors:
-        return zmp_tracking_errors(
-            self.times_s,
-            self.leader.reference_zmp_m,
-            self.leader.measured_zmp_m,
-            self.steady_from_s,
-        )
+        return self._errors("leader", self.leader)
 
     def follower_errors(self) -> ZmpTrackingErrors:
-        return zmp_tracking_errors(
-            self.times_s,
-            self.follower.reference_zmp_m,
-            self.follower.measured_zmp_m,
-            self.steady_from_s,
-        )
+        return self._errors("follower", self.follower)
 
     def pair(self, scenario: Scenario) -> PairErrors:
         return pair_errors(self.leader.com_state, self.follower_com_world, scenario.formation)
@@ -163,6 +169,10 @@ def run_offline(
         follower=follower_trace,
         follower_com_world=states_to_world(follower_trace.com_state, scenario.follower_pose),
         steady_from_s=leader_gait.walk_end_s + scenario.metrics.settle_s,
+        supports={
+            role: [gait.support_at(float(t)) for t in times[n_pre:]]
+            for role, gait in (("leader", leader_gait), ("follower", follower_gait))
+        },
     )
 
 

@@ -18,7 +18,13 @@ from common.scenario import Scenario
 from .conftest import PAPER_SCENARIO
 
 AXIS_KEYS = {"x", "y"}
-ROBOT_KEYS = {"zmp_max_m", "zmp_rms_m", "zmp_steady_max_m"}
+ROBOT_KEYS = {
+    "zmp_max_m",
+    "zmp_rms_m",
+    "zmp_steady_max_m",
+    "zmp_mid_single_support_max_m",
+    "zmp_mid_single_support_rms_m",
+}
 PAIR_KEYS = {"displacement_error_max_m", "velocity_error_max_mps", "acceleration_error_max_mps2"}
 
 

@@ -85,3 +85,19 @@ def test_a_carried_stretcher_goes_into_the_metrics_and_the_report(tmp_path: Any)
     assert "tilt max 1.16°" in text and "ends 5.0 mm from its place" in text
     assert "outside the soles' support 0 ticks, smallest margin 16.6 mm" in text
     assert "stretcher" not in run_metrics("r", "lipm", "improved", WORLD, {})
+
+
+def test_the_table_skips_what_no_run_measured_and_dashes_what_one_did_not() -> None:
+    """A run that stopped before any single support has no mid-single-support figure: the
+    table shows "—" for it beside a run that has one, and drops the row when none has."""
+    from common.report import format_table
+
+    xy = {"x": 0.001, "y": 0.002}
+    walked = {"zmp_max_m": xy, "zmp_mid_single_support_max_m": xy}
+    stopped = {"zmp_max_m": xy}
+    both = {"a": {"leader": walked}, "b": {"leader": stopped}}
+    table = format_table({"scenario": "s", "results": both})
+    mid = next(line for line in table.splitlines() if "mid-SS" in line)
+    assert mid.split()[-2:] == ["—", "—"] and "1.000" in mid
+    alone = format_table({"scenario": "s", "results": {"b": {"leader": stopped}}})
+    assert "mid-SS" not in alone and "ZMP error max" in alone

@@ -197,6 +197,13 @@ class GaitPlan:
                 return phase
         return self.phases[-1]
 
+    def support_at(self, t_s: float) -> str:
+        """ "left" or "right" (the foot standing alone) in single support, else "double"."""
+        phase = self.phase_at(t_s)
+        if phase.kind is PhaseKind.SINGLE and phase.support is not None:
+            return str(phase.support.value)
+        return "double"
+
     def zmp_reference(self, times_s: Array) -> Array:
         """p_ref(t) (n, 2): constant in stand and single support, linear in double support."""
         times_s = np.asarray(times_s, dtype=float)

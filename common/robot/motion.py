@@ -113,10 +113,7 @@ class Motion:
         return {SIDE_OF[foot]: xyz for foot, xyz in feet.items()}
 
     def support(self, t_s: float) -> str:
-        phase = self.gait.phase_at(self.gait_time(t_s))
-        if phase.kind is PhaseKind.SINGLE and phase.support is not None:
-            return phase.support.value
-        return "double"
+        return self.gait.support_at(self.gait_time(t_s))
 
     def swing_side(self, t_s: float) -> Side | None:
         """The foot in the air at t (None in double support)."""

@@ -52,8 +52,8 @@ async def test_demo_through_a_router_with_jitter_and_loss_holds_4mm(tmp_path: Pa
     pair = metrics["results"]["improved"]["pair"]["displacement_error_max_m"]
     assert pair["x"] <= 0.004 and pair["y"] <= 0.004
     offline_shape = {"zmp_max_m", "zmp_rms_m", "zmp_steady_max_m"}
-    mid_single = {"zmp_mid_single_support_max_m", "zmp_mid_single_support_rms_m"}
-    assert set(metrics["results"]["improved"]["leader"]) == offline_shape | mid_single
+    offline_shape |= {"zmp_mid_single_support_max_m", "zmp_mid_single_support_rms_m"}
+    assert set(metrics["results"]["improved"]["leader"]) == offline_shape
     link = metrics["network"]["leader_to_follower"]
     assert link["dropped"] > 0 and 40 <= link["latency_mean_ms"] <= 60
     assert metrics["safety"]["leader"]["status"] == 0 and not metrics["safety"]["falls"]
