@@ -66,13 +66,6 @@ def rot_z(angle: float) -> Array:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def rot_axis(axis: Array, angle: float) -> Array:
-    """Rodrigues: rotation by angle about a unit axis."""
-    k = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * (kx @ kx)
-
-
 _IDENTITY3 = np.eye(3)
 
 
@@ -101,16 +94,9 @@ def hip_offset(side: Side) -> Array:
     return np.array([0.0, side.sign * nao.HIP_OFFSET_Y, -nao.HIP_OFFSET_Z])
 
 
-def _rotation(matrix: Array) -> Array:
-    return transform(matrix, np.zeros(3))
-
-
-def _offset(x: float, y: float, z: float) -> Array:
-    return transform(np.eye(3), np.array([x, y, z]))
-
-
 def hip_yaw_pitch_rotation(side: Side, angle: float) -> Array:
-    """rot_axis(hip_yaw_pitch_axis(side), angle), from the precomputed axis."""
+    """Rodrigues' rotation by angle about HipYawPitch's (unit) axis, from its precomputed
+    skew matrices."""
     kx, kx2 = _hip_yaw_pitch_skew(side)
     return _IDENTITY3 + np.sin(angle) * kx + (1 - np.cos(angle)) * kx2
 

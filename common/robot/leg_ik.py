@@ -96,9 +96,8 @@ def leg_ik(
     lows, highs = _leg_limits(side)
     outside = (angles < lows - clamp_rad) | (angles > highs + clamp_rad)
     if outside.any():
-        joint = LEG_JOINTS[int(np.argmax(outside))]
-        limit = joint_limit(side, joint)
-        value = angles[LEG_JOINTS.index(joint)]
+        i = int(np.argmax(outside))
+        limit, value = joint_limit(side, LEG_JOINTS[i]), angles[i]
         raise JointLimitError(
             f"{limit.name} = {value:.4f} rad is outside [{limit.low}, {limit.high}]"
         )

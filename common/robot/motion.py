@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from common.clock import from_datetime
-from common.control.gait import Foot, GaitPlan, PhaseKind
+from common.control.gait import Foot, GaitPlan
 from common.control.lipm import Array
 from common.protocol.messages import PlanAction
 from common.robot.arm import REACH, REST, ArmMotion, lifted, trapezoid
@@ -117,10 +117,8 @@ class Motion:
 
     def swing_side(self, t_s: float) -> Side | None:
         """The foot in the air at t (None in double support)."""
-        phase = self.gait.phase_at(self.gait_time(t_s))
-        if phase.kind is PhaseKind.SINGLE and phase.support is not None:
-            return Side(phase.support.value).other
-        return None
+        support = self.support(t_s)
+        return None if support == "double" else Side(support).other
 
     def arm_angles(self, t_s: float) -> dict[Side, Array]:
         return self.arms.at(t_s)

@@ -75,15 +75,16 @@ class StabiliserConfig:
         ):
             if getattr(self, name) < 0:
                 out.append(f"{name}: must be ≥ 0")
-        if not 0 <= self.multibody_feedforward <= 1:
-            out.append("multibody_feedforward: must lie in [0, 1]")
-        for name in ("swing_level", "swing_sag_compensation"):
+        for name in (
+            "multibody_feedforward",
+            "swing_level",
+            "swing_sag_compensation",
+            "cumulative_error_y_share",
+        ):
             if not 0 <= getattr(self, name) <= 1:
                 out.append(f"{name}: must lie in [0, 1]")
         if not 0 <= self.observer_pole <= 0.99:
             out.append("observer_pole: must lie in [0, 0.99]")
-        if not 0 <= self.cumulative_error_y_share <= 1:
-            out.append("cumulative_error_y_share: must lie in [0, 1]")
         return out
 
 
