@@ -12,6 +12,7 @@ throughout (<compiler angle="radian"/>: MJCF's default is degrees — physics-no
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -96,14 +97,17 @@ def _fsr_split(side: Side) -> tuple[float, float]:
     return float(np.mean([x for x, _ in fsr])), float(np.mean([y for _, y in fsr]))
 
 
+@lru_cache(maxsize=2)
 def sole_corners(side: Side) -> Array:
     """(4, 2) the sole box's bottom corner in each FSR's quarter (FSR_ORDER), ankle frame:
-    where MuJoCo's box–plane contact puts that quarter's force."""
+    where MuJoCo's box–plane contact puts that quarter's force (read-only: it is shared)."""
     (x0, x1), (y0, y1) = sole_extent(side)
     split_x, split_y = _fsr_split(side)
-    return np.array(
+    corners = np.array(
         [(x1 if x > split_x else x0, y1 if y > split_y else y0) for x, y in fsr_positions(side)]
     )
+    corners.flags.writeable = False
+    return corners
 
 
 def joint_name(robot: str, side: Side, joint: str) -> str:

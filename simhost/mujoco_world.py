@@ -93,7 +93,13 @@ class MujocoRobot(WorldRobot):
         return np.asarray(self.data.xmat[self.torso].reshape(3, 3)[:, 2].copy())
 
     def tilt_rad(self) -> float:
-        return float(np.arccos(np.clip(self.torso_z_axis()[2], -1.0, 1.0)))
+        return tilt_from_vertical(self.torso_z_axis())
+
+
+def tilt_from_vertical(z_axis: Array) -> float:
+    """The angle (rad) of a body's up axis (its rotation matrix's third column) from the
+    world's vertical."""
+    return float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
 
 
 def fsr_readings(side: Side, quarter_loads: Array) -> tuple[float, float, float, float]:
@@ -355,7 +361,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             mujoco.mj_step(self.model, self.data)
             if step == 0 and pushed:
                 self.data.xfrc_applied[:] = 0.0  # an impulse: one physics step long
-        self._record_stretcher()
+        self._record_tick()
         for robot in self.robots.values():
             if robot.fell_at_tick is None and (
                 self.data.xpos[robot.torso][2] < FALL_TORSO_HEIGHT_M
@@ -422,27 +428,35 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             return np.full(2, np.nan)
         return np.array([-my / fz, mx / fz])
 
-    def _record_stretcher(self) -> None:
+    def _record_tick(self) -> None:
+        """This tick's world series: the stretcher's state and forces; each robot's feet, true
+        centre of pressure, torso lean and support polygon."""
         held = bool(self.grasp) and self.grasp_tick <= self.tick < self.release_tick
         forces = self.grip_forces()
         self.stretcher_series["held"].append(float(held))
         self.stretcher_series["tilt_rad"].append(self.stretcher_tilt_rad())
-        self.stretcher_series["internal_force_n"].append(self.internal_force_n())
+        self.stretcher_series["internal_force_n"].append(self.internal_force_n(forces))
         self.stretcher_series["hand_force_n"].append(np.linalg.norm(forces, axis=1))
         self.stretcher_series["height_m"].append(float(self.data.xpos[self.stretcher][2]))
+        touching = self.touching_geoms()
         for role, robot in self.robots.items():
             self.feet_series[role].append(
                 [self.data.xpos[robot.feet[side]][:2].copy() for side in Side]
             )
             self.true_cop_series[role].append(robot.pose.to_local(self.true_cop(robot)))
             self.torso_series[role].append(robot.torso_z_axis())
-            self.support_series[role].append(self.support_polygon(robot))
+            self.support_series[role].append(self.support_polygon(robot, touching))
 
-    def support_polygon(self, robot: MujocoRobot) -> Array:
+    def touching_geoms(self) -> set[int]:
+        """The geoms in contact now."""
+        d = self.data
+        return {int(g) for i in range(d.ncon) for g in (d.contact[i].geom1, d.contact[i].geom2)}
+
+    def support_polygon(self, robot: MujocoRobot, touching: set[int] | None = None) -> Array:
         """(m, 2) the convex hull of the bottom corners of the robot's soles that touch the
-        floor now, world frame."""
+        floor now (`touching`: touching_geoms, when known), world frame."""
         m, d = self.model, self.data
-        touching = {int(g) for i in range(d.ncon) for g in (d.contact[i].geom1, d.contact[i].geom2)}
+        touching = self.touching_geoms() if touching is None else touching
         corners = []
         for geom in robot.soles:
             if geom in touching:
@@ -524,13 +538,13 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
 
     def stretcher_tilt_rad(self) -> float:
         """The stretcher's bed from level: the angle of its normal from the vertical."""
-        z_axis = self.data.xmat[self.stretcher].reshape(3, 3)[:, 2]
-        return float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
+        return tilt_from_vertical(self.data.xmat[self.stretcher].reshape(3, 3)[:, 2])
 
-    def internal_force_n(self) -> float:
+    def internal_force_n(self, forces: Array | None = None) -> float:
         """The stretcher's internal force along its poles: half the difference of the two
-        robots' pushes toward the other end (> 0 compression, < 0 tension)."""
-        forces = self.grip_forces()
+        robots' pushes toward the other end (> 0 compression, < 0 tension); from the hands'
+        forces (grip_forces) when given, else this step's."""
+        forces = self.grip_forces() if forces is None else forces
         axis = self.data.xmat[self.stretcher].reshape(3, 3)[:, 0]  # near (leader) → far
         leader, follower = forces[:2].sum(axis=0), forces[2:].sum(axis=0)
         return float((leader - follower) @ axis / 2)

@@ -138,15 +138,19 @@ def hand_positions(arms: dict[Side, Array]) -> dict[Side, Array]:
     return {side: (arm_frames(side, arms[side])[-1] @ grip)[:3] for side in Side}
 
 
-def load_zmp_shift(joint_angles: Sequence[float] | Array, load_kg: float) -> Array:
+def load_zmp_shift(
+    joint_angles: Sequence[float] | Array, load_kg: float, com_in_torso: Array | None = None
+) -> Array:
     """(2,) how far a load held in the hands (load_kg shared by both, hanging still) moves the
-    ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright. The load's own
-    accelerations are left out (it moves with the torso at walking pace: ≪ 1 mm here)."""
+    ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright (`com_in_torso`:
+    whole_body_com of the same angles, when the caller has it). The load's own accelerations
+    are left out (it moves with the torso at walking pace: ≪ 1 mm here)."""
     if load_kg <= 0:
         return np.zeros(2)
     joints = split_joints(joint_angles)
     hands = hand_positions({side: joints[f"{side.value}_arm"] for side in Side})
-    lever = np.mean([hands[side] for side in Side], axis=0) - whole_body_com(joint_angles)
+    com = whole_body_com(joint_angles) if com_in_torso is None else com_in_torso
+    lever = np.mean([hands[side] for side in Side], axis=0) - com
     return np.asarray(load_kg * lever[:2] / (total_mass_kg() + load_kg))
 
 

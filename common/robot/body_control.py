@@ -95,7 +95,8 @@ class BodyControl:
         was tried in physics and tracked worse: docs/physics.md.)"""
         ts = self.model.ts_s
         t = k * ts
-        com = self.com_position(t, sensors)[:2]
+        com_in_torso = whole_body_com(sensors.joint_angles)
+        com = self.com_position(t, sensors, com_in_torso)[:2]
         if self._started:
             self.observer.predict(self._last_jerk)
         self._started = True
@@ -113,13 +114,15 @@ class BodyControl:
             self.airborne_ticks += 1
             zmp = self.model.zmp(state)
         self._sensors, self._zmp = sensors, zmp
-        self._load_shift = load_zmp_shift(sensors.joint_angles, self.motion.load_kg(t))
+        self._load_shift = load_zmp_shift(
+            sensors.joint_angles, self.motion.load_kg(t), com_in_torso
+        )
         return Measurement(state.copy(), zmp - self._load_shift, sensors.fsr_tick)
 
-    def com_position(self, t_s: float, sensors: Sensors) -> Array:
-        """The whole-body CoM (3,) in this robot's frame from its sensors at time t."""
+    def com_position(self, t_s: float, sensors: Sensors, com_in_torso: Array) -> Array:
+        """The whole-body CoM (3,) in this robot's frame from its sensors at time t, given its
+        place in the torso frame (whole_body_com of the sensed joint angles)."""
         joints = split_joints(sensors.joint_angles)
-        com_in_torso = whole_body_com(sensors.joint_angles)
         feet = self.motion.feet(t_s)
         loads = {Side.LEFT: sum(sensors.fsr_left), Side.RIGHT: sum(sensors.fsr_right)}
         support = self.motion.support(t_s)
