@@ -13,6 +13,7 @@ from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import ControllerKind, PreviewWeights, improved_gains
 from common.control.lipm import CartTableModel, rest_state
 from common.control.preview import LoopMode, ReferenceTrack
+from common.errors import ControlError
 from common.offline import run_offline
 from common.plant import RobotMismatch, WorldMismatch
 from common.scenario import Scenario
@@ -48,6 +49,25 @@ def test_a_newer_sample_is_carried_back_along_the_plan(nao_model: CartTableModel
     follower = _follower(nao_model, plan)
     ref = follower.reference_now(3, LeaderSample(4, plan[4] + np.array([0.002, 0.0])))
     np.testing.assert_allclose(ref, -(plan[3] + [0.002, 0.0]), atol=1e-15)
+
+
+def test_lateral_deviation_is_filtered_on_its_own_time_constant(nao_model: CartTableModel) -> None:
+    """filter_reference(0.3, 3.0): a step in the leader's deviation reaches the reference as
+    the discrete first-order response d·(1 − (1 − α)^n), α = Ts/(τ + Ts), per axis (exact to
+    1e-12), after n = 30 new leader ticks: x with τ = 0.3 s, y with τ = 3 s."""
+    plan = np.outer(np.arange(200) * 0.01, [0.1, 0.0])
+    follower = _follower(nao_model, plan)
+    follower.filter_reference(0.3, lateral_s=3.0)
+    step = np.array([0.004, 0.004])
+    follower.reference_now(0, LeaderSample(0, plan[0]))
+    for k in range(1, 31):
+        ref = follower.reference_now(k, LeaderSample(k, plan[k] + step))
+    ts = nao_model.ts_s
+    expected = step * (1 - (1 - ts / (np.array([0.3, 3.0]) + ts)) ** 30)
+    np.testing.assert_allclose(-ref - plan[30], expected, atol=1e-12)
+    assert expected[1] < 0.2 * expected[0]  # the sway's deviation hardly reaches y
+    with pytest.raises(ControlError, match="≥ 0 s"):
+        follower.filter_reference(0.3, lateral_s=-1.0)
 
 
 def test_nominal_pair_moves_almost_as_one_body(paper: Scenario) -> None:

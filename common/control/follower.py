@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from common.control.controller import ControlOutput, PreviewController
 from common.control.formation import (
     NODES,
@@ -30,16 +32,18 @@ class LeaderSample:
 
 
 class _DeviationFilter:
-    """A first-order low-pass of the leader's deviation, stepped once per new leader tick
-    (time constant 0: the deviation as it is)."""
+    """A first-order low-pass of the leader's deviation per axis, stepped once per new leader
+    tick (time constant 0: the deviation as it is)."""
 
-    def __init__(self, ts_s: float, time_constant_s: float) -> None:
-        self.alpha = 1.0 if time_constant_s <= 0 else ts_s / (time_constant_s + ts_s)
+    def __init__(self, ts_s: float, time_constant_s: float | Array) -> None:
+        tau = np.broadcast_to(np.asarray(time_constant_s, dtype=float), (2,))
+        self.time_constant_s = tau
+        self.alpha = np.where(tau > 0, ts_s / (np.maximum(tau, 0.0) + ts_s), 1.0)
         self.value: Array | None = None
         self.tick = -1
 
     def update(self, tick: int, deviation: Array) -> Array:
-        if self.alpha >= 1.0:
+        if np.all(self.alpha >= 1.0):
             return deviation
         if self.value is None:
             self.value = deviation.copy()
@@ -84,14 +88,26 @@ class FollowerController(PreviewController):
         self._preview_filter = _DeviationFilter(model.ts_s, deviation_filter_s)
         self._reference_filter = _DeviationFilter(model.ts_s, 0.0)
 
-    def filter_reference(self, time_constant_s: float) -> None:
+    def filter_reference(self, time_constant_s: float, lateral_s: float = 0.0) -> None:
         """Low-pass the leader's deviation in the reference itself too (not only in the
         preview): the follower then follows the leader's slow deviations (its CoM lagging, a
         bias) but not the fast ones its body makes alone (landing spikes, the ZMP's travel
-        under the foot). 0 (default): Eq. 17's actual ZMP."""
-        if time_constant_s < 0:
-            raise ControlError(f"reference filter must be ≥ 0 s, got {time_constant_s}")
-        self._reference_filter = _DeviationFilter(self.model.ts_s, time_constant_s)
+        under the foot). 0 (default): Eq. 17's actual ZMP.
+
+        `lateral_s` > 0 low-passes the lateral (y) deviation that long in the reference and
+        the preview both: the follower then sways as its plan does and follows only the
+        leader's slow lateral drift, not its body's response to its own sway."""
+        if time_constant_s < 0 or lateral_s < 0:
+            raise ControlError(
+                f"reference filters must be ≥ 0 s, got {time_constant_s} and {lateral_s}"
+            )
+        ts = self.model.ts_s
+        lateral = lateral_s if lateral_s > 0 else time_constant_s
+        self._reference_filter = _DeviationFilter(ts, np.array([time_constant_s, lateral]))
+        if lateral_s > 0:
+            self._preview_filter = _DeviationFilter(
+                ts, np.array([self._preview_filter.time_constant_s[0], lateral_s])
+            )
 
     def _deviation(self, leader: LeaderSample) -> Array:
         """The leader's actual ZMP minus its plan at the sample's tick (leader frame)."""

@@ -191,7 +191,9 @@ class RobotProcess:
         config = scenario.stabiliser
         controller.error_share = np.array([1.0, config.cumulative_error_y_share])
         if isinstance(controller, FollowerController):
-            controller.filter_reference(config.follower_reference_filter_s)
+            controller.filter_reference(
+                config.follower_reference_filter_s, config.follower_lateral_filter_s
+            )
         if config.multibody_feedforward > 0:
             own_track = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
             dry = LeaderController(model, gains, own_track, LoopMode.OPEN, rest_state(start))

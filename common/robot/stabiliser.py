@@ -54,6 +54,7 @@ class StabiliserConfig:
     observer_pole: float = 0.5  # CoM observer: error poles from p per tick (CoMObserver)
     cumulative_error_y_share: float = 1.0  # of the y ZMP error the cumulative term sums
     follower_reference_filter_s: float = 0.0  # low-pass of the leader's deviation (Eq. 17)
+    follower_lateral_filter_s: float = 0.0  # the same in y, reference and preview (0: as x)
 
     def problems(self) -> list[str]:
         """What is wrong with the values (empty when usable)."""
@@ -72,6 +73,7 @@ class StabiliserConfig:
             "foot_margin_m",
             "gyro_damping_s",
             "follower_reference_filter_s",
+            "follower_lateral_filter_s",
         ):
             if getattr(self, name) < 0:
                 out.append(f"{name}: must be ≥ 0")
