@@ -25,10 +25,6 @@ TIMESTEP_S = 0.001
 SOLE_Z = -nao.FOOT_HEIGHT  # sole plane in the foot (ankle) frame
 HEAD_LIMITS = {"HeadYaw": (-2.0857, 2.0857), "HeadPitch": (-0.672, 0.515)}
 
-# (kp N·m/rad, kv N·m·s/rad, torque limit N·m) — physics-notes.md "values that worked"
-LEG_SERVO = (300.0, 3.0, 15.0)
-ARM_SERVO = (30.0, 0.3, 6.0)
-HEAD_SERVO = (10.0, 0.1, 2.0)
 
 # collision groups: robots 1, stretcher 2, stands 4; the floor meets all
 ROBOT_BITS, STRETCHER_BITS, STAND_BITS = 1, 2, 4
@@ -121,7 +117,7 @@ def _fmt(values: tuple[float, ...] | list[float] | np.ndarray) -> str:
 def _joint(name: str, axis: tuple[float, float, float], low: float, high: float) -> str:
     return (
         f'<joint name="{name}" type="hinge" axis="{_fmt(axis)}" range="{low:.6g} {high:.6g}"'
-        ' limited="true" damping="0.3" armature="0.005"/>'
+        f' limited="true" damping="{nao.JOINT_DAMPING_NMS}" armature="{nao.JOINT_ARMATURE_KGM2}"/>'
     )
 
 
@@ -272,8 +268,8 @@ def robot_joint_names(robot: str) -> list[str]:
 def _servo(joint: str) -> tuple[float, float, float]:
     bare = joint.split("_", 1)[1]
     if bare.startswith("Head"):
-        return HEAD_SERVO
-    return LEG_SERVO if bare[1:] in LEG_JOINTS else ARM_SERVO
+        return nao.HEAD_SERVO
+    return nao.LEG_SERVO if bare[1:] in LEG_JOINTS else nao.ARM_SERVO
 
 
 def _actuators_and_sensors(robot: str) -> tuple[str, str]:

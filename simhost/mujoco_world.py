@@ -2,10 +2,11 @@
 over the lockstep protocol (simhost/lockstep.py).
 
 The robots are free-floating and stand by contact on their box soles (the FSRs read each sole's
-true centre of pressure: fsr_readings); position servos take the joint targets. Each tick the
-world steps ⌈Ts / 1 ms⌉ physics steps. A target beyond a joint's limit is clamped to it and
-counted (it never reaches the physics as is); a NaN cannot arrive (the decoder refuses it). No
-assistance force exists.
+true centre of pressure: fsr_readings); position servos take the joint targets, each tick's
+moved to linearly over the tick's physics steps as NAO's DCM interpolates its timed commands
+(MujocoRobot.ramp). Each tick the world steps ⌈Ts / 1 ms⌉ physics steps. A target beyond a
+joint's limit is clamped to it and counted (it never reaches the physics as is); a NaN cannot
+arrive (the decoder refuses it). No assistance force exists.
 """
 
 from __future__ import annotations
@@ -71,17 +72,36 @@ class MujocoRobot(WorldRobot):
     orientation: int = 0
     clamped: int = 0
     fell_at_tick: int | None = None
+    target_from: np.ndarray | None = None  # the servos' targets at the tick's start …
+    target_to: np.ndarray | None = None  # … and at its end (apply)
 
     def apply(self, positions: list[float]) -> None:
+        """This tick's targets, clamped to the joints' limits: the servos move to them over
+        the tick (ramp), from where the last tick left them."""
         assert self.data is not None
         target = np.asarray(positions, dtype=float)
         clipped = np.clip(target, self.low, self.high)
         if np.any(np.abs(clipped - target) > 1e-9):
             self.clamped += 1
-        self.data.ctrl[self.actuators] = clipped
+        self.target_from = self.data.ctrl[self.actuators].copy()
+        self.target_to = clipped
 
     def hold(self) -> None:
         """The servos keep their last targets."""
+        assert self.data is not None
+        self.target_from = self.target_to = None
+
+    def ramp(self, fraction: float) -> None:
+        """The servos' targets `fraction` (0 … 1) of the way through this tick: linear from
+        the last targets to this tick's. A target that jumps at each tick instead rocks a
+        loaded sole at the tick rate: its load swung ±25 % within each tick in single
+        support, and an FSR read at the tick's end saw the swing's peak (docs/physics.md)."""
+        if self.target_from is None or self.target_to is None:
+            return
+        assert self.data is not None
+        self.data.ctrl[self.actuators] = self.target_from + fraction * (
+            self.target_to - self.target_from
+        )
 
     def com(self) -> Array:
         assert self.data is not None
@@ -358,6 +378,8 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             )
         pushed = self._push_forces(self.tick - 1)
         for step in range(self.substeps):
+            for robot in self.robots.values():
+                robot.ramp((step + 1) / self.substeps)
             mujoco.mj_step(self.model, self.data)
             if step == 0 and pushed:
                 self.data.xfrc_applied[:] = 0.0  # an impulse: one physics step long

@@ -17,6 +17,7 @@ from common.robot.body import (  # noqa: E402
     load_zmp_shift,
     whole_body_com,
 )
+from common.robot.hand_load import hand_load_kg  # noqa: E402
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, JOINT_ORDER, Side, joint_limit  # noqa: E402
 from common.scenario import Scenario  # noqa: E402
 from common.transport.config import SessionConfig  # noqa: E402
@@ -89,7 +90,26 @@ def test_targets_beyond_the_limits_are_clamped_and_counted(paper: Scenario) -> N
     targets[3] = 5.0  # LKneePitch far past 2.1126 rad
     robot.apply(targets)
     assert robot.clamped == 1
+    world.advance()
     assert world.data.ctrl[robot.actuators[3]] == pytest.approx(robot.high[3])
+
+
+def test_the_servos_move_to_a_ticks_targets_over_the_tick(paper: Scenario) -> None:
+    """apply() then ramp(f): the servos' targets are f of the way from the last ones (linear,
+    exact to 1e-12); a held tick (no command) keeps them where they are."""
+    world = MujocoWorld(paper, "mjcf-test", SessionConfig())
+    robot = world.robots["leader"]
+    before = world.data.ctrl[robot.actuators].copy()
+    targets = before + 0.01
+    robot.apply(list(targets))
+    np.testing.assert_array_equal(world.data.ctrl[robot.actuators], before)  # not yet
+    robot.ramp(0.3)
+    np.testing.assert_allclose(world.data.ctrl[robot.actuators], before + 0.003, atol=1e-12)
+    world.advance()
+    np.testing.assert_allclose(world.data.ctrl[robot.actuators], targets, atol=1e-12)
+    robot.hold()
+    robot.ramp(0.5)
+    np.testing.assert_allclose(world.data.ctrl[robot.actuators], targets, atol=1e-12)
 
 
 def test_the_robots_whole_body_com_matches_mujocos(model: object, rng: np.random.Generator) -> None:
@@ -159,6 +179,43 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     assert np.allclose(after, world.true_cop(world.robots["leader"]), atol=2e-4)
     assert predicted[0] > 0.005  # the hands are well ahead of the CoM
     assert np.allclose(after - before, predicted, atol=1e-3)
+
+
+def test_the_arms_servos_read_the_load_the_hands_hold(paper: Scenario) -> None:
+    """Arms in the carry pose, a downward force at each hand site (0.25 and 0.5 kg in all, as
+    in the test above): hand_load_kg from the joint angles and the servos' targets reads
+    them within 10 g, and 0 within 5 g with nothing held (MuJoCo's statics: the servos'
+    torque holds the arms' links and the load)."""
+    world = MujocoWorld(paper, "mjcf-test", SessionConfig(), grasp=False)
+    m, d = world.model, world.data
+    _arms_to(world, lifted(REACH, paper.task.lift_height_m))
+    for _ in range(150):
+        world.advance()
+    robot = world.robots["leader"]
+
+    def read() -> float:
+        q = d.qpos[robot.qpos]
+        return hand_load_kg(q, d.ctrl[robot.actuators], np.zeros(len(q)))
+
+    assert abs(read()) < 0.005
+    hands = [m.site(f"leader_{side.value}_hand").id for side in Side]
+    for load_kg in (0.25, 0.5):
+        weight = np.array([0.0, 0.0, -load_kg * 9.81 / 2])
+        for _ in range(300):
+            d.qfrc_applied[:] = 0.0
+            for site in hands:
+                mujoco.mj_applyFT(
+                    m,
+                    d,
+                    weight,
+                    np.zeros(3),
+                    d.site_xpos[site],
+                    m.site_bodyid[site],
+                    d.qfrc_applied,
+                )
+            for _ in range(10):
+                mujoco.mj_step(m, d)
+        assert read() == pytest.approx(load_kg, abs=0.01)
 
 
 def test_fsr_readings_spread_a_soles_load_at_its_true_centre_of_pressure() -> None:

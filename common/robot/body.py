@@ -99,7 +99,7 @@ def _upper_moment(arms: dict[Side, Array]) -> Array:
         + NECK.mass_kg * (neck + NECK.com_m)
         + HEAD.mass_kg * (neck + HEAD.com_m)
     )
-    masses, coms = _arm_mass_table()
+    masses, coms = arm_mass_table()
     for side in Side:
         rotations, origins = arm_rotations(side, arms[side])
         moment = moment + masses @ ((rotations @ coms)[:, :, 0] + origins)
@@ -107,7 +107,7 @@ def _upper_moment(arms: dict[Side, Array]) -> Array:
 
 
 @lru_cache(maxsize=1)
-def _arm_mass_table() -> tuple[Array, Array]:
+def arm_mass_table() -> tuple[Array, Array]:
     """The arm links' masses (5,) and CoMs in their frames (5, 3, 1)."""
     links = arm_links()
     masses = np.array([link.mass_kg for link in links])

@@ -31,6 +31,7 @@ from common.robot.body import (
     whole_body_com,
     whole_body_ik,
 )
+from common.robot.hand_load import hand_load_kg
 from common.robot.kinematics import leg_fk
 from common.robot.leg_ik import KinematicsError
 from common.robot.motion import Motion
@@ -47,6 +48,8 @@ def standing_joints(motion: Motion, com_m: Array, com_height_m: float) -> list[f
 
 LOADED_N = 1.0  # a sole carrying less than this does not locate the body
 SAG_FILTER_S = 0.03  # low-pass of the stance leg's sag
+LOAD_FILTER_S = 0.03  # low-pass of the load the arms' servos read
+LOAD_LIMIT_KG = (-1.0, 5.0)  # a read load outside this is clipped (a collision, a fall)
 
 
 @dataclass
@@ -80,6 +83,8 @@ class BodyControl:
         self._zmp: Array = np.zeros(2)  # the soles' ZMP
         self._load_shift: Array = np.zeros(2)
         self._sag: Array = np.zeros(3)
+        self._held_kg: float | None = None  # the load the arms' servos read (low-passed)
+        self._previous_angles: Array | None = None
         self._last_jerk: Array = np.zeros(2)
         self._started = False
         self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
@@ -114,10 +119,25 @@ class BodyControl:
             self.airborne_ticks += 1
             zmp = self.model.zmp(state)
         self._sensors, self._zmp = sensors, zmp
-        self._load_shift = load_zmp_shift(
-            sensors.joint_angles, self.motion.load_kg(t), com_in_torso
-        )
+        self._load_shift = load_zmp_shift(sensors.joint_angles, self.held_load_kg(t), com_in_torso)
         return Measurement(state.copy(), zmp - self._load_shift, sensors.fsr_tick)
+
+    def held_load_kg(self, t_s: float) -> float:
+        """What the hands hold at t: read from the arms' servos (hand_load_kg, low-passed) with
+        the stabiliser's `load_sensing`, else the plan's (the lift's load, ramped over the lift
+        and the place). Call once per tick, after the sensors are in."""
+        sensors = self._sensors
+        angles = None if sensors is None else np.asarray(sensors.joint_angles, dtype=float)
+        previous, self._previous_angles = self._previous_angles, angles
+        sensing = self.stabiliser is not None and self.stabiliser.config.load_sensing > 0
+        if not sensing or angles is None or previous is None or self.last_targets is None:
+            return self.motion.load_kg(t_s)
+        rates = (angles - previous) / self.model.ts_s
+        read = float(np.clip(hand_load_kg(angles, self.last_targets, rates), *LOAD_LIMIT_KG))
+        alpha = self.model.ts_s / (self.model.ts_s + LOAD_FILTER_S)
+        held = read if self._held_kg is None else self._held_kg + alpha * (read - self._held_kg)
+        self._held_kg = held
+        return held
 
     def com_position(self, t_s: float, sensors: Sensors, com_in_torso: Array) -> Array:
         """The whole-body CoM (3,) in this robot's frame from its sensors at time t, given its
@@ -147,6 +167,7 @@ class BodyControl:
         t_next = (k + 1) * self.model.ts_s
         planned = output.next_state(self.model)
         target = planned[0]
+        target = self._led(planned, output.jerk)[0]
         feet = self.motion.feet(t_next)
         corrections = self._stabilise(k, planned)
         if corrections is not None:
@@ -187,6 +208,15 @@ class BodyControl:
             return self.last_targets
         self.last_targets = join_joints(legs, arms)
         return self.last_targets
+
+    def _led(self, planned: Array, jerk: Array) -> Array:
+        """The planned state `command_lead_s` further on, this tick's jerk held (the stabiliser's;
+        none without it): the servos reach a target about a tick after it is sent."""
+        if self.stabiliser is None:
+            return planned
+        for _ in range(round(self.stabiliser.config.command_lead_s / self.model.ts_s)):
+            planned = self.model.step(planned, jerk)
+        return planned
 
     def _stance_sag(self, stance: Side) -> Array:
         """(3,) how far the stance sole sits from where the last targets put it, in the torso

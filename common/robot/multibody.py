@@ -41,9 +41,15 @@ def planned_com(controller: LeaderController, ticks: int) -> Array:
 
 
 def multibody_zmp_offset(
-    model: CartTableModel, motion: Motion, com_plan: Array, arms_t_s: float | None = None
+    model: CartTableModel,
+    motion: Motion,
+    com_plan: Array,
+    arms_t_s: float | None = None,
+    delay_s: float = 0.0,
 ) -> Array:
-    """(n, 2) p_multibody − p_cart along a CoM plan (tick k's CoM at com_plan[k]).
+    """(n, 2) p_multibody − p_cart along a CoM plan (tick k's CoM at com_plan[k]), `delay_s`
+    later than planned (the body follows its targets through servos that lag: in MuJoCo the
+    links' ZMP came ≈ 50 ms after the plan's).
 
     Only the walk is computed (standing, the cart-table is exact); arms are held as at
     `arms_t_s` (the walk carries the load: they do not move); ticks whose IK fails count as
@@ -88,6 +94,7 @@ def multibody_zmp_offset(
     plan = com_plan[first:last]
     com_acc = np.gradient(np.gradient(plan, ts, axis=0), ts, axis=0)
     cart = plan - zc / g * com_acc
-    out = np.zeros((n, 2))
-    out[first:last] = np.nan_to_num(multibody - cart, nan=0.0)
-    return out
+    delay = round(delay_s / ts)
+    out = np.zeros((n + delay, 2))
+    out[first + delay : last + delay] = np.nan_to_num(multibody - cart, nan=0.0)
+    return out[:n]

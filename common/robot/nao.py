@@ -29,6 +29,16 @@ PAPER_D3 = 0.090
 PAPER_D5 = 0.10855
 
 TOTAL_MASS_KG = 5.305
+
+# The joints' position servos, as the hardware runs them (kp N·m/rad, kv N·m·s/rad, torque limit
+# N·m; physics-notes.md "values that worked"), and every joint's passive damping (N·m·s/rad) and
+# armature (kg·m²). simhost builds its actuators from these; the robot reads its arms' load from
+# the servos' position errors with the same stiffness (common/robot/hand_load.py).
+LEG_SERVO = (300.0, 3.0, 15.0)
+ARM_SERVO = (30.0, 0.3, 6.0)
+HEAD_SERVO = (10.0, 0.1, 2.0)
+JOINT_DAMPING_NMS = 0.3
+JOINT_ARMATURE_KGM2 = 0.005
 WALKING_COM_HEIGHT = 0.26
 
 SOLE_X = (-0.047, 0.11)  # sole outline in the ankle frame, left foot

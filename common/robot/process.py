@@ -198,7 +198,9 @@ class RobotProcess:
             own_track = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
             dry = LeaderController(model, gains, own_track, LoopMode.OPEN, rest_state(start))
             plan = planned_com(dry, len(ticks))
-            offset = multibody_zmp_offset(model, own, plan)
+            offset = multibody_zmp_offset(
+                model, own, plan, delay_s=config.multibody_feedforward_delay_s
+            )
             controller.preview_offset = config.multibody_feedforward * offset
         return BodyControl(model, own, controller, start, config, config.observer_pole)
 

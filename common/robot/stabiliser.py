@@ -49,8 +49,11 @@ class StabiliserConfig:
     gyro_damping_s: float = 0.0  # ankle Δθ per rad/s of torso rate (body posture damping)
     swing_level: float = 0.0  # share of the measured torso tilt the swing sole undoes (0–1)
     multibody_feedforward: float = 0.0  # share of the links' ZMP the preview corrects (0–1)
+    multibody_feedforward_delay_s: float = 0.0  # the links' ZMP comes this late (servo lag)
+    command_lead_s: float = 0.0  # the IK aims at the CoM plan this far ahead (servo lag)
     foot_margin_m: float = 0.005  # desired CoP stays this far inside a foot's FSR polygon
     swing_sag_compensation: float = 0.0  # the swing foot follows the stance leg's sag (share)
+    load_sensing: float = 0.0  # > 0: the held load from the arms' servos (0: the plan's ramp)
     observer_pole: float = 0.5  # CoM observer: error poles from p per tick (CoMObserver)
     cumulative_error_y_share: float = 1.0  # of the y ZMP error the cumulative term sums
     follower_reference_filter_s: float = 0.0  # low-pass of the leader's deviation (Eq. 17)
@@ -74,6 +77,8 @@ class StabiliserConfig:
             "gyro_damping_s",
             "follower_reference_filter_s",
             "follower_lateral_filter_s",
+            "multibody_feedforward_delay_s",
+            "command_lead_s",
         ):
             if getattr(self, name) < 0:
                 out.append(f"{name}: must be ≥ 0")
@@ -81,6 +86,7 @@ class StabiliserConfig:
             "multibody_feedforward",
             "swing_level",
             "swing_sag_compensation",
+            "load_sensing",
             "cumulative_error_y_share",
         ):
             if not 0 <= getattr(self, name) <= 1:
