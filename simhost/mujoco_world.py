@@ -396,7 +396,10 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         """`[plant.<role>] mass_kg`: the body is that heavy (every link scaled, the CoM where it
         was) while the robot's own model keeps NAO's mass. `com_raise_m`: the whole body's
         CoM sits that much higher (lower, < 0) than the robot's link table puts it — the
-        torso's and the head's CoMs are moved up by raise · M / (m_torso + m_head)."""
+        torso's and the head's CoMs are moved up by raise · M / (m_torso + m_head).
+        `zmp_offset_m` (x, y, the robot's frame): the whole body's CoM sits that far from where
+        the link table puts it, so that standing, its ZMP does — the LIPM world's unmodelled
+        ZMP offset, made by mass (the torso's and head's CoMs moved the same way)."""
         m = self.model
         for role, body in (("leader", scenario.leader_body), ("follower", scenario.follower_body)):
             scale = body.mass_kg / NAO_MASS_KG
@@ -404,10 +407,11 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             if abs(scale - 1.0) > 1e-9:
                 m.body_mass[ids] *= scale
                 m.body_inertia[ids] *= scale
-            if body.com_raise_m != 0.0:
+            shift = np.array([*body.zmp_offset_m, body.com_raise_m])
+            if np.any(shift != 0.0):
                 upper = [m.body(f"{role}_{name}").id for name in ("torso", "head")]
                 share = m.body_mass[ids].sum() / m.body_mass[upper].sum()
-                m.body_ipos[upper, 2] += body.com_raise_m * share
+                m.body_ipos[upper] += shift * share
         mujoco.mj_setConst(m, mujoco.MjData(m))
 
     def _stretcher_to_the_hands(self) -> None:

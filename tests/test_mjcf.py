@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -179,6 +180,24 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     assert np.allclose(after, world.true_cop(world.robots["leader"]), atol=2e-4)
     assert predicted[0] > 0.005  # the hands are well ahead of the CoM
     assert np.allclose(after - before, predicted, atol=1e-3)
+
+
+def test_an_unmodelled_offset_moves_the_standing_bodys_zmp(paper: Scenario) -> None:
+    """`[plant.leader] zmp_offset_m = [0.01, -0.004]`: standing, the leader's true centre of
+    pressure sits that far (its own frame) from where it sits without (1 mm: the servos give
+    a little under the moved weight); the follower's does not move (0.2 mm)."""
+    body = dataclasses.replace(paper.leader_body, zmp_offset_m=(0.01, -0.004))
+    worlds = [
+        MujocoWorld(scenario, "mjcf-test", SessionConfig(), grasp=False)
+        for scenario in (paper, dataclasses.replace(paper, leader_body=body))
+    ]
+    cops = []
+    for world in worlds:
+        for _ in range(150):
+            world.advance()
+        cops.append({r: world.true_cop(robot) for r, robot in world.robots.items()})
+    np.testing.assert_allclose(cops[1]["leader"] - cops[0]["leader"], [0.01, -0.004], atol=1e-3)
+    np.testing.assert_allclose(cops[1]["follower"], cops[0]["follower"], atol=2e-4)
 
 
 def test_the_arms_servos_read_the_load_the_hands_hold(paper: Scenario) -> None:
