@@ -77,3 +77,20 @@ def test_the_swing_foot_rides_the_stance_legs_measured_sag(paper: Scenario) -> N
     expected = leg_fk(Side.LEFT, measured[:6])[:3, 3] - leg_fk(Side.LEFT, targets[:6])[:3, 3]
     assert expected[2] > 0.001  # a more bent knee lifts the sole towards the torso
     assert np.allclose(sag, expected, atol=1e-9)
+
+
+def test_the_ik_aims_command_lead_s_ahead_on_the_plan(paper: Scenario) -> None:
+    """command_lead_s = 20 ms: the IK's CoM target is the planned state two ticks further on
+    with this tick's jerk held (the cart-table's own step twice, exact); 0: the plan's."""
+    from common.robot.stabiliser import Stabiliser, StabiliserConfig
+
+    body = _body(paper)
+    state = rest_state(np.array([0.01, 0.0]))
+    state[1] = [0.1, 0.0]  # moving forward at 0.1 m/s
+    jerk = np.array([0.5, 0.0])
+    planned = state.copy()
+    assert np.array_equal(body._led(planned, jerk), planned)
+    body.stabiliser = Stabiliser(StabiliserConfig(command_lead_s=0.02), paper.model.ts_s)
+    expected = paper.model.step(paper.model.step(planned, jerk), jerk)
+    np.testing.assert_array_equal(body._led(planned, jerk), expected)
+    assert expected[0, 0] > planned[0, 0] + 0.0019  # two ticks at 0.1 m/s ahead

@@ -119,13 +119,14 @@ class BodyControl:
             self.airborne_ticks += 1
             zmp = self.model.zmp(state)
         self._sensors, self._zmp = sensors, zmp
-        self._load_shift = load_zmp_shift(sensors.joint_angles, self.held_load_kg(t), com_in_torso)
+        self._load_shift = load_zmp_shift(sensors.joint_angles, self._held_load_kg(t), com_in_torso)
         return Measurement(state.copy(), zmp - self._load_shift, sensors.fsr_tick)
 
-    def held_load_kg(self, t_s: float) -> float:
+    def _held_load_kg(self, t_s: float) -> float:
         """What the hands hold at t: read from the arms' servos (hand_load_kg, low-passed) with
         the stabiliser's `load_sensing`, else the plan's (the lift's load, ramped over the lift
-        and the place). Call once per tick, after the sensors are in."""
+        and the place). Once per tick, after the sensors are in: it keeps the angles for the
+        next tick's rates."""
         sensors = self._sensors
         angles = None if sensors is None else np.asarray(sensors.joint_angles, dtype=float)
         previous, self._previous_angles = self._previous_angles, angles
@@ -166,7 +167,6 @@ class BodyControl:
         reach it, the last targets are held and `ik_failure` says why (the caller stops)."""
         t_next = (k + 1) * self.model.ts_s
         planned = output.next_state(self.model)
-        target = planned[0]
         target = self._led(planned, output.jerk)[0]
         feet = self.motion.feet(t_next)
         corrections = self._stabilise(k, planned)
