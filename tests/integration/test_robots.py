@@ -240,11 +240,12 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     place it and stand without falling. The stretcher is held from the grasp to the release,
     lifted, within 5° of level, the hands never pull or push it with more than 5 N, and it
     ends level on the stands where the walk ends; both robots' measured (FSR) ZMP stays
-    inside the soles' true support polygon; the leader's is within 1 cm of its reference in
-    steady state and laterally in mid single support, and the pair within 2.5 cm
-    (docs/physics.md has the rest, which is not). Every process saves its view
-    of the run; merged with `rerun rrd merge` and read back with Rerun's own reader, the
-    recording holds both robots' bodies, the stretcher and the metric series."""
+    inside the soles' true support polygon; both robots' are within 1 cm of their references
+    in steady state and laterally in mid single support, the leader's also along the walk;
+    the pair within 1.5 cm in x and 5 mm in y (docs/physics.md has the rest, which is not).
+    Every process saves its view of the run; merged with `rerun rrd merge` and read back with
+    Rerun's own reader, the recording holds both robots' bodies, the stretcher and the metric
+    series."""
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
@@ -279,11 +280,13 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     # placed on the stands where the walk ends, level, within 2 cm of the plan's place
     assert abs(stretcher["final_height_m"]) < 0.005 and stretcher["final_tilt_deg"] < 2.0
     assert max(abs(v) for v in stretcher["final_miss_m"].values()) < 0.02, stretcher
-    steady = report["leader"]["zmp_steady_max_m"]
-    assert steady["x"] <= 0.01 and steady["y"] <= 0.01, steady
-    assert report["leader"]["zmp_mid_single_support_max_m"]["y"] <= 0.01, report["leader"]
-    pair = report["pair"]["displacement_error_max_m"]  # 13.8 / 6.8 mm here: not yet the 4 mm
-    assert pair["x"] <= 0.025 and pair["y"] <= 0.025, pair
+    for role in ("leader", "follower"):
+        steady = report[role]["zmp_steady_max_m"]
+        assert steady["x"] <= 0.01 and steady["y"] <= 0.01, (role, steady)
+        assert report[role]["zmp_mid_single_support_max_m"]["y"] <= 0.01, report[role]
+    assert report["leader"]["zmp_mid_single_support_max_m"]["x"] <= 0.01, report["leader"]
+    pair = report["pair"]["displacement_error_max_m"]  # 10.9 / 3.9 mm here: x not yet 4 mm
+    assert pair["x"] <= 0.015 and pair["y"] <= 0.005, pair
     for role in ("leader", "follower"):  # the measured ZMP inside the soles' true support
         support = report["support"][role]
         assert support["zmp_outside_ticks"] == 0 and support["zmp_min_margin_m"] > 0, support
