@@ -362,3 +362,29 @@ async def test_the_stabilised_walk_holds_at_low_friction_mass_error_and_a_push(
     assert codes == {"plant": 0, "leader": 0, "follower": 0}, case
     assert b"FELL" not in t.plant.stderr, case
     assert [e["command"] for e in t.leader.of_kind("action")][-1] == "stand"
+
+
+async def test_in_physics_the_cumulative_error_removes_a_persistent_model_error(
+    tmp_path: Path,
+) -> None:
+    """scenarios/paper-offset.toml in MuJoCo, stabiliser on: each body's CoM 6–8 mm off where
+    its robot's link table puts it. The improved law (cumulative error) holds the leader's
+    steady-state ZMP error within 1 cm and its mid-single-support RMS within 5 mm; the
+    baseline (reference [24]) leaves ≥ 1.5× the improved's steady error and ≥ 2× its RMS
+    (5.4 against 14.1 mm, 2.4 against 13.2 mm here: docs/physics.md). On paper.toml's flat
+    floor, with nothing persistent to remove, the two are alike: that is not asserted."""
+    scenario = ROOT / "scenarios" / "paper-offset.toml"
+    results = {}
+    for kind in ("improved", "baseline"):
+        args = ("--stabiliser", "on", "--kind", kind)
+        t, codes = await _run(
+            tmp_path, scenario=scenario, world="simhost", leader_args=args, follower_args=args
+        )
+        assert codes == {"plant": 0, "leader": 0, "follower": 0}, kind
+        results[kind] = t.metrics()["leader"]
+    improved, baseline = results["improved"], results["baseline"]
+    assert improved["zmp_steady_max_m"]["x"] <= 0.01, improved
+    assert improved["zmp_mid_single_support_rms_m"]["x"] <= 0.005, improved
+    assert baseline["zmp_steady_max_m"]["x"] >= 1.5 * improved["zmp_steady_max_m"]["x"]
+    rms = "zmp_mid_single_support_rms_m"
+    assert baseline[rms]["x"] >= 2 * improved[rms]["x"], (baseline[rms], improved[rms])
