@@ -25,7 +25,7 @@ from common.control.lipm import Array
 from common.plant import NAO_MASS_KG, RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.arm import REACH, mirrored
-from common.robot.body import distribute_weight, join_joints, whole_body_com, whole_body_ik
+from common.robot.body import distribute_weight, join_joints, solve_whole_body, whole_body_com
 from common.robot.body_control import standing_joints
 from common.robot.motion import Motion
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
@@ -196,7 +196,8 @@ def stretcher_at_the_hands(
         # to keep the CoM over the start: the hands are where that pose puts them
         reach = {side: np.array(mirrored(REACH, side)) for side in Side}
         feet = Motion(gait, 0).feet(0.0)
-        joints = join_joints(whole_body_ik(gait.start_zmp_m, zc, feet, reach), reach)
+        legs, _ = solve_whole_body(gait.start_zmp_m, zc, feet, reach)
+        joints = join_joints(legs, reach)
         shift_own = whole_body_com(rest)[:2] - whole_body_com(joints)[:2]
         heading = placement.yaw_rad
         rotation = np.array(

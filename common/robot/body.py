@@ -181,23 +181,6 @@ IK_CLAMP_RAD = 0.03  # joint targets this close beyond a limit are clamped, not 
 IK_YAW_TOLERANCE = 1e-2  # a levelled swing sole may miss this much yaw (sin, ≈ 0.6°)
 
 
-def whole_body_ik(
-    com_m: Array,
-    com_height_m: float,
-    feet: dict[Side, Array],
-    arms: dict[Side, Array],
-    hip_yaw_pitch: float = 0.0,
-    sole_rotations: dict[Side, Array] | None = None,
-    iterations: int = WHOLE_BODY_IK_ITERATIONS,
-) -> dict[Side, Array]:
-    """Both legs' angles putting the whole-body CoM (whole_body_com, arms as given) at (x, y)
-    and com_height above the ground, torso upright (solve_whole_body from a cold start)."""
-    legs, _ = solve_whole_body(
-        com_m, com_height_m, feet, arms, hip_yaw_pitch, sole_rotations, iterations
-    )
-    return legs
-
-
 def solve_whole_body(
     com_m: Array,
     com_height_m: float,
@@ -210,10 +193,12 @@ def solve_whole_body(
     tolerance_m: float = WHOLE_BODY_IK_TOLERANCE_M,
     swing: Side | None = None,
 ) -> tuple[dict[Side, Array], Array]:
-    """whole_body_ik, and the CoM in the torso frame it converged to: the torso is moved by
-    the CoM's miss and the legs solved again (the CoM in the torso frame depends on the legs
-    only weakly), until the CoM moves less than `tolerance_m` or `iterations` are done. A
-    controller warm-starts from the previous tick's offset (one or two rounds instead of six).
+    """Both legs' angles putting the whole-body CoM (whole_body_com, arms as given) at (x, y)
+    and com_height above the ground, torso upright, and the CoM in the torso frame they
+    converged to: the torso is moved by the CoM's miss and the legs solved again (the CoM in
+    the torso frame depends on the legs only weakly), until the CoM moves less than
+    `tolerance_m` or `iterations` are done. A controller warm-starts from the previous tick's
+    offset (one or two rounds instead of six); a cold start begins at COM_IN_TORSO.
     `sole_rotations` turns a sole in the torso frame (e.g. to keep a swing foot level while
     the torso tilts). The `swing` leg may fall short of its sole by SWING_REACH_CLAMP_M (at
     lift-off the trailing foot is furthest from the hip; a loaded leg only by

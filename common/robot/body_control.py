@@ -29,7 +29,6 @@ from common.robot.body import (
     split_joints,
     torso_rotation,
     whole_body_com,
-    whole_body_ik,
 )
 from common.robot.hand_load import hand_load_kg
 from common.robot.kinematics import leg_fk
@@ -43,7 +42,8 @@ def standing_joints(motion: Motion, com_m: Array, com_height_m: float) -> list[f
     """Joint angles of the initial stand: the whole-body CoM over com_m, feet where the gait
     starts."""
     arms = motion.arm_angles(0.0)
-    return join_joints(whole_body_ik(com_m, com_height_m, motion.feet(0.0), arms), arms)
+    legs, _ = solve_whole_body(com_m, com_height_m, motion.feet(0.0), arms)
+    return join_joints(legs, arms)
 
 
 LOADED_N = 1.0  # a sole carrying less than this does not locate the body

@@ -20,7 +20,7 @@ from common.control.leader import LeaderController
 from common.control.lipm import Array, CartTableModel
 from common.control.preview import LoopMode
 from common.errors import ControlError
-from common.robot.body import join_joints, link_coms, whole_body_ik
+from common.robot.body import join_joints, link_coms, solve_whole_body
 from common.robot.kinematics import transform
 from common.robot.leg_ik import KinematicsError
 from common.robot.motion import Motion
@@ -73,7 +73,7 @@ def multibody_zmp_offset(
         arms = motion.arm_angles(t if arms_t_s is None else arms_t_s)
         feet = motion.feet(t)
         try:
-            legs = whole_body_ik(com_plan[k], zc, feet, arms, iterations=IK_ITERATIONS)
+            legs, _ = solve_whole_body(com_plan[k], zc, feet, arms, iterations=IK_ITERATIONS)
         except KinematicsError:
             rows.append(None)
             continue
