@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -113,8 +114,6 @@ class SimulatedRobot(WorldRobot):
 class LipmWorld(LockstepWorld[SimulatedRobot]):
     """The kinematic LIPM world (see the module's docstring)."""
 
-    _load: Motion | None = None
-
     def advance(self) -> None:
         """Nothing moves between ticks: the bodies took their targets when commanded."""
 
@@ -138,7 +137,8 @@ class LipmWorld(LockstepWorld[SimulatedRobot]):
             mass_kg=mismatch.mass_kg,
         )
 
-    def _load_timeline(self) -> Motion:
+    @cached_property
+    def load_timeline(self) -> Motion:
         """The plan's lift and place replayed: the load each robot's hands hold over time."""
         motion = Motion(self.scenario.leader_gait, self.epoch_ns)
         for action in task_actions(self.epoch_ns, self.scenario.task, self.scenario.leader_gait):
@@ -146,9 +146,7 @@ class LipmWorld(LockstepWorld[SimulatedRobot]):
         return motion
 
     def sensors(self, robot: SimulatedRobot, k: int) -> Sensors:
-        if self._load is None:
-            self._load = self._load_timeline()
-        held = self._load.load_kg(max(k - 1, 0) * self.ts_s)
+        held = self.load_timeline.load_kg(max(k - 1, 0) * self.ts_s)
         zmp = robot.true_zmp_previous(self.ts_s) + load_zmp_shift(robot.joints, held)
         contacts = {s: robot.feet[s][:2] for s in Side if robot.contacts[s]}
         forces, _ = distribute_weight(zmp, contacts, robot.mass_kg * robot.gravity)
