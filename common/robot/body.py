@@ -28,7 +28,7 @@ from common.robot.kinematics import (
     transform,
 )
 from common.robot.leg_ik import REACH_CLAMP_M, SWING_REACH_CLAMP_M, leg_ik
-from common.robot.links import HEAD, NECK, TORSO, arm_links, leg_links, total_mass_kg
+from common.robot.links import HEAD, NECK, TORSO, Link, arm_links, leg_links, total_mass_kg
 from common.robot.nao import ARM_JOINTS, JOINT_ORDER, LEG_JOINTS, Side, fsr_positions
 
 COM_IN_TORSO = np.array([0.0, 0.0, -0.0355])
@@ -106,20 +106,22 @@ def _upper_moment(arms: dict[Side, Array]) -> Array:
     return np.asarray(moment)
 
 
+def _mass_table(links: Sequence[Link]) -> tuple[Array, Array]:
+    """A chain's link masses (n,) and CoMs in their frames (n, 3, 1)."""
+    masses = np.array([link.mass_kg for link in links])
+    return masses, np.array([link.com_m for link in links])[:, :, None]
+
+
 @lru_cache(maxsize=1)
 def arm_mass_table() -> tuple[Array, Array]:
     """The arm links' masses (5,) and CoMs in their frames (5, 3, 1)."""
-    links = arm_links()
-    masses = np.array([link.mass_kg for link in links])
-    return masses, np.array([link.com_m for link in links])[:, :, None]
+    return _mass_table(arm_links())
 
 
 @lru_cache(maxsize=2)
 def _leg_mass_table(side: Side) -> tuple[Array, Array]:
     """The leg links' masses (6,) and CoMs in their frames (6, 3, 1)."""
-    links = leg_links(side)
-    masses = np.array([link.mass_kg for link in links])
-    return masses, np.array([link.com_m for link in links])[:, :, None]
+    return _mass_table(leg_links(side))
 
 
 def _legs_moment(legs: dict[Side, Array]) -> Array:
