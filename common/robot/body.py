@@ -134,10 +134,18 @@ def _legs_moment(legs: dict[Side, Array]) -> Array:
     return moment
 
 
+_GRIP_IN_WRIST = np.array([nao.HAND_OFFSET_X, 0.0, -nao.HAND_OFFSET_Z])
+
+
+def hand_point(rotations: Array, origins: Array) -> Array:
+    """A hand's grip point (3,) in the torso frame from its arm's arm_rotations (the wrist
+    frame's hand offset)."""
+    return np.asarray(rotations[-1] @ _GRIP_IN_WRIST + origins[-1])
+
+
 def hand_positions(arms: dict[Side, Array]) -> dict[Side, Array]:
-    """Each hand's grip point (3,) in the torso frame (the wrist frame's hand offset)."""
-    grip = np.array([nao.HAND_OFFSET_X, 0.0, -nao.HAND_OFFSET_Z, 1.0])
-    return {side: (arm_frames(side, arms[side])[-1] @ grip)[:3] for side in Side}
+    """Each hand's grip point (3,) in the torso frame."""
+    return {side: hand_point(*arm_rotations(side, arms[side])) for side in Side}
 
 
 def load_zmp_shift(

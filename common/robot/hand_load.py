@@ -19,7 +19,7 @@ from collections.abc import Sequence
 
 from common.control.lipm import Array
 from common.robot import nao
-from common.robot.body import arm_mass_table, hand_positions, split_joints
+from common.robot.body import arm_mass_table, hand_point, split_joints
 from common.robot.kinematics import arm_rotations
 from common.robot.nao import Side
 
@@ -38,13 +38,12 @@ def hand_load_kg(
     damping = kv + nao.JOINT_DAMPING_NMS
     angles, targets, speeds = (split_joints(v) for v in (measured, commanded, rates))
     masses, coms = arm_mass_table()
-    hands = hand_positions({side: angles[f"{side.value}_arm"] for side in Side})
     total = 0.0
     for side in Side:
         key = f"{side.value}_arm"
         rotations, origins = arm_rotations(side, angles[key])
         shoulder = origins[0]
-        lever = hands[side][0] - shoulder[0]
+        lever = hand_point(rotations, origins)[0] - shoulder[0]
         if abs(lever) < MIN_LEVER_M:
             continue
         links_x = (rotations @ coms)[:, 0, 0] + origins[:, 0]
