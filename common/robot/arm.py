@@ -30,6 +30,12 @@ def trapezoid(tau: float, accel_fraction: float = 0.25) -> float:
     return 1.0 - 0.5 * peak / ta * remaining**2
 
 
+def move_share(t_s: float, t0_s: float, duration_s: float) -> float:
+    """How far (0 … 1, trapezoid) a move begun at t0 and lasting duration has got at t; a
+    move of no duration is done at once."""
+    return trapezoid((t_s - t0_s) / duration_s) if duration_s > 0 else 1.0
+
+
 # arm poses (ShoulderPitch, ShoulderRoll, ElbowYaw, ElbowRoll, WristYaw), left arm; the right
 # mirrors roll and elbow yaw
 REST = (1.45, 0.15, -1.2, -0.5, 0.0)  # arms down by the sides
@@ -62,7 +68,7 @@ class ArmMotion:
     duration_s: float
 
     def at(self, t_s: float) -> dict[Side, Array]:
-        s = trapezoid((t_s - self.t0_s) / self.duration_s) if self.duration_s > 0 else 1.0
+        s = move_share(t_s, self.t0_s, self.duration_s)
         pose = tuple(a + s * (b - a) for a, b in zip(self.start, self.end, strict=True))
         return {side: clamp_arm(side, mirrored(pose, side)) for side in Side}
 

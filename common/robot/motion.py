@@ -13,7 +13,7 @@ from common.clock import from_datetime
 from common.control.gait import Foot, GaitPlan
 from common.control.lipm import Array
 from common.protocol.messages import PlanAction
-from common.robot.arm import REACH, REST, ArmMotion, lifted, trapezoid
+from common.robot.arm import REACH, REST, ArmMotion, lifted, move_share
 from common.robot.nao import Side
 
 _NS = 1_000_000_000
@@ -31,8 +31,7 @@ class LoadShare:
     duration_s: float
 
     def at(self, t_s: float) -> float:
-        s = trapezoid((t_s - self.t0_s) / self.duration_s) if self.duration_s > 0 else 1.0
-        return self.start + s * (self.end - self.start)
+        return self.start + move_share(t_s, self.t0_s, self.duration_s) * (self.end - self.start)
 
 
 class Motion:
