@@ -6,6 +6,22 @@ import numpy as np
 
 from common.control.lipm import Array
 
+Point = tuple[float, float]
+
+
+def _cross(o: Point, a: Point, b: Point) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _half_hull(points: list[Point]) -> list[Point]:
+    """One chain of Andrew's monotone chain: the points that turn left, in the given order."""
+    chain: list[Point] = []
+    for p in points:
+        while len(chain) >= 2 and _cross(chain[-2], chain[-1], p) <= 0:
+            chain.pop()
+        chain.append(p)
+    return chain
+
 
 def convex_hull(points: Array) -> Array:
     """(m, 2) the hull's corners, counter-clockwise (Andrew's monotone chain); fewer than
@@ -13,20 +29,7 @@ def convex_hull(points: Array) -> Array:
     pts = sorted({(float(x), float(y)) for x, y in np.asarray(points)})
     if len(pts) < 3:
         return np.array(pts).reshape(-1, 2)
-
-    def cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, float]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[tuple[float, float]] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
+    lower, upper = _half_hull(pts), _half_hull(pts[::-1])
     return np.array(lower[:-1] + upper[:-1])
 
 
