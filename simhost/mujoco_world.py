@@ -432,28 +432,38 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             m.body_pos[body] += frame.T @ (d.site_xpos[hand] - d.site_xpos[handle])
         mujoco.mj_forward(m, d)
 
-    def true_cop(self, robot: MujocoRobot) -> Array:
-        """The robot's true centre of pressure (x, y), world frame, from MuJoCo's contact
-        forces on its bodies (what no sensor clips); NaN when nothing touches."""
+    def contacts(self) -> tuple[set[int], dict[str, Array]]:
+        """One walk over MuJoCo's contacts: the geoms in contact now, and each robot's true
+        centre of pressure (x, y), world frame, from the contact forces on its bodies (what no
+        sensor clips; NaN when nothing touches it)."""
         m, d = self.model, self.data
-        fz = mx = my = 0.0
+        touching: set[int] = set()
+        sums = {role: np.zeros(3) for role in self.robots}  # Σ f_z, Σ (p × f)_x, Σ (p × f)_y
         local = np.zeros(6)
         for i in range(d.ncon):
             contact = d.contact[i]
-            if not (
-                robot.bodies[m.geom_bodyid[contact.geom1]]
-                or robot.bodies[m.geom_bodyid[contact.geom2]]
-            ):
+            touching.update((int(contact.geom1), int(contact.geom2)))
+            body1, body2 = m.geom_bodyid[contact.geom1], m.geom_bodyid[contact.geom2]
+            roles = [
+                r for r, robot in self.robots.items() if robot.bodies[body1] or robot.bodies[body2]
+            ]
+            if not roles:
                 continue
             mujoco.mj_contactForce(m, d, i, local)
             f = contact.frame.reshape(3, 3).T @ local[:3]
             x, y, z = contact.pos
-            fz += f[2]
-            mx += y * f[2] - z * f[1]  # (p × f)_x
-            my += z * f[0] - x * f[2]  # (p × f)_y
-        if fz <= 1e-9:
-            return np.full(2, np.nan)
-        return np.array([-my / fz, mx / fz])
+            moment = np.array([f[2], y * f[2] - z * f[1], z * f[0] - x * f[2]])
+            for role in roles:
+                sums[role] += moment
+        cops = {
+            role: np.full(2, np.nan) if fz <= 1e-9 else np.array([-my / fz, mx / fz])
+            for role, (fz, mx, my) in sums.items()
+        }
+        return touching, cops
+
+    def true_cop(self, robot: MujocoRobot) -> Array:
+        """The robot's true centre of pressure (x, y), world frame (contacts)."""
+        return self.contacts()[1][robot.role]
 
     def _record_tick(self) -> None:
         """This tick's world series: the stretcher's state and forces; each robot's feet, true
@@ -465,25 +475,20 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         self.stretcher_series["internal_force_n"].append(self.internal_force_n(forces))
         self.stretcher_series["hand_force_n"].append(np.linalg.norm(forces, axis=1))
         self.stretcher_series["height_m"].append(float(self.data.xpos[self.stretcher][2]))
-        touching = self.touching_geoms()
+        touching, cops = self.contacts()
         for role, robot in self.robots.items():
             self.feet_series[role].append(
                 [self.data.xpos[robot.feet[side]][:2].copy() for side in Side]
             )
-            self.true_cop_series[role].append(robot.pose.to_local(self.true_cop(robot)))
+            self.true_cop_series[role].append(robot.pose.to_local(cops[role]))
             self.torso_series[role].append(robot.torso_z_axis())
             self.support_series[role].append(self.support_polygon(robot, touching))
 
-    def touching_geoms(self) -> set[int]:
-        """The geoms in contact now."""
-        d = self.data
-        return {int(g) for i in range(d.ncon) for g in (d.contact[i].geom1, d.contact[i].geom2)}
-
     def support_polygon(self, robot: MujocoRobot, touching: set[int] | None = None) -> Array:
         """(m, 2) the convex hull of the bottom corners of the robot's soles that touch the
-        floor now (`touching`: touching_geoms, when known), world frame."""
+        floor now (`touching`: the geoms in contact, when known), world frame."""
         m, d = self.model, self.data
-        touching = self.touching_geoms() if touching is None else touching
+        touching = self.contacts()[0] if touching is None else touching
         corners = []
         for geom in robot.soles:
             if geom in touching:
