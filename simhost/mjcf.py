@@ -25,7 +25,6 @@ TIMESTEP_S = 0.001
 SOLE_Z = -nao.FOOT_HEIGHT  # sole plane in the foot (ankle) frame
 HEAD_LIMITS = {"HeadYaw": (-2.0857, 2.0857), "HeadPitch": (-0.672, 0.515)}
 
-
 # collision groups: robots 1, stretcher 2, stands 4; the floor meets all
 ROBOT_BITS, STRETCHER_BITS, STAND_BITS = 1, 2, 4
 
@@ -50,7 +49,7 @@ class GripCompliance:
 
     stiffness_n_per_m: tuple[float, float, float] = (10.0, 10.0, 400.0)
     damping_ns_per_m: float = 2.0
-    travel_m: float = 0.06  # each axis's range; a mount at its end stops hard (and is counted)
+    travel_m: float = 0.06  # each axis's range; a mount at its end stops hard (not counted)
     handle_mass_kg: float = 0.01
 
 

@@ -88,7 +88,6 @@ class MujocoRobot(WorldRobot):
 
     def hold(self) -> None:
         """The servos keep their last targets."""
-        assert self.data is not None
         self.target_from = self.target_to = None
 
     def ramp(self, fraction: float) -> None:
