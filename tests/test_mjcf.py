@@ -149,6 +149,20 @@ def _arms_to(world: MujocoWorld, pose: tuple[float, ...]) -> None:
                 d.ctrl[m.actuator(name).id] = value
 
 
+def _hang(world: MujocoWorld, role: str, load_kg: float) -> None:
+    """3 s of physics with load_kg hanging from the robot's hands (half at each hand site)."""
+    m, d = world.model, world.data
+    hands = [m.site(f"{role}_{side.value}_hand").id for side in Side]
+    weight = np.array([0.0, 0.0, -load_kg * 9.81 / 2])
+    for _ in range(300):
+        d.qfrc_applied[:] = 0.0
+        for site in hands:
+            at, body = d.site_xpos[site], m.site_bodyid[site]
+            mujoco.mj_applyFT(m, d, weight, np.zeros(3), at, body, d.qfrc_applied)
+        for _ in range(10):
+            mujoco.mj_step(m, d)
+
+
 def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     paper: Scenario,
 ) -> None:
@@ -158,7 +172,7 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     from the joint angles (1 mm: the arms sag under the load, which the prediction leaves
     out). Read as-is, the quarter loads would see only ≈ 0.64 of the shift."""
     world = MujocoWorld(paper, "mjcf-test", SessionConfig(), grasp=False)
-    m, d = world.model, world.data
+    d = world.data
     _arms_to(world, lifted(REACH, paper.task.lift_height_m))
     for _ in range(150):
         world.advance()
@@ -166,16 +180,7 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     assert np.allclose(before, world.true_cop(world.robots["leader"]), atol=2e-4)
     load_kg = 0.25
     predicted = load_zmp_shift(d.qpos[world.robots["leader"].qpos], load_kg)
-    hands = [m.site(f"leader_{side.value}_hand").id for side in Side]
-    weight = np.array([0.0, 0.0, -load_kg * 9.81 / 2])
-    for _ in range(300):
-        d.qfrc_applied[:] = 0.0
-        for site in hands:
-            mujoco.mj_applyFT(
-                m, d, weight, np.zeros(3), d.site_xpos[site], m.site_bodyid[site], d.qfrc_applied
-            )
-        for _ in range(10):
-            mujoco.mj_step(m, d)
+    _hang(world, "leader", load_kg)
     after = _fsr_cop(world, "leader")
     assert np.allclose(after, world.true_cop(world.robots["leader"]), atol=2e-4)
     assert predicted[0] > 0.005  # the hands are well ahead of the CoM
@@ -206,7 +211,7 @@ def test_the_arms_servos_read_the_load_the_hands_hold(paper: Scenario) -> None:
     them within 10 g, and 0 within 5 g with nothing held (MuJoCo's statics: the servos'
     torque holds the arms' links and the load)."""
     world = MujocoWorld(paper, "mjcf-test", SessionConfig(), grasp=False)
-    m, d = world.model, world.data
+    d = world.data
     _arms_to(world, lifted(REACH, paper.task.lift_height_m))
     for _ in range(150):
         world.advance()
@@ -217,23 +222,8 @@ def test_the_arms_servos_read_the_load_the_hands_hold(paper: Scenario) -> None:
         return hand_load_kg(q, d.ctrl[robot.actuators], np.zeros(len(q)))
 
     assert abs(read()) < 0.005
-    hands = [m.site(f"leader_{side.value}_hand").id for side in Side]
     for load_kg in (0.25, 0.5):
-        weight = np.array([0.0, 0.0, -load_kg * 9.81 / 2])
-        for _ in range(300):
-            d.qfrc_applied[:] = 0.0
-            for site in hands:
-                mujoco.mj_applyFT(
-                    m,
-                    d,
-                    weight,
-                    np.zeros(3),
-                    d.site_xpos[site],
-                    m.site_bodyid[site],
-                    d.qfrc_applied,
-                )
-            for _ in range(10):
-                mujoco.mj_step(m, d)
+        _hang(world, "leader", load_kg)
         assert read() == pytest.approx(load_kg, abs=0.01)
 
 
