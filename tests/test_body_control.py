@@ -70,10 +70,10 @@ def test_the_swing_foot_rides_the_stance_legs_measured_sag(paper: Scenario) -> N
         sim_ns=0,
         fsr_tick=0,
     )
-    assert np.allclose(body._stance_sag(Side.LEFT), 0.0)  # no stabiliser: nothing
+    assert np.allclose(body._stance_error(Side.LEFT), 0.0)  # no stabiliser: nothing
     body.stabiliser = Stabiliser(StabiliserConfig(swing_sag_compensation=1.0), paper.model.ts_s)
     for _ in range(200):
-        sag = body._stance_sag(Side.LEFT)
+        sag = body._stance_error(Side.LEFT)
     expected = leg_fk(Side.LEFT, measured[:6])[:3, 3] - leg_fk(Side.LEFT, targets[:6])[:3, 3]
     assert expected[2] > 0.001  # a more bent knee lifts the sole towards the torso
     assert np.allclose(sag, expected, atol=1e-9)
@@ -94,3 +94,60 @@ def test_the_ik_aims_command_lead_s_ahead_on_the_plan(paper: Scenario) -> None:
     expected = paper.model.step(paper.model.step(planned, jerk), jerk)
     np.testing.assert_array_equal(body._led(planned, jerk), expected)
     assert expected[0, 0] > planned[0, 0] + 0.0019  # two ticks at 0.1 m/s ahead
+
+
+def test_in_single_support_the_com_moves_laterally_against_the_stance_legs_error(
+    paper: Scenario,
+) -> None:
+    """Mid single support (right stance), sensors whose right HipRoll is 0.02 rad off the last
+    targets: with `lateral_lag_feedback` = 0.5 the IK's CoM target is the one without it less
+    half the settled lateral error — FK of the measured less FK of the commanded right leg —
+    and nothing else moves (1e-9 m); the swing foot rides the whole error either way."""
+    from common.protocol.messages import Sensors
+    from common.robot.body import split_joints
+    from common.robot.kinematics import leg_fk
+    from common.robot.nao import JOINT_ORDER, Side
+    from common.robot.stabiliser import Stabiliser, StabiliserConfig
+
+    body = _body(paper)
+    body.motion.walk_start_s = 0.0  # walking from t = 0
+    ts = paper.model.ts_s
+    k = next(k for k in range(2000) if body.motion.support((k + 1) * ts) == "right")
+    k += 20  # well inside the single support
+    stance_ankle = body.motion.feet((k + 1) * ts)[Side.RIGHT]
+    targets = body.command(k, _output(float(stance_ankle[0])))
+    assert body.ik_failure is None
+    measured = list(targets)
+    measured[JOINT_ORDER.index("RHipRoll")] += 0.02
+    body._sensors = Sensors(
+        sender="test",
+        seq=0,
+        sent_ns=0,
+        tick=k,
+        joint_angles=measured,
+        fsr_left=(0.0, 0.0, 0.0, 0.0),
+        fsr_right=(10.0, 10.0, 10.0, 10.0),
+        gyro=(0.0, 0.0, 0.0),
+        accelerometer=(0.0, 0.0, 9.81),
+        torso_angle=(0.0, 0.0),
+        sim_ns=0,
+        fsr_tick=k,
+    )
+    error = (
+        leg_fk(Side.RIGHT, split_joints(measured)["right_leg"])[:3, 3]
+        - leg_fk(Side.RIGHT, split_joints(targets)["right_leg"])[:3, 3]
+    )
+    assert abs(error[1]) > 0.003
+    aims = {}
+    output = _output(float(stance_ankle[0]))
+    for share in (0.0, 0.5):
+        config = StabiliserConfig(swing_sag_compensation=1.0, lateral_lag_feedback=share)
+        body.stabiliser = Stabiliser(config, ts)
+        for _ in range(200):  # the error's low-pass settles
+            aims[share] = body.ik_targets(k, output)
+    (com_off, feet_off, _), (com_on, feet_on, _) = aims[0.0], aims[0.5]
+    np.testing.assert_allclose(com_on - com_off, [0.0, -0.5 * error[1]], atol=1e-9)
+    for side in Side:
+        np.testing.assert_allclose(feet_on[side], feet_off[side], atol=1e-9)
+    planned_swing = body.motion.feet((k + 1) * ts)[Side.LEFT]
+    np.testing.assert_allclose(feet_on[Side.LEFT] - planned_swing, error, atol=1e-9)

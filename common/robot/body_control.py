@@ -166,19 +166,8 @@ class BodyControl:
         """Joint targets reaching the controller's CoM target at tick k+1; if the legs cannot
         reach it, the last targets are held and `ik_failure` says why (the caller stops)."""
         t_next = (k + 1) * self.model.ts_s
-        planned = output.next_state(self.model)
-        target = self._led(planned, output.jerk)[0]
-        feet = self.motion.feet(t_next)
-        corrections = self._stabilise(k, planned)
-        if corrections is not None:
-            target = target + corrections.com_m
-            feet = {
-                side: xyz + np.array([0.0, 0.0, corrections.sole_z_m[side]])
-                for side, xyz in feet.items()
-            }
+        target, feet, corrections = self.ik_targets(k, output)
         swing = self.motion.swing_side(t_next)
-        if swing is not None:
-            feet[swing] = feet[swing] + self._stance_sag(swing.other)
         try:
             arms = self.motion.arm_angles(t_next)
             legs, self._com_in_torso = solve_whole_body(
@@ -209,6 +198,32 @@ class BodyControl:
         self.last_targets = join_joints(legs, arms)
         return self.last_targets
 
+    def ik_targets(
+        self, k: int, output: ControlOutput
+    ) -> tuple[Array, dict[Side, Array], Corrections | None]:
+        """What the IK aims at for tick k+1: the CoM (x, y) and each ankle (x, y, z), with the
+        stabiliser's corrections (also returned: the ankles' turns). In single support the
+        swing foot rides the stance leg's measured error (`swing_sag_compensation`) and the
+        CoM moves laterally against it (`lateral_lag_feedback`)."""
+        t_next = (k + 1) * self.model.ts_s
+        planned = output.next_state(self.model)
+        target = self._led(planned, output.jerk)[0]
+        feet = self.motion.feet(t_next)
+        corrections = self._stabilise(k, planned)
+        if corrections is not None:
+            target = target + corrections.com_m
+            feet = {
+                side: xyz + np.array([0.0, 0.0, corrections.sole_z_m[side]])
+                for side, xyz in feet.items()
+            }
+        swing = self.motion.swing_side(t_next)
+        if swing is not None and self.stabiliser is not None:
+            config = self.stabiliser.config
+            error = self._stance_error(swing.other)
+            feet[swing] = feet[swing] + config.swing_sag_compensation * error
+            target = target - np.array([0.0, config.lateral_lag_feedback * error[1]])
+        return target, feet, corrections
+
     def _led(self, planned: Array, jerk: Array) -> Array:
         """The planned state `command_lead_s` further on, this tick's jerk held (the stabiliser's;
         none without it): the servos reach a target about a tick after it is sent."""
@@ -218,21 +233,23 @@ class BodyControl:
             planned = self.model.step(planned, jerk)
         return planned
 
-    def _stance_sag(self, stance: Side) -> Array:
+    def _stance_error(self, stance: Side) -> Array:
         """(3,) how far the stance sole sits from where the last targets put it, in the torso
-        frame (measured − commanded leg angles through the leg's FK): the servos give under
-        the body's weight, the torso rides that much lower, and a swing foot placed from the
-        plan would land early and short. Low-passed; zero without the stabiliser."""
+        frame (measured − commanded leg angles through the leg's FK), low-passed: the servos
+        give under the body's weight (the torso rides lower, and a swing foot placed from the
+        plan would land early and short) and lag behind its lateral sway (±2 mm with the
+        sway's velocity: docs/physics.md). Zero without the stabiliser or with neither
+        `swing_sag_compensation` nor `lateral_lag_feedback`."""
         if self.stabiliser is None or self._sensors is None or self.last_targets is None:
             return np.zeros(3)
-        gain = self.stabiliser.config.swing_sag_compensation
-        if gain <= 0:
+        config = self.stabiliser.config
+        if config.swing_sag_compensation <= 0 and config.lateral_lag_feedback <= 0:
             return np.zeros(3)
         key = f"{stance.value}_leg"
         measured = leg_fk(stance, split_joints(self._sensors.joint_angles)[key])[:3, 3]
         commanded = leg_fk(stance, split_joints(self.last_targets)[key])[:3, 3]
         alpha = self.model.ts_s / (self.model.ts_s + SAG_FILTER_S)
-        self._sag = self._sag + alpha * (gain * (measured - commanded) - self._sag)
+        self._sag = self._sag + alpha * ((measured - commanded) - self._sag)
         return self._sag
 
     def _level(self, t_s: float) -> dict[Side, Array] | None:

@@ -53,6 +53,7 @@ class StabiliserConfig:
     command_lead_s: float = 0.0  # the IK aims at the CoM plan this far ahead (servo lag)
     foot_margin_m: float = 0.005  # desired CoP stays this far inside a foot's FSR polygon
     swing_sag_compensation: float = 0.0  # the swing foot follows the stance leg's sag (share)
+    lateral_lag_feedback: float = 0.0  # the CoM moves laterally against this share of it
     load_sensing: float = 0.0  # > 0: the held load from the arms' servos (0: the plan's ramp)
     observer_pole: float = 0.5  # CoM observer: error poles from p per tick (CoMObserver)
     cumulative_error_y_share: float = 1.0  # of the y ZMP error the cumulative term sums
@@ -86,6 +87,7 @@ class StabiliserConfig:
             "multibody_feedforward",
             "swing_level",
             "swing_sag_compensation",
+            "lateral_lag_feedback",
             "load_sensing",
             "cumulative_error_y_share",
         ):
