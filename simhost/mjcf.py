@@ -20,6 +20,7 @@ from common.control.lipm import Array
 from common.robot import nao
 from common.robot.links import HEAD, NECK, SOLE_BOX_HALF_Z, TORSO, arm_links, leg_links
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, LEG_JOINTS, Side, fsr_positions, joint_limit
+from simhost.floor import MUJOCO_GRAVITY_MPS2
 
 TIMESTEP_S = 0.001
 SOLE_Z = -nao.FOOT_HEIGHT  # sole plane in the foot (ankle) frame
@@ -74,6 +75,7 @@ class WorldSpec:
     stretcher: StretcherSpec | None = field(default_factory=StretcherSpec)
     friction: float = 1.0
     grips: tuple[tuple[str, str], ...] = ()  # (hand site, handle site): connect, off at start
+    gravity_mps2: tuple[float, float, float] = (0.0, 0.0, -MUJOCO_GRAVITY_MPS2)  # floor.py: a slope
 
 
 def grip_name(hand: str) -> str:
@@ -362,7 +364,8 @@ def world_xml(spec: WorldSpec) -> str:
     all_bits = ROBOT_BITS | STRETCHER_BITS | STAND_BITS
     return f"""<mujoco model="tandem">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{TIMESTEP_S}" integrator="implicitfast" cone="elliptic"/>
+  <option timestep="{TIMESTEP_S}" gravity="{_fmt(spec.gravity_mps2)}" integrator="implicitfast"
+          cone="elliptic"/>
   <default><geom friction="{spec.friction} 0.005 0.0001" solref="0.004 1"/></default>
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1"/>

@@ -25,7 +25,13 @@ from common.control.lipm import Array
 from common.plant import NAO_MASS_KG, RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.arm import REACH, mirrored
-from common.robot.body import distribute_weight, join_joints, solve_whole_body, whole_body_com
+from common.robot.body import (
+    distribute_weight,
+    join_joints,
+    roll_pitch,
+    solve_whole_body,
+    whole_body_com,
+)
 from common.robot.body_control import standing_joints
 from common.robot.motion import Motion
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
@@ -33,6 +39,12 @@ from common.robot.task import task_actions
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.viz.recorder import RunRecorder
+from simhost.floor import (
+    floor_rotation,
+    gravity_in_floor,
+    tilt_from_vertical,
+    up_in_floor,
+)
 from simhost.lockstep import LockstepWorld, WorldRobot
 from simhost.mjcf import (
     HANDLE_AXES,
@@ -70,6 +82,7 @@ class MujocoRobot(WorldRobot):
     gyro: int = 0
     accelerometer: int = 0
     orientation: int = 0
+    up: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))  # true vertical
     clamped: int = 0
     fell_at_tick: int | None = None
     target_from: np.ndarray | None = None  # the servos' targets at the tick's start …
@@ -112,13 +125,7 @@ class MujocoRobot(WorldRobot):
         return np.asarray(self.data.xmat[self.torso].reshape(3, 3)[:, 2].copy())
 
     def tilt_rad(self) -> float:
-        return tilt_from_vertical(self.torso_z_axis())
-
-
-def tilt_from_vertical(z_axis: Array) -> float:
-    """The angle (rad) of a body's up axis (its rotation matrix's third column) from the
-    world's vertical."""
-    return float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
+        return tilt_from_vertical(self.torso_z_axis(), self.up)
 
 
 def fsr_readings(side: Side, quarter_loads: Array) -> tuple[float, float, float, float]:
@@ -237,7 +244,10 @@ def stretcher_at_the_hands(
         ("follower_left_hand", "stretcher_handle_far_right"),
         ("follower_right_hand", "stretcher_handle_far_left"),
     )
-    return WorldSpec(placements, stretcher, friction=friction, grips=grips)
+    gravity = gravity_in_floor(scenario.world.floor_slope_deg)
+    return WorldSpec(
+        placements, stretcher, friction=friction, grips=grips, gravity_mps2=tuple(gravity)
+    )
 
 
 class MujocoWorld(LockstepWorld[MujocoRobot]):
@@ -257,6 +267,9 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         real_time: bool = False,
     ) -> None:
         self.grasp = grasp  # the hands hold the stretcher between grasp and release
+        slope = scenario.world.floor_slope_deg
+        self.floor_rotation = floor_rotation(slope)  # the floor's frame (MuJoCo's) in the true
+        self.up = up_in_floor(slope)  # … and the true vertical in it (simhost/floor.py)
         spec = stretcher_at_the_hands(scenario, robot_placements(scenario), friction)
         self.model = mujoco.MjModel.from_xml_string(world_xml(spec))
         self._scale_masses(scenario)
@@ -330,6 +343,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             gyro=int(m.sensor(f"{role}_gyro").adr[0]),
             accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
             orientation=int(m.sensor(f"{role}_orientation").adr[0]),
+            up=self.up,
         )
 
     def _place_on_floor(self) -> None:
@@ -339,9 +353,9 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
     def sensors(self, robot: MujocoRobot, k: int) -> Sensors:
         d = self.data
         q = d.qpos[robot.qpos]
-        w, x, y, z = d.sensordata[robot.orientation : robot.orientation + 4]
-        roll = float(np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)))
-        pitch = float(np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0)))
+        in_floor = np.empty(9)
+        mujoco.mju_quat2Mat(in_floor, d.sensordata[robot.orientation : robot.orientation + 4])
+        roll, pitch = roll_pitch(self.floor_rotation @ in_floor.reshape(3, 3))
         forces = {
             side: fsr_readings(side, np.maximum(d.sensordata[robot.fsr[side]], 0.0))
             for side in Side
@@ -569,7 +583,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
 
     def stretcher_tilt_rad(self) -> float:
         """The stretcher's bed from level: the angle of its normal from the vertical."""
-        return tilt_from_vertical(self.data.xmat[self.stretcher].reshape(3, 3)[:, 2])
+        return tilt_from_vertical(self.data.xmat[self.stretcher].reshape(3, 3)[:, 2], self.up)
 
     def internal_force_n(self, forces: Array | None = None) -> float:
         """The stretcher's internal force along its poles: half the difference of the two

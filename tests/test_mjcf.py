@@ -22,6 +22,7 @@ from common.robot.hand_load import hand_load_kg  # noqa: E402
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, JOINT_ORDER, Side, joint_limit  # noqa: E402
 from common.scenario import Scenario  # noqa: E402
 from common.transport.config import SessionConfig  # noqa: E402
+from simhost.floor import tilt_from_vertical  # noqa: E402
 from simhost.mjcf import RobotPlacement, WorldSpec, sole_corners, world_xml  # noqa: E402
 from simhost.mujoco_world import MujocoWorld, fsr_readings  # noqa: E402
 
@@ -59,15 +60,15 @@ def test_each_robot_has_nao_mass_joints_limits_and_sensors(model: object) -> Non
 
 def test_both_robots_stand_on_their_soles(paper: Scenario) -> None:
     """From the standing IK pose, after 2 s of physics with the servos holding it: torso
-    height within 5 mm of its start, tilt < 0.03 rad, the FSRs carry the weight (±3 %), and
-    the centre of pressure they measure lies inside the FSR polygon."""
+    height within 5 mm of its start, tilt from the floor's normal < 0.03 rad, the FSRs carry
+    the weight (±3 %), and the centre of pressure they measure lies inside the FSR polygon."""
     world = MujocoWorld(paper, "mjcf-test", SessionConfig())
     start = {r: world.data.xpos[robot.torso][2] for r, robot in world.robots.items()}
     for _ in range(200):
         world.advance()
     for role, robot in world.robots.items():
         assert abs(world.data.xpos[robot.torso][2] - start[role]) < 0.005
-        assert robot.tilt_rad() < 0.03
+        assert tilt_from_vertical(robot.torso_z_axis(), np.array([0.0, 0.0, 1.0])) < 0.03
         reading = world.sensors(robot, 0)
         total = sum(reading.fsr_left) + sum(reading.fsr_right)
         weight = world.model.body_subtreemass[robot.torso] * 9.81
@@ -205,6 +206,37 @@ def test_an_unmodelled_offset_moves_the_standing_bodys_zmp(paper: Scenario) -> N
     np.testing.assert_allclose(cops[1]["follower"], cops[0]["follower"], atol=2e-4)
 
 
+def test_a_sloped_floor_tilts_the_imu_and_moves_the_standing_zmp_downhill(
+    paper: Scenario,
+) -> None:
+    """paper.toml's floor (1.5° up along +x, 0.5° up along +y) against a flat one, standing:
+    each torso's IMU reads the floor's tilt more than on the flat (the leader roll +0.5°, pitch
+    −1.5°; the follower, facing it, the opposite; 0.1°: the servos give under the tilted
+    weight), and each true centre of pressure sits
+    h·tan α downhill of its flat-floor place, h the CoM's height over the floor (the
+    tilted-gravity line through the CoM meets the floor there; 1 mm: the servos give a little).
+    The torso stands square on the floor (< 0.03 rad from its normal)."""
+    assert paper.world.floor_slope_deg == (1.5, 0.5)
+    flat = dataclasses.replace(
+        paper, world=dataclasses.replace(paper.world, floor_slope_deg=(0.0, 0.0))
+    )
+    worlds = [MujocoWorld(s, "mjcf-test", SessionConfig(), grasp=False) for s in (flat, paper)]
+    for world in worlds:
+        for _ in range(150):
+            world.advance()
+    flat_world, sloped = worlds
+    slope = np.deg2rad(paper.world.floor_slope_deg)
+    for role, sign in (("leader", 1.0), ("follower", -1.0)):
+        robot = sloped.robots[role]
+        read = [w.sensors(w.robots[role], 0).torso_angle for w in worlds]
+        tilt_deg = np.degrees(np.subtract(read[1], read[0]))
+        assert tilt_deg == pytest.approx(sign * np.array([0.5, -1.5]), abs=0.1)
+        assert tilt_from_vertical(robot.torso_z_axis(), np.array([0.0, 0.0, 1.0])) < 0.03
+        height = sloped.data.subtree_com[robot.torso][2]
+        moved = sloped.true_cop(robot) - flat_world.true_cop(flat_world.robots[role])
+        np.testing.assert_allclose(moved, -height * np.tan(slope), atol=1e-3)  # world frame
+
+
 def test_the_arms_servos_read_the_load_the_hands_hold(paper: Scenario) -> None:
     """Arms in the carry pose, a downward force at each hand site (0.25 and 0.5 kg in all, as
     in the test above): hand_load_kg from the joint angles and the servos' targets reads
@@ -259,5 +291,6 @@ def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scen
     assert abs(world.internal_force_n()) < 0.05
     stretcher = world.world_metrics()["stretcher"]
     assert stretcher["held_ticks"] == 21  # the grasp tick and 20 more
-    assert stretcher["tilt_max_deg"] < 1.0
+    floor_deg = np.degrees(tilt_from_vertical(np.array([0.0, 0.0, 1.0]), world.up))
+    assert stretcher["tilt_max_deg"] < floor_deg + 1.0  # on its stands, parallel to the floor
     assert set(stretcher) >= {"internal_force_max_n", "hand_force_max_n", "lift_max_m"}

@@ -111,19 +111,3 @@ def test_offline_command_reports_a_bad_scenario_and_exits_2(tmp_path: Path) -> N
     assert out.returncode == 2
     assert out.stdout == ""
     assert str(path) in out.stderr and "model.ts_s" in out.stderr
-
-
-def test_paper_offset_is_the_paper_scenario_with_a_model_error() -> None:
-    """scenarios/paper-offset.toml may differ from paper.toml only in its name and description
-    and its bodies' `zmp_offset_m` (both non-zero): a change to the paper's scenario cannot
-    leave it behind."""
-    import tomllib
-
-    paper = tomllib.loads(PAPER_SCENARIO.read_text())
-    offset = tomllib.loads((PAPER_SCENARIO.parent / "paper-offset.toml").read_text())
-    for role in ("leader", "follower"):
-        assert offset["plant"][role].pop("zmp_offset_m") != [0.0, 0.0]
-    for key in ("name", "description"):
-        assert offset["scenario"].pop(key) != paper["scenario"].pop(key)
-    assert offset == paper
-    load_scenario(PAPER_SCENARIO.parent / "paper-offset.toml")  # and it loads

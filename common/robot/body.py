@@ -241,6 +241,14 @@ def torso_rotation(roll_rad: float, pitch_rad: float, yaw_rad: float = 0.0) -> A
     return rot_z(yaw_rad) @ rot_y(pitch_rad) @ rot_x(roll_rad)
 
 
+def roll_pitch(rotation: Array) -> tuple[float, float]:
+    """Roll and pitch (rad) of a rotation against the vertical, as an IMU reads them: the
+    inverse of torso_rotation's (Rz·Ry·Rx)."""
+    roll = float(np.arctan2(rotation[2, 1], rotation[2, 2]))
+    pitch = float(np.arcsin(np.clip(-rotation[2, 0], -1.0, 1.0)))
+    return roll, pitch
+
+
 def com_from_stance(
     stance_sole_world: Array,
     side: Side,

@@ -30,6 +30,7 @@ from common.robot.body import (
     torso_rotation,
     whole_body_com,
 )
+from common.robot.floor_tilt import FloorTilt
 from common.robot.hand_load import hand_load_kg
 from common.robot.kinematics import leg_fk
 from common.robot.leg_ik import KinematicsError
@@ -80,6 +81,7 @@ class BodyControl:
         self.observer = CoMObserver(model, rest_state(start_com_m), observer_pole)
         self.stabiliser = None if stabiliser is None else Stabiliser(stabiliser, model.ts_s)
         self._sensors: Sensors | None = None
+        self.floor = FloorTilt(model.ts_s)  # what the swing sole is levelled against
         self._zmp: Array = np.zeros(2)  # the soles' ZMP
         self._load_shift: Array = np.zeros(2)
         self._sag: Array = np.zeros(3)
@@ -119,6 +121,8 @@ class BodyControl:
             self.airborne_ticks += 1
             zmp = self.model.zmp(state)
         self._sensors, self._zmp = sensors, zmp
+        loads = {Side.LEFT: sum(sensors.fsr_left), Side.RIGHT: sum(sensors.fsr_right)}
+        self.floor.update(sensors.torso_angle, sensors.joint_angles, loads)
         self._load_shift = load_zmp_shift(sensors.joint_angles, self._held_load_kg(t), com_in_torso)
         return Measurement(state.copy(), zmp - self._load_shift, sensors.fsr_tick)
 
@@ -253,15 +257,16 @@ class BodyControl:
         return self._sag
 
     def _level(self, t_s: float) -> dict[Side, Array] | None:
-        """The swing sole's turn in the torso frame that keeps it level under the measured
-        torso tilt (stabiliser `swing_level`); None in double support or when off."""
+        """The swing sole's turn in the torso frame that keeps it parallel to the floor under
+        the torso's measured tilt against it (stabiliser `swing_level`; FloorTilt); None in
+        double support or when off."""
         if self.stabiliser is None or self._sensors is None:
             return None
         share = self.stabiliser.config.swing_level
         swing = self.motion.swing_side(t_s)
         if share <= 0 or swing is None:
             return None
-        roll, pitch = self._sensors.torso_angle
+        roll, pitch = self.floor.torso_against_floor(self._sensors.torso_angle)
         return {swing: torso_rotation(share * roll, share * pitch).T}
 
     def _stabilise(self, k: int, planned: Array) -> Corrections | None:
