@@ -201,7 +201,7 @@ class LockstepWorld(ABC, Generic[R]):
             robot.hold()
 
     async def _await_states(self, states: dict[str, Subscription[RobotState]], k: int) -> None:
-        """Record the robots' states of tick k: they leave just before the commands, so they
+        """Record the robots' states of tick k: they leave just after the commands, so they
         are here or about to be (waiting up to STATE_WAIT_S wall for stragglers)."""
         self._record(states)
         loop = asyncio.get_running_loop()
@@ -236,9 +236,14 @@ class LockstepWorld(ABC, Generic[R]):
             print(json.dumps({"event": "ready", "role": "simhost"}), flush=True)
             loop = asyncio.get_running_loop()
             wall_start = loop.time()
-            k = 0
+            done = 0  # ticks stepped
             timed_from = wall_start  # tick 1 on: tick 0 waits for the robots to agree a plan
             for k in range(self.max_ticks):
+                if k > 0:
+                    await self._await_states(states, k - 1)  # sent just after the commands
+                    if self._over():
+                        self._book(k - 1)
+                        break
                 if k == 1:
                     timed_from = loop.time()
                 if self.real_time:
@@ -249,32 +254,30 @@ class LockstepWorld(ABC, Generic[R]):
                 readings = {role: self.sensors(robot, k) for role, robot in self.robots.items()}
                 for role, reading in readings.items():
                     sensors_out[role].put(reading)
+                if k > 0:
+                    self._book(k - 1)  # the last tick's books while the robots compute this one
                 for role, robot in self.robots.items():
                     await self._command(
                         commands[role], robot, k, partial(sensors_out[role].put, readings[role])
                     )
                 self.advance()
-                for role, robot in self.robots.items():
-                    self.com_world[role].append(robot.pose.to_world(robot.com()))
-                    com = self.com_world[role][-1]
-                    self.recorder.pose(k, f"world/{role}/com", [com[0], com[1], 0.0])
-                self.log_bodies(k)
-                await self._await_states(states, k)
-                if k % round(PROGRESS_S / self.ts_s) == 0:
-                    self.report_progress(k)
+                done = k + 1
                 self.clock.advance_to(self.clock.now_ns() + round(self.ts_s * 1e9))
-                if self._over():
-                    break
+            else:
+                if done:
+                    await self._await_states(states, done - 1)
+                    self._book(done - 1)
             loop_wall_s = loop.time() - timed_from
             await asyncio.sleep(0.1)
             self._record(states)
             watcher.cancel()
             self.rejections = dict(node.rejections.counts)
-        metrics = self.metrics(k + 1)
+        metrics = self.metrics(done)
+        timed = max(done - 1, 0)
         metrics["loop"] = {
-            "ticks_timed": k,
+            "ticks_timed": timed,
             "wall_s": loop_wall_s,
-            "real_time_factor": k * self.ts_s / loop_wall_s if loop_wall_s > 0 else None,
+            "real_time_factor": timed * self.ts_s / loop_wall_s if loop_wall_s > 0 else None,
         }
         self.log_metrics()
         self.recorder.close()
@@ -283,6 +286,23 @@ class LockstepWorld(ABC, Generic[R]):
             self.write_trace(self.metrics_out.with_suffix(".trace.npz"))
         print(json.dumps({"event": "summary", "role": "simhost", **metrics}), flush=True)
         return 0
+
+    def _book(self, k: int) -> None:
+        """What tick k's physics left, recorded (the world's series, the bodies' CoM, Rerun,
+        progress). Nothing in the world moves until the next `advance`, so this runs after the
+        next tick's sensors are out, while the robots compute."""
+        self.record_tick()
+        for role, robot in self.robots.items():
+            self.com_world[role].append(robot.pose.to_world(robot.com()))
+            com = self.com_world[role][-1]
+            self.recorder.pose(k, f"world/{role}/com", [com[0], com[1], 0.0])
+        self.log_bodies(k)
+        if k % round(PROGRESS_S / self.ts_s) == 0:
+            self.report_progress(k)
+
+    def record_tick(self) -> None:
+        """Record the world's own series for the tick just stepped (a world with some says
+        how)."""
 
     def log_bodies(self, k: int) -> None:
         """Log the bodies' poses of tick k (a world with bodies says how)."""

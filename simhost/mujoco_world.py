@@ -397,6 +397,9 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
             mujoco.mj_step(self.model, self.data)
             if step == 0 and pushed:
                 self.data.xfrc_applied[:] = 0.0  # an impulse: one physics step long
+
+    def record_tick(self) -> None:
+        """The tick's world series (_record_tick) and each robot's fall (torso height, tilt)."""
         self._record_tick()
         for robot in self.robots.values():
             if robot.fell_at_tick is None and (

@@ -29,6 +29,12 @@ from simhost.mujoco_world import MujocoWorld, fsr_readings  # noqa: E402
 ROBOTS = (RobotPlacement("leader", 0.0, 0.0, 0.0), RobotPlacement("follower", 1.0, 0.0, math.pi))
 
 
+def _tick(world: MujocoWorld) -> None:
+    """One tick outside the lockstep: the physics, then the world's books (as the loop does)."""
+    world.advance()
+    world.record_tick()
+
+
 @pytest.fixture(scope="module")
 def model() -> object:
     return mujoco.MjModel.from_xml_string(world_xml(WorldSpec(ROBOTS)))
@@ -65,7 +71,7 @@ def test_both_robots_stand_on_their_soles(paper: Scenario) -> None:
     world = MujocoWorld(paper, "mjcf-test", SessionConfig())
     start = {r: world.data.xpos[robot.torso][2] for r, robot in world.robots.items()}
     for _ in range(200):
-        world.advance()
+        _tick(world)
     for role, robot in world.robots.items():
         assert abs(world.data.xpos[robot.torso][2] - start[role]) < 0.005
         assert tilt_from_vertical(robot.torso_z_axis(), np.array([0.0, 0.0, 1.0])) < 0.03
@@ -92,7 +98,7 @@ def test_targets_beyond_the_limits_are_clamped_and_counted(paper: Scenario) -> N
     targets[3] = 5.0  # LKneePitch far past 2.1126 rad
     robot.apply(targets)
     assert robot.clamped == 1
-    world.advance()
+    _tick(world)
     assert world.data.ctrl[robot.actuators[3]] == pytest.approx(robot.high[3])
 
 
@@ -107,7 +113,7 @@ def test_the_servos_move_to_a_ticks_targets_over_the_tick(paper: Scenario) -> No
     np.testing.assert_array_equal(world.data.ctrl[robot.actuators], before)  # not yet
     robot.ramp(0.3)
     np.testing.assert_allclose(world.data.ctrl[robot.actuators], before + 0.003, atol=1e-12)
-    world.advance()
+    _tick(world)
     np.testing.assert_allclose(world.data.ctrl[robot.actuators], targets, atol=1e-12)
     robot.hold()
     robot.ramp(0.5)
@@ -176,7 +182,7 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     d = world.data
     _arms_to(world, lifted(REACH, paper.task.lift_height_m))
     for _ in range(150):
-        world.advance()
+        _tick(world)
     before = _fsr_cop(world, "leader")
     assert np.allclose(before, world.true_cop(world.robots["leader"]), atol=2e-4)
     load_kg = 0.25
@@ -200,7 +206,7 @@ def test_an_unmodelled_offset_moves_the_standing_bodys_zmp(paper: Scenario) -> N
     cops = []
     for world in worlds:
         for _ in range(150):
-            world.advance()
+            _tick(world)
         cops.append({r: world.true_cop(robot) for r, robot in world.robots.items()})
     np.testing.assert_allclose(cops[1]["leader"] - cops[0]["leader"], [0.01, -0.004], atol=1e-3)
     np.testing.assert_allclose(cops[1]["follower"], cops[0]["follower"], atol=2e-4)
@@ -223,7 +229,7 @@ def test_a_sloped_floor_tilts_the_imu_and_moves_the_standing_zmp_downhill(
     worlds = [MujocoWorld(s, "mjcf-test", SessionConfig(), grasp=False) for s in (flat, paper)]
     for world in worlds:
         for _ in range(150):
-            world.advance()
+            _tick(world)
     flat_world, sloped = worlds
     slope = np.deg2rad(paper.world.floor_slope_deg)
     for role, sign in (("leader", 1.0), ("follower", -1.0)):
@@ -246,7 +252,7 @@ def test_the_arms_servos_read_the_load_the_hands_hold(paper: Scenario) -> None:
     d = world.data
     _arms_to(world, lifted(REACH, paper.task.lift_height_m))
     for _ in range(150):
-        world.advance()
+        _tick(world)
     robot = world.robots["leader"]
 
     def read() -> float:
@@ -285,7 +291,7 @@ def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scen
     world = MujocoWorld(paper, "mjcf-test", SessionConfig())
     _arms_to(world, REACH)  # as the grasp leaves them: the hands at the handles
     while world.tick < world.grasp_tick + 20:
-        world.advance()
+        _tick(world)
     share = 0.5 * 9.81 / 4
     assert np.linalg.norm(world.grip_forces(), axis=1).max() <= share * 1.05
     assert abs(world.internal_force_n()) < 0.05

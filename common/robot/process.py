@@ -373,12 +373,12 @@ class RobotProcess:
                 self.standing_tick = k
                 emit("standing", role=self.role, tick=k, reason=self.stop_reason)
             done = (not stopping) and now >= end_ns and executor.finished
+            cmd_out.put(  # first: the world steps when both commands are in
+                JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
+            )
             state = self._state(k, body, result, stopping, done)
             state_out.put(state)
             self._log(k, state, feed)
-            cmd_out.put(
-                JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
-            )
             gave_up = stopping and self.stop_tick is not None and k > self.stop_tick + 300
             if (
                 done
