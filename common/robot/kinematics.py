@@ -5,6 +5,7 @@ Homogeneous 4×4 transforms; frames: x forward, y left, z up.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from functools import lru_cache
 
@@ -52,17 +53,17 @@ def paper_right_arm(thetas: Sequence[float]) -> Array:
 
 
 def rot_x(angle: float) -> Array:
-    c, s = np.cos(angle), np.sin(angle)
+    c, s = math.cos(angle), math.sin(angle)  # scalars: math is 5× numpy's per call
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
 def rot_y(angle: float) -> Array:
-    c, s = np.cos(angle), np.sin(angle)
+    c, s = math.cos(angle), math.sin(angle)  # scalars: math is 5× numpy's per call
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def rot_z(angle: float) -> Array:
-    c, s = np.cos(angle), np.sin(angle)
+    c, s = math.cos(angle), math.sin(angle)  # scalars: math is 5× numpy's per call
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
@@ -91,6 +92,11 @@ def hip_yaw_pitch_axis(side: Side) -> Array:
 
 
 def hip_offset(side: Side) -> Array:
+    return _hip_offset(side).copy()
+
+
+@lru_cache(maxsize=2)
+def _hip_offset(side: Side) -> Array:
     return np.array([0.0, side.sign * nao.HIP_OFFSET_Y, -nao.HIP_OFFSET_Z])
 
 
@@ -98,24 +104,23 @@ def hip_yaw_pitch_rotation(side: Side, angle: float) -> Array:
     """Rodrigues' rotation by angle about HipYawPitch's (unit) axis, from its precomputed
     skew matrices."""
     kx, kx2 = _hip_yaw_pitch_skew(side)
-    return _IDENTITY3 + np.sin(angle) * kx + (1 - np.cos(angle)) * kx2
+    return _IDENTITY3 + math.sin(angle) * kx + (1 - math.cos(angle)) * kx2
 
 
 def leg_rotations(side: Side, q6: Sequence[float] | Array) -> tuple[Array, Array]:
     """(6, 3, 3) rotations and (6, 3) origins of leg_frames' links (the hot path of the IK's
     CoM: composed as 3×3 rotations and offsets, not 4×4 products)."""
     hyp, roll, pitch, knee, ankle_pitch, ankle_roll = (float(v) for v in q6)
-    pelvis = hip_yaw_pitch_rotation(side, hyp)
-    hip = pelvis @ rot_x(roll)
-    thigh = hip @ rot_y(pitch)
-    tibia = thigh @ rot_y(knee)
-    ankle = tibia @ rot_y(ankle_pitch)
-    foot = ankle @ rot_x(ankle_roll)
-    hip_at = hip_offset(side)
-    knee_at = hip_at - nao.THIGH_LENGTH * thigh[:, 2]
-    ankle_at = knee_at - nao.TIBIA_LENGTH * tibia[:, 2]
-    rotations = np.stack([pelvis, hip, thigh, tibia, ankle, foot])
-    origins = np.stack([hip_at, hip_at, hip_at, knee_at, ankle_at, ankle_at])
+    rotations = np.empty((6, 3, 3))
+    rotations[0] = hip_yaw_pitch_rotation(side, hyp)
+    for i, turn in enumerate(
+        (rot_x(roll), rot_y(pitch), rot_y(knee), rot_y(ankle_pitch), rot_x(ankle_roll)), 1
+    ):
+        np.matmul(rotations[i - 1], turn, out=rotations[i])
+    origins = np.empty((6, 3))
+    origins[0:3] = _hip_offset(side)
+    origins[3] = origins[0] - nao.THIGH_LENGTH * rotations[2][:, 2]  # the knee
+    origins[4:6] = origins[3] - nao.TIBIA_LENGTH * rotations[3][:, 2]  # the ankle
     return rotations, origins
 
 
@@ -137,16 +142,17 @@ def arm_rotations(side: Side, q5: Sequence[float] | Array) -> tuple[Array, Array
     """(5, 3, 3) rotations and (5, 3) origins of arm_frames' links (3×3 compositions)."""
     s = side.sign
     shoulder_pitch, shoulder_roll, elbow_yaw, elbow_roll, wrist_yaw = (float(v) for v in q5)
-    shoulder = rot_y(shoulder_pitch)
-    biceps = shoulder @ rot_z(shoulder_roll)
-    elbow = biceps @ rot_x(elbow_yaw)
-    forearm = elbow @ rot_z(elbow_roll)
-    wrist = forearm @ rot_x(wrist_yaw)
-    shoulder_at = np.array([0.0, s * nao.SHOULDER_OFFSET_Y, nao.SHOULDER_OFFSET_Z])
-    elbow_at = shoulder_at + biceps @ np.array([nao.UPPER_ARM_LENGTH, s * nao.ELBOW_OFFSET_Y, 0.0])
-    wrist_at = elbow_at + nao.LOWER_ARM_LENGTH * forearm[:, 0]
-    rotations = np.stack([shoulder, biceps, elbow, forearm, wrist])
-    origins = np.stack([shoulder_at, shoulder_at, elbow_at, elbow_at, wrist_at])
+    rotations = np.empty((5, 3, 3))
+    rotations[0] = rot_y(shoulder_pitch)
+    for i, turn in enumerate(
+        (rot_z(shoulder_roll), rot_x(elbow_yaw), rot_z(elbow_roll), rot_x(wrist_yaw)), 1
+    ):
+        np.matmul(rotations[i - 1], turn, out=rotations[i])
+    origins = np.empty((5, 3))
+    origins[0:2] = (0.0, s * nao.SHOULDER_OFFSET_Y, nao.SHOULDER_OFFSET_Z)
+    upper_arm = np.array([nao.UPPER_ARM_LENGTH, s * nao.ELBOW_OFFSET_Y, 0.0])
+    origins[2:4] = origins[0] + rotations[1] @ upper_arm  # the elbow
+    origins[4] = origins[2] + nao.LOWER_ARM_LENGTH * rotations[3][:, 0]  # the wrist
     return rotations, origins
 
 

@@ -9,6 +9,7 @@ remaining rotation. A target that would need hip yaw beyond HipYawPitch is unrea
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -42,7 +43,10 @@ class JointLimitError(KinematicsError):
 
 
 def _xz_angle(x: float, z: float) -> float:
-    return float(np.arctan2(x, z))
+    return math.atan2(x, z)
+
+
+_ANKLE_IN_SOLE = np.array([0.0, 0.0, nao.FOOT_HEIGHT])
 
 
 def leg_ik(
@@ -66,8 +70,8 @@ def leg_ik(
     hyp = hip_yaw_pitch_rotation(side, hip_yaw_pitch)
     rotation = hyp.T @ sole_in_torso[:3, :3]
     sole = hyp.T @ (sole_in_torso[:3, 3] - hip_offset(side))
-    ankle = sole + rotation @ np.array([0.0, 0.0, nao.FOOT_HEIGHT])
-    reach = float(np.linalg.norm(ankle))
+    ankle = sole + rotation @ _ANKLE_IN_SOLE
+    reach = math.sqrt(float(ankle @ ankle))  # scalars through math: the IK runs ≈ 20× a tick
     if clamp_rad > 0 and a + b < reach <= a + b + reach_clamp_m:
         ankle, reach = ankle * (a + b) / reach, a + b  # a straight knee, the sole a hair short
     if not abs(a - b) <= reach <= a + b:
@@ -75,23 +79,23 @@ def leg_ik(
             f"{side} ankle {reach * 1e3:.1f} mm from the hip: reachable {abs(a - b) * 1e3:.1f}"
             f"-{(a + b) * 1e3:.1f} mm"
         )
-    cos_knee = np.clip((reach**2 - a**2 - b**2) / (2 * a * b), -1.0, 1.0)
-    knee = float(np.arccos(cos_knee))
+    cos_knee = min(max((reach**2 - a**2 - b**2) / (2 * a * b), -1.0), 1.0)
+    knee = math.acos(cos_knee)
     # hip seen from the ankle: r = R_aᵀ·p_a = Rx(−ρ)·Ry(−(κ+ψ))·v
-    r = rotation.T @ ankle
-    ankle_roll = float(np.arctan2(-r[1], -r[2]))
-    w_x, w_z = r[0], -float(np.hypot(r[1], r[2]))
-    v_x, v_z = -b * np.sin(knee), -a - b * np.cos(knee)
+    r0, r1, r2 = (float(v) for v in rotation.T @ ankle)
+    ankle_roll = math.atan2(-r1, -r2)
+    w_x, w_z = r0, -math.hypot(r1, r2)
+    v_x, v_z = -b * math.sin(knee), -a - b * math.cos(knee)
     ankle_pitch = _xz_angle(v_x, v_z) - _xz_angle(w_x, w_z) - knee
-    ankle_pitch = float((ankle_pitch + np.pi) % (2 * np.pi) - np.pi)
+    ankle_pitch = (ankle_pitch + math.pi) % (2 * math.pi) - math.pi
     m = rotation @ rot_x(ankle_roll).T @ rot_y(knee + ankle_pitch).T  # = Rx(hip roll)·Ry(pitch)
     if abs(m[0, 1]) > yaw_tolerance:
         raise UnreachableError(
             f"{side} sole yaw needs {np.degrees(np.arcsin(np.clip(m[0, 1], -1, 1))):.2f}° of hip "
             f"yaw beyond HipYawPitch = {hip_yaw_pitch:.4f} rad"
         )
-    hip_pitch = float(np.arctan2(m[0, 2], m[0, 0]))
-    hip_roll = float(np.arctan2(m[2, 1], m[1, 1]))
+    hip_pitch = math.atan2(m[0, 2], m[0, 0])
+    hip_roll = math.atan2(m[2, 1], m[1, 1])
     angles = np.array([hip_yaw_pitch, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll])
     lows, highs = _leg_limits(side)
     outside = (angles < lows - clamp_rad) | (angles > highs + clamp_rad)
