@@ -65,7 +65,7 @@ def _edited(old: str, new: str) -> str:
         ("swing_level = 0.5", "swing_level = 2.0", "stabiliser.swing_level: must lie in"),
         ("observer_pole = 0.98", "observer_pole = 1.0", "stabiliser.observer_pole: must lie"),
         (
-            "cumulative_error_y_share = 0.0",
+            "cumulative_error_y_share = 0.1",
             "cumulative_error_y_share = 1.5",
             "stabiliser.cumulative_error_y_share: must lie",
         ),
