@@ -10,8 +10,10 @@ from common.control.gains import improved_gains
 from common.control.leader import LeaderController
 from common.control.lipm import rest_state
 from common.control.preview import LoopMode, ReferenceTrack
+from common.protocol.messages import Sensors
 from common.robot.body_control import BodyControl
 from common.robot.motion import Motion
+from common.robot.nao import Side
 from common.scenario import Scenario
 
 
@@ -27,6 +29,25 @@ def _body(paper: Scenario) -> BodyControl:
 def _output(com_x: float) -> ControlOutput:
     state = rest_state(np.array([com_x, 0.0]))
     return ControlOutput(np.zeros(2), np.zeros(2), np.zeros(2), state)
+
+
+def _standing_on(stance: Side, angles: list[float], tick: int) -> Sensors:
+    """Sensors of tick `tick`: these joint angles, the weight on the `stance` sole, level."""
+    loaded, unloaded = (10.0, 10.0, 10.0, 10.0), (0.0, 0.0, 0.0, 0.0)
+    return Sensors(
+        sender="test",
+        seq=0,
+        sent_ns=0,
+        tick=tick,
+        joint_angles=angles,
+        fsr_left=loaded if stance is Side.LEFT else unloaded,
+        fsr_right=loaded if stance is Side.RIGHT else unloaded,
+        gyro=(0.0, 0.0, 0.0),
+        accelerometer=(0.0, 0.0, 9.81),
+        torso_angle=(0.0, 0.0),
+        sim_ns=0,
+        fsr_tick=tick,
+    )
 
 
 def test_unreachable_com_target_holds_the_last_targets(paper: Scenario) -> None:
@@ -46,9 +67,8 @@ def test_the_swing_foot_rides_the_stance_legs_measured_sag(paper: Scenario) -> N
     under the body): the left sole sits higher in the torso frame, and the swing foot's
     correction settles (low-pass) on exactly that offset — FK of the measured less FK of the
     commanded leg — and is zero with the compensation off."""
-    from common.protocol.messages import Sensors
     from common.robot.kinematics import leg_fk
-    from common.robot.nao import LEG_JOINTS, Side
+    from common.robot.nao import LEG_JOINTS
     from common.robot.stabiliser import Stabiliser, StabiliserConfig
 
     body = _body(paper)
@@ -56,20 +76,7 @@ def test_the_swing_foot_rides_the_stance_legs_measured_sag(paper: Scenario) -> N
     knee = list(LEG_JOINTS).index("KneePitch")  # the left leg leads JOINT_ORDER
     measured = list(targets)
     measured[knee] += 0.05
-    body._sensors = Sensors(
-        sender="test",
-        seq=0,
-        sent_ns=0,
-        tick=0,
-        joint_angles=measured,
-        fsr_left=(10.0, 10.0, 10.0, 10.0),
-        fsr_right=(0.0, 0.0, 0.0, 0.0),
-        gyro=(0.0, 0.0, 0.0),
-        accelerometer=(0.0, 0.0, 9.81),
-        torso_angle=(0.0, 0.0),
-        sim_ns=0,
-        fsr_tick=0,
-    )
+    body._sensors = _standing_on(Side.LEFT, measured, 0)
     assert np.allclose(body._stance_error(Side.LEFT), 0.0)  # no stabiliser: nothing
     body.stabiliser = Stabiliser(StabiliserConfig(swing_sag_compensation=1.0), paper.model.ts_s)
     for _ in range(200):
@@ -103,10 +110,9 @@ def test_in_single_support_the_com_moves_laterally_against_the_stance_legs_error
     targets: with `lateral_lag_feedback` = 0.5 the IK's CoM target is the one without it less
     half the settled lateral error — FK of the measured less FK of the commanded right leg —
     and nothing else moves (1e-9 m); the swing foot rides the whole error either way."""
-    from common.protocol.messages import Sensors
     from common.robot.body import split_joints
     from common.robot.kinematics import leg_fk
-    from common.robot.nao import JOINT_ORDER, Side
+    from common.robot.nao import JOINT_ORDER
     from common.robot.stabiliser import Stabiliser, StabiliserConfig
 
     body = _body(paper)
@@ -119,20 +125,7 @@ def test_in_single_support_the_com_moves_laterally_against_the_stance_legs_error
     assert body.ik_failure is None
     measured = list(targets)
     measured[JOINT_ORDER.index("RHipRoll")] += 0.02
-    body._sensors = Sensors(
-        sender="test",
-        seq=0,
-        sent_ns=0,
-        tick=k,
-        joint_angles=measured,
-        fsr_left=(0.0, 0.0, 0.0, 0.0),
-        fsr_right=(10.0, 10.0, 10.0, 10.0),
-        gyro=(0.0, 0.0, 0.0),
-        accelerometer=(0.0, 0.0, 9.81),
-        torso_angle=(0.0, 0.0),
-        sim_ns=0,
-        fsr_tick=k,
-    )
+    body._sensors = _standing_on(Side.RIGHT, measured, k)
     error = (
         leg_fk(Side.RIGHT, split_joints(measured)["right_leg"])[:3, 3]
         - leg_fk(Side.RIGHT, split_joints(targets)["right_leg"])[:3, 3]
