@@ -157,7 +157,8 @@ def _arms_to(world: MujocoWorld, pose: tuple[float, ...]) -> None:
 
 
 def _hang(world: MujocoWorld, role: str, load_kg: float) -> None:
-    """3 s of physics with load_kg hanging from the robot's hands (half at each hand site)."""
+    """3 s of physics with load_kg hanging from the robot's hands (half at each hand site;
+    < 0: pushing them up)."""
     m, d = world.model, world.data
     hands = [m.site(f"{role}_{side.value}_hand").id for side in Side]
     weight = np.array([0.0, 0.0, -load_kg * 9.81 / 2])
@@ -170,14 +171,17 @@ def _hang(world: MujocoWorld, role: str, load_kg: float) -> None:
             mujoco.mj_step(m, d)
 
 
+@pytest.mark.parametrize("load_kg", [0.25, -0.25])
 def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
-    paper: Scenario,
+    paper: Scenario, load_kg: float
 ) -> None:
     """Standing with the arms in the lifted carry pose, then with 0.25 kg hanging from the
-    hands (a downward force at the hand sites): the FSR centre of pressure equals the one
-    MuJoCo's contact forces give (0.2 mm), and the load moves it as load_zmp_shift predicts
-    from the joint angles (1 mm: the arms sag under the load, which the prediction leaves
-    out). Read as-is, the quarter loads would see only ≈ 0.64 of the shift."""
+    hands (a downward force at the hand sites) — or the hands pushed up as hard, as when they
+    press the stretcher down on its stands (−0.25 kg): the FSR centre of pressure equals the
+    one MuJoCo's contact forces give (0.2 mm), and the load moves it as load_zmp_shift
+    predicts from the joint angles (1 mm: the arms sag under the load, which the prediction
+    leaves out), forwards for a load and back for a push. Read as-is, the quarter loads would
+    see only ≈ 0.64 of the shift."""
     world = MujocoWorld(paper, "mjcf-test", SessionConfig(), grasp=False)
     d = world.data
     _arms_to(world, lifted(REACH, paper.task.lift_height_m))
@@ -185,12 +189,11 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
         _tick(world)
     before = _fsr_cop(world, "leader")
     assert np.allclose(before, world.true_cop(world.robots["leader"]), atol=2e-4)
-    load_kg = 0.25
     predicted = load_zmp_shift(d.qpos[world.robots["leader"].qpos], load_kg)
     _hang(world, "leader", load_kg)
     after = _fsr_cop(world, "leader")
     assert np.allclose(after, world.true_cop(world.robots["leader"]), atol=2e-4)
-    assert predicted[0] > 0.005  # the hands are well ahead of the CoM
+    assert predicted[0] * np.sign(load_kg) > 0.005  # the hands are well ahead of the CoM
     assert np.allclose(after - before, predicted, atol=1e-3)
 
 

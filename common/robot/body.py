@@ -153,9 +153,11 @@ def load_zmp_shift(
 ) -> Array:
     """(2,) how far a load held in the hands (load_kg shared by both, hanging still) moves the
     ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright (`com_in_torso`:
-    whole_body_com of the same angles, when the caller has it). The load's own accelerations
-    are left out (it moves with the torso at walking pace: ≪ 1 mm here)."""
-    if load_kg <= 0:
+    whole_body_com of the same angles, when the caller has it). A negative load is the hands
+    pushed up (pressing the stretcher down on its stands): the shift then points back. The
+    load's own accelerations are left out (it moves with the torso at walking pace: ≪ 1 mm
+    here)."""
+    if load_kg == 0:
         return np.zeros(2)
     joints = split_joints(joint_angles)
     hands = hand_positions({side: joints[f"{side.value}_arm"] for side in Side})

@@ -285,7 +285,7 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
         assert steady["x"] <= 0.01 and steady["y"] <= 0.01, (role, steady)
         assert report[role]["zmp_mid_single_support_max_m"]["y"] <= 0.01, report[role]
     assert report["leader"]["zmp_mid_single_support_max_m"]["x"] <= 0.01, report["leader"]
-    pair = report["pair"]["displacement_error_max_m"]  # 11.0 / 4.3 mm here: x not yet 4 mm
+    pair = report["pair"]["displacement_error_max_m"]  # 10.1 / 4.3 mm here: x not yet 4 mm
     assert pair["x"] <= 0.015 and pair["y"] <= 0.005, pair
     for role in ("leader", "follower"):  # the measured ZMP inside the soles' true support
         support = report["support"][role]
@@ -371,8 +371,8 @@ async def test_in_physics_the_cumulative_error_removes_the_slopes_offset(
     tilted gravity), which puts each body's ZMP zc·tan α ≈ 7 mm downhill of the flat-floor
     model's. The improved law (cumulative error) holds the leader's steady-state ZMP error
     within 1 cm and its mid-single-support RMS within 5 mm; the baseline (reference [24])
-    leaves ≥ 1.5× the improved's steady error and ≥ 2× its RMS (12.8 against 5.2 mm, 11.7
-    against 2.4 mm here: docs/physics.md)."""
+    leaves ≥ 1.5× the improved's steady error and ≥ 2× its RMS (12.7 against 3.2 mm, 11.6
+    against 2.0 mm here: docs/physics.md)."""
     results = {}
     for kind in ("improved", "baseline"):
         args = ("--stabiliser", "on", "--kind", kind)
