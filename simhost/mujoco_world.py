@@ -26,9 +26,9 @@ from common.plant import NAO_MASS_KG, RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.arm import REACH, mirrored
 from common.robot.body import (
-    distribute_weight,
     join_joints,
     roll_pitch,
+    sole_shares,
     solve_whole_body,
     whole_body_com,
 )
@@ -135,14 +135,13 @@ def fsr_readings(side: Side, quarter_loads: Array) -> tuple[float, float, float,
     of the sole, not at its FSR: read as-is the FSRs would see the centre of pressure move
     only (FSR spacing / sole length ≈ 0.64) as far as it does. The sole's load and true centre
     of pressure are taken from the corners and spread over the four FSRs as a rigid plate on
-    four load cells does (common.robot.body.distribute_weight): exact inside the FSRs'
+    four load cells does (common.robot.body.sole_shares): exact inside the FSRs'
     polygon, pinned to its edge outside it, as a real sole's FSRs are."""
     total = float(quarter_loads.sum())
     if total <= 0.0:
         return (0.0, 0.0, 0.0, 0.0)
     cop = quarter_loads @ sole_corners(side) / total
-    readings, _ = distribute_weight(cop, {side: np.zeros(2)}, total)
-    a, b, c, e = (float(v) for v in readings[side])
+    a, b, c, e = (float(v) for v in sole_shares(side, cop) * total)
     return (a, b, c, e)
 
 

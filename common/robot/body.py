@@ -311,15 +311,39 @@ def distribute_weight(
     if not sides:
         return {side: np.zeros(4) for side in Side}, False
     sites = np.vstack([fsr_sites_world(side, contacts[side]) for side in sides])
-    matrix = np.vstack([sites.T, np.ones(len(sites))])
-    target = np.array([zmp_m[0], zmp_m[1], 1.0])
-    from scipy.optimize import nnls  # worlds only: the robots never import scipy.optimize
-
-    weights, residual = nnls(matrix * np.array([[10.0], [10.0], [1.0]]), target * [10, 10, 1])
+    weights, reachable = _shares(_site_matrix(sites), zmp_m)
     forces: dict[Side, Array] = {side: np.zeros(4) for side in Side}
     for i, side in enumerate(sides):
         forces[side] = weights[4 * i : 4 * i + 4] * weight_n
-    return forces, bool(residual < 1e-6)
+    return forces, reachable
+
+
+def sole_shares(side: Side, cop_m: Array) -> Array:
+    """(4,) each FSR's share (FSR_ORDER, ≥ 0, summing to 1) of a sole's load whose centre of
+    pressure is cop_m in its ankle frame: distribute_weight for one sole, its matrix kept."""
+    return _shares(_sole_matrix(side), cop_m)[0]
+
+
+_NNLS_SCALE = np.array([10.0, 10.0, 1.0])  # the CoP rows weigh 10× the sum row
+
+
+def _site_matrix(sites: Array) -> Array:
+    return np.vstack([sites.T, np.ones(len(sites))]) * _NNLS_SCALE[:, None]
+
+
+@lru_cache(maxsize=2)
+def _sole_matrix(side: Side) -> Array:
+    matrix = _site_matrix(fsr_sites_world(side, np.zeros(2)))
+    matrix.setflags(write=False)  # shared by every call
+    return matrix
+
+
+def _shares(matrix: Array, zmp_m: Array) -> tuple[Array, bool]:
+    from scipy.optimize import nnls  # worlds only: the robots never import scipy.optimize
+
+    target = np.array([zmp_m[0], zmp_m[1], 1.0]) * _NNLS_SCALE
+    shares, residual = nnls(matrix, target)
+    return shares, bool(residual < 1e-6)
 
 
 def observer_gain(a: Array, poles: Sequence[float]) -> Array:
