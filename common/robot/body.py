@@ -319,8 +319,9 @@ def distribute_weight(
 
 
 def sole_shares(side: Side, cop_m: Array) -> Array:
-    """(4,) each FSR's share (FSR_ORDER, ≥ 0, summing to 1) of a sole's load whose centre of
-    pressure is cop_m in its ankle frame: distribute_weight for one sole, its matrix kept."""
+    """(4,) each FSR's share (FSR_ORDER, ≥ 0; summing to 1 for a centre of pressure inside
+    the FSRs) of a sole's load whose centre of pressure is cop_m in its ankle frame:
+    distribute_weight for one sole, its matrix kept."""
     return _shares(_sole_matrix(side), cop_m)[0]
 
 

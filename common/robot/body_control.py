@@ -103,7 +103,8 @@ class BodyControl:
         ts = self.model.ts_s
         t = k * ts
         com_in_torso = whole_body_com(sensors.joint_angles)
-        com = self.com_position(t, sensors, com_in_torso)[:2]
+        loads = {Side.LEFT: sum(sensors.fsr_left), Side.RIGHT: sum(sensors.fsr_right)}
+        com = self.com_position(t, sensors, com_in_torso, loads)[:2]
         if self._started:
             self.observer.predict(self._last_jerk)
         self._started = True
@@ -121,8 +122,8 @@ class BodyControl:
             self.airborne_ticks += 1
             zmp = self.model.zmp(state)
         self._sensors, self._zmp = sensors, zmp
-        loads = {Side.LEFT: sum(sensors.fsr_left), Side.RIGHT: sum(sensors.fsr_right)}
-        self.floor.update(sensors.torso_angle, sensors.joint_angles, loads)
+        if self.stabiliser is not None and self.stabiliser.config.swing_level > 0:
+            self.floor.update(sensors.torso_angle, sensors.joint_angles, loads)  # for _level
         self._load_shift = load_zmp_shift(sensors.joint_angles, self._held_load_kg(t), com_in_torso)
         return Measurement(state.copy(), zmp - self._load_shift, sensors.fsr_tick)
 
@@ -144,12 +145,14 @@ class BodyControl:
         self._held_kg = held
         return held
 
-    def com_position(self, t_s: float, sensors: Sensors, com_in_torso: Array) -> Array:
+    def com_position(
+        self, t_s: float, sensors: Sensors, com_in_torso: Array, loads: dict[Side, float]
+    ) -> Array:
         """The whole-body CoM (3,) in this robot's frame from its sensors at time t, given its
-        place in the torso frame (whole_body_com of the sensed joint angles)."""
+        place in the torso frame (whole_body_com of the sensed joint angles) and each sole's
+        FSR load (N)."""
         joints = split_joints(sensors.joint_angles)
         feet = self.motion.feet(t_s)
-        loads = {Side.LEFT: sum(sensors.fsr_left), Side.RIGHT: sum(sensors.fsr_right)}
         support = self.motion.support(t_s)
         if loads[Side.LEFT] < LOADED_N and loads[Side.RIGHT] < LOADED_N:
             stance = Side.RIGHT if support == "right" else Side.LEFT

@@ -49,7 +49,7 @@ def multibody_zmp_offset(
 ) -> Array:
     """(n, 2) p_multibody − p_cart along a CoM plan (tick k's CoM at com_plan[k]), `delay_s`
     later than planned (the body follows its targets through servos that lag: in MuJoCo the
-    links' ZMP came ≈ 50 ms after the plan's).
+    links' ZMP came ≈ 40 ms after the plan's: design change 23).
 
     Only the walk is computed (standing, the cart-table is exact); arms are held as at
     `arms_t_s` (the walk carries the load: they do not move); ticks whose IK fails count as
