@@ -8,7 +8,16 @@ import numpy as np
 import pytest
 
 from common.control.formation import Pose2
-from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming, PhaseKind, minimum_jerk
+from common.control.gait import (
+    SWING_APEX_FRACTION,
+    Foot,
+    Footstep,
+    GaitPlan,
+    GaitTiming,
+    PhaseKind,
+    minimum_jerk,
+    swing_height_profile,
+)
 from common.errors import ControlError
 from common.scenario import Scenario
 
@@ -52,18 +61,36 @@ def test_zmp_reference_visits_each_support_point_and_is_continuous(paper: Scenar
 
 
 def test_swing_foot_lifts_and_lands_on_target(paper: Scenario) -> None:
-    """Ankles: stance foot still, swing apex = swing height, landing exactly at the target."""
+    """Ankles: stance foot still, swing apex = swing height at 40 % of single support, landing
+    exactly at the target."""
     gait = paper.leader_gait
     first = next(p for p in gait.phases if p.kind is PhaseKind.SINGLE)
     assert first.swing is Foot.LEFT and first.support is Foot.RIGHT
+    apex = gait.feet_at(first.t0_s + SWING_APEX_FRACTION * (first.t1_s - first.t0_s))
+    assert apex[Foot.LEFT][2] == pytest.approx(gait.timing.swing_height_m)
     mid = gait.feet_at((first.t0_s + first.t1_s) / 2)
-    assert mid[Foot.LEFT][2] == pytest.approx(gait.timing.swing_height_m)
     inset = gait.zmp_inset_m
     np.testing.assert_allclose(mid[Foot.RIGHT], [0.0, -0.03 - inset, 0.0])  # ZMP point + inset
     landed = gait.feet_at(first.t1_s)
     np.testing.assert_allclose(landed[Foot.LEFT], [0.08, 0.03 + inset, 0.0], atol=1e-12)
     heights = [gait.feet_at(t)[f][2] for t in np.linspace(0, gait.duration_s, 400) for f in Foot]
     assert min(heights) >= 0.0
+
+
+def test_swing_height_profile_peaks_once_at_its_apex_and_rises_faster_than_it_lands() -> None:
+    """h(τ) = τ²(1 − τ)³ normalised: 1 at τ = 0.4 and below it elsewhere (2001 samples), zero
+    slope at both ends (finite difference over 1e-8, < 1e-6), and 5 % of the swing from
+    either end (0.05²·0.95³)/(0.95²·0.05³) = 19 times higher after lift-off than before
+    landing."""
+    taus = np.linspace(0.0, 1.0, 2001)
+    heights = np.array([swing_height_profile(t) for t in taus])
+    assert heights.max() == pytest.approx(1.0)
+    assert taus[heights.argmax()] == pytest.approx(SWING_APEX_FRACTION)
+    assert swing_height_profile(0.0) == 0.0 and swing_height_profile(1.0) == 0.0
+    h = 1e-8
+    assert swing_height_profile(h) / h < 1e-6 and swing_height_profile(1 - h) / h < 1e-6
+    ratio = swing_height_profile(0.05) / swing_height_profile(0.95)
+    assert ratio == pytest.approx(0.95 / 0.05, rel=1e-12)
 
 
 def test_minimum_jerk_profile_endpoints() -> None:

@@ -241,8 +241,8 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     lifted, within 5° of level, the hands never pull or push it with more than 5 N, and it
     ends level on the stands where the walk ends; both robots' measured (FSR) ZMP stays
     inside the soles' true support polygon; both robots' are within 1 cm of their references
-    in steady state and laterally in mid single support, the leader's also along the walk;
-    the pair within 1.5 cm in x and 5 mm in y (docs/physics.md has the rest, which is not).
+    in steady state and in mid single support; the pair within 1 cm in x and 4 mm in y
+    (docs/physics.md: x is not yet the issue's 4 mm).
     Every process saves its view of the run; merged with `rerun rrd merge` and read back with
     Rerun's own reader, the recording holds both robots' bodies, the stretcher and the metric
     series."""
@@ -283,10 +283,10 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     for role in ("leader", "follower"):
         steady = report[role]["zmp_steady_max_m"]
         assert steady["x"] <= 0.01 and steady["y"] <= 0.01, (role, steady)
-        assert report[role]["zmp_mid_single_support_max_m"]["y"] <= 0.01, report[role]
-    assert report["leader"]["zmp_mid_single_support_max_m"]["x"] <= 0.01, report["leader"]
-    pair = report["pair"]["displacement_error_max_m"]  # 10.1 / 4.3 mm here: x not yet 4 mm
-    assert pair["x"] <= 0.015 and pair["y"] <= 0.005, pair
+        mid_single = report[role]["zmp_mid_single_support_max_m"]
+        assert mid_single["x"] <= 0.01 and mid_single["y"] <= 0.01, (role, mid_single)
+    pair = report["pair"]["displacement_error_max_m"]  # 7.4 / 1.7 mm here: x not yet 4 mm
+    assert pair["x"] <= 0.01 and pair["y"] <= 0.004, pair
     for role in ("leader", "follower"):  # the measured ZMP inside the soles' true support
         support = report["support"][role]
         assert support["zmp_outside_ticks"] == 0 and support["zmp_min_margin_m"] > 0, support
