@@ -10,6 +10,7 @@ import pytest
 from common.control.formation import Pose2
 from common.control.gait import (
     SWING_APEX_FRACTION,
+    SWING_TRAVEL_FRACTION,
     Foot,
     Footstep,
     GaitPlan,
@@ -139,3 +140,20 @@ def test_standing_only_plan() -> None:
     ref = gait.zmp_reference(gait.sample_times(0.01))
     assert np.abs(ref).max() == 0.0
     assert math.isclose(gait.duration_s, 2.0)
+
+
+def test_swing_travel_is_the_share_the_swing_foot_has_gone(paper: Scenario) -> None:
+    """0 at lift-off, 1 from SWING_TRAVEL_FRACTION of single support on and in double support;
+    in between the swing foot's (x, y) is from + travel·(to − from) (1e-12)."""
+    gait = paper.leader_gait
+    first = next(p for p in gait.phases if p.kind is PhaseKind.SINGLE)
+    assert first.swing_from is not None and first.swing_to is not None and first.swing
+    span = first.t1_s - first.t0_s
+    assert gait.swing_travel(first.t0_s) == 0.0
+    assert gait.swing_travel(first.t0_s + SWING_TRAVEL_FRACTION * span) == 1.0
+    assert gait.swing_travel(first.t1_s) == 1.0 and gait.swing_travel(0.0) == 1.0
+    t = first.t0_s + 0.3 * span
+    travel = gait.swing_travel(t)
+    assert 0.0 < travel < 1.0
+    expected = first.swing_from + travel * (first.swing_to - first.swing_from)
+    np.testing.assert_allclose(gait.feet_at(t)[first.swing][:2], expected, atol=1e-12)

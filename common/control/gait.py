@@ -250,12 +250,26 @@ class GaitPlan:
                 continue
             if t_s >= phase.t0_s:
                 tau = (t_s - phase.t0_s) / (phase.t1_s - phase.t0_s)
-                travel = float(minimum_jerk(min(1.0, tau / SWING_TRAVEL_FRACTION)))
+                travel = self._travel(tau)
                 xy = phase.swing_from + travel * (phase.swing_to - phase.swing_from)
                 z = self.timing.swing_height_m * swing_height_profile(tau)
                 feet[phase.swing] = np.append(xy, z)
             break
         return feet
+
+    @staticmethod
+    def _travel(tau: float) -> float:
+        """How far (0 → 1) a swing foot has gone from lift-off to landing, τ through single
+        support (SWING_TRAVEL_FRACTION)."""
+        return float(minimum_jerk(min(1.0, tau / SWING_TRAVEL_FRACTION)))
+
+    def swing_travel(self, t_s: float) -> float:
+        """How far the swinging foot has travelled at t (feet_at's share, 0 at lift-off, 1
+        landed); 1 when no foot swings."""
+        phase = self.phase_at(t_s)
+        if phase.kind is not PhaseKind.SINGLE or not phase.t0_s <= t_s < phase.t1_s:
+            return 1.0
+        return self._travel((t_s - phase.t0_s) / (phase.t1_s - phase.t0_s))
 
     def stopped_at(self, t_s: float) -> GaitPlan:
         """The same walk brought to a stand as soon as it safely can from time t.

@@ -36,6 +36,7 @@ from common.robot.kinematics import leg_fk
 from common.robot.leg_ik import KinematicsError
 from common.robot.motion import Motion
 from common.robot.nao import Side
+from common.robot.odometry import FootOdometry
 from common.robot.stabiliser import Corrections, Stabiliser, StabiliserConfig
 
 
@@ -93,6 +94,17 @@ class BodyControl:
         self.ik_failure: str | None = None
         self.last_targets: list[float] | None = None
         self._com_in_torso: Array | None = None  # the last IK's, to warm-start the next
+        odometry = stabiliser is not None and stabiliser.leg_odometry > 0
+        self.odometry = FootOdometry() if odometry else None  # None: the plan's feet
+
+    def feet(self, t_s: float) -> dict[Side, Array]:
+        """Where the feet stand and swing at t: the plan's, placed by the leg odometry when it
+        runs (FootOdometry)."""
+        planned = self.motion.feet(t_s)
+        if self.odometry is None:
+            return planned
+        swing = self.motion.swing_side(t_s)
+        return self.odometry.feet(planned, swing, self.motion.swing_travel(t_s))
 
     def measure(self, k: int, sensors: Sensors) -> Measurement:
         """CoM state from the joint angles (the whole-body CoM placed from each loaded sole,
@@ -104,12 +116,21 @@ class BodyControl:
         t = k * ts
         com_in_torso = whole_body_com(sensors.joint_angles)
         loads = {Side.LEFT: sum(sensors.fsr_left), Side.RIGHT: sum(sensors.fsr_right)}
+        if self.odometry is not None:
+            self.odometry.update(
+                self.motion.support(t),
+                self.motion.feet(t),
+                sensors.joint_angles,
+                loads,
+                sensors.gyro[2],
+                ts,
+            )
         com = self.com_position(t, sensors, com_in_torso, loads)[:2]
         if self._started:
             self.observer.predict(self._last_jerk)
         self._started = True
         state = self.observer.correct(com)
-        fsr_feet = self.motion.feet(sensors.fsr_tick * ts)
+        fsr_feet = self.feet(sensors.fsr_tick * ts)
         try:
             zmp = centre_of_pressure(
                 {Side.LEFT: sensors.fsr_left, Side.RIGHT: sensors.fsr_right},
@@ -152,7 +173,7 @@ class BodyControl:
         place in the torso frame (whole_body_com of the sensed joint angles) and each sole's
         FSR load (N)."""
         joints = split_joints(sensors.joint_angles)
-        feet = self.motion.feet(t_s)
+        feet = self.feet(t_s)
         support = self.motion.support(t_s)
         if loads[Side.LEFT] < LOADED_N and loads[Side.RIGHT] < LOADED_N:
             stance = Side.RIGHT if support == "right" else Side.LEFT
@@ -215,7 +236,7 @@ class BodyControl:
         t_next = (k + 1) * self.model.ts_s
         planned = output.next_state(self.model)
         target = self._led(planned, output.jerk)[0]
-        feet = self.motion.feet(t_next)
+        feet = self.feet(t_next)
         corrections = self._stabilise(k, planned)
         if corrections is not None:
             target = target + corrections.com_m
@@ -277,7 +298,7 @@ class BodyControl:
         if self.stabiliser is None or self._sensors is None:
             return None
         t = k * self.model.ts_s
-        feet = self.motion.feet(t)
+        feet = self.feet(t)
         inset = self.motion.gait.zmp_inset_m
         ankles = {side: xyz[:2] for side, xyz in feet.items()}
         feet_zmp: dict[Side, Array] = {

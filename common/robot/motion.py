@@ -111,6 +111,11 @@ class Motion:
         feet = self.gait.feet_at(max(self.gait_time(t_s), 0.0))
         return {SIDE_OF[foot]: xyz for foot, xyz in feet.items()}
 
+    def swing_travel(self, t_s: float) -> float:
+        """How far the swinging foot has travelled at t (0 → 1; 1 when none swings)."""
+        gait_t = self.gait_time(t_s)
+        return 1.0 if gait_t < 0 else self.gait.swing_travel(gait_t)
+
     def support(self, t_s: float) -> str:
         return self.gait.support_at(self.gait_time(t_s))
 

@@ -55,6 +55,7 @@ class StabiliserConfig:
     swing_sag_compensation: float = 0.0  # the swing foot follows the stance leg's sag (share)
     lateral_lag_feedback: float = 0.0  # the CoM moves laterally against this share of it
     load_sensing: float = 0.0  # > 0: the held load from the arms' servos (0: the plan's ramp)
+    leg_odometry: float = 0.0  # > 0: the feet taken where the legs' FK measures them landing
     observer_pole: float = 0.5  # CoM observer: error poles from p per tick (CoMObserver)
     cumulative_error_y_share: float = 1.0  # of the y ZMP error the cumulative term sums
     follower_reference_filter_s: float = 0.0  # low-pass of the leader's deviation (Eq. 17)
@@ -89,6 +90,7 @@ class StabiliserConfig:
             "swing_sag_compensation",
             "lateral_lag_feedback",
             "load_sensing",
+            "leg_odometry",
             "cumulative_error_y_share",
         ):
             if not 0 <= getattr(self, name) <= 1:

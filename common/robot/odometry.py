@@ -1,0 +1,99 @@
+"""Leg odometry: where each foot stands, from the legs' forward kinematics in double support.
+
+A foot lands off its plan by a fraction of a millimetre (the servos' lag and give). A body
+that places its CoM from the plan's feet does not see it, and one that puts its next foot a
+planned step from the misplaced one carries the error on: over the paper's walk the
+follower's feet went 4.6 mm beyond their plan, one landing at a time, where no estimate saw
+it (docs/physics.md). Here each landing is measured in double support, by both legs' FK from
+the sole that stood through the step before, turned by that sole's yaw (the gyro's yaw rate
+integrated, and the sole's yaw under the torso by FK). A foot on the ground is then taken
+where it was measured — the CoM placed from it, the ZMP measured on it, the IK aimed at it —
+and a swing foot travels from where it stood to where the plan puts it, so the errors do not
+add up. A sole that creeps while both feet stand is taken as the landed one's error; one that
+creeps alone carrying the body is not seen (no encoder sees it).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from common.control.lipm import Array
+from common.robot.body import split_joints
+from common.robot.kinematics import leg_fk
+from common.robot.nao import Side
+
+LANDED_SHARE = 0.25  # a landed foot is measured once each foot carries this share of the weight
+MEASURE_FILTER = 0.1  # per tick: the landing's measurement low-passed over double support
+
+
+def sole_in_sole(stance: Side, other: Side, joint_angles: Sequence[float] | Array) -> Array:
+    """(x, y) of the `other` sole in the `stance` sole's frame, and the stance sole's yaw under
+    the torso (rad): (3,), from both legs' FK."""
+    legs = split_joints(joint_angles)
+    stance_sole = leg_fk(stance, legs[f"{stance.value}_leg"])
+    other_sole = leg_fk(other, legs[f"{other.value}_leg"])
+    relative = np.linalg.solve(stance_sole, other_sole)[:2, 3]
+    yaw = math.atan2(stance_sole[1, 0], stance_sole[0, 0])
+    return np.array([relative[0], relative[1], yaw])
+
+
+class FootOdometry:
+    """Each foot's offset (x, y) from its planned place, in the robot's frame."""
+
+    def __init__(self) -> None:
+        self.offsets: dict[Side, Array] = {side: np.zeros(2) for side in Side}
+        self.torso_yaw_rad = 0.0  # the gyro's yaw rate integrated
+        self._lifted_from: Array = np.zeros(2)  # the swinging foot's offset at lift-off
+        self._swinging: Side | None = None
+        self._stood: Side | None = None  # the foot that stood through the last single support
+
+    def update(
+        self,
+        support: str,
+        planned: dict[Side, Array],
+        joint_angles: Sequence[float] | Array,
+        loads: dict[Side, float],
+        yaw_rate_rps: float,
+        ts_s: float,
+    ) -> None:
+        """One tick: in single support the swing foot is sent to its planned landing; in
+        double support after a step, with both feet loaded, the landed foot is measured."""
+        self.torso_yaw_rad += ts_s * yaw_rate_rps
+        if support in (Side.LEFT.value, Side.RIGHT.value):
+            swing = Side(support).other
+            if self._swinging is not swing:
+                self._swinging, self._stood = swing, swing.other
+                self._lifted_from = self.offsets[swing].copy()
+                self.offsets[swing] = np.zeros(2)  # aimed at its planned place
+            return
+        self._swinging = None
+        total = loads[Side.LEFT] + loads[Side.RIGHT]
+        if self._stood is None or total <= 0 or min(loads.values()) < LANDED_SHARE * total:
+            return
+        stood, landed = self._stood, self._stood.other
+        x, y, sole_yaw = sole_in_sole(stood, landed, joint_angles)
+        yaw = self.torso_yaw_rad + sole_yaw
+        step = np.array(
+            [x * math.cos(yaw) - y * math.sin(yaw), x * math.sin(yaw) + y * math.cos(yaw)]
+        )
+        measured = planned[stood][:2] + self.offsets[stood] + step - planned[landed][:2]
+        self.offsets[landed] = self.offsets[landed] + MEASURE_FILTER * (
+            measured - self.offsets[landed]
+        )
+
+    def feet(
+        self, planned: dict[Side, Array], swing: Side | None, travel: float
+    ) -> dict[Side, Array]:
+        """The feet (x, y, z): planned, moved by their offsets; the swing foot's offset goes
+        from its lift-off value (`travel` 0) to none (1: landed where planned)."""
+        out = {}
+        for side, xyz in planned.items():
+            if side is swing and self._swinging is side:
+                offset = (1.0 - travel) * self._lifted_from
+            else:
+                offset = self.offsets[side]
+            out[side] = xyz + np.array([offset[0], offset[1], 0.0])
+        return out
