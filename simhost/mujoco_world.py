@@ -24,7 +24,7 @@ from common.control.formation import Pose2
 from common.control.lipm import Array
 from common.plant import NAO_MASS_KG, RobotMismatch
 from common.protocol.messages import Sensors
-from common.robot.arm import REACH, mirrored
+from common.robot.arm import grasp_pose, mirrored
 from common.robot.body import (
     join_joints,
     roll_pitch,
@@ -199,7 +199,8 @@ def stretcher_at_the_hands(
         rest = standing_joints(Motion(gait, 0), gait.start_zmp_m, zc)
         # at the grasp's end the arms reach and the whole-body IK has moved the torso back
         # to keep the CoM over the start: the hands are where that pose puts them
-        reach = {side: np.array(mirrored(REACH, side)) for side in Side}
+        pose = grasp_pose(scenario.task.lift_height_m)
+        reach = {side: np.array(mirrored(pose, side)) for side in Side}
         feet = Motion(gait, 0).feet(0.0)
         legs, _ = solve_whole_body(gait.start_zmp_m, zc, feet, reach)
         joints = join_joints(legs, reach)

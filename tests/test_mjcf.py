@@ -11,7 +11,7 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 from common.robot import nao  # noqa: E402
-from common.robot.arm import REACH, lifted, mirrored  # noqa: E402
+from common.robot.arm import grasp_pose, lifted, mirrored  # noqa: E402
 from common.robot.body import (  # noqa: E402
     centre_of_pressure,
     fsr_sites_world,
@@ -179,22 +179,23 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     hands (a downward force at the hand sites) — or the hands pushed up as hard, as when they
     press the stretcher down on its stands (−0.25 kg): the FSR centre of pressure equals the
     one MuJoCo's contact forces give (0.2 mm), and the load moves it as load_zmp_shift
-    predicts from the joint angles (1 mm: the arms sag under the load, which the prediction
-    leaves out), forwards for a load and back for a push. Read as-is, the quarter loads would
-    see only ≈ 0.64 of the shift."""
+    predicts from the joint angles (1.5 mm: the body gives under the load on its servos,
+    which the prediction leaves out; in the carry pose, hands above the shoulders, the push
+    moved the CoP 1.2 mm further than predicted), forwards for a load and back for a push.
+    Read as-is, the quarter loads would see only ≈ 0.64 of the shift."""
     world = MujocoWorld(paper, "mjcf-test", SessionConfig(), grasp=False)
     d = world.data
-    _arms_to(world, lifted(REACH, paper.task.lift_height_m))
+    _arms_to(world, lifted(grasp_pose(paper.task.lift_height_m), paper.task.lift_height_m))
     for _ in range(150):
         _tick(world)
     before = _fsr_cop(world, "leader")
     assert np.allclose(before, world.true_cop(world.robots["leader"]), atol=2e-4)
-    predicted = load_zmp_shift(d.qpos[world.robots["leader"].qpos], load_kg)
     _hang(world, "leader", load_kg)
+    predicted = load_zmp_shift(d.qpos[world.robots["leader"].qpos], load_kg)  # as sensed now
     after = _fsr_cop(world, "leader")
     assert np.allclose(after, world.true_cop(world.robots["leader"]), atol=2e-4)
     assert predicted[0] * np.sign(load_kg) > 0.005  # the hands are well ahead of the CoM
-    assert np.allclose(after - before, predicted, atol=1e-3)
+    assert np.allclose(after - before, predicted, atol=1.5e-3)
 
 
 def test_an_unmodelled_offset_moves_the_standing_bodys_zmp(paper: Scenario) -> None:
@@ -253,7 +254,7 @@ def test_the_arms_servos_read_the_load_the_hands_hold(paper: Scenario) -> None:
     torque holds the arms' links and the load)."""
     world = MujocoWorld(paper, "mjcf-test", SessionConfig(), grasp=False)
     d = world.data
-    _arms_to(world, lifted(REACH, paper.task.lift_height_m))
+    _arms_to(world, lifted(grasp_pose(paper.task.lift_height_m), paper.task.lift_height_m))
     for _ in range(150):
         _tick(world)
     robot = world.robots["leader"]
@@ -292,7 +293,9 @@ def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scen
     most (0.5 kg / 4 per hand, 5 %: it still rests on its stands) and the internal force
     ≈ 0; the world's metrics carry the stretcher's tilt, forces and lift."""
     world = MujocoWorld(paper, "mjcf-test", SessionConfig())
-    _arms_to(world, REACH)  # as the grasp leaves them: the hands at the handles
+    _arms_to(
+        world, grasp_pose(paper.task.lift_height_m)
+    )  # as the grasp leaves them: at the handles
     while world.tick < world.grasp_tick + 20:
         _tick(world)
     share = 0.5 * 9.81 / 4

@@ -9,12 +9,13 @@ import pytest
 
 from common.control.lipm import CartTableModel, rest_state
 from common.robot import nao
-from common.robot.arm import trapezoid
+from common.robot.arm import REST, grasp_pose, lifted, mirrored, trapezoid
 from common.robot.body import (
     CoMObserver,
     centre_of_pressure,
     com_from_stance,
     distribute_weight,
+    hand_positions,
     legs_ik,
     sole_pose,
 )
@@ -134,6 +135,18 @@ def test_legs_ik_and_stance_fk_agree_on_the_com() -> None:
     q = legs_ik(com, 0.26, feet)
     found = com_from_stance(sole_pose(feet[Side.LEFT]), Side.LEFT, q[Side.LEFT])
     np.testing.assert_allclose(found, [0.03, 0.01, 0.26], atol=1e-9)
+
+
+@pytest.mark.parametrize("height_m", [0.0, 0.05, 0.1])
+def test_the_lift_from_the_grasp_pose_raises_the_hands_straight_up(height_m: float) -> None:
+    """From grasp_pose(h) a lift of h (lifted) moves each hand h up (arm FK, 1e-9) and not
+    along x or y (1e-9): the stretcher's grips are not squeezed."""
+    grasp, carry = grasp_pose(height_m), lifted(grasp_pose(height_m), height_m)
+    low = hand_positions({side: mirrored(grasp, side) for side in Side})
+    high = hand_positions({side: mirrored(carry, side) for side in Side})
+    for side in Side:
+        np.testing.assert_allclose(high[side] - low[side], [0.0, 0.0, height_m], atol=1e-9)
+    assert hand_positions({s: mirrored(REST, s) for s in Side})[Side.LEFT][0] < low[Side.LEFT][0]
 
 
 def test_trapezoid_profile_accelerates_cruises_decelerates() -> None:

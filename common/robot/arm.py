@@ -10,7 +10,8 @@ import numpy as np
 
 from common.control.lipm import Array
 from common.errors import TandemError
-from common.robot import nao
+from common.robot.body import hand_point
+from common.robot.kinematics import arm_rotations
 from common.robot.nao import ARM_JOINTS, Side, joint_limit
 
 
@@ -49,13 +50,33 @@ def mirrored(pose: tuple[float, ...], side: Side) -> Array:
     return q
 
 
+def hand_arc(pose: tuple[float, ...]) -> tuple[float, float]:
+    """(r, δ) of a pose's hand about the shoulder-pitch axis: its distance from the axis and
+    its angle below the horizontal at shoulder pitch 0 (arm FK of the other four joints). The
+    shoulder pitch turns the whole arm about that axis, so at pitch p the hand is
+    r·(cos(p + δ), −sin(p + δ)) from the shoulder in x and z."""
+    rotations, origins = arm_rotations(Side.LEFT, mirrored((0.0, *pose[1:]), Side.LEFT))
+    x, _, z = hand_point(rotations, origins) - origins[0]
+    return float(np.hypot(x, z)), float(np.arctan2(-z, x))
+
+
+def grasp_pose(lift_height_m: float) -> tuple[float, ...]:
+    """REACH with the hand half the lift's height below the shoulder's horizontal: the lift
+    then ends as far above it, and the hands are as far forward held high as they were at
+    the grasp. From REACH (the arm 20° down) a 5 cm lift swung the hands 12 mm forward,
+    squeezing the stretcher's grips (0.33 N) and leaning both bodies, which face each other,
+    towards it: the pair's CoMs 4 mm closer before the walk (docs/physics.md)."""
+    r, delta = hand_arc(REACH)
+    below = float(np.arcsin(np.clip(lift_height_m / 2 / r, -1.0, 1.0)))
+    return (below - delta, *REACH[1:])
+
+
 def lifted(pose: tuple[float, ...], height_m: float) -> tuple[float, ...]:
-    """The pose with the hands raised by height_m (shoulder pitch turns the straight arm)."""
-    arm = nao.UPPER_ARM_LENGTH + nao.LOWER_ARM_LENGTH + nao.HAND_OFFSET_X
-    pitch = pose[0]
-    height_now = -arm * np.sin(pitch)
-    target = np.clip(height_now + height_m, -arm, arm)
-    return (float(-np.arcsin(target / arm)), *pose[1:])
+    """The pose with the hands raised by height_m (the shoulder pitch turns the arm)."""
+    r, delta = hand_arc(pose)
+    height_now = -r * np.sin(pose[0] + delta)
+    target = np.clip(height_now + height_m, -r, r)
+    return (float(np.arcsin(-target / r) - delta), *pose[1:])
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from common.clock import from_datetime
 from common.control.gait import Foot, GaitPlan
 from common.control.lipm import Array
 from common.protocol.messages import PlanAction
-from common.robot.arm import REACH, REST, ArmMotion, lifted, move_share
+from common.robot.arm import REST, ArmMotion, grasp_pose, lifted, move_share
 from common.robot.nao import Side
 
 _NS = 1_000_000_000
@@ -43,16 +43,20 @@ class Motion:
         self.walk_start_s: float | None = None
         self.arms = ArmMotion(REST, REST, 0.0, 0.0)
         self.loads: list[LoadShare] = []  # in the order the actions came
+        self.grasp = grasp_pose(0.0)  # the arms at the handles (schedule: the plan's lift)
         self.stopped_at_s: float | None = None
 
     def seconds(self, t_ns: int) -> float:
         return (t_ns - self.epoch_ns) / _NS
 
     def schedule(self, actions: list[PlanAction]) -> None:
-        """Know the walk's start from the agreed plan, so the preview sees it coming."""
+        """Know the walk's start from the agreed plan, so the preview sees it coming, and the
+        lift's height, so the grasp holds the arms for it (grasp_pose)."""
         for action in actions:
             if action.command == "walk":
                 self.walk_start_s = self.seconds(from_datetime(action.execute_at))
+            if action.command == "lift":
+                self.grasp = grasp_pose(action.params.get("height_m", 0.0))
 
     def gait_time(self, t_s: float) -> float:
         return -1e9 if self.walk_start_s is None else t_s - self.walk_start_s
@@ -64,9 +68,9 @@ class Motion:
         now = self.arms.at(t_s)[Side.LEFT]
         current = tuple(float(v) for v in now)
         targets = {
-            "grasp": REACH,
-            "lift": lifted(REACH, height),
-            "place": REACH,
+            "grasp": self.grasp,
+            "lift": lifted(self.grasp, height),
+            "place": self.grasp,
             "release": REST,
         }
         if action.command in targets:
