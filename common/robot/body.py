@@ -243,6 +243,16 @@ def torso_rotation(roll_rad: float, pitch_rad: float, yaw_rad: float = 0.0) -> A
     return rot_z(yaw_rad) @ rot_y(pitch_rad) @ rot_x(roll_rad)
 
 
+BOTH_SOLES_SHARE = 0.25  # both soles lie flat when each carries at least this share
+
+
+def both_soles_loaded(loads_n: dict[Side, float], share: float = BOTH_SOLES_SHARE) -> bool:
+    """Each sole carries at least `share` of the weight on the two (FSR loads, N): both lie
+    flat on the floor."""
+    total = loads_n[Side.LEFT] + loads_n[Side.RIGHT]
+    return total > 0 and min(loads_n.values()) >= share * total
+
+
 def roll_pitch(rotation: Array) -> tuple[float, float]:
     """Roll and pitch (rad) of a rotation against the vertical, as an IMU reads them: the
     inverse of torso_rotation's (Rz·Ry·Rx)."""

@@ -15,12 +15,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from common.control.lipm import Array
-from common.robot.body import roll_pitch, split_joints, torso_rotation
+from common.robot.body import both_soles_loaded, roll_pitch, split_joints, torso_rotation
 from common.robot.kinematics import leg_fk
 from common.robot.nao import Side
 
 FLOOR_FILTER_S = 0.5  # low-pass of the double-support samples
-FLAT_SHARE = 0.25  # a sole lies flat when it carries at least this share of the weight
 
 
 class FloorTilt:
@@ -37,8 +36,7 @@ class FloorTilt:
         loads_n: dict[Side, float],
     ) -> None:
         """One tick's IMU roll and pitch, joint angles and each sole's FSR load (N)."""
-        total = sum(loads_n.values())
-        if total <= 0 or min(loads_n.values()) < FLAT_SHARE * total:
+        if not both_soles_loaded(loads_n):
             return
         torso = torso_rotation(*torso_angle)
         legs = split_joints(joint_angles)

@@ -21,11 +21,10 @@ from collections.abc import Sequence
 import numpy as np
 
 from common.control.lipm import Array
-from common.robot.body import split_joints
+from common.robot.body import both_soles_loaded, split_joints
 from common.robot.kinematics import leg_fk
 from common.robot.nao import Side
 
-LANDED_SHARE = 0.25  # a landed foot is measured once each foot carries this share of the weight
 MEASURE_FILTER = 0.1  # per tick: the landing's measurement low-passed over double support
 
 
@@ -60,7 +59,8 @@ class FootOdometry:
         ts_s: float,
     ) -> None:
         """One tick: in single support the swing foot is sent to its planned landing; in
-        double support after a step, with both feet loaded, the landed foot is measured."""
+        double support after a step, with both feet loaded (each a quarter of the weight:
+        both_soles_loaded), the landed foot is measured."""
         self.torso_yaw_rad += ts_s * yaw_rate_rps
         if support in (Side.LEFT.value, Side.RIGHT.value):
             swing = Side(support).other
@@ -70,8 +70,7 @@ class FootOdometry:
                 self.offsets[swing] = np.zeros(2)  # aimed at its planned place
             return
         self._swinging = None
-        total = loads[Side.LEFT] + loads[Side.RIGHT]
-        if self._stood is None or total <= 0 or min(loads.values()) < LANDED_SHARE * total:
+        if self._stood is None or not both_soles_loaded(loads):
             return
         stood, landed = self._stood, self._stood.other
         x, y, sole_yaw = sole_in_sole(stood, landed, joint_angles)
