@@ -14,38 +14,10 @@ import numpy as np
 from common.control.formation import Pose2
 from common.control.lipm import Array, CartTableModel
 from common.control.preview import Measurement
+from common.scenario.schema import BodySettings, WorldSettings
 
 NAO_MASS_KG = 5.305
 """Total mass of a NAO V5 (URDF), for converting push impulses into velocity changes."""
-
-
-@dataclass(frozen=True)
-class Push:
-    """An impulse on the CoM at a time, in the leader's (world) frame: N·s per axis."""
-
-    time_s: float
-    impulse_ns: tuple[float, float]
-
-
-@dataclass(frozen=True)
-class RobotMismatch:
-    """How one robot's body differs from its controller's cart-table model."""
-
-    com_height_m: float | None = None  # None: as the model says
-    zmp_offset_m: tuple[float, float] = (0.0, 0.0)  # unmodelled ZMP offset, own frame
-    pushes: tuple[Push, ...] = ()
-    mass_kg: float = NAO_MASS_KG
-    com_raise_m: float = 0.0  # simhost: the body's CoM this much above where its model puts it
-
-
-@dataclass(frozen=True)
-class WorldMismatch:
-    """What both robots share: the floor, and the FSR noise level and its seed."""
-
-    floor_slope_deg: tuple[float, float] = (0.0, 0.0)  # the floor rises towards +x, +y (world)
-    zmp_noise_std_m: float = 0.0
-    seed: int = 0
-    preroll_s: float = 3.0  # standing under control before the plan starts (not recorded)
 
 
 @dataclass
@@ -54,8 +26,8 @@ class LipmPlant:
 
     model: CartTableModel
     pose: Pose2
-    robot: RobotMismatch
-    world: WorldMismatch
+    robot: BodySettings
+    world: WorldSettings
     state: Array
     rng: np.random.Generator = field(init=False)
     _bias_m: Array = field(init=False)

@@ -144,7 +144,9 @@ def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: s
             help="the hands hold the stretcher from the grasp to the release (default; "
             "--no-grasp leaves it on its stands)",
         )
-        p.add_argument("--friction", type=float, default=1.0, help="floor friction coefficient")
+        p.add_argument(
+            "--friction", type=float, help="floor friction coefficient (default: the scenario's)"
+        )
     p.add_argument("--real-time", action="store_true", help="pace the ticks to the wall clock")
     p.add_argument(
         "--command-timeout-s",

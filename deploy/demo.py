@@ -56,7 +56,7 @@ class DemoOptions:
     timeout_s: float = 900.0
     command: str = "tandem demo"
     figures: bool = True  # report.md's PNGs (a sweep's cells skip them)
-    stabiliser: str | None = None  # on | off; None: on in MuJoCo, the scenario's elsewhere
+    stabiliser: str | None = None  # on | off; None: on in MuJoCo, off in the LIPM world
 
 
 @dataclass
@@ -110,9 +110,8 @@ class DemoRun:
             world_args.append("--real-time")
         await self._start(self._child("simhost", *world_args), ready=True)
         robot_args: tuple[str, ...] = (scenario, *common, "--connect", endpoint, "--kind", o.kind)
-        stabiliser = o.stabiliser or ("on" if o.world == "mujoco" else None)
-        if stabiliser is not None:
-            robot_args += ("--stabiliser", stabiliser)
+        stabiliser = o.stabiliser or ("on" if o.world == "mujoco" else "off")
+        robot_args += ("--stabiliser", stabiliser)
         follower = ("--follower", o.follower, *o.link_args)
         await self._start(self._child("follower", "follower", *robot_args, *follower), False)
         await self._start(self._child("leader", "leader", *robot_args), False)

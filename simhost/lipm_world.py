@@ -22,7 +22,6 @@ import numpy as np
 from common.clock import from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
-from common.plant import RobotMismatch
 from common.protocol.messages import Sensors
 from common.robot.body import (
     distribute_weight,
@@ -36,7 +35,7 @@ from common.robot.body_control import standing_joints
 from common.robot.kinematics import leg_fk
 from common.robot.motion import Motion
 from common.robot.nao import Side
-from common.robot.task import task_actions
+from common.scenario.schema import BodySettings
 from simhost.lockstep import LockstepWorld, WorldRobot
 
 CONTACT_M = 1e-4  # a sole this close to the ground is on it
@@ -46,7 +45,7 @@ CONTACT_M = 1e-4  # a sole this close to the ground is on it
 class SimulatedRobot(WorldRobot):
     """One robot's kinematic body in its own frame; `pose` places that frame in the world."""
 
-    mismatch: RobotMismatch = field(default_factory=RobotMismatch)
+    mismatch: BodySettings = field(default_factory=BodySettings)
     slope_bias_own: Array = field(default_factory=lambda: np.zeros(2))
     model_height_m: float = 0.26
     feet: dict[Side, Array] = field(default_factory=dict)  # ankle (x, y, z), own frame
@@ -117,7 +116,7 @@ class LipmWorld(LockstepWorld[SimulatedRobot]):
     def advance(self) -> None:
         """Nothing moves between ticks: the bodies took their targets when commanded."""
 
-    def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> SimulatedRobot:
+    def _robot(self, role: str, pose: Pose2, mismatch: BodySettings) -> SimulatedRobot:
         scenario = self.scenario
         gait = scenario.gait_of(role)
         motion = Motion(gait, self.epoch_ns)
@@ -141,7 +140,7 @@ class LipmWorld(LockstepWorld[SimulatedRobot]):
     def load_timeline(self) -> Motion:
         """The plan's lift and place replayed: the load each robot's hands hold over time."""
         motion = Motion(self.scenario.leader_gait, self.epoch_ns)
-        for action in task_actions(self.epoch_ns, self.scenario.task, self.scenario.leader_gait):
+        for action in self.scenario.task_actions(self.epoch_ns):
             motion.on_action(action, motion.seconds(from_datetime(action.execute_at)))
         return motion
 

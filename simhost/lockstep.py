@@ -30,13 +30,13 @@ from common.control.metrics import (
     states_from_positions,
     zmp_tracking_errors,
 )
-from common.plant import RobotMismatch
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
 from common.protocol.messages import JointCommand, RobotState, Sensors, SimClockTick
 from common.robot.nao import JOINT_ORDER
-from common.robot.task import task_actions, task_end_ns
+from common.robot.task import task_end_ns
 from common.scenario import Scenario
+from common.scenario.schema import BodySettings
 from common.transport.config import SessionConfig
 from common.transport.node import Subscription, ZenohNode
 from common.viz.blueprint import run_blueprint
@@ -112,7 +112,7 @@ class LockstepWorld(ABC, Generic[R]):
         self.epoch_ns = from_datetime(SIM_EPOCH)
         model = scenario.model
         self.ts_s = model.ts_s
-        actions = task_actions(self.epoch_ns, scenario.task, scenario.leader_gait)
+        actions = scenario.task_actions(self.epoch_ns)
         end_s = (task_end_ns(actions) - self.epoch_ns) / 1e9
         self.task_end_s = end_s
         self.max_ticks = round((max_sim_s or end_s + 15.0) / self.ts_s)
@@ -121,6 +121,7 @@ class LockstepWorld(ABC, Generic[R]):
         )
         walk = next(a for a in actions if a.command == "walk")
         walk_s = (from_datetime(walk.execute_at) - self.epoch_ns) / 1e9
+        self.walk_start_s = walk_s  # a push's time counts from here (docs/scenarios.md)
         self.steady_from_s = walk_s + scenario.leader_gait.walk_end_s + scenario.metrics.settle_s
         self.robots = {
             "leader": self._robot("leader", Pose2(0.0, 0.0, 0.0), scenario.leader_body),
@@ -133,7 +134,7 @@ class LockstepWorld(ABC, Generic[R]):
         self.rejections: dict[str, int] = {}
 
     @abstractmethod
-    def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> R:
+    def _robot(self, role: str, pose: Pose2, mismatch: BodySettings) -> R:
         """One robot's body, standing at the start of the task."""
 
     @abstractmethod

@@ -22,7 +22,7 @@ import numpy as np
 from common.clock import from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
-from common.plant import NAO_MASS_KG, RobotMismatch
+from common.plant import NAO_MASS_KG
 from common.protocol.messages import Sensors
 from common.robot.arm import grasp_pose, mirrored
 from common.robot.body import (
@@ -35,8 +35,8 @@ from common.robot.body import (
 from common.robot.body_control import standing_joints
 from common.robot.motion import Motion
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
-from common.robot.task import task_actions
 from common.scenario import Scenario
+from common.scenario.schema import BodySettings
 from common.transport.config import SessionConfig
 from common.viz.recorder import RunRecorder
 from simhost.floor import (
@@ -147,7 +147,7 @@ def fsr_readings(side: Side, quarter_loads: Array) -> tuple[float, float, float,
 
 def grip_ticks(scenario: Scenario, epoch_ns: int) -> tuple[int, int]:
     """Ticks at which the hands close on the handles (the grasp's end) and open (release)."""
-    actions = task_actions(epoch_ns, scenario.task, scenario.leader_gait)
+    actions = scenario.task_actions(epoch_ns)
     by_command = {a.command: a for a in actions}
     ts_ns = scenario.model.ts_s * 1e9
     grasp = by_command["grasp"]
@@ -185,7 +185,7 @@ def robot_placements(scenario: Scenario) -> tuple[RobotPlacement, ...]:
 
 
 def stretcher_at_the_hands(
-    scenario: Scenario, placements: tuple[RobotPlacement, ...], friction: float = 1.0
+    scenario: Scenario, placements: tuple[RobotPlacement, ...], friction: float | None = None
 ) -> WorldSpec:
     """A world whose stretcher handles sit where the hands are when grasping (physics-notes
     pitfall 7: build once, read the hands, put the handles exactly there)."""
@@ -226,12 +226,13 @@ def stretcher_at_the_hands(
     far_x = float(np.mean([h[0] for h in follower]))
     width = float(np.mean([abs(a[1] - b[1]) for a, b in (leader, follower)]))
     height = float(np.mean([h[2] for h in hands.values()]))
-    length = 1.0
+    length = scenario.world.stretcher_length_m
     center = np.array([(near_x + far_x) / 2, 0.0])
     gait = scenario.leader_gait  # the leader's frame is the world's
     walked = np.mean(list(gait.final_feet_zmp.values()), axis=0) - np.asarray(gait.start_zmp_m)
     stretcher = StretcherSpec(
         length_m=length,
+        mass_kg=scenario.world.stretcher_mass_kg,
         width_m=width,
         center_xy=(float(center[0]), float(center[1])),
         height_m=height,
@@ -246,7 +247,11 @@ def stretcher_at_the_hands(
     )
     gravity = gravity_in_floor(scenario.world.floor_slope_deg)
     return WorldSpec(
-        placements, stretcher, friction=friction, grips=grips, gravity_mps2=tuple(gravity)
+        placements,
+        stretcher,
+        friction=scenario.world.friction if friction is None else friction,
+        grips=grips,
+        gravity_mps2=tuple(gravity),
     )
 
 
@@ -263,7 +268,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         metrics_out: Path | None = None,
         recorder: RunRecorder | None = None,
         grasp: bool = True,
-        friction: float = 1.0,
+        friction: float | None = None,
         real_time: bool = False,
     ) -> None:
         self.grasp = grasp  # the hands hold the stretcher between grasp and release
@@ -308,7 +313,7 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the soles before tick 0
             mujoco.mj_step(self.model, self.data)
 
-    def _robot(self, role: str, pose: Pose2, mismatch: RobotMismatch) -> MujocoRobot:
+    def _robot(self, role: str, pose: Pose2, mismatch: BodySettings) -> MujocoRobot:
         m, d = self.model, self.data
         scenario = self.scenario
         gait = scenario.gait_of(role)
@@ -598,10 +603,11 @@ class MujocoWorld(LockstepWorld[MujocoRobot]):
         return float((leader - follower) @ axis / 2)
 
     def _push_forces(self, k: int) -> bool:
-        """Pushes of the scenario (`[plant.<role>] pushes`, time from tick 0, impulse in the
-        leader's frame) due in tick k: each as a force on its robot's torso for one physics
-        step (F = J / dt). True when one is applied."""
-        t0, t1 = k * self.ts_s, (k + 1) * self.ts_s
+        """Pushes of the scenario (`[world.<role>] pushes`, time from the walk's start, impulse
+        in the leader's frame) due in tick k: each as a force on its robot's torso for one
+        physics step (F = J / dt). True when one is applied."""
+        t0 = k * self.ts_s - self.walk_start_s
+        t1 = t0 + self.ts_s
         bodies = {"leader": self.scenario.leader_body, "follower": self.scenario.follower_body}
         pushed = False
         for role, robot in self.robots.items():

@@ -18,11 +18,12 @@ from common.control.leader import LeaderController
 from common.control.lipm import CartTableModel, rest_state
 from common.control.preview import LoopMode, ReferenceTrack
 from common.errors import ControlError
-from common.plant import LipmPlant, RobotMismatch, WorldMismatch
+from common.plant import LipmPlant
+from common.scenario.schema import BodySettings, WorldSettings
 
 DURATION_S = 10.0
 STEADY_LAST_S = 2.0
-MISMATCH = RobotMismatch(com_height_m=0.29, zmp_offset_m=(0.006, -0.004))  # model: 0.26 m
+MISMATCH = BodySettings(com_height_m=0.29, zmp_offset_m=(0.006, -0.004))  # model: 0.26 m
 
 
 def _run(
@@ -30,14 +31,14 @@ def _run(
     gains: PreviewGains,
     reference: np.ndarray,
     mode: LoopMode,
-    body: RobotMismatch,
+    body: BodySettings,
 ) -> np.ndarray:
     """Measured-ZMP error (n, 2) of the leader controller on a cart-table plant."""
     n = round(DURATION_S / model.ts_s)
     track = ReferenceTrack(reference, gains.preview_steps)
     start = rest_state(reference[0])
     controller = LeaderController(model, gains, track, mode, start)
-    plant = LipmPlant(model, Pose2(0, 0, 0), body, WorldMismatch(), start)
+    plant = LipmPlant(model, Pose2(0, 0, 0), body, WorldSettings(), start)
     errors = np.empty((n, 2))
     for k in range(n):
         measured = plant.measure()
@@ -92,7 +93,7 @@ def test_nominal_open_loop_tracks_the_model_zmp(
 ) -> None:
     """Without mismatch, open loop and closed loop are the same run (to 1e-12 m)."""
     gains, reference = _improved_setup(nao_model, weights, "ramp")
-    nominal = RobotMismatch()
+    nominal = BodySettings()
     open_loop = _run(nao_model, gains, reference, LoopMode.OPEN, nominal)
     closed_loop = _run(nao_model, gains, reference, LoopMode.CLOSED, nominal)
     np.testing.assert_allclose(open_loop, closed_loop, atol=1e-12)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
@@ -15,8 +14,8 @@ from common.control.lipm import CartTableModel, rest_state
 from common.control.preview import LoopMode, ReferenceTrack
 from common.errors import ControlError
 from common.offline import run_offline
-from common.plant import RobotMismatch, WorldMismatch
 from common.scenario import Scenario
+from common.scenario.schema import BodySettings, WorldSettings
 
 FACING = Pose2(1.0, 0.0, math.pi)
 
@@ -76,9 +75,7 @@ def test_nominal_pair_moves_almost_as_one_body(paper: Scenario) -> None:
     What is left is the follower following the leader's own transient tracking error
     (a few mm at each leg exchange) through the lagged deviation filter.
     """
-    nominal = dataclasses.replace(
-        paper, world=WorldMismatch(), leader_body=RobotMismatch(), follower_body=RobotMismatch()
-    )
+    nominal = paper.with_settings(world=WorldSettings())
     for kind in ControllerKind:
         pair = run_offline(nominal, kind).pair(nominal)
         assert np.abs(pair.displacement_m).max() < 2e-4
@@ -89,11 +86,8 @@ def test_follower_follows_a_leader_bias_that_the_plan_does_not_know(paper: Scena
     """An unmodelled 5 mm offset on the leader only: the follower's ZMP ends on the leader's
     actual ZMP (steady error < 0.1 mm). The formation is one of ZMPs (Eq. 20), so the CoMs end
     apart by the offset the leader's CoM had to take: +5 mm (± 0.5 mm) in x."""
-    biased = dataclasses.replace(
-        paper,
-        world=WorldMismatch(),
-        leader_body=RobotMismatch(zmp_offset_m=(0.005, 0.0)),
-        follower_body=RobotMismatch(),
+    biased = paper.with_settings(
+        world=WorldSettings(leader=BodySettings(zmp_offset_m=(0.005, 0.0)))
     )
     run = run_offline(biased, ControllerKind.IMPROVED)
     assert (run.follower_errors().steady_max_m < 1e-4).all()

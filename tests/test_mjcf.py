@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
+import msgspec
 import numpy as np
 import pytest
 
@@ -199,13 +199,14 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
 
 
 def test_an_unmodelled_offset_moves_the_standing_bodys_zmp(paper: Scenario) -> None:
-    """`[plant.leader] zmp_offset_m = [0.01, -0.004]`: standing, the leader's true centre of
+    """`[world.leader] zmp_offset_m = [0.01, -0.004]`: standing, the leader's true centre of
     pressure sits that far (its own frame) from where it sits without (1 mm: the servos give
     a little under the moved weight); the follower's does not move (0.2 mm)."""
-    body = dataclasses.replace(paper.leader_body, zmp_offset_m=(0.01, -0.004))
+    body = msgspec.structs.replace(paper.leader_body, zmp_offset_m=(0.01, -0.004))
+    offset = paper.with_settings(world=msgspec.structs.replace(paper.world, leader=body))
     worlds = [
         MujocoWorld(scenario, "mjcf-test", SessionConfig(), grasp=False)
-        for scenario in (paper, dataclasses.replace(paper, leader_body=body))
+        for scenario in (paper, offset)
     ]
     cops = []
     for world in worlds:
@@ -227,8 +228,8 @@ def test_a_sloped_floor_tilts_the_imu_and_moves_the_standing_zmp_downhill(
     tilted-gravity line through the CoM meets the floor there; 1 mm: the servos give a little).
     The torso stands square on the floor (< 0.03 rad from its normal)."""
     assert paper.world.floor_slope_deg == (1.5, 0.5)
-    flat = dataclasses.replace(
-        paper, world=dataclasses.replace(paper.world, floor_slope_deg=(0.0, 0.0))
+    flat = paper.with_settings(
+        world=msgspec.structs.replace(paper.world, floor_slope_deg=(0.0, 0.0))
     )
     worlds = [MujocoWorld(s, "mjcf-test", SessionConfig(), grasp=False) for s in (flat, paper)]
     for world in worlds:

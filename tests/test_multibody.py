@@ -11,7 +11,6 @@ from common.control.lipm import rest_state
 from common.control.preview import LoopMode, ReferenceTrack
 from common.robot.motion import Motion
 from common.robot.multibody import multibody_zmp_offset, planned_com
-from common.robot.task import TaskTiming, task_actions
 from common.scenario import Scenario, load_scenario
 
 from .conftest import PAPER_SCENARIO
@@ -22,7 +21,7 @@ def walk() -> tuple[Scenario, Motion, np.ndarray]:
     """The paper's leader walk, scheduled by its task, and its open-loop CoM plan."""
     paper = load_scenario(PAPER_SCENARIO)
     motion = Motion(paper.leader_gait, 0)
-    motion.schedule(task_actions(0, TaskTiming(), paper.leader_gait))
+    motion.schedule(paper.task_actions(0))
     model = paper.model
     steps = paper.controller.preview_steps(model.ts_s)
     ticks = np.arange(round((motion.walk_start_s or 0.0) / model.ts_s) + 900)

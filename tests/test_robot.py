@@ -206,12 +206,12 @@ def test_the_held_load_follows_the_plan_lift_and_place(paper: Scenario) -> None:
     up the lift, half of it (the trapezoid is symmetric)."""
     from common.clock import from_datetime
     from common.robot.motion import Motion
-    from common.robot.task import TaskTiming, task_actions
+    from common.robot.task import task_actions
 
     scenario = paper
-    timing = TaskTiming(load_kg=0.3)
+    timing = scenario.task
     motion = Motion(scenario.leader_gait, 0)
-    actions = task_actions(0, timing, scenario.leader_gait)
+    actions = task_actions(0, timing, scenario.leader_gait, 0.3)
     for action in actions:
         motion.on_action(action, motion.seconds(from_datetime(action.execute_at)))
     at = {a.command: motion.seconds(from_datetime(a.execute_at)) for a in actions}

@@ -45,7 +45,8 @@ from common.protocol.plan import PlanError, PlanExecutor, build_plan
 from common.robot.body_control import BodyControl
 from common.robot.motion import Motion
 from common.robot.multibody import multibody_zmp_offset, planned_com
-from common.robot.task import task_actions, task_end_ns
+from common.robot.stabiliser import StabiliserConfig
+from common.robot.task import task_end_ns
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.transport.impairment import ImpairedLink
@@ -188,7 +189,7 @@ class RobotProcess:
         on = scenario.stabiliser_on if self.options.stabiliser is None else self.options.stabiliser
         if not on:
             return BodyControl(model, own, controller, start)
-        config = scenario.stabiliser
+        config = StabiliserConfig.from_settings(scenario.settings)
         controller.error_share = np.array([1.0, config.cumulative_error_y_share])
         if isinstance(controller, FollowerController):
             controller.filter_reference(
@@ -228,7 +229,7 @@ class RobotProcess:
     # --- plan ------------------------------------------------------------------------------
     async def _agree_as_leader(self, node: ZenohNode) -> None:
         scenario = self.scenario
-        self.actions = task_actions(self.clock.now_ns(), scenario.task, scenario.leader_gait)
+        self.actions = scenario.task_actions(self.clock.now_ns())
         plan = build_plan(self.stamper, f"{self.options.run}-task", self.actions)
         replies = node.subscribe(self.keys.ack("follower"), PlanAck | PlanNack)
         await agree_plan(

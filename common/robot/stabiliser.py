@@ -30,6 +30,7 @@ import numpy as np
 from common.control.lipm import Array
 from common.robot.body import fsr_sites_world
 from common.robot.nao import Side
+from common.scenario.schema import ScenarioFile
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,42 @@ class StabiliserConfig:
     cumulative_error_y_share: float = 1.0  # of the y ZMP error the cumulative term sums
     follower_reference_filter_s: float = 0.0  # low-pass of the leader's deviation (Eq. 17)
     follower_lateral_filter_s: float = 0.0  # the same in y, reference and preview (0: as x)
+
+    @classmethod
+    def from_settings(cls, settings: ScenarioFile) -> StabiliserConfig:
+        """The config of a scenario's [stabiliser], [estimator], [feedforward], [follower]."""
+        st, est, ff, fol = (
+            settings.stabiliser,
+            settings.estimator,
+            settings.feedforward,
+            settings.follower,
+        )
+        return cls(
+            com_zmp_gain_per_s=st.com_zmp_gain_per_s,
+            com_leak_s=st.com_leak_s,
+            com_limit_m=st.com_limit_m,
+            ankle_pitch_gain_rad_per_ms=st.ankle_pitch_gain_rad_per_ms,
+            ankle_roll_gain_rad_per_ms=st.ankle_roll_gain_rad_per_ms,
+            ankle_leak_s=st.ankle_leak_s,
+            ankle_limit_rad=st.ankle_limit_rad,
+            force_gain_m_per_ns=st.force_gain_m_per_ns,
+            force_leak_s=st.force_leak_s,
+            force_limit_m=st.force_limit_m,
+            gyro_damping_s=st.gyro_damping_s,
+            swing_level=ff.swing_level,
+            multibody_feedforward=ff.multibody_share,
+            multibody_feedforward_delay_s=ff.multibody_delay_s,
+            command_lead_s=ff.command_lead_s,
+            foot_margin_m=st.foot_margin_m,
+            swing_sag_compensation=ff.swing_sag_compensation,
+            lateral_lag_feedback=ff.lateral_lag_feedback,
+            load_sensing=float(est.load_sensing),
+            leg_odometry=float(est.leg_odometry),
+            observer_pole=est.observer_pole,
+            cumulative_error_y_share=est.cumulative_error_y_share,
+            follower_reference_filter_s=fol.reference_filter_s,
+            follower_lateral_filter_s=fol.lateral_filter_s,
+        )
 
     def problems(self) -> list[str]:
         """What is wrong with the values (empty when usable)."""

@@ -3,32 +3,19 @@ release, stand (section 4.1, Fig. 8)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from common.clock import from_datetime, to_datetime
 from common.control.gait import GaitPlan
 from common.protocol.messages import PlanAction
+from common.scenario.schema import TaskSettings
 
 _NS = 1_000_000_000
 
 
-@dataclass(frozen=True)
-class TaskTiming:
-    """Durations of the task's phases (s) and the lift height (m)."""
-
-    lead_s: float = 3.0  # standing under control (settling) before the first action
-    settle_s: float = 0.1  # standing before the grasp
-    grasp_s: float = 1.0
-    lift_s: float = 1.0
-    lift_height_m: float = 0.05
-    load_kg: float = 0.25  # each robot's share of what is lifted (half the 0.5 kg stretcher)
-    place_s: float = 1.0
-    release_s: float = 1.0
-    final_stand_s: float = 1.0
-
-
-def task_actions(start_ns: int, timing: TaskTiming, gait: GaitPlan) -> list[PlanAction]:
-    """The plan's actions, each `after` the previous one, from start_ns + lead."""
+def task_actions(
+    start_ns: int, timing: TaskSettings, gait: GaitPlan, load_kg: float
+) -> list[PlanAction]:
+    """The plan's actions, each `after` the previous one, from start_ns + lead; the lift takes
+    up `load_kg` in each robot's hands (its share of the stretcher)."""
     rows: list[tuple[str, float, dict[str, float]]] = [
         ("stand", timing.lead_s, {}),
         ("grasp", timing.settle_s, {"duration_s": timing.grasp_s}),
@@ -38,7 +25,7 @@ def task_actions(start_ns: int, timing: TaskTiming, gait: GaitPlan) -> list[Plan
             {
                 "height_m": timing.lift_height_m,
                 "duration_s": timing.lift_s,
-                "load_kg": timing.load_kg,
+                "load_kg": load_kg,
             },
         ),
         (

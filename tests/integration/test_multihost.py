@@ -66,6 +66,7 @@ async def test_each_process_on_its_own_host_through_the_router(
         subprocess.run(["bash", str(MAKE_CERTS), str(certs), hosts.ip("router")], check=True)
         tls = ("--tls", str(certs))
     client = ("--run", run, "--rerun", "off", "--mode", "client", "--connect", router, *tls)
+    robot = (*client, "--stabiliser", "off")  # the LIPM world's body is ideal
     router_argv = tandem("router", "--listen", router, *tls)
     async with started(hosts, "router", router_argv, tmp_path) as r:
         await r.wait_for("ready", 30)
@@ -74,9 +75,9 @@ async def test_each_process_on_its_own_host_through_the_router(
             await world.wait_for("ready", 30)
             async with (
                 started(
-                    hosts, "follower", tandem("follower", str(PAPER), *client), tmp_path
+                    hosts, "follower", tandem("follower", str(PAPER), *robot), tmp_path
                 ) as follower,
-                started(hosts, "leader", tandem("leader", str(PAPER), *client), tmp_path) as leader,
+                started(hosts, "leader", tandem("leader", str(PAPER), *robot), tmp_path) as leader,
             ):
                 async with asyncio.timeout(120):
                     codes = [await c.wait() for c in (leader, follower, world)]

@@ -80,11 +80,19 @@ async def trio(
         str(metrics),
         *world_args,
     )
+    body = ("--stabiliser", "off") if world == "plant" else ()  # the LIPM world's body is ideal
     follower = PeerProcess(
-        "deploy.cli", "follower", str(scenario), *common, "--connect", endpoint, *follower_args
+        "deploy.cli",
+        "follower",
+        str(scenario),
+        *common,
+        "--connect",
+        endpoint,
+        *body,
+        *follower_args,
     )
     leader = PeerProcess(
-        "deploy.cli", "leader", str(scenario), *common, "--connect", endpoint, *leader_args
+        "deploy.cli", "leader", str(scenario), *common, "--connect", endpoint, *body, *leader_args
     )
     async with plant:
         await plant.wait_for("ready")
@@ -321,17 +329,17 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
 
 
 def _with_bodies(text: str, line: str) -> str:
-    """Both bodies given a `[plant.<role>]` line (mass_kg, com_raise_m: simhost's bodies
+    """Both bodies given a `[world.<role>]` line (mass_kg, com_raise_m: simhost's bodies
     differ so from the robots' own model)."""
     for role in ("leader", "follower"):
-        text = text.replace(f"[plant.{role}]\n", f"[plant.{role}]\n{line}\n", 1)
+        text = text.replace(f"[world.{role}]\n", f"[world.{role}]\n{line}\n", 1)
     return text
 
 
 def _with_push(text: str, impulse_ns: float) -> str:
-    """A lateral push on the leader's torso mid-walk (single support, t = 9.5 s)."""
-    push = f"pushes = [{{time_s = 9.5, impulse_ns = [0.0, {impulse_ns}]}}]"
-    return text.replace("[plant.leader]\n", f"[plant.leader]\n{push}\n", 1)
+    """A lateral push on the leader's torso mid-walk (single support, 4.4 s into the walk)."""
+    push = f"pushes = [{{time_s = 4.4, impulse_ns = [0.0, {impulse_ns}]}}]"
+    return text.replace("[world.leader]\n", f"[world.leader]\n{push}\n", 1)
 
 
 @pytest.mark.parametrize(

@@ -16,7 +16,6 @@ from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
 from common.protocol.messages import Plan, RobotState
 from common.protocol.plan import build_plan
-from common.robot.task import task_actions
 from common.scenario import load_scenario
 from common.transport.config import Mode, SessionConfig, TransportError
 from common.transport.node import ZenohNode
@@ -55,7 +54,7 @@ def client(endpoint: str, certs: Path, role: str) -> ZenohNode:
 
 def a_plan(sender: str) -> Plan:
     scenario = load_scenario(PAPER)
-    actions = task_actions(0, scenario.task, scenario.leader_gait)
+    actions = scenario.task_actions(0)
     return build_plan(Stamper(sender, lambda: 0), "forged", actions)
 
 
