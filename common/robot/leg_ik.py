@@ -1,33 +1,52 @@
-"""Analytic leg inverse kinematics for NAO (after Kofinas et al. 2015, derived for our chain).
+"""Analytic leg inverse kinematics for NAO in plain `math` scalars (after Kofinas, Orfanoudakis
+& Lagoudakis, "Complete analytical inverse kinematics for NAO", J. Intell. Robot. Syst.
+77:251–264, 2015, derived for our chain).
 
-Given the sole pose in the torso frame and the HipYawPitch angle (one motor shared by both
-legs, so it is an input, not a solution), undo the hip offset and the HipYawPitch rotation,
-then solve the remaining roll–pitch–pitch–pitch–roll chain in closed form: knee from the law of
-cosines, ankle roll and pitch from the hip seen from the ankle, hip roll and pitch from the
-remaining rotation. A target that would need hip yaw beyond HipYawPitch is unreachable.
+The chain (kinematics.leg_rotations), torso frame, σ = ±1 for left / right:
+
+    R_sole = H(θ)·Rx(φ)·Ry(π)·Ry(κ)·Ry(ψ)·Rx(ρ)
+    sole   = hip + H(θ)·Rx(φ)·Ry(π)·(−a·e_z + Ry(κ)·(−b·e_z)) − h·R_sole·e_z
+
+with θ HipYawPitch (H: the turn about (0, 1/√2, −σ/√2)), φ HipRoll, π HipPitch, κ KneePitch,
+ψ AnklePitch, ρ AnkleRoll; a, b the thigh and tibia, h the foot height. Solved in order:
+
+1. the ankle from the hip, q = sole + h·R_sole·e_z − hip, and the knee from the law of
+   cosines on |q| (H is a rotation: both are free of θ);
+2. the hip–ankle line in the foot's axes, r = R_soleᵀ·q = Rx(−ρ)·Ry(−(κ + ψ))·(−a·e_z −
+   b·Ry(κ)·e_z) (free of θ too): ρ = atan2(−r_y, −r_z), then ψ from the x–z angles of r and of
+   the leg's own hip–ankle line;
+3. what is left, M = H(θ)ᵀ·F with F = R_sole·Rx(ρ)ᵀ·Ry(κ + ψ)ᵀ, must be Rx(φ)·Ry(π): φ and π
+   from its entries, and M[0, 1] = 0 (Rx·Ry has none), the hip yaw the five joints lack.
+
+A sole the leg reaches only with other hip yaw than θ is unreachable. `solve_leg_pair` finds the
+shared θ and the torso's yaw for a pair of turned soles.
+
+Rotations are plain row-major 9-tuples (Mat3) and vectors 3-tuples (Vec3): in this project a
+numpy call on a 3×3 costs about 1 µs and a `math` operation on floats about 50 ns.
 """
 
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
 
 from common.control.lipm import Array
 from common.errors import TandemError
 from common.robot import nao
-from common.robot.kinematics import (
-    hip_offset,
-    hip_yaw_pitch_rotation,
-    rot_x,
-    rot_y,
-)
 from common.robot.nao import LEG_JOINTS, Side, joint_limit
 
 YAW_TOLERANCE = 1e-6  # rad of residual hip yaw accepted
 REACH_CLAMP_M = 0.002  # when clamping: a sole this far beyond a straight leg is reached short
 SWING_REACH_CLAMP_M = 0.012  # the same for a swing sole (in the air, a short reach is harmless)
+
+Vec3 = tuple[float, float, float]
+Mat3 = tuple[float, float, float, float, float, float, float, float, float]
+"""A 3×3 rotation, row-major."""
+LegAngles = tuple[float, float, float, float, float, float]
+"""A leg's six joint angles (rad) in LEG_JOINTS order, HipYawPitch first."""
+
+IDENTITY: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
 class KinematicsError(TandemError):
@@ -42,11 +61,25 @@ class JointLimitError(KinematicsError):
     pass
 
 
-def _xz_angle(x: float, z: float) -> float:
-    return math.atan2(x, z)
+_THIGH_M, _TIBIA_M, _FOOT_M = nao.THIGH_LENGTH, nao.TIBIA_LENGTH, nao.FOOT_HEIGHT
+_THIGH2, _TIBIA2, _TWO_AB = _THIGH_M**2, _TIBIA_M**2, 2 * _THIGH_M * _TIBIA_M
+_STRAIGHT_M = _THIGH_M + _TIBIA_M  # hip to ankle, knee straight
+_FOLDED_M = abs(_THIGH_M - _TIBIA_M)  # hip to ankle, knee folded flat
+_HIP_Y_M = {side: side.sign * nao.HIP_OFFSET_Y for side in Side}
+_HIP_Z_M = nao.HIP_OFFSET_Z  # the hips sit this far below the torso origin
+_TWO_PI = 2 * math.pi
+_SQRT_HALF = math.sqrt(0.5)
+_LIMITS = {side: tuple(joint_limit(side, joint) for joint in LEG_JOINTS) for side in Side}
+_BOUNDS = {  # (lows, highs) in LEG_JOINTS order
+    side: (tuple(lim.low for lim in limits), tuple(lim.high for lim in limits))
+    for side, limits in _LIMITS.items()
+}
 
 
-_ANKLE_IN_SOLE = np.array([0.0, 0.0, nao.FOOT_HEIGHT])
+def as_mat3(rotation: Array) -> Mat3:
+    """A numpy (3, 3) rotation as a row-major 9-tuple."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(rotation, float).tolist()
+    return (r00, r01, r02, r10, r11, r12, r20, r21, r22)
 
 
 def leg_ik(
@@ -57,59 +90,154 @@ def leg_ik(
     yaw_tolerance: float = YAW_TOLERANCE,
     reach_clamp_m: float = REACH_CLAMP_M,
 ) -> Array:
-    """Six leg joint angles (HipYawPitch first) putting the sole at the given torso-frame pose.
+    """Six leg joint angles (6,) (HipYawPitch first) putting the sole at a torso-frame pose
+    (4, 4): solve_leg for numpy callers."""
+    (r00, r01, r02, x), (r10, r11, r12, y), (r20, r21, r22, z) = sole_in_torso[:3].tolist()
+    rotation = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
+    return np.array(
+        solve_leg(
+            side,
+            rotation,
+            (x, y, z),
+            float(hip_yaw_pitch),
+            clamp_rad,
+            yaw_tolerance,
+            reach_clamp_m,
+        )
+    )
 
-    Raises UnreachableError (too far, too close, or needing yaw) and JointLimitError (naming
-    the joint, the value and the limits). An angle at most `clamp_rad` beyond its limit is
-    clamped to it instead (the sole then misses its pose by that much), and a sole at most
+
+def solve_leg(
+    side: Side,
+    sole_rotation: Mat3,
+    sole_position_m: Vec3,
+    hip_yaw_pitch_rad: float = 0.0,
+    clamp_rad: float = 0.0,
+    yaw_tolerance: float = YAW_TOLERANCE,
+    reach_clamp_m: float = REACH_CLAMP_M,
+) -> LegAngles:
+    """Six leg joint angles (HipYawPitch first, as given) putting the sole at a torso-frame
+    pose (steps 1–3 of the module's closed form).
+
+    Raises UnreachableError (too far, too close, or needing other hip yaw) and JointLimitError
+    (naming the joint, the value and the limits). An angle at most `clamp_rad` beyond its limit
+    is clamped to it instead (the sole then misses its pose by that much), and a sole at most
     `reach_clamp_m` beyond the straight leg is reached short along the hip–ankle line; a sole
     turned in roll and pitch may need a little yaw the leg does not have: up to
     `yaw_tolerance` (sin) is left out.
     """
-    a, b = nao.THIGH_LENGTH, nao.TIBIA_LENGTH
-    hyp = hip_yaw_pitch_rotation(side, hip_yaw_pitch)
-    rotation = hyp.T @ sole_in_torso[:3, :3]
-    sole = hyp.T @ (sole_in_torso[:3, 3] - hip_offset(side))
-    ankle = sole + rotation @ _ANKLE_IN_SOLE
-    reach = math.sqrt(float(ankle @ ankle))  # scalars through math: the IK runs ≈ 20× a tick
-    if clamp_rad > 0 and a + b < reach <= a + b + reach_clamp_m:
-        ankle, reach = ankle * (a + b) / reach, a + b  # a straight knee, the sole a hair short
-    if not abs(a - b) <= reach <= a + b:
-        raise UnreachableError(
-            f"{side} ankle {reach * 1e3:.1f} mm from the hip: reachable {abs(a - b) * 1e3:.1f}"
-            f"-{(a + b) * 1e3:.1f} mm"
-        )
-    cos_knee = min(max((reach**2 - a**2 - b**2) / (2 * a * b), -1.0), 1.0)
-    knee = math.acos(cos_knee)
-    # hip seen from the ankle: r = R_aᵀ·p_a = Rx(−ρ)·Ry(−(κ+ψ))·v
-    r0, r1, r2 = (float(v) for v in rotation.T @ ankle)
-    ankle_roll = math.atan2(-r1, -r2)
-    w_x, w_z = r0, -math.hypot(r1, r2)
-    v_x, v_z = -b * math.sin(knee), -a - b * math.cos(knee)
-    ankle_pitch = _xz_angle(v_x, v_z) - _xz_angle(w_x, w_z) - knee
-    ankle_pitch = (ankle_pitch + math.pi) % (2 * math.pi) - math.pi
-    m = rotation @ rot_x(ankle_roll).T @ rot_y(knee + ankle_pitch).T  # = Rx(hip roll)·Ry(pitch)
-    if abs(m[0, 1]) > yaw_tolerance:
-        raise UnreachableError(
-            f"{side} sole yaw needs {np.degrees(np.arcsin(np.clip(m[0, 1], -1, 1))):.2f}° of hip "
-            f"yaw beyond HipYawPitch = {hip_yaw_pitch:.4f} rad"
-        )
-    hip_pitch = math.atan2(m[0, 2], m[0, 0])
-    hip_roll = math.atan2(m[2, 1], m[1, 1])
-    angles = np.array([hip_yaw_pitch, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll])
-    lows, highs = _leg_limits(side)
-    outside = (angles < lows - clamp_rad) | (angles > highs + clamp_rad)
-    if outside.any():
-        i = int(np.argmax(outside))
-        limit, value = joint_limit(side, LEG_JOINTS[i]), angles[i]
-        raise JointLimitError(
-            f"{limit.name} = {value:.4f} rad is outside [{limit.low}, {limit.high}]"
-        )
-    return np.clip(angles, lows, highs) if clamp_rad > 0 else angles
+    ankle = ankle_from_hip(side, sole_rotation, sole_position_m)
+    knee, ankle_pitch, ankle_roll = _knee_and_ankle(
+        side, sole_rotation, ankle, clamp_rad, reach_clamp_m
+    )
+    hip_roll, hip_pitch = _hip_roll_pitch(
+        side, sole_rotation, hip_yaw_pitch_rad, knee + ankle_pitch, ankle_roll, yaw_tolerance
+    )
+    angles = (hip_yaw_pitch_rad, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll)
+    return _within_limits(side, angles, clamp_rad)
 
 
-@lru_cache(maxsize=2)
-def _leg_limits(side: Side) -> tuple[Array, Array]:
-    """The leg joints' lower and upper limits (LEG_JOINTS order)."""
-    limits = [joint_limit(side, j) for j in LEG_JOINTS]
-    return np.array([lim.low for lim in limits]), np.array([lim.high for lim in limits])
+def ankle_from_hip(side: Side, sole_rotation: Mat3, sole_position_m: Vec3) -> Vec3:
+    """q = sole + h·R_sole·e_z − hip (torso frame): the ankle seen from the hip."""
+    x, y, z = sole_position_m
+    return (
+        x + sole_rotation[2] * _FOOT_M,
+        (y - _HIP_Y_M[side]) + sole_rotation[5] * _FOOT_M,
+        (z + _HIP_Z_M) + sole_rotation[8] * _FOOT_M,
+    )
+
+
+def _knee_and_ankle(
+    side: Side, sole_rotation: Mat3, ankle: Vec3, clamp_rad: float, reach_clamp_m: float
+) -> tuple[float, float, float]:
+    """Knee, ankle pitch and ankle roll (steps 1–2): the knee by the law of cosines on the
+    hip–ankle distance, the ankle's two angles from the hip seen from the ankle."""
+    x, y, z = ankle
+    reach = math.sqrt(x * x + y * y + z * z)
+    if clamp_rad > 0 and _STRAIGHT_M < reach <= _STRAIGHT_M + reach_clamp_m:
+        x, y, z = x * _STRAIGHT_M / reach, y * _STRAIGHT_M / reach, z * _STRAIGHT_M / reach
+        reach = _STRAIGHT_M  # a straight knee, the sole a hair short
+    if not _FOLDED_M <= reach <= _STRAIGHT_M:
+        raise UnreachableError(
+            f"{side} ankle {reach * 1e3:.1f} mm from the hip: reachable {_FOLDED_M * 1e3:.1f}"
+            f"-{_STRAIGHT_M * 1e3:.1f} mm"
+        )
+    knee = math.acos(min(max((reach**2 - _THIGH2 - _TIBIA2) / _TWO_AB, -1.0), 1.0))
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = sole_rotation
+    r_x = r00 * x + r10 * y + r20 * z  # r = R_soleᵀ·q
+    r_y = r01 * x + r11 * y + r21 * z
+    r_z = r02 * x + r12 * y + r22 * z
+    ankle_roll = math.atan2(-r_y, -r_z)
+    leg = math.atan2(-_TIBIA_M * math.sin(knee), -_THIGH_M - _TIBIA_M * math.cos(knee))
+    ankle_pitch = leg - math.atan2(r_x, -math.hypot(r_y, r_z)) - knee
+    return knee, (ankle_pitch + math.pi) % _TWO_PI - math.pi, ankle_roll
+
+
+def _hip_roll_pitch(
+    side: Side,
+    sole_rotation: Mat3,
+    hip_yaw_pitch_rad: float,
+    knee_ankle_pitch: float,
+    ankle_roll: float,
+    yaw_tolerance: float,
+) -> tuple[float, float]:
+    """Hip roll and pitch (step 3) from M = H(θ)ᵀ·F, F = R_sole·Rx(ρ)ᵀ·Ry(κ + ψ)ᵀ; refused if
+    |M[0, 1]| (the hip yaw the five joints lack) exceeds `yaw_tolerance`.
+
+    H(θ) by Rodrigues about k = (0, 1, −σ)/√2, with c = cos θ, s = sin θ, v = (1 − c)/2:
+        H = [[c, σs/√2, s/√2], [−σs/√2, 1 − v, −σv], [−s/√2, −σv, 1 − v]],
+    so M[0, j] = c·F[0, j] − (s/√2)·(σ·F[1, j] + F[2, j]) and
+    M[1, 1], M[2, 1] = Hᵀ's rows 1 and 2 on F's column 1.
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = sole_rotation
+    c_r, s_r = math.cos(ankle_roll), math.sin(ankle_roll)
+    c_p, s_p = math.cos(knee_ankle_pitch), math.sin(knee_ankle_pitch)
+    g02 = r01 * s_r + r02 * c_r  # G = R_sole·Rx(ρ)ᵀ: column 0 is R_sole's
+    f00, f01, f02 = r00 * c_p + g02 * s_p, r01 * c_r - r02 * s_r, g02 * c_p - r00 * s_p
+    f11, f21 = r11 * c_r - r12 * s_r, r21 * c_r - r22 * s_r
+    if hip_yaw_pitch_rad == 0.0:  # H = I: M = F exactly
+        m00, m01, m02, m11, m21 = f00, f01, f02, f11, f21
+    else:
+        sign = side.sign
+        g12, g22 = r11 * s_r + r12 * c_r, r21 * s_r + r22 * c_r
+        f10, f12 = r10 * c_p + g12 * s_p, g12 * c_p - r10 * s_p
+        f20, f22 = r20 * c_p + g22 * s_p, g22 * c_p - r20 * s_p
+        c, s = math.cos(hip_yaw_pitch_rad), math.sin(hip_yaw_pitch_rad)
+        s_half, v = s * _SQRT_HALF, (1.0 - c) / 2
+        m00 = c * f00 - s_half * (sign * f10 + f20)
+        m01 = c * f01 - s_half * (sign * f11 + f21)
+        m02 = c * f02 - s_half * (sign * f12 + f22)
+        m11 = sign * s_half * f01 + (1.0 - v) * f11 - sign * v * f21
+        m21 = s_half * f01 - sign * v * f11 + (1.0 - v) * f21
+    if abs(m01) > yaw_tolerance:
+        raise UnreachableError(
+            f"{side} sole yaw needs {math.degrees(math.asin(min(max(m01, -1.0), 1.0))):.2f}° of "
+            f"hip yaw beyond HipYawPitch = {hip_yaw_pitch_rad:.4f} rad"
+        )
+    return math.atan2(m21, m11), math.atan2(m02, m00)
+
+
+def _within_limits(side: Side, angles: LegAngles, clamp_rad: float) -> LegAngles:
+    """The angles, each clamped to its joint's limits when at most `clamp_rad` beyond; the first
+    joint further out (LEG_JOINTS order) raises JointLimitError."""
+    lows, highs = _BOUNDS[side]
+    for i, value in enumerate(angles):
+        if value < lows[i] - clamp_rad or value > highs[i] + clamp_rad:
+            limit = _LIMITS[side][i]
+            raise JointLimitError(
+                f"{limit.name} = {value:.4f} rad is outside [{limit.low}, {limit.high}]"
+            )
+    if clamp_rad <= 0:
+        return angles
+    return (
+        _clamped(angles[0], lows[0], highs[0]),
+        _clamped(angles[1], lows[1], highs[1]),
+        _clamped(angles[2], lows[2], highs[2]),
+        _clamped(angles[3], lows[3], highs[3]),
+        _clamped(angles[4], lows[4], highs[4]),
+        _clamped(angles[5], lows[5], highs[5]),
+    )
+
+
+def _clamped(value: float, low: float, high: float) -> float:
+    return low if value < low else high if value > high else value
