@@ -28,6 +28,7 @@ numpy call on a 3×3 costs about 1 µs and a `math` operation on floats about 50
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -241,3 +242,206 @@ def _within_limits(side: Side, angles: LegAngles, clamp_rad: float) -> LegAngles
 
 def _clamped(value: float, low: float, high: float) -> float:
     return low if value < low else high if value > high else value
+
+
+PAIR_TOLERANCE_RAD = 1e-10  # |θ_L − θ_R| at which both legs' HipYawPitch count as one
+PAIR_MAX_ITERATIONS = 8  # Newton steps on the torso's yaw before the pair is refused
+_HIP_YAW_PITCH = joint_limit(Side.LEFT, "HipYawPitch")  # one motor: the right's is the same
+
+
+class SoleTarget(NamedTuple):
+    """A sole's target in the robot frame: position (m), yaw about z (rad), and an optional
+    `tilt` (a rotation in the torso frame, e.g. levelling a swing sole against a sloped floor)
+    left-multiplying its torso-frame rotation: R_sole = tilt·Rz(yaw − τ) for a torso yawed τ."""
+
+    position_m: Vec3
+    yaw_rad: float = 0.0
+    tilt: Mat3 | None = None
+
+
+class LegPair(NamedTuple):
+    """Both legs' angles (one HipYawPitch in both), the torso's yaw (rad, robot frame) they
+    were solved for, that yaw less the soles' mean yaw (the next tick's warm start), and the
+    Newton steps it took."""
+
+    left: LegAngles
+    right: LegAngles
+    hip_yaw_pitch_rad: float
+    torso_yaw_rad: float
+    yaw_offset_rad: float
+    iterations: int
+
+
+def solve_leg_pair(
+    torso_m: Vec3,
+    left: SoleTarget,
+    right: SoleTarget,
+    start_offset_rad: float = 0.0,
+    clamp_rad: float = 0.0,
+    reach_clamp_m: tuple[float, float] = (REACH_CLAMP_M, REACH_CLAMP_M),
+    tolerance_rad: float = PAIR_TOLERANCE_RAD,
+    max_iterations: int = PAIR_MAX_ITERATIONS,
+) -> LegPair:
+    """Both legs' angles putting both soles exactly at their robot-frame targets, the torso at
+    `torso_m` upright (roll = pitch = 0) and yawed by whatever τ makes the one HipYawPitch θ
+    serve both legs.
+
+    For a torso yawed τ a sole's torso-frame target is R = tilt·Rz(yaw − τ), p = Rz(−τ)·(sole −
+    torso). Each leg's five other joints realise it only for the θ that zeroes its residual
+    hip yaw M[0, 1] (solve_leg): that θ is closed-form, θ_side(τ) (hip_yaw_pitch_for). The
+    pair's two equations in (θ, τ) are so one in τ, h(τ) = θ_L(τ) − θ_R(τ) = 0, solved by
+    Newton with the exact slope h′ = θ_L′ − θ_R′. HipYawPitch turns the feet in opposite
+    yaw directions (θ > 0 turns both toes in: the left sole by about −θ/√2, the right by +θ/√2)
+    and τ both the same way, so h′ ≈ 2√2 and h is monotonic: one root, and for soles turned
+    mirror-alike about the torso (e.g. flat soles with mirrored ankle rolls) it is at the
+    mean of the two yaws. Newton starts at that mean plus `start_offset_rad`: the previous
+    tick's yaw_offset_rad (τ less the mean yaw), which the feet's geometry changes slowly,
+    warm-starts a tick in one step or two. θ is no start value: it follows from τ. Untilted
+    soles of one yaw ψ need no step: τ = ψ, θ = 0 (both soles are then unturned in the torso
+    frame, where M[0, 1] = 0 exactly).
+
+    `clamp_rad` and `reach_clamp_m` (left, right) as in solve_leg, for the five joints below
+    HipYawPitch; HipYawPitch itself is never clamped (both soles would miss their yaws).
+    Raises JointLimitError for a θ outside HipYawPitch's (asymmetric) limits or a leg joint
+    outside its own, UnreachableError for a sole out of a leg's reach or a yaw that does not
+    converge; each message names the foot or joint, with the pair's θ and τ.
+    """
+    mean_yaw = 0.5 * (left.yaw_rad + right.yaw_rad)
+    if left.tilt is None and right.tilt is None and left.yaw_rad == right.yaw_rad:
+        theta, torso_yaw, iterations = 0.0, left.yaw_rad, 0
+    else:
+        theta, torso_yaw, iterations = _shared_hip_yaw_pitch(
+            torso_m, left, right, mean_yaw + start_offset_rad, tolerance_rad, max_iterations
+        )
+    rotation_l, position_l = sole_in_torso(torso_m, left, torso_yaw)
+    rotation_r, position_r = sole_in_torso(torso_m, right, torso_yaw)
+    _check_hip_yaw_pitch(theta, torso_yaw, left, right)
+    try:
+        angles_l = solve_leg(
+            Side.LEFT, rotation_l, position_l, theta, clamp_rad, YAW_TOLERANCE, reach_clamp_m[0]
+        )
+        angles_r = solve_leg(
+            Side.RIGHT, rotation_r, position_r, theta, clamp_rad, YAW_TOLERANCE, reach_clamp_m[1]
+        )
+    except KinematicsError as exc:
+        raise type(exc)(
+            f"{exc} (the pair's HipYawPitch {theta:.4f} rad, torso yaw {torso_yaw:.4f} rad)"
+        ) from None
+    return LegPair(angles_l, angles_r, theta, torso_yaw, torso_yaw - mean_yaw, iterations)
+
+
+def _shared_hip_yaw_pitch(
+    torso_m: Vec3,
+    left: SoleTarget,
+    right: SoleTarget,
+    torso_yaw_rad: float,
+    tolerance_rad: float,
+    max_iterations: int,
+) -> tuple[float, float, int]:
+    """(θ, τ, Newton steps) with θ_L(τ) = θ_R(τ) = θ to `tolerance_rad`, from τ = torso_yaw_rad.
+
+    A step from a gap g lands at a gap of about K·g², K = |h″| / (2h′²) (≤ 0.41 over soles
+    within ±0.6 rad of yaw and τ within ±0.7 rad); from g ≤ √tolerance that is within the
+    tolerance for any K ≤ 1, so that last step is not evaluated again: both legs' θ are carried
+    along their slopes, where the step makes them equal.
+    """
+    torso_yaw, iterations = torso_yaw_rad, 0
+    last_step_gap = math.sqrt(tolerance_rad)
+    while True:
+        theta_l, slope_l = hip_yaw_pitch_for(Side.LEFT, *sole_in_torso(torso_m, left, torso_yaw))
+        theta_r, slope_r = hip_yaw_pitch_for(Side.RIGHT, *sole_in_torso(torso_m, right, torso_yaw))
+        gap = theta_l - theta_r
+        if abs(gap) <= tolerance_rad:
+            return 0.5 * (theta_l + theta_r), torso_yaw, iterations
+        if iterations == max_iterations or not slope_l - slope_r > 0:
+            raise UnreachableError(
+                f"no HipYawPitch serves both soles (left yaw {math.degrees(left.yaw_rad):.1f}°, "
+                f"right {math.degrees(right.yaw_rad):.1f}°): after {iterations} steps the legs "
+                f"want {theta_l:.4f} and {theta_r:.4f} rad at torso yaw {torso_yaw:.4f} rad"
+            )
+        step = -gap / (slope_l - slope_r)
+        torso_yaw += step
+        iterations += 1
+        if abs(gap) <= last_step_gap:
+            theta = 0.5 * ((theta_l + slope_l * step) + (theta_r + slope_r * step))
+            return theta, torso_yaw, iterations
+
+
+def sole_in_torso(torso_m: Vec3, target: SoleTarget, torso_yaw_rad: float) -> tuple[Mat3, Vec3]:
+    """A sole's target in the frame of a torso at `torso_m` yawed `torso_yaw_rad`:
+    R = tilt·Rz(yaw − τ), p = Rz(−τ)·(sole − torso)."""
+    c, s = math.cos(target.yaw_rad - torso_yaw_rad), math.sin(target.yaw_rad - torso_yaw_rad)
+    tilt = target.tilt
+    if tilt is None:
+        rotation: Mat3 = (c, 0.0 - s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)  # 0 − s: no −0.0 at yaw 0
+    else:
+        t00, t01, t02, t10, t11, t12, t20, t21, t22 = tilt
+        rotation = (
+            t00 * c + t01 * s,
+            t01 * c - t00 * s,
+            t02,
+            t10 * c + t11 * s,
+            t11 * c - t10 * s,
+            t12,
+            t20 * c + t21 * s,
+            t21 * c - t20 * s,
+            t22,
+        )
+    x, y, z = target.position_m
+    tx, ty, tz = torso_m
+    dx, dy = x - tx, y - ty
+    c, s = math.cos(torso_yaw_rad), math.sin(torso_yaw_rad)
+    return rotation, (c * dx + s * dy, c * dy - s * dx, z - tz)
+
+
+def hip_yaw_pitch_for(
+    side: Side, sole_rotation: Mat3, sole_position_m: Vec3
+) -> tuple[float, float]:
+    """The HipYawPitch θ (rad) with which this leg reaches a torso-frame sole pose exactly, and
+    dθ/dτ, its rate as the torso yaws by τ (the pose turning by −τ about the torso's z).
+
+    M[0, 1] = (H(θ)·e_x)·(F·e_y) (solve_leg, step 3), with H(θ)·e_x = (c, −σs/√2, −s/√2) and
+    F·e_y = R·Rx(ρ)ᵀ·e_y = R·(0, cos ρ, −sin ρ) = f (Ry's turn leaves e_y be: only the ankle
+    roll ρ matters), so M[0, 1] = 0 is tan θ = n / d with n = f_x, d = (σ·f_y + f_z)/√2:
+    θ = atan2(σn, σd), the root within ±π/2 (which holds HipYawPitch's limits), since
+    σd = cos θ·cos(φ − σπ/4) > 0 for θ and the hip roll φ within theirs.
+
+    The rate: dR/dτ = −R·[e_z]×, dp/dτ = −e_z × p give dr/dτ = e_z × (r − h·e_z) −
+    Rᵀ·(e_z × p) for r = Rᵀ·q (the ankle from the hip in the foot's axes), so dρ/dτ =
+    (r_z·r_y′ − r_y·r_z′) / (r_y² + r_z²), df/dτ = cos ρ·R·e_x + ρ′·R·(0, −sin ρ, −cos ρ), and
+    dθ/dτ = (d·n′ − n·d′) / (n² + d²).
+    """
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = sole_rotation
+    x, y, z = ankle_from_hip(side, sole_rotation, sole_position_m)
+    r_x = r00 * x + r10 * y + r20 * z
+    r_y = r01 * x + r11 * y + r21 * z
+    r_z = r02 * x + r12 * y + r22 * z
+    ry_rz2 = r_y * r_y + r_z * r_z
+    length = math.sqrt(ry_rz2)
+    c, s = -r_z / length, -r_y / length  # cos ρ, sin ρ for ρ = atan2(−r_y, −r_z)
+    sign = side.sign
+    n = r01 * c - r02 * s
+    d = (sign * (r11 * c - r12 * s) + (r21 * c - r22 * s)) * _SQRT_HALF
+    w_x, w_y = -sole_position_m[1], sole_position_m[0]  # e_z × p
+    dr_y = r_x - (r01 * w_x + r11 * w_y)
+    dr_z = -(r02 * w_x + r12 * w_y)
+    d_roll = (r_z * dr_y - r_y * dr_z) / ry_rz2
+    dn = c * r00 - d_roll * (r01 * s + r02 * c)
+    dd = (
+        sign * (c * r10 - d_roll * (r11 * s + r12 * c)) + (c * r20 - d_roll * (r21 * s + r22 * c))
+    ) * _SQRT_HALF
+    return math.atan2(sign * n, sign * d), (d * dn - n * dd) / (n * n + d * d)
+
+
+def _check_hip_yaw_pitch(
+    theta: float, torso_yaw_rad: float, left: SoleTarget, right: SoleTarget
+) -> None:
+    """Refuses a shared HipYawPitch outside its limits (the same for both legs: one motor)."""
+    limit = _HIP_YAW_PITCH
+    if not limit.low <= theta <= limit.high:
+        raise JointLimitError(
+            f"HipYawPitch (one motor, both legs) = {theta:.4f} rad is outside [{limit.low}, "
+            f"{limit.high}]: the soles (left yaw {math.degrees(left.yaw_rad):.1f}°, right "
+            f"{math.degrees(right.yaw_rad):.1f}°) are turned {'in' if theta > 0 else 'out'} "
+            f"further than it turns them (torso yaw {torso_yaw_rad:.4f} rad)"
+        )
