@@ -412,7 +412,10 @@ def hip_yaw_pitch_for(
     dθ/dτ = (d·n′ − n·d′) / (n² + d²).
     """
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = sole_rotation
-    x, y, z = ankle_from_hip(side, sole_rotation, sole_position_m)
+    p_x, p_y, p_z = sole_position_m
+    x = p_x + r02 * _FOOT_M  # q, as ankle_from_hip (inline: this runs per Newton step)
+    y = (p_y - _HIP_Y_M[side]) + r12 * _FOOT_M
+    z = (p_z + _HIP_Z_M) + r22 * _FOOT_M
     r_x = r00 * x + r10 * y + r20 * z
     r_y = r01 * x + r11 * y + r21 * z
     r_z = r02 * x + r12 * y + r22 * z
@@ -422,9 +425,8 @@ def hip_yaw_pitch_for(
     sign = side.sign
     n = r01 * c - r02 * s
     d = (sign * (r11 * c - r12 * s) + (r21 * c - r22 * s)) * _SQRT_HALF
-    w_x, w_y = -sole_position_m[1], sole_position_m[0]  # e_z × p
-    dr_y = r_x - (r01 * w_x + r11 * w_y)
-    dr_z = -(r02 * w_x + r12 * w_y)
+    dr_y = r_x - (r11 * p_x - r01 * p_y)  # Rᵀ·(e_z × p), e_z × p = (−p_y, p_x, 0)
+    dr_z = r02 * p_y - r12 * p_x
     d_roll = (r_z * dr_y - r_y * dr_z) / ry_rz2
     dn = c * r00 - d_roll * (r01 * s + r02 * c)
     dd = (
