@@ -16,8 +16,10 @@ from common.robot.leg_ik import (
     JointLimitError,
     KinematicsError,
     LegPair,
+    Mat3,
     SoleTarget,
     UnreachableError,
+    Vec3,
     as_mat3,
     hip_yaw_pitch_for,
     leg_ik,
@@ -32,10 +34,15 @@ TORSO_Z_M = 0.26 + 0.0355  # walking: the CoM 0.26 m up, the torso origin 3.55 c
 MAX_YAW_RAD = math.radians(25)
 
 
+def _pose(rotation: np.ndarray, position: tuple[float, float, float]) -> np.ndarray:
+    """A 4×4 pose from a rotation and a position."""
+    return transform(rotation, np.asarray(position, dtype=float))
+
+
 def _flat_grid() -> list[tuple[Side, np.ndarray]]:
     """test_robot.py's flat soles: ±8 cm fore-aft, −1…+2 cm lateral, 0.27–0.30 m below."""
     return [
-        (side, transform(np.eye(3), [dx, side.sign * (nao.HIP_OFFSET_Y + dy), dz]))
+        (side, _pose(np.eye(3), (dx, side.sign * (nao.HIP_OFFSET_Y + dy), dz)))
         for side, dx, dy, dz in itertools.product(
             Side,
             np.linspace(-0.08, 0.08, 5),
@@ -56,7 +63,7 @@ def _joint_grid() -> list[tuple[Side, np.ndarray, float]]:
     return out
 
 
-def _pose_args(pose: np.ndarray) -> tuple[tuple[float, ...], tuple[float, float, float]]:
+def _pose_args(pose: np.ndarray) -> tuple[Mat3, Vec3]:
     """A 4×4 pose as solve_leg's (rotation 9-tuple, position 3-tuple)."""
     x, y, z = pose[:3, 3].tolist()
     return as_mat3(pose[:3, :3]), (x, y, z)
@@ -78,9 +85,7 @@ def test_the_clamps_act_as_the_reference_does() -> None:
     limit (clamped to it) give the reference's angles to 1e-12 rad; unclamped both raise."""
     straight = nao.THIGH_LENGTH + nao.TIBIA_LENGTH
     hip_z = -nao.HIP_OFFSET_Z
-    beyond = transform(
-        np.eye(3), [0.0, nao.HIP_OFFSET_Y, hip_z - straight - nao.FOOT_HEIGHT - 1e-3]
-    )
+    beyond = _pose(np.eye(3), (0.0, nao.HIP_OFFSET_Y, hip_z - straight - nao.FOOT_HEIGHT - 1e-3))
     low_roll = joint_limit(Side.LEFT, "HipRoll").low
     q = [0.0, low_roll - 0.02, -0.4, 0.9, -0.5, 0.02 - low_roll]
     rolled = leg_fk(Side.LEFT, q)
@@ -197,8 +202,8 @@ def test_the_pair_reaches_random_turned_soles_with_one_hip_yaw_pitch(
             assert own == pytest.approx(pair.hip_yaw_pitch_rad, abs=1e-10)
             if sole.tilt is None:
                 angles = pair.left if side is Side.LEFT else pair.right
-                world = transform(rot_z(pair.torso_yaw_rad), torso) @ leg_fk(side, angles)
-                expected = transform(rot_z(sole.yaw_rad), sole.position_m)
+                world = _pose(rot_z(pair.torso_yaw_rad), torso) @ leg_fk(side, angles)
+                expected = _pose(rot_z(sole.yaw_rad), sole.position_m)
                 np.testing.assert_allclose(world, expected, rtol=0, atol=1e-9)
 
 
@@ -297,10 +302,10 @@ def test_a_pair_names_the_foot_or_joint_it_cannot_reach() -> None:
 @pytest.mark.parametrize(
     ("pose", "hyp"),
     [
-        (transform(np.eye(3), [0.0, 0.05, -0.40]), 0.0),  # too far
-        (transform(np.eye(3), [0.0, -0.08, -0.24]), 0.0),  # hip roll below its limit
-        (transform(rot_x(-0.05) @ rot_y(0.1), [0.06, 0.05, -0.27]), 0.0),  # needs hip yaw
-        (transform(rot_z(0.2), [0.0, 0.05, -0.27]), 0.1),  # turned more than HipYawPitch turns
+        (_pose(np.eye(3), (0.0, 0.05, -0.40)), 0.0),  # too far
+        (_pose(np.eye(3), (0.0, -0.08, -0.24)), 0.0),  # hip roll below its limit
+        (_pose(rot_x(-0.05) @ rot_y(0.1), (0.06, 0.05, -0.27)), 0.0),  # needs hip yaw
+        (_pose(rot_z(0.2), (0.0, 0.05, -0.27)), 0.1),  # turned more than HipYawPitch turns
     ],
 )
 def test_solve_leg_raises_what_the_reference_raises(pose: np.ndarray, hyp: float) -> None:
