@@ -4,10 +4,10 @@
 
 The chain (kinematics.leg_rotations), torso frame, σ = ±1 for left / right:
 
-    R_sole = H(θ)·Rx(φ)·Ry(π)·Ry(κ)·Ry(ψ)·Rx(ρ)
-    sole   = hip + H(θ)·Rx(φ)·Ry(π)·(−a·e_z + Ry(κ)·(−b·e_z)) − h·R_sole·e_z
+    R_sole = H(θ)·Rx(φ)·Ry(β)·Ry(κ)·Ry(ψ)·Rx(ρ)
+    sole   = hip + H(θ)·Rx(φ)·Ry(β)·(−a·e_z + Ry(κ)·(−b·e_z)) − h·R_sole·e_z
 
-with θ HipYawPitch (H: the turn about (0, 1/√2, −σ/√2)), φ HipRoll, π HipPitch, κ KneePitch,
+with θ HipYawPitch (H: the turn about (0, 1/√2, −σ/√2)), φ HipRoll, β HipPitch, κ KneePitch,
 ψ AnklePitch, ρ AnkleRoll; a, b the thigh and tibia, h the foot height. Solved in order:
 
 1. the ankle from the hip, q = sole + h·R_sole·e_z − hip, and the knee from the law of
@@ -15,7 +15,7 @@ with θ HipYawPitch (H: the turn about (0, 1/√2, −σ/√2)), φ HipRoll, π 
 2. the hip–ankle line in the foot's axes, r = R_soleᵀ·q = Rx(−ρ)·Ry(−(κ + ψ))·(−a·e_z −
    b·Ry(κ)·e_z) (free of θ too): ρ = atan2(−r_y, −r_z), then ψ from the x–z angles of r and of
    the leg's own hip–ankle line;
-3. what is left, M = H(θ)ᵀ·F with F = R_sole·Rx(ρ)ᵀ·Ry(κ + ψ)ᵀ, must be Rx(φ)·Ry(π): φ and π
+3. what is left, M = H(θ)ᵀ·F with F = R_sole·Rx(ρ)ᵀ·Ry(κ + ψ)ᵀ, must be Rx(φ)·Ry(β): φ and β
    from its entries, and M[0, 1] = 0 (Rx·Ry has none), the hip yaw the five joints lack.
 
 A sole the leg reaches only with other hip yaw than θ is unreachable. `solve_leg_pair` finds the
@@ -46,8 +46,6 @@ Mat3 = tuple[float, float, float, float, float, float, float, float, float]
 """A 3×3 rotation, row-major."""
 LegAngles = tuple[float, float, float, float, float, float]
 """A leg's six joint angles (rad) in LEG_JOINTS order, HipYawPitch first."""
-
-IDENTITY: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
 class KinematicsError(TandemError):
