@@ -53,7 +53,7 @@ async def receive(endpoint: str) -> None:
             now = time.time_ns()
             raw_latency.append(now - decoder.decode(sample.payload.to_bytes()).sent_ns)
 
-        node.session.declare_subscriber(RAW, zenoh.handlers.Callback(on_raw))
+        node.raw.declare_subscriber(RAW, zenoh.handlers.Callback(on_raw))
         ours = node.subscribe(OURS, RobotState, maxsize=100_000)
         done = node.subscribe(DONE, RobotState)
         print("ready", flush=True)
@@ -79,7 +79,7 @@ async def send(endpoint: str, messages: int, period_s: float) -> None:
     async with ZenohNode(SessionConfig(connect=(endpoint,)), clock) as node:
         stamper = Stamper("leader", clock.now_ns)
         ours = node.publisher(OURS)
-        raw = node.session.declare_publisher(RAW, express=True)
+        raw = node.raw.declare_publisher(RAW, express=True)
         await asyncio.sleep(0.5)
         for tick in range(messages):
             ours.put(_state(stamper, tick))

@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from common.errors import TandemError
 
@@ -127,26 +127,30 @@ def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: s
         _add_link_impairments(p)
 
 
-def _add_plant(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: str) -> None:
-    helps = {
-        "plant": "run the kinematic LIPM world (both robots' hardware)",
-        "simhost": "run the MuJoCo world (both robots and the stretcher in physics)",
-    }
-    p = sub.add_parser(name, help=helps[name])
+def _add_simhost(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "simhost",
+        help="run the world: both robots' hardware (MuJoCo physics, or the kinematic LIPM world)",
+    )
     _add_process_options(p, default_mode="router")  # it routes between the robots
+    p.add_argument(
+        "--world",
+        choices=["mujoco", "lipm"],
+        default="mujoco",
+        help="MuJoCo physics with the stretcher (default), or the fast kinematic LIPM world",
+    )
     p.add_argument("--metrics-out", metavar="FILE", help="write the run's metrics (JSON)")
     p.add_argument("--max-sim-s", type=float, help="stop after this much sim time")
-    if name == "simhost":
-        p.add_argument(
-            "--grasp",
-            action=argparse.BooleanOptionalAction,
-            default=True,
-            help="the hands hold the stretcher from the grasp to the release (default; "
-            "--no-grasp leaves it on its stands)",
-        )
-        p.add_argument(
-            "--friction", type=float, help="floor friction coefficient (default: the scenario's)"
-        )
+    p.add_argument(
+        "--grasp",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="the hands hold the stretcher from the grasp to the release (default; "
+        "--no-grasp leaves it on its stands)",
+    )
+    p.add_argument(
+        "--friction", type=float, help="floor friction coefficient (default: the scenario's)"
+    )
     p.add_argument("--real-time", action="store_true", help="pace the ticks to the wall clock")
     p.add_argument(
         "--command-timeout-s",
@@ -244,8 +248,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_gains(sub)
     _add_robot(sub, "leader")
     _add_robot(sub, "follower")
-    _add_plant(sub, "plant")
-    _add_plant(sub, "simhost")
+    _add_simhost(sub)
     _add_router(sub)
     _add_demo(sub)
     _add_zenoh_config(sub)
@@ -256,7 +259,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _session(args: argparse.Namespace) -> SessionConfig:
     from common.transport.config import Mode, SessionConfig, mode_in_file
 
-    role = "simhost" if args.command in ("plant", "simhost") else args.command
+    role = args.command
     mode = args.mode or ("client" if args.tls else None)
     if mode is None and args.zenoh_config:
         mode = mode_in_file(args.zenoh_config)  # the file's, unless --mode says otherwise
@@ -306,65 +309,69 @@ def _logging(role: str) -> None:
 
 def _run_robot(args: argparse.Namespace) -> int:
     from common.control.gains import ControllerKind
-    from common.robot.process import RobotOptions, RobotProcess
-    from common.runtime import run_until_signalled
+    from common.robot.loop import EXIT_INTERRUPTED, RobotOptions
+    from common.robot.process import run_robot
+    from common.robot.role import Role
     from common.scenario import load_scenario
+    from deploy.runtime import run_blocking_until_signalled
 
     _logging(args.command)
     scenario = load_scenario(args.scenario)
+    role: Role
     if args.command == "follower":
+        from follower.role import FollowerRole
+
         scenario = _with_link_overrides(scenario, args)
+        role = FollowerRole(naive=args.follower == "naive")
+    else:
+        from leader.role import LeaderRole
+
+        role = LeaderRole()
     options = RobotOptions(
-        role=args.command,
         run=args.run,
-        session=_session(args),
         kind=ControllerKind(args.kind),
         naive=getattr(args, "follower", "predictive") == "naive",
         rerun=args.rerun,
         rerun_dir=args.rerun_dir,
         stabiliser=None if args.stabiliser is None else args.stabiliser == "on",
     )
-    process = RobotProcess(scenario, options)
-    return run_until_signalled(process.run, args.command, interrupted_status=130)
+    session = _session(args)
+    return run_blocking_until_signalled(
+        lambda: run_robot(role, scenario, options, session), args.command, EXIT_INTERRUPTED
+    )
 
 
-def _run_plant(args: argparse.Namespace) -> int:
+def _run_simhost(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from common.runtime import run_until_signalled
     from common.scenario import load_scenario
-    from simhost.lipm_world import LipmWorld
-    from simhost.lockstep import LockstepWorld
-
-    _logging(args.command)
-    scenario = load_scenario(args.scenario)
-    kind: type[LockstepWorld[Any]] = LipmWorld
-    if args.command == "simhost":
-        from simhost.mujoco_world import MujocoWorld
-
-        kind = MujocoWorld
     from common.viz.recorder import RunRecorder
+    from deploy.runtime import run_blocking_until_signalled
+    from simhost.lockstep import LockstepOptions
+    from simhost.process import WorldOptions, run_simhost
 
+    _logging("simhost")
+    scenario = load_scenario(args.scenario)
     directory = Path(args.rerun_dir or f"runs/{args.run}")
     recorder = RunRecorder(args.run, "simhost", args.rerun, directory, scenario.model.ts_s)
-    world = kind(
-        scenario,
-        args.run,
-        _session(args),
-        args.command_timeout_s,
-        args.max_sim_s,
-        Path(args.metrics_out) if args.metrics_out else None,
-        recorder,
+    world = WorldOptions(args.world, args.grasp, args.friction)
+    options = LockstepOptions(
+        run=args.run,
+        command_timeout_s=args.command_timeout_s,
+        max_sim_s=args.max_sim_s,
+        metrics_out=Path(args.metrics_out) if args.metrics_out else None,
         real_time=args.real_time,
-        **({"grasp": args.grasp, "friction": args.friction} if args.command == "simhost" else {}),
     )
-    return run_until_signalled(world.run, args.command, interrupted_status=130)
+    session = _session(args)
+    return run_blocking_until_signalled(
+        lambda: run_simhost(scenario, world, options, session, recorder), "simhost", 130
+    )
 
 
 def _run_router(args: argparse.Namespace) -> int:
-    from common.runtime import run_until_signalled
     from common.transport.config import Mode, SessionConfig
     from deploy.router import serve
+    from deploy.runtime import run_until_signalled
 
     _logging("router")
     default = "tls/0.0.0.0:7447" if args.tls else "tcp/0.0.0.0:7447"
@@ -384,8 +391,8 @@ def _run_demo(args: argparse.Namespace) -> int:
     import shlex
     from pathlib import Path
 
-    from common.runtime import run_until_signalled
     from deploy.demo import DemoOptions, run_demo
+    from deploy.runtime import run_until_signalled
 
     _logging("demo")
     link_args: list[str] = []
@@ -433,7 +440,7 @@ def _run_zenoh_config(args: argparse.Namespace) -> int:
 def _run_sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from common.runtime import run_until_signalled
+    from deploy.runtime import run_until_signalled
     from deploy.sweep import SweepOptions, run_sweep
 
     _logging("sweep")
@@ -448,9 +455,9 @@ def _run_sweep(args: argparse.Namespace) -> int:
 
 def _run_offline(args: argparse.Namespace) -> int:
     from common.control.preview import LoopMode
-    from common.offline import offline_report, run_offline
-    from common.report import format_table
     from common.scenario import load_scenario
+    from deploy.offline import offline_report, run_offline
+    from deploy.reports.report import format_table
 
     scenario = load_scenario(args.scenario)
     loop = LoopMode(args.loop) if args.loop else None
@@ -461,7 +468,7 @@ def _run_offline(args: argparse.Namespace) -> int:
         print(format_table(report))
     if args.plots:
         from common.control.gains import ControllerKind
-        from common.plots import write_paper_figures
+        from deploy.reports.plots import write_paper_figures
 
         runs = {kind: run_offline(scenario, kind, loop) for kind in ControllerKind}
         written = write_paper_figures(scenario, runs, args.plots)
@@ -499,8 +506,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "gains": _run_gains,
         "leader": _run_robot,
         "follower": _run_robot,
-        "plant": _run_plant,
-        "simhost": _run_plant,
+        "simhost": _run_simhost,
         "router": _run_router,
         "demo": _run_demo,
         "zenoh-config": _run_zenoh_config,

@@ -21,16 +21,20 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import TandemError
-from common.report import format_table
-from common.run_report import run_metrics, write_latency_figure, write_report, write_run_figures
 from common.scenario import Scenario, load_scenario
 from common.viz.recorder import merge_recordings, parse_target, rerun_binary
 from deploy.progress import ProgressView
+from deploy.reports.report import format_table
+from deploy.reports.run_report import (
+    run_metrics,
+    write_latency_figure,
+    write_report,
+    write_run_figures,
+)
 from deploy.supervisor import Child, ChildError, free_port
 
 log = logging.getLogger("tandem.demo")
 
-WORLD_COMMANDS = {"lipm": "plant", "mujoco": "simhost"}
 ROBOTS = ("follower", "leader")  # the follower first: it must hear the leader's plan
 READY_TIMEOUT_S = 60.0
 STOP_TIMEOUT_S = 5.0
@@ -104,7 +108,7 @@ class DemoRun:
         if o.router:
             await self._start(self._child("router", "router", "--listen", endpoint), ready=True)
             world_net = ("--mode", "client", "--connect", endpoint)
-        world_args = [WORLD_COMMANDS[o.world], scenario, *common, *world_net]
+        world_args = ["simhost", scenario, "--world", o.world, *common, *world_net]
         world_args += ["--metrics-out", str(self.directory / "world.json")]
         if o.real_time:
             world_args.append("--real-time")

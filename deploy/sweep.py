@@ -23,9 +23,9 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import TandemError
-from common.sweep_report import write_sweep_report
 from deploy.demo import DemoOptions, RunOutcome, run_once
 from deploy.progress import ProgressView
+from deploy.reports.sweep_report import write_sweep_report
 
 COLUMNS = (
     "cell",

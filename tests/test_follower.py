@@ -7,20 +7,23 @@ import math
 import numpy as np
 import pytest
 
-from common.control.follower import FollowerController, LeaderSample
+from common.control.controller import LeaderSample
 from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import ControllerKind, PreviewWeights, improved_gains
 from common.control.lipm import CartTableModel, rest_state
 from common.control.preview import LoopMode, ReferenceTrack
 from common.errors import ControlError
-from common.offline import run_offline
 from common.scenario import Scenario
 from common.scenario.schema import BodySettings, WorldSettings
+from deploy.offline import run_offline
+from follower.controller import FollowerController
 
 FACING = Pose2(1.0, 0.0, math.pi)
 
 
-def _follower(model: CartTableModel, plan: np.ndarray) -> FollowerController:
+def _follower(
+    model: CartTableModel, plan: np.ndarray, reference_s: float = 0.0, lateral_s: float = 0.0
+) -> FollowerController:
     gains = improved_gains(model, PreviewWeights(), 50)
     return FollowerController(
         model,
@@ -30,6 +33,8 @@ def _follower(model: CartTableModel, plan: np.ndarray) -> FollowerController:
         FormationMatrix(1.0, 0.0),
         LoopMode.OPEN,
         rest_state(np.zeros(2)),
+        reference_filter_s=reference_s,
+        lateral_filter_s=lateral_s,
     )
 
 
@@ -51,12 +56,11 @@ def test_a_newer_sample_is_carried_back_along_the_plan(nao_model: CartTableModel
 
 
 def test_lateral_deviation_is_filtered_on_its_own_time_constant(nao_model: CartTableModel) -> None:
-    """filter_reference(0.3, 3.0): a step in the leader's deviation reaches the reference as
-    the discrete first-order response d·(1 − (1 − α)^n), α = Ts/(τ + Ts), per axis (exact to
-    1e-12), after n = 30 new leader ticks: x with τ = 0.3 s, y with τ = 3 s."""
+    """Reference filters 0.3 s and 3 s (lateral): a step in the leader's deviation reaches the
+    reference as the discrete first-order response d·(1 − (1 − α)^n), α = Ts/(τ + Ts), per
+    axis (exact to 1e-12), after n = 30 new leader ticks: x with τ = 0.3 s, y with τ = 3 s."""
     plan = np.outer(np.arange(200) * 0.01, [0.1, 0.0])
-    follower = _follower(nao_model, plan)
-    follower.filter_reference(0.3, lateral_s=3.0)
+    follower = _follower(nao_model, plan, 0.3, 3.0)
     step = np.array([0.004, 0.004])
     follower.reference_now(0, LeaderSample(0, plan[0]))
     for k in range(1, 31):
@@ -66,7 +70,7 @@ def test_lateral_deviation_is_filtered_on_its_own_time_constant(nao_model: CartT
     np.testing.assert_allclose(-ref - plan[30], expected, atol=1e-12)
     assert expected[1] < 0.2 * expected[0]  # the sway's deviation hardly reaches y
     with pytest.raises(ControlError, match="≥ 0 s"):
-        follower.filter_reference(0.3, lateral_s=-1.0)
+        _follower(nao_model, plan, 0.3, -1.0)
 
 
 def test_nominal_pair_moves_almost_as_one_body(paper: Scenario) -> None:

@@ -1,4 +1,4 @@
-"""The MuJoCo world generated from NAO's facts: structure, masses, limits, and standing."""
+"""The MuJoCo world generated from NAO's facts: structure, masses, limits, standing, sensing."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
+from common.protocol.messages import Sensors  # noqa: E402
 from common.robot import nao  # noqa: E402
 from common.robot.arm import grasp_pose, lifted, mirrored  # noqa: E402
 from common.robot.body import (  # noqa: E402
@@ -21,18 +22,28 @@ from common.robot.body import (  # noqa: E402
 from common.robot.hand_load import hand_load_kg  # noqa: E402
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, JOINT_ORDER, Side, joint_limit  # noqa: E402
 from common.scenario import Scenario  # noqa: E402
-from common.transport.config import SessionConfig  # noqa: E402
 from simhost.floor import tilt_from_vertical  # noqa: E402
-from simhost.mjcf import RobotPlacement, WorldSpec, sole_corners, world_xml  # noqa: E402
-from simhost.mujoco_world import MujocoWorld, fsr_readings  # noqa: E402
+from simhost.observers import PhysicsTrack  # noqa: E402
+from simhost.physics.model import RobotPlacement, WorldSpec, world_xml  # noqa: E402
+from simhost.physics.sensing import fsr_readings, sole_corners  # noqa: E402
+from simhost.physics.world import MujocoWorld  # noqa: E402
 
 ROBOTS = (RobotPlacement("leader", 0.0, 0.0, 0.0), RobotPlacement("follower", 1.0, 0.0, math.pi))
+HEADER = {"sender": "simhost", "seq": 0, "sent_ns": 0}
 
 
 def _tick(world: MujocoWorld) -> None:
-    """One tick outside the lockstep: the physics, then the world's books (as the loop does)."""
+    """One tick outside the lockstep: the physics, then what it left (as the loop does)."""
     world.advance()
-    world.record_tick()
+    world.snapshot(world.tick)
+
+
+def _sense(world: MujocoWorld, role: str) -> Sensors:
+    return world.sensors(role, world.tick, HEADER, 0)  # type: ignore[arg-type]
+
+
+def _torso_z(world: MujocoWorld, role: str) -> np.ndarray:
+    return world.data.xmat[world.bodies[role].torso].reshape(3, 3)[:, 2]
 
 
 @pytest.fixture(scope="module")
@@ -52,14 +63,22 @@ def test_each_robot_has_nao_mass_joints_limits_and_sensors(model: object) -> Non
             limit = joint_limit(side, name[1:])
             low, high = m.jnt_range[m.joint(f"{robot}_{name}").id]
             assert (low, high) == pytest.approx((limit.low, limit.high), abs=1e-6)
-            assert m.actuator(f"{robot}_{name}").id >= 0
+            actuator = m.actuator(f"{robot}_{name}")
+            assert m.joint(actuator.trnid[0]).name == f"{robot}_{name}"
+            servo = nao.LEG_SERVO if name[1:] in nao.LEG_JOINTS else nao.ARM_SERVO
+            assert actuator.gainprm[0] == pytest.approx(servo[0])  # kp
         for side in Side:
             for corner in FSR_ORDER:
                 assert m.sensor(f"{robot}_fsr_{side.value}_{corner}").type[0] == (
                     mujoco.mjtSensor.mjSENS_TOUCH
                 )
-        for kind in ("gyro", "accelerometer", "orientation"):
-            assert m.sensor(f"{robot}_{kind}").id >= 0
+        kinds = {
+            "gyro": mujoco.mjtSensor.mjSENS_GYRO,
+            "accelerometer": mujoco.mjtSensor.mjSENS_ACCELEROMETER,
+            "orientation": mujoco.mjtSensor.mjSENS_FRAMEQUAT,
+        }
+        for kind, sensor_type in kinds.items():
+            assert m.sensor(f"{robot}_{kind}").type[0] == sensor_type
     assert m.body_subtreemass[m.body("stretcher").id] == pytest.approx(0.5)
     assert m.opt.timestep == 0.001
 
@@ -68,23 +87,22 @@ def test_both_robots_stand_on_their_soles(paper: Scenario) -> None:
     """From the standing IK pose, after 2 s of physics with the servos holding it: torso
     height within 5 mm of its start, tilt from the floor's normal < 0.03 rad, the FSRs carry
     the weight (±3 %), and the centre of pressure they measure lies inside the FSR polygon."""
-    world = MujocoWorld(paper, "mjcf-test", SessionConfig())
-    start = {r: world.data.xpos[robot.torso][2] for r, robot in world.robots.items()}
+    world = MujocoWorld(paper)
+    start = {r: world.data.xpos[body.torso][2] for r, body in world.bodies.items()}
     for _ in range(200):
         _tick(world)
-    for role, robot in world.robots.items():
-        assert abs(world.data.xpos[robot.torso][2] - start[role]) < 0.005
-        assert tilt_from_vertical(robot.torso_z_axis(), np.array([0.0, 0.0, 1.0])) < 0.03
-        reading = world.sensors(robot, 0)
+    for role, body in world.bodies.items():
+        assert abs(world.data.xpos[body.torso][2] - start[role]) < 0.005
+        assert tilt_from_vertical(_torso_z(world, role), np.array([0.0, 0.0, 1.0])) < 0.03
+        reading = _sense(world, role)
         total = sum(reading.fsr_left) + sum(reading.fsr_right)
-        weight = world.model.body_subtreemass[robot.torso] * 9.81
+        weight = world.model.body_subtreemass[body.torso] * 9.81
         assert total == pytest.approx(weight, rel=0.03)
-        assert robot.fell_at_tick is None
-    leader = world.robots["leader"]
+        assert body.fell_at_tick is None
     ankles = {
         side: world.data.xpos[world.model.body(f"leader_{side.value}_foot").id][:2] for side in Side
     }
-    reading = world.sensors(leader, 0)
+    reading = _sense(world, "leader")
     cop = centre_of_pressure({Side.LEFT: reading.fsr_left, Side.RIGHT: reading.fsr_right}, ankles)
     sites = np.vstack([fsr_sites_world(side, ankles[side]) for side in Side])
     assert sites[:, 0].min() < cop[0] < sites[:, 0].max()
@@ -92,32 +110,35 @@ def test_both_robots_stand_on_their_soles(paper: Scenario) -> None:
 
 
 def test_targets_beyond_the_limits_are_clamped_and_counted(paper: Scenario) -> None:
-    world = MujocoWorld(paper, "mjcf-test", SessionConfig())
-    robot = world.robots["leader"]
-    targets = list(world.data.ctrl[robot.actuators])
+    """A target past a joint's limit reaches the servo at the limit, and is counted."""
+    world = MujocoWorld(paper)
+    body = world.bodies["leader"]
+    targets = list(world.data.ctrl[body.actuators])
     targets[3] = 5.0  # LKneePitch far past 2.1126 rad
-    robot.apply(targets)
-    assert robot.clamped == 1
+    world.apply("leader", targets)
+    assert body.clamped == 1
     _tick(world)
-    assert world.data.ctrl[robot.actuators[3]] == pytest.approx(robot.high[3])
+    assert world.data.ctrl[body.actuators[3]] == pytest.approx(body.high[3])
 
 
 def test_the_servos_move_to_a_ticks_targets_over_the_tick(paper: Scenario) -> None:
-    """apply() then ramp(f): the servos' targets are f of the way from the last ones (linear,
-    exact to 1e-12); a held tick (no command) keeps them where they are."""
-    world = MujocoWorld(paper, "mjcf-test", SessionConfig())
-    robot = world.robots["leader"]
-    before = world.data.ctrl[robot.actuators].copy()
+    """apply(): the servos' targets over the tick's physics steps are the way from the last
+    ones to these, linearly (step i of n at (i + 1)/n, exact to 1e-12); a held tick (no
+    command) keeps them where they are."""
+    world = MujocoWorld(paper)
+    body = world.bodies["leader"]
+    before = world.data.ctrl[body.actuators].copy()
     targets = before + 0.01
-    robot.apply(list(targets))
-    np.testing.assert_array_equal(world.data.ctrl[robot.actuators], before)  # not yet
-    robot.ramp(0.3)
-    np.testing.assert_allclose(world.data.ctrl[robot.actuators], before + 0.003, atol=1e-12)
+    world.apply("leader", list(targets))
+    np.testing.assert_array_equal(world.data.ctrl[body.actuators], before)  # not yet
+    assert body.steps is not None
+    n = world.substeps
+    np.testing.assert_allclose(body.steps[2], before + 0.01 * 3 / n, atol=1e-12)
     _tick(world)
-    np.testing.assert_allclose(world.data.ctrl[robot.actuators], targets, atol=1e-12)
-    robot.hold()
-    robot.ramp(0.5)
-    np.testing.assert_allclose(world.data.ctrl[robot.actuators], targets, atol=1e-12)
+    np.testing.assert_allclose(world.data.ctrl[body.actuators], targets, atol=1e-12)
+    world.hold("leader")
+    _tick(world)
+    np.testing.assert_allclose(world.data.ctrl[body.actuators], targets, atol=1e-12)
 
 
 def test_the_robots_whole_body_com_matches_mujocos(model: object, rng: np.random.Generator) -> None:
@@ -140,16 +161,16 @@ def test_the_robots_whole_body_com_matches_mujocos(model: object, rng: np.random
 
 
 def _fsr_cop(world: MujocoWorld, role: str) -> np.ndarray:
-    robot = world.robots[role]
-    reading = world.sensors(robot, 0)
-    ankles = {side: world.data.xpos[robot.feet[side]][:2] for side in Side}
+    body = world.bodies[role]
+    reading = _sense(world, role)
+    ankles = {side: world.data.xpos[body.feet[i]][:2] for i, side in enumerate(Side)}
     return centre_of_pressure({Side.LEFT: reading.fsr_left, Side.RIGHT: reading.fsr_right}, ankles)
 
 
 def _arms_to(world: MujocoWorld, pose: tuple[float, ...]) -> None:
     """Both robots' arm servos to a pose (mirrored for the right arm)."""
     m, d = world.model, world.data
-    for role in world.robots:
+    for role in world.bodies:
         for side in Side:
             for joint, value in zip(ARM_JOINTS, mirrored(pose, side), strict=True):
                 name = f"{role}_{'L' if side is Side.LEFT else 'R'}{joint}"
@@ -183,17 +204,17 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     which the prediction leaves out; in the carry pose, hands above the shoulders, the push
     moved the CoP 1.2 mm further than predicted), forwards for a load and back for a push.
     Read as-is, the quarter loads would see only ≈ 0.64 of the shift."""
-    world = MujocoWorld(paper, "mjcf-test", SessionConfig(), grasp=False)
+    world = MujocoWorld(paper, grasp=False)
     d = world.data
     _arms_to(world, lifted(grasp_pose(paper.task.lift_height_m), paper.task.lift_height_m))
     for _ in range(150):
         _tick(world)
     before = _fsr_cop(world, "leader")
-    assert np.allclose(before, world.true_cop(world.robots["leader"]), atol=2e-4)
+    assert np.allclose(before, world.true_cop("leader"), atol=2e-4)
     _hang(world, "leader", load_kg)
-    predicted = load_zmp_shift(d.qpos[world.robots["leader"].qpos], load_kg)  # as sensed now
+    predicted = load_zmp_shift(d.qpos[world.bodies["leader"].qpos], load_kg)  # as sensed now
     after = _fsr_cop(world, "leader")
-    assert np.allclose(after, world.true_cop(world.robots["leader"]), atol=2e-4)
+    assert np.allclose(after, world.true_cop("leader"), atol=2e-4)
     assert predicted[0] * np.sign(load_kg) > 0.005  # the hands are well ahead of the CoM
     assert np.allclose(after - before, predicted, atol=1.5e-3)
 
@@ -204,15 +225,12 @@ def test_an_unmodelled_offset_moves_the_standing_bodys_zmp(paper: Scenario) -> N
     a little under the moved weight); the follower's does not move (0.2 mm)."""
     body = msgspec.structs.replace(paper.leader_body, zmp_offset_m=(0.01, -0.004))
     offset = paper.with_settings(world=msgspec.structs.replace(paper.world, leader=body))
-    worlds = [
-        MujocoWorld(scenario, "mjcf-test", SessionConfig(), grasp=False)
-        for scenario in (paper, offset)
-    ]
+    worlds = [MujocoWorld(scenario, grasp=False) for scenario in (paper, offset)]
     cops = []
     for world in worlds:
         for _ in range(150):
             _tick(world)
-        cops.append({r: world.true_cop(robot) for r, robot in world.robots.items()})
+        cops.append({r: world.true_cop(r) for r in world.bodies})
     np.testing.assert_allclose(cops[1]["leader"] - cops[0]["leader"], [0.01, -0.004], atol=1e-3)
     np.testing.assert_allclose(cops[1]["follower"], cops[0]["follower"], atol=2e-4)
 
@@ -231,20 +249,20 @@ def test_a_sloped_floor_tilts_the_imu_and_moves_the_standing_zmp_downhill(
     flat = paper.with_settings(
         world=msgspec.structs.replace(paper.world, floor_slope_deg=(0.0, 0.0))
     )
-    worlds = [MujocoWorld(s, "mjcf-test", SessionConfig(), grasp=False) for s in (flat, paper)]
+    worlds = [MujocoWorld(s, grasp=False) for s in (flat, paper)]
     for world in worlds:
         for _ in range(150):
             _tick(world)
     flat_world, sloped = worlds
     slope = np.deg2rad(paper.world.floor_slope_deg)
     for role, sign in (("leader", 1.0), ("follower", -1.0)):
-        robot = sloped.robots[role]
-        read = [w.sensors(w.robots[role], 0).torso_angle for w in worlds]
+        body = sloped.bodies[role]
+        read = [_sense(w, role).torso_angle for w in worlds]
         tilt_deg = np.degrees(np.subtract(read[1], read[0]))
         assert tilt_deg == pytest.approx(sign * np.array([0.5, -1.5]), abs=0.1)
-        assert tilt_from_vertical(robot.torso_z_axis(), np.array([0.0, 0.0, 1.0])) < 0.03
-        height = sloped.data.subtree_com[robot.torso][2]
-        moved = sloped.true_cop(robot) - flat_world.true_cop(flat_world.robots[role])
+        assert tilt_from_vertical(_torso_z(sloped, role), np.array([0.0, 0.0, 1.0])) < 0.03
+        height = sloped.data.subtree_com[body.torso][2]
+        moved = sloped.true_cop(role) - flat_world.true_cop(role)
         np.testing.assert_allclose(moved, -height * np.tan(slope), atol=1e-3)  # world frame
 
 
@@ -253,16 +271,16 @@ def test_the_arms_servos_read_the_load_the_hands_hold(paper: Scenario) -> None:
     in the test above): hand_load_kg from the joint angles and the servos' targets reads
     them within 10 g, and 0 within 5 g with nothing held (MuJoCo's statics: the servos'
     torque holds the arms' links and the load)."""
-    world = MujocoWorld(paper, "mjcf-test", SessionConfig(), grasp=False)
+    world = MujocoWorld(paper, grasp=False)
     d = world.data
     _arms_to(world, lifted(grasp_pose(paper.task.lift_height_m), paper.task.lift_height_m))
     for _ in range(150):
         _tick(world)
-    robot = world.robots["leader"]
+    body = world.bodies["leader"]
 
     def read() -> float:
-        q = d.qpos[robot.qpos]
-        return hand_load_kg(q, d.ctrl[robot.actuators], np.zeros(len(q)))
+        q = d.qpos[body.qpos]
+        return hand_load_kg(q, d.ctrl[body.actuators], np.zeros(len(q)))
 
     assert abs(read()) < 0.005
     for load_kg in (0.25, 0.5):
@@ -293,16 +311,20 @@ def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scen
     the body as the servos hold it): the hands' force on the stretcher is its weight share at
     most (0.5 kg / 4 per hand, 5 %: it still rests on its stands) and the internal force
     ≈ 0; the world's metrics carry the stretcher's tilt, forces and lift."""
-    world = MujocoWorld(paper, "mjcf-test", SessionConfig())
+    world = MujocoWorld(paper)
     _arms_to(
         world, grasp_pose(paper.task.lift_height_m)
     )  # as the grasp leaves them: at the handles
+    assert world.destination_xy is not None
+    track = PhysicsTrack({r: world.pose(r) for r in world.bodies}, world.destination_xy)
     while world.tick < world.grasp_tick + 20:
-        _tick(world)
+        world.advance()
+        track.on_tick(world.snapshot(world.tick), {})
     share = 0.5 * 9.81 / 4
-    assert np.linalg.norm(world.grip_forces(), axis=1).max() <= share * 1.05
-    assert abs(world.internal_force_n()) < 0.05
-    stretcher = world.world_metrics()["stretcher"]
+    forces = world.grip_forces()
+    assert np.linalg.norm(forces, axis=1).max() <= share * 1.05
+    assert abs(world.internal_force_n(forces)) < 0.05
+    stretcher = track.finish({"leader": {}, "follower": {}})["stretcher"]
     assert stretcher["held_ticks"] == 21  # the grasp tick and 20 more
     floor_deg = np.degrees(tilt_from_vertical(np.array([0.0, 0.0, 1.0]), world.up))
     assert stretcher["tilt_max_deg"] < floor_deg + 1.0  # on its stands, parallel to the floor

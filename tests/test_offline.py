@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from common.control.gains import ControllerKind
-from common.offline import run_offline
 from common.scenario import Scenario
+from deploy.offline import run_offline
 
 from .conftest import PAPER_SCENARIO
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import io
 from typing import Any
 
-from common.run_report import run_metrics
 from deploy.progress import ProgressView
+from deploy.reports.run_report import run_metrics
 
 ZMP = {"zmp_max_m": {"x": 0.01, "y": 0.0}, "zmp_rms_m": {"x": 0.0, "y": 0.0}}
 WORLD: dict[str, Any] = {
@@ -65,7 +65,7 @@ def test_a_carried_stretcher_goes_into_the_metrics_and_the_report(tmp_path: Any)
     """A world that carries the stretcher: its `stretcher` and `support` reach metrics.json
     as they are, and report.md has a stretcher section with the tilt, forces and where it
     ended; a world without one (LIPM) has neither."""
-    from common.run_report import stretcher_lines
+    from deploy.reports.run_report import stretcher_lines
 
     stretcher = {
         "held_ticks": 1130,
@@ -90,7 +90,7 @@ def test_a_carried_stretcher_goes_into_the_metrics_and_the_report(tmp_path: Any)
 def test_the_table_skips_what_no_run_measured_and_dashes_what_one_did_not() -> None:
     """A run that stopped before any single support has no mid-single-support figure: the
     table shows "—" for it beside a run that has one, and drops the row when none has."""
-    from common.report import format_table
+    from deploy.reports.report import format_table
 
     xy = {"x": 0.001, "y": 0.002}
     walked = {"zmp_max_m": xy, "zmp_mid_single_support_max_m": xy}

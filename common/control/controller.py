@@ -1,8 +1,10 @@
-"""What the leader's and the follower's controllers share: the law, the loop mode, the output."""
+"""What the leader's and the follower's controllers share: the law, the loop mode, the output,
+and the options they are built with (never patched afterwards)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -26,6 +28,39 @@ class ControlOutput:
         return model.step(self.state, self.jerk)
 
 
+@dataclass(frozen=True)
+class LeaderSample:
+    """The leader's actual ZMP at one of its ticks, in the leader's frame (what the follower
+    receives)."""
+
+    tick: int
+    zmp_m: Array  # (2,)
+
+
+@dataclass(frozen=True)
+class LawOptions:
+    """How a robot's body bends the paper's law: how much of each axis's error the cumulative
+    term sums (1, 1 is Eq. 13), and the links' own ZMP (n, 2) taken off the preview (the
+    multibody feedforward; None: none)."""
+
+    error_share: tuple[float, float] = (1.0, 1.0)
+    preview_offset: Array | None = None
+
+
+NO_OPTIONS = LawOptions()  # the paper's law as printed
+
+
+class TickController(Protocol):
+    """A robot's controller as its body runs it: one tick, the law with its cumulative sum."""
+
+    law: PreviewLaw
+    reference: ReferenceTrack
+
+    def control(
+        self, k: int, measured: Measurement | None, leader: LeaderSample | None
+    ) -> ControlOutput: ...
+
+
 class PreviewController:
     """A preview law (Eq. 13 or 22) fed from its own model (open loop) or a measurement."""
 
@@ -36,6 +71,7 @@ class PreviewController:
         reference: ReferenceTrack,
         mode: LoopMode,
         initial_state: Array,
+        options: LawOptions = NO_OPTIONS,
     ) -> None:
         if reference.preview_steps != gains.preview_steps:
             raise ControlError(
@@ -46,17 +82,22 @@ class PreviewController:
         self.mode = mode
         self.law = PreviewLaw(gains)
         self._model_state = np.array(initial_state, dtype=float)
-        self.preview_offset: Array | None = None  # (n, 2) subtracted from the preview
-        self.error_share: Array = np.ones(2)  # of e(k) per axis the cumulative term sums
+        self.options = options
+        self._error_share = np.asarray(options.error_share, dtype=float)
+        self._offset = options.preview_offset
 
     def offset_window(self, k: int) -> Array:
         """preview_offset(k+1 … k+N_L) (N_L, 2); zero where none is given."""
         steps = self.law.gains.preview_steps
         out = np.zeros((steps, 2))
-        if self.preview_offset is not None:
-            part = self.preview_offset[k + 1 : k + 1 + steps]
+        if self._offset is not None:
+            part = self._offset[k + 1 : k + 1 + steps]
             out[: len(part)] = part
         return out
+
+    def _preview(self, k: int, window: Array) -> Array:
+        """The previewed reference with the links' own ZMP taken off (when given)."""
+        return window if self._offset is None else window - self.offset_window(k)
 
     def _observe(self, k: int, measured: Measurement | None) -> tuple[Array, Array, int]:
         """(X(k), p, the tick p belongs to): the model's in open loop, measured in closed."""
@@ -68,9 +109,9 @@ class PreviewController:
         return measured.com_state, measured.zmp_m, zmp_tick
 
     def _act(self, state: Array, error: Array, reference: Array, preview: Array) -> ControlOutput:
-        """Apply the law (the error weighted per axis by `error_share`); in open loop advance
+        """Apply the law (the error weighted per axis by the error share); in open loop advance
         the controller's own model."""
-        error = error * self.error_share
+        error = error * self._error_share
         jerk = self.law.step(state, error, preview)
         if self.mode is LoopMode.OPEN:
             self._model_state = self.model.step(state, jerk)

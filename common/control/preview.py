@@ -29,34 +29,36 @@ class Measurement:
 
 
 class ReferenceTrack:
-    """A sampled ZMP reference p_ref(k) (n, 2), held at its last value beyond its end."""
+    """A sampled ZMP reference p_ref(k) (n, 2) from tick `first_tick` on, held at its first
+    value before and at its last value beyond its end."""
 
-    def __init__(self, samples: Array, preview_steps: int) -> None:
+    def __init__(self, samples: Array, preview_steps: int, first_tick: int = 0) -> None:
         samples = np.asarray(samples, dtype=float)
         if samples.ndim != 2 or samples.shape[1] != 2 or samples.shape[0] < 1:
             raise ControlError(f"a reference is (n, 2) samples, got shape {samples.shape}")
-        tail = np.repeat(samples[-1:], preview_steps + 1, axis=0)
+        self.preview_steps = preview_steps
+        self.first_tick = first_tick
+        self._set(samples)
+
+    def _set(self, samples: Array) -> None:
+        tail = np.repeat(samples[-1:], self.preview_steps + 1, axis=0)
         self._padded = np.vstack([samples, tail])
         self.length = samples.shape[0]
-        self.preview_steps = preview_steps
 
     def replace_from(self, k: int, samples: Array) -> None:
         """From tick k on, the reference is `samples` (held at its last value after)."""
-        head = self._padded[: max(0, min(k, self.length))]
-        fresh = np.vstack([head, np.asarray(samples, dtype=float)])
-        tail = np.repeat(fresh[-1:], self.preview_steps + 1, axis=0)
-        self._padded = np.vstack([fresh, tail])
-        self.length = fresh.shape[0]
+        head = self._padded[: max(0, min(k - self.first_tick, self.length))]
+        self._set(np.vstack([head, np.asarray(samples, dtype=float)]))
 
     def at(self, k: int) -> Array:
         """p_ref(k) (2,)."""
-        return self._padded[min(max(k, 0), self.length + self.preview_steps)]
+        return self._padded[min(max(k - self.first_tick, 0), self.length + self.preview_steps)]
 
     def window(self, k: int) -> Array:
         """p_ref(k+1 … k+N_L) as an (N_L, 2) view."""
-        if k < 0:
+        if k < self.first_tick:
             raise ControlError(f"tick {k} is before the reference starts")
-        start = min(k, self.length) + 1
+        start = min(k - self.first_tick, self.length) + 1
         return self._padded[start : start + self.preview_steps]
 
     @property

@@ -10,15 +10,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.control.controller import ControlOutput, PreviewController
-from common.control.follower import FollowerController, LeaderSample
+from common.control.controller import ControlOutput, LawOptions, LeaderSample, TickController
 from common.control.leader import LeaderController
 from common.control.lipm import Array, CartTableModel, rest_state
 from common.control.preview import LoopMode, Measurement, ReferenceTrack
-from common.protocol.messages import Sensors
+from common.protocol.codec import Header
+from common.protocol.messages import RobotState, Sensors
 from common.robot.body import (
     CoMObserver,
-    HardwareError,
     SensorError,
     centre_of_pressure,
     com_from_stance,
@@ -52,6 +51,7 @@ LOADED_N = 1.0  # a sole carrying less than this does not locate the body
 SAG_FILTER_S = 0.03  # low-pass of the stance leg's sag
 LOAD_FILTER_S = 0.03  # low-pass of the load the arms' servos read
 LOAD_LIMIT_KG = (-1.0, 5.0)  # a read load outside this is clipped (a collision, a fall)
+STOP_HORIZON_S = 10.0  # a stopped robot's own walk is tracked this far ahead
 
 
 @dataclass
@@ -71,7 +71,7 @@ class BodyControl:
         self,
         model: CartTableModel,
         motion: Motion,
-        controller: PreviewController,
+        controller: TickController,
         start_com_m: Array,
         stabiliser: StabiliserConfig | None = None,
         observer_pole: float = CoMObserver.POLE,
@@ -319,17 +319,41 @@ class BodyControl:
 
     def step(self, k: int, sensors: Sensors, leader: LeaderSample | None) -> TickResult:
         measured = self.measure(k, sensors)
-        if isinstance(self.controller, FollowerController):
-            if leader is None:
-                raise HardwareError("the follower's controller needs a leader sample")
-            output = self.controller.step(k, leader, measured)
-        else:
-            assert isinstance(self.controller, LeaderController)
-            output = self.controller.step(k, measured)
+        output = self.controller.control(k, measured, leader)
         self._last_jerk = output.jerk
         targets = self.command(k, output)
         return TickResult(
             output.jerk, output, self._zmp, sensors.fsr_tick, targets, self._load_shift.copy()
+        )
+
+    def stop(self, k: int) -> None:
+        """A safety stop at tick k: the walk brought to a stand as soon as it safely can, the
+        arms held (the load), this robot's own stopped walk tracked from now."""
+        self.motion.stop(k * self.model.ts_s)
+        self.track_own_stop(k, horizon_ticks=round(STOP_HORIZON_S / self.model.ts_s))
+
+    def state_message(
+        self, k: int, header: Header, result: TickResult, stopping: bool, done: bool
+    ) -> RobotState:
+        """This tick's RobotState (own frame): the CoM estimate, the soles' ZMP of its tick
+        and the reference it should meet (the body's plus the held load's shift)."""
+        x = self.observer.state
+        shift = result.load_shift
+        return RobotState(
+            **header,
+            tick=k,
+            com_x=(float(x[0, 0]), float(x[1, 0]), float(x[2, 0])),
+            com_y=(float(x[0, 1]), float(x[1, 1]), float(x[2, 1])),
+            zmp_measured=(float(result.zmp_measured[0]), float(result.zmp_measured[1])),
+            zmp_reference=(
+                float(result.output.reference_m[0] + shift[0]),
+                float(result.output.reference_m[1] + shift[1]),
+            ),
+            zmp_load_shift=(float(shift[0]), float(shift[1])),
+            support=self.motion.support(k * self.model.ts_s),  # type: ignore[arg-type]
+            zmp_tick=result.zmp_tick,
+            stopping=stopping,
+            finished=done,
         )
 
     def track_own_stop(self, k: int, horizon_ticks: int) -> None:
@@ -341,10 +365,11 @@ class BodyControl:
         if isinstance(self.controller, LeaderController):
             self.controller.reference.replace_from(k, samples)
             return
-        own = ReferenceTrack(np.zeros((k, 2)), law.gains.preview_steps)
-        own.replace_from(k, samples)
+        own = ReferenceTrack(samples, law.gains.preview_steps, first_tick=k)
+        # the same error share; no multibody offset: it was planned for the walk that stopped
+        share = getattr(self.controller, "options", LawOptions()).error_share
         replacement = LeaderController(
-            self.model, law.gains, own, LoopMode.CLOSED, self.observer.state
+            self.model, law.gains, own, LoopMode.CLOSED, self.observer.state, LawOptions(share)
         )
-        replacement.law = law
+        replacement.law = law  # the cumulative sum carries on (bumpless)
         self.controller = replacement

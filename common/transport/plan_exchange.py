@@ -3,10 +3,10 @@ follower's validate-and-answer loop."""
 
 from __future__ import annotations
 
-import asyncio
 import logging
-from collections.abc import Callable
-from typing import Any
+import time
+from collections.abc import AsyncIterable, Callable
+from typing import Any, Protocol
 
 from common.clock import Clock
 from common.protocol.codec import Stamper
@@ -19,35 +19,42 @@ from common.protocol.plan import (
     nack_for,
     validate_plan,
 )
-from common.transport.node import Publisher, Subscription
 
 log = logging.getLogger("tandem.plan")
 
 PlanReply = PlanAck | PlanNack
 
 
-async def agree_plan(
+class Sends(Protocol):
+    def put(self, message: Any) -> None: ...
+
+
+class Receives(Protocol):
+    def get(self, timeout_s: float) -> Any: ...
+
+
+def agree_plan(
     plan: Plan,
-    publisher: Publisher,
-    replies: Subscription[Any],
+    publisher: Sends,
+    replies: Receives,
     retry_s: float = 0.2,
     deadline_s: float = 3.0,
 ) -> PlanAck:
-    """Publish the plan and re-publish every retry_s until the follower answers it.
+    """Publish the plan and re-publish every retry_s until the follower answers it (blocks the
+    calling thread; asyncio code runs it with `asyncio.to_thread`).
 
     Returns the ack (same id and digest); raises PlanRejectedError on a nack and
     PlanTimeoutError when nothing came within deadline_s (wall time) — is the follower running?
     """
-    loop = asyncio.get_running_loop()
-    give_up = loop.time() + deadline_s
+    give_up = time.monotonic() + deadline_s
     attempts = 0
-    while loop.time() < give_up:
+    while time.monotonic() < give_up:
         publisher.put(plan)
         attempts += 1
-        wait_until = min(give_up, loop.time() + retry_s)
-        while (left := wait_until - loop.time()) > 0:
+        wait_until = min(give_up, time.monotonic() + retry_s)
+        while (left := wait_until - time.monotonic()) > 0:
             try:
-                reply = await replies.next(left)
+                reply = replies.get(left)
             except TimeoutError:
                 break
             if reply.plan_id != plan.plan_id:
@@ -72,7 +79,7 @@ class PlanServer:
     def __init__(
         self,
         executor: PlanExecutor,
-        replies: Publisher,
+        replies: Sends,
         stamper: Stamper,
         clock: Clock,
         min_lead_s: float = 0.05,
@@ -103,6 +110,7 @@ class PlanServer:
             self.on_verdict(plan, problems)
         return problems
 
-    async def serve(self, plans: Subscription[Plan]) -> None:
+    async def serve(self, plans: AsyncIterable[Plan]) -> None:
+        """Answer every plan as it comes (an asyncio task); tick loops call `handle`."""
         async for plan in plans:
             self.handle(plan)

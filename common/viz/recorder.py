@@ -107,6 +107,32 @@ class RunRecorder:
             translation=translation, quaternion=rr.Quaternion(xyzw=quaternion_xyzw)
         )
 
+    def pose_columns(
+        self, path: str, ticks: np.ndarray, translations: np.ndarray, quaternions_xyzw: np.ndarray
+    ) -> None:
+        """A whole series of an entity's poses at once (columnar)."""
+        if not self.enabled:
+            return
+        rr = self._rr
+        rr.send_columns(
+            path,
+            indexes=self._indexes(ticks),
+            columns=rr.Transform3D.columns(translation=translations, quaternion=quaternions_xyzw),
+            recording=self.stream,
+        )
+
+    def scalar_columns(self, path: str, ticks: np.ndarray, values: np.ndarray) -> None:
+        """A whole scalar series at once (columnar)."""
+        if not self.enabled:
+            return
+        rr = self._rr
+        rr.send_columns(
+            path,
+            indexes=self._indexes(ticks),
+            columns=rr.Scalars.columns(scalars=values),
+            recording=self.stream,
+        )
+
     def static(self, path: str, archetype: Any) -> None:
         """Something that does not change over the run (a body's shape, a footstep)."""
         if self.enabled:

@@ -122,7 +122,9 @@ async def test_plan_executes_on_the_same_tick_in_sim_time(sim_leader: Leader) ->
         plan = build_plan(leader.stamper, "sim-plan", actions)
         replies = leader.node.subscribe(leader.keys.ack("follower"), PlanAck | PlanNack)
         clocking = asyncio.create_task(run_clock(10_000))
-        await agree_plan(plan, leader.node.publisher(leader.keys.plan("leader")), replies)
+        await asyncio.to_thread(
+            agree_plan, plan, leader.node.publisher(leader.keys.plan("leader")), replies.inbox
+        )
         executor.accept(plan)
         await executor.wait_finished()
         for _ in range(3):
@@ -148,7 +150,9 @@ async def test_plan_executes_within_2ms_in_real_time_across_offset_clocks(leader
         plan = build_plan(leader.stamper, "rt-plan", actions)
         replies = leader.node.subscribe(leader.keys.ack("follower"), PlanAck | PlanNack)
         executor = PlanExecutor(leader.clock, lambda _a: leader_fired.append(leader.clock.now_ns()))
-        await agree_plan(plan, leader.node.publisher(leader.keys.plan("leader")), replies)
+        await asyncio.to_thread(
+            agree_plan, plan, leader.node.publisher(leader.keys.plan("leader")), replies.inbox
+        )
         executor.accept(plan)
         await executor.wait_finished()
         for _ in range(3):
@@ -168,7 +172,9 @@ async def test_bad_plan_is_nacked_with_its_reasons(leader: Leader) -> None:
         plan = build_plan(leader.stamper, "bad-plan", actions)
         replies = leader.node.subscribe(leader.keys.ack("follower"), PlanAck | PlanNack)
         with pytest.raises(PlanRejectedError) as refused:
-            await agree_plan(plan, leader.node.publisher(leader.keys.plan("leader")), replies)
+            await asyncio.to_thread(
+                agree_plan, plan, leader.node.publisher(leader.keys.plan("leader")), replies.inbox
+            )
     reasons = " | ".join(refused.value.reasons)
     assert "action 0 (dance): unknown command" in reasons
     assert "action 1 (lift): height_m = 2.0 outside" in reasons
@@ -184,10 +190,11 @@ async def test_lost_acks_are_retried_and_the_plan_runs_once(leader: Leader) -> N
         actions = _actions(leader.clock, ("stand", 2.5, {}), ("stop", 2.8, {}))
         plan = build_plan(leader.stamper, "retry-plan", actions)
         replies = leader.node.subscribe(leader.keys.ack("follower"), PlanAck | PlanNack)
-        ack = await agree_plan(
+        ack = await asyncio.to_thread(
+            agree_plan,
             plan,
             leader.node.publisher(leader.keys.plan("leader")),
-            replies,
+            replies.inbox,
             retry_s=0.2,
             deadline_s=4.0,
         )
@@ -209,7 +216,7 @@ async def test_amended_tail_replaces_what_follows_replace_from(leader: Leader) -
             leader.clock, ("stand", 0.8, {}), ("walk", 1.4, {"steps": 6.0}), ("stop", 1.8, {})
         )
         original = build_plan(leader.stamper, "plan-a", first)
-        await agree_plan(original, publisher, replies)
+        await asyncio.to_thread(agree_plan, original, publisher, replies.inbox)
         cut = first[0].execute_at + timedelta(seconds=0.3)
         tail = [
             PlanAction(
@@ -218,7 +225,7 @@ async def test_amended_tail_replaces_what_follows_replace_from(leader: Leader) -
             PlanAction(command="place", execute_at=cut + timedelta(seconds=0.5)),
         ]
         amendment = build_plan(leader.stamper, "plan-b", tail, amends="plan-a", replace_from=cut)
-        await agree_plan(amendment, publisher, replies)
+        await asyncio.to_thread(agree_plan, amendment, publisher, replies.inbox)
         for _ in range(3):
             await peer.wait_for("fired")
         await asyncio.sleep(0.6)  # past the original plan's stop
@@ -306,7 +313,9 @@ async def test_garbage_on_every_key_is_counted_and_the_peer_keeps_working(
         actions = _actions(leader.clock, ("stand", 0.5, {}))
         plan = build_plan(leader.stamper, "after-garbage", actions)
         replies = leader.node.subscribe(keys.ack("follower"), PlanAck | PlanNack)
-        await agree_plan(plan, leader.node.publisher(keys.plan("leader")), replies)
+        await asyncio.to_thread(
+            agree_plan, plan, leader.node.publisher(keys.plan("leader")), replies.inbox
+        )
         await peer.wait_for("fired")
         status = await peer.stop()
         # the leader's own readers (acks, the follower's state) are just as strict
@@ -335,10 +344,11 @@ async def test_no_follower_means_a_timeout_that_says_what_to_check(leader: Leade
     plan = build_plan(leader.stamper, "lonely", _actions(leader.clock, ("stand", 5.0, {})))
     replies = leader.node.subscribe(leader.keys.ack("follower"), PlanAck | PlanNack)
     with pytest.raises(PlanTimeoutError, match="is the follower running"):
-        await agree_plan(
+        await asyncio.to_thread(
+            agree_plan,
             plan,
             leader.node.publisher(leader.keys.plan("leader")),
-            replies,
+            replies.inbox,
             retry_s=0.1,
             deadline_s=0.5,
         )

@@ -132,6 +132,6 @@ async def test_session_from_a_zenoh_json5_file(tmp_path: Path) -> None:
     )
     config = SessionConfig(mode=Mode.PEER, config_file=str(path))
     async with ZenohNode(config, WallClock()) as node:
-        assert node.session.zid() is not None
+        assert node.raw.zid() is not None
     with pytest.raises(TransportError, match="does not exist"):
         SessionConfig(config_file=str(tmp_path / "missing.json5")).to_zenoh()

@@ -27,12 +27,12 @@ from common.protocol.messages import (
     WorldState,
 )
 from common.protocol.plan import PlanExecutor
-from common.runtime import run_until_signalled
 from common.transport.config import SessionConfig
 from common.transport.impairment import ImpairedLink, ImpairmentConfig, Window
 from common.transport.node import Subscription, ZenohNode
 from common.transport.plan_exchange import PlanServer
 from common.transport.timesync import estimate_offset, serve_time
+from deploy.runtime import run_until_signalled
 
 
 def emit(event: str, **fields: Any) -> None:

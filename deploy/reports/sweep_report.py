@@ -15,9 +15,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-from common.plots import save_figure
-from common.run_report import versions, write_run_figures
 from common.scenario import load_scenario
+from deploy.reports.plots import save_figure
+from deploy.reports.run_report import versions, write_run_figures
 
 Row = dict[str, Any]
 DESIGNS = (

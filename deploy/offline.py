@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.control.follower import FollowerController, LeaderSample
+from common.control.controller import LeaderSample
 from common.control.formation import Pose2
 from common.control.gains import ControllerKind, gains_for
 from common.control.leader import LeaderController
@@ -26,6 +26,7 @@ from common.control.metrics import (
 from common.control.preview import LoopMode, ReferenceTrack
 from common.plant import LipmPlant
 from common.scenario import Scenario
+from follower.controller import FollowerController
 
 IDENTITY_POSE = Pose2(0.0, 0.0, 0.0)
 

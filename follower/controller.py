@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from common.control.controller import ControlOutput, PreviewController
+from common.control.controller import (
+    NO_OPTIONS,
+    ControlOutput,
+    LawOptions,
+    LeaderSample,
+    PreviewController,
+)
 from common.control.formation import (
     NODES,
     FormationMatrix,
@@ -21,14 +25,6 @@ from common.errors import ControlError
 
 LEADER_NODE = NODES.index("leader")
 FOLLOWER_NODE = NODES.index("follower")
-
-
-@dataclass(frozen=True)
-class LeaderSample:
-    """The leader's actual ZMP at one of its ticks, in the leader's frame."""
-
-    tick: int
-    zmp_m: Array  # (2,)
 
 
 class _DeviationFilter:
@@ -67,6 +63,14 @@ class FollowerController(PreviewController):
     follower must follow. The error of Eq. 20 always uses the unfiltered reference.
 
     `reference` (of the base class) holds the leader's plan ZMP, in the leader's frame.
+
+    `reference_filter_s` > 0 low-passes the leader's deviation in the reference itself too (not
+    only in the preview): the follower then follows the leader's slow deviations (its CoM
+    lagging, a bias) but not the fast ones its body makes alone (landing spikes, the ZMP's
+    travel under the foot); 0 is Eq. 17's actual ZMP. `lateral_filter_s` > 0 low-passes the
+    lateral (y) deviation that long in the reference and the preview both: the follower then
+    sways as its plan does and follows only the leader's slow lateral drift, not its body's
+    response to its own sway.
     """
 
     def __init__(
@@ -79,35 +83,25 @@ class FollowerController(PreviewController):
         mode: LoopMode,
         initial_state: Array,
         deviation_filter_s: float = 0.5,
+        reference_filter_s: float = 0.0,
+        lateral_filter_s: float = 0.0,
+        options: LawOptions = NO_OPTIONS,
     ) -> None:
-        if deviation_filter_s < 0:
-            raise ControlError(f"deviation filter must be ≥ 0 s, got {deviation_filter_s}")
-        super().__init__(model, gains, leader_plan, mode, initial_state)
+        for name, value in (
+            ("deviation", deviation_filter_s),
+            ("reference", reference_filter_s),
+            ("lateral", lateral_filter_s),
+        ):
+            if value < 0:
+                raise ControlError(f"the {name} filter must be ≥ 0 s, got {value}")
+        super().__init__(model, gains, leader_plan, mode, initial_state, options)
         self.pose = pose
         self.formation = formation
-        self._preview_filter = _DeviationFilter(model.ts_s, deviation_filter_s)
-        self._reference_filter = _DeviationFilter(model.ts_s, 0.0)
-
-    def filter_reference(self, time_constant_s: float, lateral_s: float = 0.0) -> None:
-        """Low-pass the leader's deviation in the reference itself too (not only in the
-        preview): the follower then follows the leader's slow deviations (its CoM lagging, a
-        bias) but not the fast ones its body makes alone (landing spikes, the ZMP's travel
-        under the foot). 0 (default): Eq. 17's actual ZMP.
-
-        `lateral_s` > 0 low-passes the lateral (y) deviation that long in the reference and
-        the preview both: the follower then sways as its plan does and follows only the
-        leader's slow lateral drift, not its body's response to its own sway."""
-        if time_constant_s < 0 or lateral_s < 0:
-            raise ControlError(
-                f"reference filters must be ≥ 0 s, got {time_constant_s} and {lateral_s}"
-            )
-        ts = self.model.ts_s
-        lateral = lateral_s if lateral_s > 0 else time_constant_s
-        self._reference_filter = _DeviationFilter(ts, np.array([time_constant_s, lateral]))
-        if lateral_s > 0:
-            self._preview_filter = _DeviationFilter(
-                ts, np.array([self._preview_filter.time_constant_s[0], lateral_s])
-            )
+        ts = model.ts_s
+        lateral = lateral_filter_s if lateral_filter_s > 0 else reference_filter_s
+        self._reference_filter = _DeviationFilter(ts, np.array([reference_filter_s, lateral]))
+        preview_lateral = lateral_filter_s if lateral_filter_s > 0 else deviation_filter_s
+        self._preview_filter = _DeviationFilter(ts, np.array([deviation_filter_s, preview_lateral]))
 
     def _deviation(self, leader: LeaderSample) -> Array:
         """The leader's actual ZMP minus its plan at the sample's tick (leader frame)."""
@@ -132,7 +126,12 @@ class FollowerController(PreviewController):
         reference = self.reference_now(zmp_tick, leader)
         error = formation_error(zmp, {LEADER_NODE: reference}, FOLLOWER_NODE)
         predicted = self.reference.window(k) + self._filtered_deviation(leader)
-        preview = follower_reference(predicted, self.pose, self.formation)
-        if self.preview_offset is not None:
-            preview = preview - self.offset_window(k)
+        preview = self._preview(k, follower_reference(predicted, self.pose, self.formation))
         return self._act(state, error, reference, preview)
+
+    def control(
+        self, k: int, measured: Measurement | None, leader: LeaderSample | None
+    ) -> ControlOutput:
+        if leader is None:
+            raise ControlError("the follower's controller needs a leader sample every tick")
+        return self.step(k, leader, measured)

@@ -1,4 +1,4 @@
-"""Running a process's main coroutine: SIGINT and SIGTERM stop it cleanly, sessions closed."""
+"""Running a process's main: SIGINT and SIGTERM stop it cleanly, sessions closed."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import asyncio
 import logging
 import signal
 from collections.abc import Awaitable, Callable
+from types import FrameType
 
 log = logging.getLogger("tandem.runtime")
 
@@ -45,3 +46,31 @@ def run_until_signalled(
                 loop.remove_signal_handler(sig)
 
     return asyncio.run(runner())
+
+
+class InterruptError(Exception):
+    """SIGINT or SIGTERM arrived (raised in the main thread, wherever it waits)."""
+
+
+def run_blocking_until_signalled(
+    main: Callable[[], int], name: str, interrupted_status: int = 0
+) -> int:
+    """main() in this thread; SIGINT or SIGTERM raise InterruptError where it waits (every wait
+    of the tick loops is interruptible), unwinding its `with` blocks so that sessions close.
+    Returns main's status, or `interrupted_status` after a signal."""
+    caught: list[str] = []
+
+    def on_signal(number: int, frame: FrameType | None) -> None:
+        if not caught:
+            caught.append(signal.Signals(number).name)
+            log.warning("%s: %s received, stopping", name, caught[0])
+            raise InterruptError(caught[0])
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return main()
+    except InterruptError:
+        return interrupted_status
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

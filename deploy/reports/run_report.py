@@ -21,8 +21,8 @@ import numpy as np
 from common.control.formation import FormationMatrix
 from common.control.lipm import Array
 from common.control.metrics import pair_errors, states_from_positions
-from common.plots import save_figure, series_figure
-from common.report import format_table
+from deploy.reports.plots import save_figure, series_figure
+from deploy.reports.report import format_table
 
 ROBOTS = ("leader", "follower")
 VERSIONS = ("tandem", "eclipse-zenoh", "mujoco", "rerun-sdk", "numpy", "scipy")

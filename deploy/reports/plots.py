@@ -12,8 +12,8 @@ from matplotlib.figure import Figure
 
 from common.control.gains import ControllerKind
 from common.control.lipm import Array
-from common.offline import OfflineRun, RobotTrace
 from common.scenario import Scenario
+from deploy.offline import OfflineRun, RobotTrace
 
 LABEL = {
     ControllerKind.BASELINE: "reference [24] (no cumulative error)",

@@ -1,0 +1,84 @@
+"""A robot's body control built complete for an agreed plan: the gains, the references the
+plan implies, the role's controller with its options, the stabiliser and estimator settings.
+
+The role (leader/ or follower/) says which controller it runs (`ControllerFactory`); what
+both share is here. Nothing is patched after it is built.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from common.clock import SIM_EPOCH, from_datetime
+from common.control.controller import LawOptions, TickController
+from common.control.gains import ControllerKind, PreviewGains, gains_for
+from common.control.leader import LeaderController
+from common.control.lipm import Array, rest_state
+from common.control.preview import LoopMode, ReferenceTrack
+from common.protocol.messages import PlanAction
+from common.robot.body_control import BodyControl
+from common.robot.motion import Motion
+from common.robot.multibody import multibody_zmp_offset, planned_com
+from common.robot.stabiliser import StabiliserConfig
+from common.robot.task import task_end_ns
+from common.scenario import Scenario
+
+
+@dataclass(frozen=True)
+class ControllerInputs:
+    """What a role's controller is built from."""
+
+    scenario: Scenario
+    gains: PreviewGains
+    leader_plan: ReferenceTrack  # the shared plan's ZMP reference (the leader's frame)
+    initial_state: Array  # (3, 2) the robot standing at its start
+    options: LawOptions
+    physical: bool  # the stabiliser on: the body is a physical one (docs/scenarios.md)
+
+
+class ControllerFactory(Protocol):
+    def __call__(self, inputs: ControllerInputs) -> TickController: ...
+
+
+def build_body(
+    scenario: Scenario,
+    role: str,
+    actions: list[PlanAction],
+    kind: ControllerKind,
+    physical: bool,
+    make_controller: ControllerFactory,
+) -> BodyControl:
+    """The body control of one robot (`role`) for the agreed plan's actions."""
+    model = scenario.model
+    epoch_ns = from_datetime(SIM_EPOCH)
+    ts_ns = round(model.ts_s * 1e9)
+    n_preview = scenario.controller.preview_steps(model.ts_s)
+    gains = gains_for(kind, model, scenario.controller.weights, n_preview)
+    ticks = np.arange((task_end_ns(actions) - epoch_ns) // ts_ns + 1)
+    leader_motion = Motion(scenario.leader_gait, epoch_ns)
+    leader_motion.schedule(actions)
+    leader_plan = ReferenceTrack(leader_motion.zmp_reference(ticks, model.ts_s), n_preview)
+    own = Motion(scenario.gait_of(role), epoch_ns)
+    own.schedule(actions)
+    start = own.gait.start_zmp_m
+    config = StabiliserConfig.from_settings(scenario.settings) if physical else None
+    options = LawOptions()
+    if config is not None:
+        offset = None
+        if config.multibody_feedforward > 0:
+            own_track = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
+            dry = LeaderController(model, gains, own_track, LoopMode.OPEN, rest_state(start))
+            plan = planned_com(dry, len(ticks))
+            offset = config.multibody_feedforward * multibody_zmp_offset(
+                model, own, plan, delay_s=config.multibody_feedforward_delay_s
+            )
+        options = LawOptions((1.0, config.cumulative_error_y_share), offset)
+    controller = make_controller(
+        ControllerInputs(scenario, gains, leader_plan, rest_state(start), options, physical)
+    )
+    if config is None:
+        return BodyControl(model, own, controller, start)
+    return BodyControl(model, own, controller, start, config, config.observer_pole)

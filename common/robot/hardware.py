@@ -1,0 +1,103 @@
+"""The robot's hardware as its loop sees it: the world's samples in, joint targets out, and
+whether the hardware is still there. A NAO's DCM offers this; so does a world playing it.
+
+Two implementations: `LockstepHardware`, a world reached over a bus (Zenoh across hosts, or
+the in-process bus of common/transport/local.py), and `DirectHardware`, a world object in the
+same thread (tests of the loop, single-robot tools).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
+from common.protocol.keys import RunKeys
+from common.protocol.messages import JointCommand, Sensors
+from common.transport.session import Attach, Bus, Verify
+
+WORLD_ROLE = "simhost"
+
+
+class Hardware(Protocol):
+    """Sensors in, joint targets out (lockstep: one sample per tick, one command per sample)."""
+
+    @property
+    def alive(self) -> bool:
+        """False once the hardware is known to be gone (not merely slow)."""
+        ...
+
+    def read(self, after_tick: int, timeout_s: float) -> Sensors | None:
+        """The newest sample of a tick after `after_tick`, waiting up to timeout_s (wall);
+        None when none came."""
+        ...
+
+    def write(self, command: JointCommand) -> None: ...
+
+
+class LockstepHardware:
+    """A world's sensors and commands on `<robot>/sensors` and `<robot>/cmd`; the world's
+    liveliness token says whether it is there. A robot late behind the world (paused, starved
+    of CPU) takes the newest sample waiting and answers that tick: the world waits for no other."""
+
+    def __init__(
+        self,
+        bus: Bus,
+        keys: RunKeys,
+        robot: str,
+        verify: Verify | None = None,
+        attach: Attach | None = None,
+    ) -> None:
+        self.keys = keys
+        self._sensors = bus.inbox(keys.sensors(robot), Sensors, maxsize=64, verify=verify)
+        self._commands = bus.publisher(keys.cmd(robot), attach)
+        self._alive = True
+        self.skipped = 0  # samples passed over for a newer one
+        bus.on_liveliness(keys.alive(WORLD_ROLE), self._on_token)
+
+    def _on_token(self, key: str, alive: bool) -> None:
+        self._alive = alive
+
+    @property
+    def alive(self) -> bool:
+        return self._alive
+
+    def read(self, after_tick: int, timeout_s: float) -> Sensors | None:
+        newest: Sensors | None = None
+        for sample in self._sensors.take_all():
+            if sample.tick > after_tick:
+                if newest is not None:
+                    self.skipped += 1
+                newest = sample
+        if newest is not None:
+            return newest
+        try:
+            while True:
+                sample = self._sensors.get(timeout_s)
+                if sample.tick > after_tick:
+                    return sample
+        except TimeoutError:
+            return None
+
+    def write(self, command: JointCommand) -> None:
+        self._commands.put(command)
+
+
+class DirectHardware:
+    """A world in the same thread: `read` asks it for a tick's sample, `write` hands it the
+    command (both synchronous)."""
+
+    def __init__(
+        self, sample: Callable[[int], Sensors | None], command: Callable[[JointCommand], None]
+    ) -> None:
+        self._sample = sample
+        self._command = command
+        self.alive = True
+
+    def read(self, after_tick: int, timeout_s: float) -> Sensors | None:
+        sample = self._sample(after_tick + 1)
+        if sample is None:
+            self.alive = False
+        return sample
+
+    def write(self, command: JointCommand) -> None:
+        self._command(command)

@@ -1,0 +1,361 @@
+"""The robot loop: agree the plan with the peer, then one tick per world sample — sensors in,
+the peer's state, the plan's due actions, safety, body control, joint targets and state out.
+
+Written as if it ran on the robot: it talks to its hardware (common/robot/hardware.py) and to
+its peer over a bus (Zenoh, or the in-process bus), never to a simulator. The role (leader/ or
+follower/) says how the plan is agreed and what the controller takes from the peer.
+
+Lockstep sim time: each world tick brings this robot's Sensors; it answers with its
+JointCommand and RobotState for that tick. Both robots first wait (briefly, wall time) for the
+peer's state of the previous tick, so that what each sees of the other is the same whatever
+the race between the processes: runs are deterministic.
+
+On a stop (common/robot/safety.py) the robot finishes its step, moves the ZMP between its feet,
+holds its arms (the load) and stands; its state says `stopping`, so the peer stops too. Exit
+status: 0 when the plan ran to its end, 3 after a safety stop or a refused plan.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from common.clock import SIM_EPOCH, SimClock, from_datetime
+from common.control.gains import ControllerKind
+from common.events import ActionFired, PlanAgreed, Standing, Stopping, Summary, emit
+from common.protocol.codec import Stamper
+from common.protocol.keys import RunKeys
+from common.protocol.messages import JointCommand, Plan, PlanAction, RobotState, Sensors
+from common.protocol.plan import PlanError, PlanExecutor
+from common.robot.assembly import build_body
+from common.robot.body_control import BodyControl, TickResult
+from common.robot.hardware import Hardware
+from common.robot.peer import PeerFeed
+from common.robot.role import Role, RoleContext
+from common.robot.safety import Observations, SafetyMonitor, StopKind, StopReason
+from common.robot.task import task_end_ns
+from common.scenario import Scenario
+from common.transport.impairment import ImpairedLink
+from common.transport.session import Attach, Bus, Verify
+from common.viz.recorder import RunRecorder
+
+log = logging.getLogger("tandem.robot")
+
+EXIT_OK, EXIT_STOPPED, EXIT_INTERRUPTED = 0, 3, 130
+FIRST_SAMPLE_WAIT_S = 10.0  # wall: the world's first sample (it waits for the plan)
+EARLY_PEER_WAIT_S = 10.0  # wall: the peer's first states (it may still be agreeing)
+EARLY_TICKS = 5
+STAND_TICKS = 10  # a stopped robot standing this long ends its run
+GIVE_UP_TICKS = 300  # a stop that has not come to a stand after this long ends the run
+LATE_TOLERANCE_S = 0.011  # an action fires within a tick of its time, or is refused
+
+
+@dataclass(frozen=True)
+class RobotOptions:
+    """How a robot process runs (its command line)."""
+
+    run: str
+    kind: ControllerKind = ControllerKind.IMPROVED
+    naive: bool = False  # follower: the latest leader state taken as if it were current
+    plan_deadline_s: float = 5.0
+    stabiliser: bool | None = None  # None: as the scenario says
+    rerun: str = "off"  # save | spawn | connect=URL | off
+    rerun_dir: str | None = None
+
+
+class PeerLink:
+    """The peer's states in, this robot's out, and the peer's liveliness token."""
+
+    def __init__(
+        self,
+        bus: Bus,
+        keys: RunKeys,
+        role: str,
+        peer: str,
+        verify: Verify | None = None,
+        attach: Attach | None = None,
+    ) -> None:
+        self.states = bus.inbox(keys.state(peer), RobotState, maxsize=4096, verify=verify)
+        self._out = bus.publisher(keys.state(role), attach)
+        self.alive = True
+        bus.on_liveliness(keys.alive(peer), self._on_token)
+
+    def _on_token(self, key: str, alive: bool) -> None:
+        self.alive = alive
+
+    def publish(self, state: RobotState) -> None:
+        self._out.put(state)
+
+
+class RobotLoop:
+    """One robot's run: the plan, then the ticks (see the module docstring)."""
+
+    def __init__(
+        self,
+        role: Role,
+        scenario: Scenario,
+        options: RobotOptions,
+        bus: Bus,
+        hardware: Hardware,
+        recorder: RunRecorder | None = None,
+        verify: Verify | None = None,
+        attach: Attach | None = None,
+    ) -> None:
+        self.role = role
+        self.scenario = scenario
+        self.options = options
+        self.bus = bus
+        self.hardware = hardware
+        self.keys = RunKeys(options.run)
+        self.clock = SimClock()
+        self.epoch_ns = from_datetime(SIM_EPOCH)
+        self.ts_ns = round(scenario.model.ts_s * 1e9)
+        self.stamper = Stamper(role.name, self.clock.now_ns)
+        self.peer = PeerLink(bus, self.keys, role.name, role.peer, verify, attach)
+        self.monitor = SafetyMonitor(scenario.safety, role.peer)
+        directory = Path(options.rerun_dir or f"runs/{options.run}")
+        self.recorder = recorder or RunRecorder(
+            options.run, role.name, options.rerun, directory, scenario.model.ts_s
+        )
+        self.executor = PlanExecutor(
+            self.clock, lambda action: None, late_tolerance_s=LATE_TOLERANCE_S, polled=True
+        )
+        self.context = RoleContext(
+            scenario,
+            options.run,
+            bus,
+            self.keys,
+            self.clock,
+            self.stamper,
+            self.executor,
+            options.plan_deadline_s,
+            verify,
+            attach,
+        )
+        self.stop_reason: StopReason | None = None
+        self.stop_tick: int | None = None
+        self.standing_tick: int | None = None
+
+    # --- the run --------------------------------------------------------------------------
+    def run(self) -> int:
+        """Agree the plan, then tick until the plan's end or a stop has come to a stand."""
+        try:
+            try:
+                plan = self.role.agree(self.context)
+            except (PlanError, TimeoutError) as exc:
+                reason = f"no agreed plan: {exc}"
+                log.error("%s STOPPING before the walk: %s", self.role.name, reason)
+                emit(Stopping(role=self.role.name, tick=0, kind=StopKind.NO_PLAN, reason=reason))
+                emit(Summary(role=self.role.name, status=EXIT_STOPPED, reason=str(exc)))
+                return EXIT_STOPPED
+            self.executor.accept_polled(plan)
+            emit(
+                PlanAgreed(
+                    role=self.role.name,
+                    plan_id=plan.plan_id,
+                    actions=[a.command for a in plan.actions],
+                )
+            )
+            return self._ticks(plan)
+        finally:
+            self.recorder.close()
+
+    def _body(self, plan: Plan) -> BodyControl:
+        on = (
+            self.scenario.stabiliser_on
+            if self.options.stabiliser is None
+            else self.options.stabiliser
+        )
+        return build_body(
+            self.scenario,
+            self.role.name,
+            list(plan.actions),
+            self.options.kind,
+            on,
+            self.role.make_controller,
+        )
+
+    def _feed(self) -> PeerFeed:
+        config = self.scenario.link(self.role.received_link)
+        impaired = (
+            None if config.is_clean and config.seed == 0 else ImpairedLink(config, self.epoch_ns)
+        )
+        return PeerFeed(self.ts_ns, self.epoch_ns, impaired, self.scenario.safety.tick_window)
+
+    def _ticks(self, plan: Plan) -> int:
+        body = self._body(plan)
+        feed = self._feed()
+        safety = self.scenario.safety
+        ts = self.scenario.model.ts_s
+
+        def on_action(action: PlanAction) -> None:
+            t_s = body.motion.seconds(from_datetime(action.execute_at))
+            body.motion.on_action(action, t_s)
+            emit(ActionFired(role=self.role.name, command=action.command, tick=round(t_s / ts)))
+
+        self.executor.on_action = on_action
+        end_ns = task_end_ns(list(plan.actions))
+        peer_responsive = True
+        last_tick = -1
+        while True:
+            wait_s = FIRST_SAMPLE_WAIT_S if last_tick < 0 else safety.sensor_timeout_s
+            reading = self._next_sample(last_tick, wait_s)
+            if reading is None:
+                return self._world_gone(last_tick, feed, body)
+            k = last_tick = reading.tick
+            self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
+            self._offer(feed, k)
+            if feed.raw_latest_tick >= k - 1:
+                peer_responsive = True
+            if peer_responsive and k > 0:
+                peer_wait = safety.peer_wait_s if k > EARLY_TICKS else EARLY_PEER_WAIT_S
+                peer_responsive = self._await_peer(feed, k, peer_wait)
+            now = self.clock.now_ns()
+            self.role.serve(now)
+            self.executor.poll(now)
+            peer = feed.visible(now)
+            reason = self.monitor.check(
+                Observations(
+                    k,
+                    peer,
+                    feed.silent_ticks(now),
+                    self.peer.alive,
+                    self.hardware.alive,
+                    body.ik_failure,
+                    body.airborne_ticks,
+                )
+            )
+            if reason is not None:
+                self._stop(k, reason, body)
+            result = body.step(k, reading, self.role.leader_sample(k, peer))
+            status = self._answer(k, body, result, feed, now >= end_ns)
+            if status is not None:
+                emit(self._summary(status, k, feed))
+                time.sleep(0.05)  # let the last messages leave
+                return status
+
+    def _answer(
+        self, k: int, body: BodyControl, result: TickResult, feed: PeerFeed, due: bool
+    ) -> int | None:
+        """Send this tick's command (first: the world steps when both are in) and state; the
+        exit status when the run is over, else None."""
+        stopping = self.stop_reason is not None
+        if stopping and self.standing_tick is None and body.motion.standing(k * body.model.ts_s):
+            self.standing_tick = k
+            emit(Standing(role=self.role.name, tick=k, reason=str(self.stop_reason)))
+        done = (not stopping) and due and self.executor.finished
+        self.hardware.write(
+            JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
+        )
+        state = body.state_message(k, self.stamper.header(), result, stopping, done)
+        self.peer.publish(state)
+        self._log(k, state, feed)
+        if done:
+            return EXIT_OK
+        if stopping and self.stop_tick is not None and k > self.stop_tick + GIVE_UP_TICKS:
+            return EXIT_STOPPED
+        if stopping and self.standing_tick is not None and k >= self.standing_tick + STAND_TICKS:
+            return EXIT_STOPPED
+        return None
+
+    # --- waiting ---------------------------------------------------------------------------
+    def _next_sample(self, last_tick: int, timeout_s: float) -> Sensors | None:
+        """The world's next sample; None when the world is gone (its token went, or nothing
+        came within timeout_s wall: without a world there is nothing to stand on)."""
+        give_up = time.monotonic() + timeout_s
+        while True:
+            if not self.hardware.alive:
+                log.error("%s: the world (simhost) is gone", self.role.name)
+                return None
+            remaining = give_up - time.monotonic()
+            reading = self.hardware.read(last_tick, min(0.1, max(remaining, 0.0)))
+            if reading is not None:
+                return reading
+            if remaining <= 0:
+                log.error(
+                    "%s: no sensors from the world within %.1f s: is simhost running?",
+                    self.role.name,
+                    timeout_s,
+                )
+                return None
+
+    def _offer(self, feed: PeerFeed, own_tick: int) -> None:
+        for state in self.peer.states.take_all():
+            feed.offer(state, own_tick)
+
+    def _await_peer(self, feed: PeerFeed, k: int, wait_s: float) -> bool:
+        """Until the peer's state of tick k − 1 has arrived (it left before the peer's command,
+        which the world needed before this tick); False when it did not within wait_s wall
+        (then this robot stops waiting until the peer's states catch up again)."""
+        give_up = time.monotonic() + wait_s
+        while feed.raw_latest_tick < k - 1:
+            remaining = give_up - time.monotonic()
+            if remaining <= 0:
+                log.warning(
+                    "%s: %s's state of tick %d not here within %.2f s; not waiting for it any more",
+                    self.role.name,
+                    self.role.peer,
+                    k - 1,
+                    wait_s,
+                )
+                return False
+            try:
+                feed.offer(self.peer.states.get(remaining), k)
+            except TimeoutError:
+                continue
+            self._offer(feed, k)
+        return True
+
+    # --- stopping --------------------------------------------------------------------------
+    def _stop(self, k: int, reason: StopReason, body: BodyControl) -> None:
+        """A safety stop: land the swing, stand, hold the load; say so once."""
+        self.stop_reason, self.stop_tick = reason, k
+        log.error("%s STOPPING at tick %d: %s", self.role.name, k, reason)
+        emit(Stopping(role=self.role.name, tick=k, kind=reason.kind, reason=reason.text))
+        self.executor.clear_pending()
+        body.stop(k)
+
+    def _world_gone(self, last_tick: int, feed: PeerFeed, body: BodyControl) -> int:
+        """No world: nothing to stand on or to command. Said as a stop, then the run ends."""
+        if self.stop_reason is None:
+            reason = StopReason(StopKind.WORLD_GONE, "the world (simhost) is gone")
+            self._stop(max(last_tick, 0), reason, body)
+        emit(self._summary(EXIT_STOPPED, last_tick, feed, "world gone"))
+        return EXIT_STOPPED
+
+    def _summary(self, status: int, k: int, feed: PeerFeed, reason: str | None = None) -> Summary:
+        return Summary(
+            role=self.role.name,
+            status=status,
+            tick=k,
+            reason=reason or (None if self.stop_reason is None else str(self.stop_reason)),
+            stop_tick=self.stop_tick,
+            standing_tick=self.standing_tick,
+            duplicates=feed.duplicates,
+            stale=feed.stale,
+            refused=feed.refused,
+            link=feed.link.stats.as_dict() if feed.link else None,
+            rejections=dict(self.bus.rejections.counts),
+        )
+
+    # --- the recording ---------------------------------------------------------------------
+    def _log(self, k: int, state: RobotState, feed: PeerFeed) -> None:
+        """This tick's own view into the run's recording."""
+        recorder = self.recorder
+        if not recorder.enabled:
+            return
+        role = self.role.name
+        for axis, i in (("x", 0), ("y", 1)):
+            recorder.scalar(k, f"{role}/zmp/measured/{axis}", state.zmp_measured[i])
+            recorder.scalar(k, f"{role}/zmp/reference/{axis}", state.zmp_reference[i])
+            recorder.scalar(
+                k, f"{role}/zmp/error/{axis}", state.zmp_measured[i] - state.zmp_reference[i]
+            )
+        recorder.scalar(k, f"{role}/com/estimate/x", state.com_x[0])
+        recorder.scalar(k, f"{role}/com/estimate/y", state.com_y[0])
+        if feed.latest is not None:
+            recorder.scalar(
+                k, f"network/{self.role.peer}_to_{role}/age_ticks", k - feed.latest.tick
+            )

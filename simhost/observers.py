@@ -1,0 +1,362 @@
+"""What simhost keeps of a run, each fed one snapshot a tick (simhost/world.py) and the robots'
+states: the paper's metrics, the per-tick trace, live progress, the Rerun recording.
+
+Per tick an observer only appends to preallocated arrays (the books are kept while the robots
+compute); everything derived — errors, margins, hulls — is computed once at the end.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from common.control.formation import FormationMatrix, Pose2
+from common.control.lipm import Array
+from common.control.metrics import (
+    PairErrors,
+    middle_of_single_supports,
+    pair_errors,
+    states_from_positions,
+    zmp_tracking_errors,
+)
+from common.events import Progress, emit
+from common.protocol.messages import RobotState
+from common.viz.recorder import RunRecorder
+from simhost.support import convex_hull, margin_inside
+from simhost.world import ROLES, TickSnapshot, Timeline
+
+States = dict[str, dict[int, RobotState]]  # role → tick → its first state of that tick
+PROGRESS_S = 0.5  # sim: how often a `progress` event reports the run so far
+
+
+class Observer(Protocol):
+    def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
+        """Tick `snapshot.tick` has been stepped (states: what the robots said so far)."""
+        ...
+
+    def finish(self, states: States) -> dict[str, Any]:
+        """The run is over: what this observer adds to the run's metrics."""
+        ...
+
+
+class Series:
+    """Per-tick rows of a fixed shape, grown in blocks."""
+
+    def __init__(self, shape: tuple[int, ...], block: int = 2048) -> None:
+        self._data = np.full((block, *shape), np.nan)
+        self.count = 0
+
+    def append(self, row: Any) -> None:
+        if self.count == len(self._data):
+            self._data = np.concatenate([self._data, np.full_like(self._data, np.nan)])
+        self._data[self.count] = row
+        self.count += 1
+
+    @property
+    def values(self) -> Array:
+        return self._data[: self.count]
+
+
+class BodiesTrack:
+    """The robots' true CoM in the world, tick by tick (the pair's metrics and the progress
+    read it)."""
+
+    def __init__(self, formation: FormationMatrix) -> None:
+        self.formation = formation
+        self.com = {role: Series((2,)) for role in ROLES}
+
+    def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
+        for role, robot in snapshot.robots.items():
+            self.com[role].append(robot.com_m)
+
+    def displacement_error(self) -> Array:
+        """(n, 2): follower − leader − Δ of the bodies' true CoM, tick by tick."""
+        leader, follower = self.com["leader"].values, self.com["follower"].values
+        n = min(len(leader), len(follower))
+        return np.asarray(follower[:n] - leader[:n] - self.formation.position_offset_m)
+
+    def finish(self, states: States) -> dict[str, Any]:
+        return {}
+
+
+class PaperMetrics:
+    """The paper's metrics: the pair's CoM errors from the bodies' truth (Figs. 29–31), each
+    robot's ZMP tracking from what it reported (Figs. 15, 23–25)."""
+
+    def __init__(self, bodies: BodiesTrack, timeline: Timeline) -> None:
+        self.bodies = bodies
+        self.timeline = timeline
+
+    def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
+        """Everything is in `bodies` and the states."""
+
+    def finish(self, states: States) -> dict[str, Any]:
+        ts = self.timeline.ts_s
+        positions = {role: series.values for role, series in self.bodies.com.items()}
+        n = min(len(v) for v in positions.values())
+        if n < 3:
+            return {"error": "the run ended before it began"}
+        pair = pair_errors(
+            states_from_positions(positions["leader"][:n], ts),
+            states_from_positions(positions["follower"][:n], ts),
+            self.bodies.formation,
+        )
+        start = min(self.timeline.tick(self.timeline.task_start_s), n - 1)  # before: standing
+        out: dict[str, Any] = {
+            "pair": PairErrors(
+                pair.displacement_m[start:],
+                pair.velocity_mps[start:],
+                pair.acceleration_mps2[start:],
+            ).as_dict()
+        }
+        for role, by_tick in states.items():
+            if by_tick:
+                out[role] = self._zmp(by_tick)
+        return out
+
+    def _zmp(self, by_tick: dict[int, RobotState]) -> dict[str, Any]:
+        ts = self.timeline.ts_s
+        ticks = sorted(by_tick)
+        times = np.array([by_tick[t].zmp_tick * ts for t in ticks])
+        measured = np.array([by_tick[t].zmp_measured for t in ticks])
+        # the reference, and the support, at the tick the measurement belongs to
+        of_measurement = [by_tick.get(by_tick[t].zmp_tick, by_tick[t]) for t in ticks]
+        reference = np.array([state.zmp_reference for state in of_measurement])
+        support = [state.support for state in of_measurement]
+        steady_from = min(self.timeline.steady_from_s, float(times[-1]))
+        return zmp_tracking_errors(
+            times, reference, measured, steady_from, middle_of_single_supports(support)
+        ).as_dict()
+
+
+class ProgressReport:
+    """A `progress` event twice a second of sim time: the pair's error now and worst since
+    the task began, each robot's latest |ZMP error| (what a supervisor shows live)."""
+
+    def __init__(self, bodies: BodiesTrack, timeline: Timeline) -> None:
+        self.bodies = bodies
+        self.timeline = timeline
+        self.every = round(PROGRESS_S / timeline.ts_s)
+
+    def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
+        k = snapshot.tick
+        if k % self.every:
+            return
+        error = self.bodies.displacement_error()[self.timeline.tick(self.timeline.task_start_s) :]
+        zmp: dict[str, list[float]] = {}
+        for role, by_tick in states.items():
+            if by_tick:
+                last = by_tick[max(by_tick)]
+                zmp[role] = np.abs(np.subtract(last.zmp_measured, last.zmp_reference)).tolist()
+        emit(
+            Progress(
+                role="simhost",
+                tick=k,
+                sim_s=k * self.timeline.ts_s,
+                task_end_s=self.timeline.task_end_s,
+                pair_error_m=np.abs(error[-1]).tolist() if len(error) else None,
+                pair_error_max_m=np.abs(error).max(axis=0).tolist() if len(error) else None,
+                zmp_error_m=zmp,
+            )
+        )
+
+    def finish(self, states: States) -> dict[str, Any]:
+        return {}
+
+
+class PhysicsTrack:
+    """What only a physical world has: each robot's feet, true centre of pressure, torso lean
+    and soles on the floor; the stretcher. Its metrics: the stretcher while held and where it
+    ends; each robot's ZMP against its true support polygon."""
+
+    def __init__(self, poses: dict[str, Pose2], destination_xy: tuple[float, float]) -> None:
+        self.poses = poses
+        self.destination_xy = np.asarray(destination_xy)
+        self.feet = {role: Series((2, 2)) for role in ROLES}
+        self.cop = {role: Series((2,)) for role in ROLES}
+        self.torso = {role: Series((3,)) for role in ROLES}
+        self.tilt = {role: Series(()) for role in ROLES}
+        self.corners: dict[str, list[Array]] = {role: [] for role in ROLES}
+        self.stretcher = Series((10,))  # held, tilt, internal force, 4 hand forces, height, x, y
+
+    def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
+        for role, robot in snapshot.robots.items():
+            self.feet[role].append(robot.feet_m)
+            self.cop[role].append(robot.true_cop_own_m)
+            self.torso[role].append(robot.torso_z_axis)
+            self.tilt[role].append(robot.tilt_rad)
+            corners = robot.support_corners_m
+            self.corners[role].append(np.zeros((0, 2)) if corners is None else corners)
+        s = snapshot.stretcher
+        if s is not None:
+            self.stretcher.append(
+                [
+                    float(s.held),
+                    s.tilt_rad,
+                    s.internal_force_n,
+                    *s.hand_forces_n,
+                    s.height_m,
+                    s.position_m[0],
+                    s.position_m[1],
+                ]
+            )
+
+    def finish(self, states: States) -> dict[str, Any]:
+        return {**self._stretcher_metrics(), **self._support_metrics(states)}
+
+    def _stretcher_metrics(self) -> dict[str, Any]:
+        """The stretcher while it is held (tilt, internal force, the hands' forces, the lift)
+        and where it ends: how far from the place's stands (x, y), above them, and tilted."""
+        rows = self.stretcher.values
+        held = rows[:, 0] > 0 if len(rows) else np.zeros(0, dtype=bool)
+        if not held.any():
+            return {"stretcher": {"held_ticks": 0}}
+        height = rows[:, 7]
+        miss = rows[-1, 8:10] - self.destination_xy
+        return {
+            "stretcher": {
+                "held_ticks": int(held.sum()),
+                "final_miss_m": {"x": float(miss[0]), "y": float(miss[1])},
+                "final_height_m": float(height[-1] - height[0]),
+                "final_tilt_deg": float(np.degrees(rows[-1, 1])),
+                "tilt_max_deg": float(np.degrees(rows[held, 1].max())),
+                "internal_force_max_n": float(np.abs(rows[held, 2]).max()),
+                "hand_force_max_n": float(rows[held, 3:7].max()),
+                "lift_max_m": float(height[held].max() - height[0]),
+            }
+        }
+
+    def _support_metrics(self, states: States) -> dict[str, Any]:
+        """Per robot, against the soles' true support polygon: the reported (FSR) ZMP's
+        smallest margin inside it and the ticks it lay outside (by > 1 mm); the true centre
+        of pressure's smallest margin (0: on the edge, the foot about to roll)."""
+        out: dict[str, Any] = {}
+        for role, pose in self.poses.items():
+            hulls = [convex_hull(c) for c in self.corners[role]]
+            if not hulls:
+                continue
+            margins = []
+            for state in states[role].values():
+                hull = hulls[min(max(state.zmp_tick - 1, 0), len(hulls) - 1)]
+                margins.append(margin_inside(hull, pose.to_world(np.asarray(state.zmp_measured))))
+            cops = [
+                margin_inside(hull, pose.to_world(cop))
+                for hull, cop in zip(hulls, self.cop[role].values, strict=False)
+                if not np.isnan(cop).any()
+            ]
+            finite = [v for v in margins if np.isfinite(v)]
+            out[role] = {
+                "zmp_min_margin_m": min(finite, default=None),
+                "zmp_outside_ticks": sum(1 for v in margins if v < -0.001),
+                "true_cop_min_margin_m": min((v for v in cops if np.isfinite(v)), default=None),
+            }
+        return {"support": out}
+
+
+class Trace:
+    """The run's per-tick series as a numpy .npz beside the metrics (the report's figures)."""
+
+    def __init__(self, path: Path, bodies: BodiesTrack, physics: PhysicsTrack | None) -> None:
+        self.path = path
+        self.bodies = bodies
+        self.physics = physics
+
+    def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
+        """Everything is in the tracks and the states."""
+
+    def finish(self, states: States) -> dict[str, Any]:
+        series: dict[str, Array] = {}
+        for role in ROLES:
+            series[f"{role}_com_world"] = self.bodies.com[role].values
+            by_tick = states[role]
+            ticks = sorted(by_tick)
+            series[f"{role}_tick"] = np.array(ticks)
+            series[f"{role}_zmp_measured"] = np.array([by_tick[t].zmp_measured for t in ticks])
+            series[f"{role}_zmp_reference"] = np.array([by_tick[t].zmp_reference for t in ticks])
+            series[f"{role}_support"] = np.array([by_tick[t].support for t in ticks])
+            series[f"{role}_zmp_tick"] = np.array([by_tick[t].zmp_tick for t in ticks])
+            series[f"{role}_com_estimate"] = np.array(
+                [(by_tick[t].com_x[0], by_tick[t].com_y[0]) for t in ticks]
+            )
+        if self.physics is not None:
+            p = self.physics
+            rows = p.stretcher.values
+            for i, name in enumerate(("held", "tilt_rad", "internal_force_n")):
+                series[f"stretcher_{name}"] = rows[:, i]
+            series["stretcher_hand_force_n"] = rows[:, 3:7]
+            series["stretcher_height_m"] = rows[:, 7]
+            for role in ROLES:
+                series[f"{role}_feet_world"] = p.feet[role].values
+                series[f"{role}_true_cop"] = p.cop[role].values
+                series[f"{role}_torso_z_axis"] = p.torso[role].values
+        np.savez(self.path, **series)  # type: ignore[arg-type]
+        return {}
+
+
+class RerunLog:
+    """The world's part of the run's recording: the scene once (the world draws it), every
+    body's pose and the robots' CoM per tick, the bodies' tilt and the stretcher's, the pair's
+    displacement error — buffered per tick, sent as columns at the end (or per tick when the
+    viewer is live)."""
+
+    def __init__(
+        self,
+        recorder: RunRecorder,
+        bodies: BodiesTrack,
+        body_names: list[str],
+        physics: PhysicsTrack | None,
+    ) -> None:
+        self.recorder = recorder
+        self.bodies = bodies
+        self.body_names = body_names
+        self.physics = physics
+        self.poses = Series((len(body_names), 7)) if body_names else None
+        self.ticks: list[int] = []
+
+    def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
+        if not self.recorder.enabled:
+            return
+        self.ticks.append(snapshot.tick)
+        if self.poses is not None and snapshot.body_poses is not None:
+            self.poses.append(snapshot.body_poses)
+
+    def finish(self, states: States) -> dict[str, Any]:
+        recorder = self.recorder
+        if not recorder.enabled or not self.ticks:
+            return {}
+        ticks = np.array(self.ticks)
+        if self.poses is not None and self.poses.count:
+            poses = self.poses.values
+            n = min(len(ticks), len(poses))
+            for i, name in enumerate(self.body_names):
+                wxyz = poses[:n, i, 3:]
+                recorder.pose_columns(
+                    f"world/bodies/{name}", ticks[:n], poses[:n, i, :3], wxyz[:, [1, 2, 3, 0]]
+                )
+        for role, series in self.bodies.com.items():
+            com = series.values
+            n = min(len(ticks), len(com))
+            xyz = np.column_stack([com[:n], np.zeros(n)])
+            unit = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+            recorder.pose_columns(f"world/{role}/com", ticks[:n], xyz, unit)
+        if self.physics is not None:
+            self._physics_series(ticks)
+        error = self.bodies.displacement_error()
+        n = min(len(ticks), len(error))
+        for i, axis in enumerate("xy"):
+            recorder.scalar_columns(f"pair/displacement_error/{axis}", ticks[:n], error[:n, i])
+        return {}
+
+    def _physics_series(self, ticks: Array) -> None:
+        assert self.physics is not None
+        p, recorder = self.physics, self.recorder
+        for role in ROLES:
+            tilt = p.tilt[role].values
+            n = min(len(ticks), len(tilt))
+            recorder.scalar_columns(f"world/{role}/tilt_rad", ticks[:n], tilt[:n])
+        rows = p.stretcher.values
+        n = min(len(ticks), len(rows))
+        recorder.scalar_columns("world/stretcher/tilt_deg", ticks[:n], np.degrees(rows[:n, 1]))
+        recorder.scalar_columns("world/stretcher/internal_force_n", ticks[:n], rows[:n, 2])

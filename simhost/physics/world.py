@@ -1,0 +1,384 @@
+"""The shared MuJoCo world: both robots and the stretcher in physics, playing the robots'
+hardware for simhost's tick protocol (simhost/lockstep.py, the World of simhost/world.py).
+
+The robots are free-floating and stand by contact on their box soles (the FSRs read each
+sole's true centre of pressure: simhost/physics/sensing.py); position servos take the joint
+targets, each tick's moved to linearly over the tick's physics steps as NAO's DCM interpolates
+its timed commands (a target that jumped once per tick rocked a loaded sole at the tick rate).
+A target beyond a joint's limit is clamped to it and counted. The hands hold the stretcher
+(`connect` equalities) from the grasp to the release. No assistance force exists.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from common.clock import SIM_EPOCH, from_datetime
+from common.control.formation import Pose2
+from common.control.lipm import Array
+from common.plant import NAO_MASS_KG
+from common.protocol.codec import Header
+from common.protocol.messages import Sensors
+from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
+from common.scenario import Scenario
+from simhost.floor import floor_rotation, tilt_from_vertical, up_in_floor
+from simhost.physics.model import (
+    HANDLE_AXES,
+    TIMESTEP_S,
+    WorldSpec,
+    grip_name,
+    handle_joint_name,
+    world_xml,
+)
+from simhost.physics.placement import lower_onto_floor, robot_pose, stance, world_spec
+from simhost.physics.sensing import contacts, fsr_readings, imu_roll_pitch, sole_corners_on_floor
+from simhost.world import ROLES, RobotSnapshot, StretcherSnapshot, TickSnapshot, Timeline
+
+log = logging.getLogger("tandem.world")
+
+FALL_TORSO_HEIGHT_M = 0.18  # the torso origin stands ≈ 0.30 m high
+FALL_TILT_RAD = 0.6
+SETTLE_S = 0.5  # a robot placed on its soles settles in < 0.5 s
+
+
+@dataclass
+class Body:
+    """One robot's handles into the shared model, and its servos' targets over a tick."""
+
+    role: str
+    pose: Pose2
+    actuators: Array
+    qpos: Array
+    low: Array
+    high: Array
+    torso: int
+    feet: tuple[int, int]  # the foot (ankle) bodies, left, right
+    owns: Array  # (nbody,) bool: its bodies
+    soles: tuple[int, ...]  # the sole geoms
+    fsr: dict[Side, list[int]]
+    gyro: int
+    accelerometer: int
+    orientation: int
+    clamped: int = 0
+    fell_at_tick: int | None = None
+    ramp_from: Array | None = None  # the servos' targets at the tick's start …
+    ramp_to: Array | None = None  # … and at its end
+    steps: Array | None = field(default=None, repr=False)  # (substeps, 22) the ramp
+
+
+class MujocoWorld:
+    """Both robots and the stretcher in MuJoCo (see the module docstring)."""
+
+    def __init__(
+        self, scenario: Scenario, grasp: bool = True, friction: float | None = None
+    ) -> None:
+        self.scenario = scenario
+        self.grasp = grasp
+        slope = scenario.world.floor_slope_deg
+        self.floor_rotation = floor_rotation(slope)  # the floor's frame (MuJoCo's) in the true
+        self.up = up_in_floor(slope)  # … and the true vertical in it (simhost/floor.py)
+        self.spec: WorldSpec = world_spec(scenario, friction)
+        self.model = mujoco.MjModel.from_xml_string(world_xml(self.spec))
+        self._scale_masses()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.grips = [m.equality(grip_name(hand)).id for hand, _ in self.spec.grips]
+        self.grip_sites = [(m.site(h).id, m.site(g).id) for h, g in self.spec.grips]
+        self.stretcher = m.body("stretcher").id
+        assert self.spec.stretcher is not None and self.spec.stretcher.destination_xy is not None
+        self.destination_xy: tuple[float, float] | None = self.spec.stretcher.destination_xy
+        self.handle_bodies = [m.body(handle).id for _, handle in self.spec.grips]
+        joints = [
+            m.joint(handle_joint_name(h, axis)).id
+            for _, h in self.spec.grips
+            for axis in HANDLE_AXES
+        ]
+        self.handle_joints = np.array(joints)
+        self.handle_qpos = m.jnt_qposadr[self.handle_joints]
+        self.handle_dofs = m.jnt_dofadr[self.handle_joints]
+        self.timeline = Timeline.of(scenario)
+        self.rng = np.random.default_rng(scenario.world.seed)  # the FSRs' noise
+        self.grasp_tick, self.release_tick = self._grip_ticks()
+        self.tick = 0
+        self.ts_s = scenario.model.ts_s
+        self.substeps = max(1, round(self.ts_s / TIMESTEP_S))
+        self._fractions = (np.arange(self.substeps) + 1.0) / self.substeps
+        self.bodies = {role: self._body(role) for role in ROLES}
+        self.body_names = [m.body(b).name for b in range(1, m.nbody)]
+        lower_onto_floor(m, self.data, list(ROLES))
+        mujoco.mj_forward(m, self.data)
+        for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the soles before tick 0
+            mujoco.mj_step(m, self.data)
+
+    # --- building -----------------------------------------------------------------------
+    def _body(self, role: str) -> Body:
+        m, d = self.model, self.data
+        names = [f"{role}_{j}" for j in JOINT_ORDER]
+        actuators = np.array([m.actuator(n).id for n in names])
+        qpos = np.array([m.joint(n).qposadr[0] for n in names])
+        joints = stance(self.scenario, role)
+        d.qpos[qpos] = joints
+        d.ctrl[actuators] = joints
+        return Body(
+            role=role,
+            pose=robot_pose(self.scenario, role),
+            actuators=actuators,
+            qpos=qpos,
+            low=np.array([m.jnt_range[m.joint(n).id][0] for n in names]),
+            high=np.array([m.jnt_range[m.joint(n).id][1] for n in names]),
+            torso=m.body(f"{role}_torso").id,
+            feet=(m.body(f"{role}_left_foot").id, m.body(f"{role}_right_foot").id),
+            owns=np.array([m.body(b).name.startswith(f"{role}_") for b in range(m.nbody)]),
+            soles=tuple(m.geom(f"{role}_{side.value}_sole").id for side in Side),
+            fsr={
+                side: [int(m.sensor(f"{role}_fsr_{side.value}_{c}").adr[0]) for c in FSR_ORDER]
+                for side in Side
+            },
+            gyro=int(m.sensor(f"{role}_gyro").adr[0]),
+            accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
+            orientation=int(m.sensor(f"{role}_orientation").adr[0]),
+        )
+
+    def _grip_ticks(self) -> tuple[int, int]:
+        """The ticks at which the hands close on the handles (the grasp's end) and open."""
+        epoch_ns = from_datetime(SIM_EPOCH)
+        by_command = {a.command: a for a in self.scenario.task_actions(epoch_ns)}
+        grasp = by_command["grasp"]
+        end_ns = from_datetime(grasp.execute_at) + grasp.params.get("duration_s", 0.0) * 1e9
+        release_ns = from_datetime(by_command["release"].execute_at)
+        ts_ns = self.scenario.model.ts_s * 1e9
+        return round((end_ns - epoch_ns) / ts_ns), round((release_ns - epoch_ns) / ts_ns)
+
+    def _scale_masses(self) -> None:
+        """`[world.<role>] mass_kg`: the body is that heavy (every link scaled, the CoM where
+        it was) while the robot's own model keeps NAO's mass. `com_raise_m`: the whole body's
+        CoM sits that much higher (lower, < 0) than the robot's link table puts it — the
+        torso's and the head's CoMs moved up by raise · M / (m_torso + m_head). `zmp_offset_m`
+        (x, y, the robot's frame): the whole body's CoM sits that far from where the link
+        table puts it, so that standing its ZMP does (the torso's and head's CoMs moved)."""
+        m = self.model
+        for role in ROLES:
+            body = self.scenario.body_of(role)
+            scale = body.mass_kg / NAO_MASS_KG
+            ids = [b for b in range(m.nbody) if m.body(b).name.startswith(f"{role}_")]
+            if abs(scale - 1.0) > 1e-9:
+                m.body_mass[ids] *= scale
+                m.body_inertia[ids] *= scale
+            shift = np.array([*body.zmp_offset_m, body.com_raise_m])
+            if np.any(shift != 0.0):
+                upper = [m.body(f"{role}_{name}").id for name in ("torso", "head")]
+                share = m.body_mass[ids].sum() / m.body_mass[upper].sum()
+                m.body_ipos[upper] += shift * share
+        mujoco.mj_setConst(m, mujoco.MjData(m))
+
+    # --- the hardware -------------------------------------------------------------------
+    def pose(self, role: str) -> Pose2:
+        return self.bodies[role].pose
+
+    def sensors(self, role: str, k: int, header: Header, sim_ns: int) -> Sensors:
+        body, d = self.bodies[role], self.data
+        q = d.qpos[body.qpos]
+        roll, pitch = imu_roll_pitch(
+            d.sensordata[body.orientation : body.orientation + 4], self.floor_rotation
+        )
+        noise = self.scenario.world.zmp_noise_std_m
+        forces = {
+            side: fsr_readings(
+                side,
+                np.maximum(d.sensordata[body.fsr[side]], 0.0),
+                self.rng.normal(0.0, noise, 2) if noise > 0 else None,
+            )
+            for side in Side
+        }
+        gyro = d.sensordata[body.gyro : body.gyro + 3]
+        accelerometer = d.sensordata[body.accelerometer : body.accelerometer + 3]
+        return Sensors(
+            **header,
+            tick=k,
+            joint_angles=q.tolist(),
+            fsr_left=forces[Side.LEFT],
+            fsr_right=forces[Side.RIGHT],
+            gyro=tuple(gyro.tolist()),
+            accelerometer=tuple(accelerometer.tolist()),
+            torso_angle=(roll, pitch),
+            sim_ns=sim_ns,
+            fsr_tick=k,
+        )
+
+    def apply(self, role: str, positions: list[float]) -> None:
+        """This tick's targets, clamped to the joints' limits: the servos move to them over the
+        tick, from where the last tick left them."""
+        body = self.bodies[role]
+        target = np.asarray(positions, dtype=float)
+        clipped = np.clip(target, body.low, body.high)
+        if np.any(np.abs(clipped - target) > 1e-9):
+            body.clamped += 1
+        start = self.data.ctrl[body.actuators]
+        body.steps = start + np.outer(self._fractions, clipped - start)
+
+    def hold(self, role: str) -> None:
+        """The servos keep their last targets."""
+        self.bodies[role].steps = None
+
+    def advance(self) -> None:
+        """One tick of physics: the grasp or release if due, a push if due, the servos ramped
+        over the tick's physics steps."""
+        self.tick += 1
+        if self.grasp and self.tick in (self.grasp_tick, self.release_tick):
+            held = self.tick == self.grasp_tick
+            if held:
+                self._stretcher_to_the_hands()
+            self.data.eq_active[self.grips] = 1 if held else 0
+            log.info("tick %d: stretcher %s", self.tick, "grasped" if held else "released")
+        pushed = self._push_forces(self.tick - 1)
+        ramps = [(b.actuators, b.steps) for b in self.bodies.values() if b.steps is not None]
+        ctrl = self.data.ctrl
+        for step in range(self.substeps):
+            for actuators, steps in ramps:
+                ctrl[actuators] = steps[step]
+            mujoco.mj_step(self.model, self.data)
+            if step == 0 and pushed:
+                self.data.xfrc_applied[:] = 0.0  # an impulse: one physics step long
+        for body in self.bodies.values():
+            body.steps = None
+
+    def _push_forces(self, k: int) -> bool:
+        """Pushes of the scenario (`[world.<role>] pushes`, time from the walk's start, impulse
+        in the leader's frame) due in tick k: each as a force on its robot's torso for one
+        physics step (F = J / dt). True when one is applied."""
+        t0 = k * self.ts_s - self.timeline.walk_start_s
+        t1 = t0 + self.ts_s
+        pushed = False
+        for role, body in self.bodies.items():
+            for push in self.scenario.body_of(role).pushes:
+                if t0 <= push.time_s < t1:
+                    self.data.xfrc_applied[body.torso, :3] += (
+                        np.array([*push.impulse_ns, 0.0]) / TIMESTEP_S
+                    )
+                    pushed = True
+                    log.info("tick %d: push of %s N·s on the %s's torso", k, push.impulse_ns, role)
+        return pushed
+
+    def _stretcher_to_the_hands(self) -> None:
+        """The hands close on the handles where the hands are: the stretcher (resting on its
+        stands) is moved by the handles' mean miss (millimetres: the robots sink into the
+        floor's soft contact), then each handle's mount is rested where its hand is, so that
+        the grips close with no force."""
+        m, d = self.model, self.data
+        miss = np.mean([d.site_xpos[h] - d.site_xpos[g] for h, g in self.grip_sites], axis=0)
+        root = m.joint("stretcher_root").qposadr[0]
+        d.qpos[root : root + 3] += miss
+        mujoco.mj_forward(m, d)
+        frame = d.xmat[self.stretcher].reshape(3, 3)
+        for (hand, handle), body in zip(self.grip_sites, self.handle_bodies, strict=True):
+            m.body_pos[body] += frame.T @ (d.site_xpos[hand] - d.site_xpos[handle])
+        mujoco.mj_forward(m, d)
+
+    # --- what a tick left ---------------------------------------------------------------
+    def snapshot(self, k: int) -> TickSnapshot:
+        m, d = self.model, self.data
+        touching, cops = contacts(m, d, {role: b.owns for role, b in self.bodies.items()})
+        robots = {}
+        for role, body in self.bodies.items():
+            z_axis = d.xmat[body.torso].reshape(3, 3)[:, 2].copy()
+            tilt = tilt_from_vertical(z_axis, self.up)
+            if body.fell_at_tick is None and (
+                d.xpos[body.torso][2] < FALL_TORSO_HEIGHT_M or tilt > FALL_TILT_RAD
+            ):
+                body.fell_at_tick = k
+                log.error(
+                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
+                    role,
+                    k,
+                    d.xpos[body.torso][2],
+                    tilt,
+                )
+            robots[role] = RobotSnapshot(
+                com_m=d.subtree_com[body.torso][:2].copy(),
+                feet_m=d.xpos[list(body.feet)][:, :2].copy(),
+                true_cop_own_m=body.pose.to_local(cops[role]),
+                torso_z_axis=z_axis,
+                tilt_rad=tilt,
+                support_corners_m=sole_corners_on_floor(m, d, body.soles, touching),
+                fell=body.fell_at_tick is not None,
+            )
+        forces = self.grip_forces()
+        held = self.grasp and self.grasp_tick <= self.tick < self.release_tick
+        stretcher = StretcherSnapshot(
+            held=bool(held),
+            tilt_rad=tilt_from_vertical(d.xmat[self.stretcher].reshape(3, 3)[:, 2], self.up),
+            internal_force_n=self.internal_force_n(forces),
+            hand_forces_n=np.linalg.norm(forces, axis=1),
+            height_m=float(d.xpos[self.stretcher][2]),
+            position_m=d.xpos[self.stretcher].copy(),
+        )
+        poses = np.hstack([d.xpos[1:], d.xquat[1:]])
+        return TickSnapshot(k, robots, stretcher, poses)
+
+    def grip_forces(self) -> Array:
+        """(4, 3): each hand's force on the stretcher (world frame, N), in grip order: the
+        spring–damper force of its handle's mount (simhost/physics/model.py GripCompliance)."""
+        m, d = self.model, self.data
+        frame = d.xmat[self.stretcher].reshape(3, 3)
+        q = d.qpos[self.handle_qpos]
+        v = d.qvel[self.handle_dofs]
+        k = m.jnt_stiffness[self.handle_joints]
+        b = m.dof_damping[self.handle_dofs]
+        local = (k * q + b * v).reshape(4, 3)
+        return np.asarray(local @ frame.T)
+
+    def internal_force_n(self, forces: Array) -> float:
+        """The stretcher's internal force along its poles: half the difference of the two
+        robots' pushes toward the other end (> 0 compression, < 0 tension)."""
+        axis = self.data.xmat[self.stretcher].reshape(3, 3)[:, 0]  # near (leader) → far
+        leader, follower = forces[:2].sum(axis=0), forces[2:].sum(axis=0)
+        return float((leader - follower) @ axis / 2)
+
+    def true_cop(self, role: str) -> Array:
+        """The robot's true centre of pressure (x, y), world frame."""
+        return contacts(self.model, self.data, {role: self.bodies[role].owns})[1][role]
+
+    def report(self) -> dict[str, dict[str, Any]]:
+        return {
+            role: {"clamped_commands": b.clamped, "fell_at_tick": b.fell_at_tick}
+            for role, b in self.bodies.items()
+        }
+
+    # --- the recording ------------------------------------------------------------------
+    def log_scene(self, recorder: Any) -> None:
+        """Each geom as its primitive, fixed in its body's entity."""
+        if not recorder.enabled:
+            return
+        import rerun as rr
+
+        m = self.model
+        for geom in range(m.ngeom):
+            body = int(m.geom_bodyid[geom])
+            if body == 0:
+                continue
+            size = m.geom_size[geom]
+            kind = m.geom_type[geom]
+            if kind == mujoco.mjtGeom.mjGEOM_BOX:
+                shape: object = rr.Boxes3D(half_sizes=[size])
+            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+                shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3])
+            elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+                shape = rr.Capsules3D(
+                    lengths=[2 * size[1]], radii=[size[0]], translations=[[0.0, 0.0, -size[1]]]
+                )
+            else:
+                continue
+            w, x, y, z = m.geom_quat[geom]
+            path = f"world/bodies/{m.body(body).name}/geom_{geom}"
+            recorder.static(
+                path,
+                rr.Transform3D(
+                    translation=m.geom_pos[geom], quaternion=rr.Quaternion(xyzw=[x, y, z, w])
+                ),
+            )
+            recorder.static(f"{path}/shape", shape)

@@ -1,0 +1,131 @@
+"""The simhost process: a world (MuJoCo, or the kinematic LIPM world), the tick protocol over
+a bus, and the observers that keep the run — what `tandem simhost` runs."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from common.protocol.keys import RunKeys
+from common.scenario import Scenario
+from common.transport.config import SessionConfig
+from common.transport.session import Bus, ZenohSession
+from common.viz.blueprint import run_blueprint
+from common.viz.recorder import RunRecorder
+from simhost.lockstep import LockstepLoop, LockstepOptions
+from simhost.observers import (
+    BodiesTrack,
+    Observer,
+    PaperMetrics,
+    PhysicsTrack,
+    ProgressReport,
+    RerunLog,
+    Trace,
+)
+from simhost.world import ROLES, Timeline, World
+
+log = logging.getLogger("tandem.world")
+
+WorldKind = Literal["mujoco", "lipm"]
+
+
+@dataclass(frozen=True)
+class WorldOptions:
+    """How the world is built (its command line)."""
+
+    kind: WorldKind = "mujoco"
+    grasp: bool = True  # the hands hold the stretcher between grasp and release
+    friction: float | None = None  # None: the scenario's
+
+
+def build_world(scenario: Scenario, options: WorldOptions) -> World:
+    """The world of a scenario (WorldRefusalError, naming the field, for what it cannot play)."""
+    if options.kind == "lipm":
+        from simhost.lipm_world import LipmWorld
+
+        return LipmWorld(scenario)
+    from simhost.physics.world import MujocoWorld
+
+    return MujocoWorld(scenario, options.grasp, options.friction)
+
+
+def observers_for(
+    world: World, recorder: RunRecorder, metrics_out: Path | None, timeline: Timeline
+) -> list[Observer]:
+    """What simhost keeps of a run: the metrics, the progress, the trace (beside the metrics
+    file), the recording."""
+    bodies = BodiesTrack(world.scenario.formation)
+    physics = None
+    if world.destination_xy is not None:  # a physical world, with a stretcher
+        poses = {role: world.pose(role) for role in ROLES}
+        physics = PhysicsTrack(poses, world.destination_xy)
+    observers: list[Observer] = [
+        bodies,
+        PaperMetrics(bodies, timeline),
+        ProgressReport(bodies, timeline),
+    ]
+    if physics is not None:
+        observers.append(physics)
+    if metrics_out is not None:
+        observers.append(Trace(metrics_out.with_suffix(".trace.npz"), bodies, physics))
+    observers.append(RerunLog(recorder, bodies, world.body_names, physics))
+    return observers
+
+
+def log_scene(world: World, recorder: RunRecorder) -> None:
+    """What does not move: the frame convention, the layout, the world's shapes, the walks'
+    footsteps."""
+    if not recorder.enabled:
+        return
+    import rerun as rr
+
+    recorder.blueprint(run_blueprint())
+    recorder.static("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
+    scene = getattr(world, "log_scene", None)
+    if scene is not None:
+        scene(recorder)
+    for role in ROLES:
+        gait = world.scenario.gait_of(role)
+        pose = world.pose(role)
+        points = np.array([pose.to_world(step.point) for step in gait.footsteps])
+        recorder.static(
+            f"world/{role}/footsteps",
+            rr.Points3D(np.column_stack([points, np.zeros(len(points))]), radii=0.01),
+        )
+
+
+def run_world(
+    world: World,
+    bus: Bus,
+    options: LockstepOptions,
+    recorder: RunRecorder,
+) -> dict[str, Any]:
+    """The world's whole run on a bus; the run's metrics."""
+    loop = LockstepLoop(world, bus, options, [])
+    loop.observers = observers_for(world, recorder, options.metrics_out, loop.timeline)
+    log_scene(world, recorder)
+    try:
+        return loop.run()
+    finally:
+        recorder.close()
+
+
+def run_simhost(
+    scenario: Scenario,
+    world_options: WorldOptions,
+    options: LockstepOptions,
+    config: SessionConfig,
+    recorder: RunRecorder,
+) -> int:
+    """`tandem simhost`: the world built, then its run over Zenoh (the session closed however
+    it ends). Exit status 0."""
+    world = build_world(scenario, world_options)
+    keys = RunKeys(options.run)
+    with ZenohSession(config) as session:
+        session.liveliness_token(keys.alive("simhost"))
+        run_world(world, session, options, recorder)
+    return 0

@@ -1,0 +1,142 @@
+"""What a world is to simhost's tick protocol: both robots' hardware (sensors out, joint
+targets in) and the physics between two ticks; and what it leaves after each tick, for the
+observers (simhost/observers.py).
+
+Two worlds implement it: the MuJoCo world (simhost/mujoco/world.py), the centre of the
+project, and the kinematic LIPM world (simhost/lipm_world.py), a fast stand-in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+from common.clock import SIM_EPOCH, from_datetime
+from common.control.formation import Pose2
+from common.control.lipm import Array
+from common.protocol.codec import Header
+from common.protocol.messages import Sensors
+from common.robot.task import task_end_ns
+from common.scenario import Scenario
+
+ROLES = ("leader", "follower")
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """When the task's parts happen in sim time (s from the epoch), from the agreed plan's
+    actions as the leader will build them (the world knows the task as the robots do)."""
+
+    ts_s: float
+    task_start_s: float  # the first action
+    walk_start_s: float  # a push's time counts from here
+    steady_from_s: float  # the walk's last reference change plus the metrics' settling
+    task_end_s: float
+
+    @classmethod
+    def of(cls, scenario: Scenario) -> Timeline:
+        epoch_ns = from_datetime(SIM_EPOCH)
+        actions = scenario.task_actions(epoch_ns)
+
+        def seconds(t_ns: int) -> float:
+            return (t_ns - epoch_ns) / 1e9
+
+        walk = next(a for a in actions if a.command == "walk")
+        walk_s = seconds(from_datetime(walk.execute_at))
+        gait = scenario.leader_gait
+        return cls(
+            scenario.model.ts_s,
+            seconds(from_datetime(actions[0].execute_at)),
+            walk_s,
+            walk_s + gait.walk_end_s + scenario.metrics.settle_s,
+            seconds(task_end_ns(actions)),
+        )
+
+    def tick(self, t_s: float) -> int:
+        return round(t_s / self.ts_s)
+
+
+@dataclass(frozen=True)
+class RobotSnapshot:
+    """One robot's body after a tick (world frame unless said)."""
+
+    com_m: Array  # (2,) its true CoM
+    feet_m: Array | None = None  # (2, 2) the left and right ankles' (x, y)
+    true_cop_own_m: Array | None = None  # (2,) its contacts' centre of pressure, own frame
+    torso_z_axis: Array | None = None  # (3,) the torso's up axis
+    tilt_rad: float = 0.0  # the torso's lean from the true vertical
+    support_corners_m: Array | None = None  # (n, 2) the bottom corners of its soles on the floor
+    fell: bool = False
+
+
+@dataclass(frozen=True)
+class StretcherSnapshot:
+    """The stretcher after a tick."""
+
+    held: bool
+    tilt_rad: float
+    internal_force_n: float  # along the poles, > 0 compression
+    hand_forces_n: Array  # (4,) |each hand's force| in grip order
+    height_m: float
+    position_m: Array  # (3,)
+
+
+@dataclass(frozen=True)
+class TickSnapshot:
+    """What tick k's physics left: each robot's body, the stretcher, every body's pose."""
+
+    tick: int
+    robots: dict[str, RobotSnapshot]
+    stretcher: StretcherSnapshot | None = None
+    body_poses: Array | None = None  # (n, 7): position, quaternion (w, x, y, z)
+
+
+@dataclass
+class RobotPort:
+    """What the tick protocol tracks of one robot's hardware link, whatever the world."""
+
+    role: str
+    responsive: bool = True
+    gone: bool = False  # its liveliness token went: not waited for
+    missed: int = 0  # ticks its command did not come in time
+    malformed: int = 0  # commands of the right tick with the wrong number of joints
+    late: int = 0  # commands for a tick already stepped
+    last_command_tick: int = -1
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class World(Protocol):
+    """Both robots' hardware and the physics between ticks."""
+
+    scenario: Scenario
+    body_names: list[str]  # the bodies of `TickSnapshot.body_poses`, in order (none: [])
+    destination_xy: tuple[float, float] | None  # where the stretcher is to be placed (none)
+
+    def pose(self, role: str) -> Pose2:
+        """The robot's own frame in the world (the leader's frame is the world's)."""
+        ...
+
+    def sensors(self, role: str, k: int, header: Header, sim_ns: int) -> Sensors:
+        """What the robot's hardware reports at tick k."""
+        ...
+
+    def apply(self, role: str, positions: list[float]) -> None:
+        """This tick's joint targets (22, JOINT_ORDER; checked by the protocol)."""
+        ...
+
+    def hold(self, role: str) -> None:
+        """No command this tick: the last one is held (as NAO's DCM does)."""
+        ...
+
+    def advance(self) -> None:
+        """Physics from this tick to the next."""
+        ...
+
+    def snapshot(self, k: int) -> TickSnapshot:
+        """What tick k's physics left (nothing moves until the next `advance`)."""
+        ...
+
+    def report(self) -> dict[str, dict[str, Any]]:
+        """Per robot, what the world's hardware saw beyond the protocol (clamped targets,
+        a fall)."""
+        ...
