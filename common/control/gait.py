@@ -5,10 +5,13 @@ to the new one, followed by a single-support phase on that foot while the other 
 walk starts and ends standing with the ZMP between the feet. As physics-notes.md warns, the
 paper's ZMP list is not a footstep plan by itself: the first swing needs a support phase on the
 other foot first, and the walk needs a closing step back beside the last foot; both are added
-here. Walking is straight (no turning): footsteps carry positions, not headings.
+here.
 
-Positions are in the robot's own frame, x forward, y left. A footstep's point is the ZMP target
-on that foot; the ankle sits `zmp_inset_m` further out (NAO's sole extends inward of the ankle).
+Positions are in the robot's own frame, x forward, y left; headings are yaws about z in that
+frame, continuous (not wrapped: a step from 3.1 to −3.1 rad turns the foot 6.2 rad). A footstep's
+point is the ZMP target on that foot; the ankle sits `zmp_inset_m` further out along the foot's
+own lateral axis (NAO's sole extends inward of the ankle). With every heading 0 the walk is the
+straight walk, bit for bit.
 """
 
 from __future__ import annotations
@@ -51,13 +54,27 @@ the rest: a stance leg that sags under the body lands it early, but where it was
 (in MuJoCo, travelling to the end made the leader's steps land 3–4 mm short each)."""
 
 
+def lateral_offset_m(heading_rad: float, distance_m: float) -> Array:
+    """(x, y) m of the point `distance_m` along the lateral (+y) axis of a foot turned
+    `heading_rad`: R(θ)·(0, d), written so that it is exactly (0.0, d) at θ = 0."""
+    return np.array([0.0 - math.sin(heading_rad) * distance_m, math.cos(heading_rad) * distance_m])
+
+
+def ankle_xy_m(foot: Foot, zmp_point_m: Array, heading_rad: float, zmp_inset_m: float) -> Array:
+    """The ankle (x, y) m of a foot whose ZMP target is `zmp_point_m`: `zmp_inset_m` further
+    out along the foot's lateral axis."""
+    return zmp_point_m + lateral_offset_m(heading_rad, foot.outward * zmp_inset_m)
+
+
 @dataclass(frozen=True)
 class Footstep:
-    """A foot landing with its ZMP target at (x, y) m."""
+    """A foot landing with its ZMP target at (x, y) m, turned `heading_rad` (yaw in the robot
+    frame, continuous)."""
 
     foot: Foot
     x_m: float
     y_m: float
+    heading_rad: float = 0.0
 
     @property
     def point(self) -> Array:
@@ -104,6 +121,8 @@ class Phase:
     swing: Foot | None = None
     swing_from: Array | None = None  # ankle (x, y) at lift-off
     swing_to: Array | None = None  # ankle (x, y) at landing
+    swing_yaw_from_rad: float = 0.0  # the swing foot's yaw at lift-off
+    swing_yaw_to_rad: float = 0.0  # and at landing
 
 
 SWING_APEX_FRACTION = 0.4
@@ -129,7 +148,7 @@ def minimum_jerk(tau: Array | float) -> Array:
 
 
 class GaitPlan:
-    """The timed phases of a straight walk and what they imply for the ZMP and the feet."""
+    """The timed phases of a walk and what they imply for the ZMP and the feet."""
 
     def __init__(
         self,
@@ -153,19 +172,26 @@ class GaitPlan:
         self.close = close
         steps = list(footsteps)
         if close and steps:
-            last = steps[-1]
-            beside = last.point + np.array([0.0, last.foot.other.outward * stance_width_m])
-            steps.append(Footstep(last.foot.other, float(beside[0]), float(beside[1])))
+            steps.append(self._closing_step(steps[-1]))
         self.footsteps = steps
         self.phases = self._build_phases(feet)
 
-    def _ankle(self, foot: Foot, zmp_point: Array) -> Array:
-        return zmp_point + np.array([0.0, foot.outward * self.zmp_inset_m])
+    def _closing_step(self, last: Footstep) -> Footstep:
+        """The other foot beside the last one, in that foot's frame: the stance width along its
+        lateral axis, the same heading."""
+        other = last.foot.other
+        width_m = other.outward * self.stance_width_m
+        beside = last.point + lateral_offset_m(last.heading_rad, width_m)
+        return Footstep(other, float(beside[0]), float(beside[1]), last.heading_rad)
+
+    def _ankle(self, foot: Foot, zmp_point: Array, heading_rad: float = 0.0) -> Array:
+        return ankle_xy_m(foot, zmp_point, heading_rad, self.zmp_inset_m)
 
     def _build_phases(self, feet: dict[Foot, Array]) -> list[Phase]:
         timing = self.timing
         t = 0.0
         zmp = self.start_zmp_m
+        yaw = dict.fromkeys(Foot, 0.0)
         phases = [Phase(PhaseKind.STAND, t, timing.initial_stand_s, zmp, zmp)]
         t = timing.initial_stand_s
         for step in self.footsteps:
@@ -182,12 +208,15 @@ class GaitPlan:
                     zmp,
                     support,
                     step.foot,
-                    self._ankle(step.foot, feet[step.foot]),
-                    self._ankle(step.foot, step.point),
+                    self._ankle(step.foot, feet[step.foot], yaw[step.foot]),
+                    self._ankle(step.foot, step.point, step.heading_rad),
+                    yaw[step.foot],
+                    step.heading_rad,
                 )
             )
             t += timing.single_s
             feet[step.foot] = step.point
+            yaw[step.foot] = step.heading_rad
         if self.footsteps:
             middle = (feet[Foot.LEFT] + feet[Foot.RIGHT]) / 2
             phases.append(Phase(PhaseKind.DOUBLE, t, t + timing.double_s, zmp, middle))
@@ -195,6 +224,7 @@ class GaitPlan:
             zmp = middle
         phases.append(Phase(PhaseKind.STAND, t, t + timing.final_stand_s, zmp, zmp))
         self.final_feet_zmp = feet
+        self.final_feet_yaw = yaw
         return phases
 
     @property
@@ -239,21 +269,33 @@ class GaitPlan:
 
     def feet_at(self, t_s: float) -> dict[Foot, Array]:
         """Ankle positions (x, y, z) m of both feet at time t; z is height above the ground."""
-        feet = {f: np.append(self._ankle(f, p), 0.0) for f, p in self.initial_feet_zmp.items()}
+        return {f: position for f, (position, _) in self._feet_poses_at(t_s).items()}
+
+    def feet_yaw_at(self, t_s: float) -> dict[Foot, float]:
+        """Both feet's yaw (rad, robot frame) at time t; a swing foot turns on the same travel
+        profile as it moves (swing_travel)."""
+        return {f: yaw for f, (_, yaw) in self._feet_poses_at(t_s).items()}
+
+    def _feet_poses_at(self, t_s: float) -> dict[Foot, tuple[Array, float]]:
+        """Each foot's ankle (x, y, z) m and yaw (rad) at time t."""
+        feet = {
+            f: (np.append(self._ankle(f, p), 0.0), 0.0) for f, p in self.initial_feet_zmp.items()
+        }
         for phase in self.phases:
             if phase.kind is not PhaseKind.SINGLE:
                 continue
             assert phase.swing is not None and phase.swing_from is not None
             assert phase.swing_to is not None
             if t_s >= phase.t1_s:
-                feet[phase.swing] = np.append(phase.swing_to, 0.0)
+                feet[phase.swing] = (np.append(phase.swing_to, 0.0), phase.swing_yaw_to_rad)
                 continue
             if t_s >= phase.t0_s:
                 tau = (t_s - phase.t0_s) / (phase.t1_s - phase.t0_s)
                 travel = self._travel(tau)
                 xy = phase.swing_from + travel * (phase.swing_to - phase.swing_from)
                 z = self.timing.swing_height_m * swing_height_profile(tau)
-                feet[phase.swing] = np.append(xy, z)
+                turn = phase.swing_yaw_to_rad - phase.swing_yaw_from_rad
+                feet[phase.swing] = (np.append(xy, z), phase.swing_yaw_from_rad + travel * turn)
             break
         return feet
 
@@ -293,8 +335,7 @@ class GaitPlan:
                 kept.append(Phase(phase.kind, phase.t0_s, t_s, phase.zmp_from, zmp))
             elif phase.t1_s > t_s:
                 kept.append(Phase(phase.kind, phase.t0_s, t_s, zmp, zmp))
-        feet = self.feet_at(t_end)
-        middle = (feet[Foot.LEFT][:2] + feet[Foot.RIGHT][:2]) / 2
+        middle = self._middle_of_feet_zmp(t_end)
         timing = self.timing
         kept.append(Phase(PhaseKind.DOUBLE, t_end, t_end + timing.double_s, zmp, middle))
         kept.append(
@@ -310,24 +351,36 @@ class GaitPlan:
         stopped.phases = kept
         return stopped
 
+    def _middle_of_feet_zmp(self, t_s: float) -> Array:
+        """The middle of both feet's ZMP points at t (both feet down): the ankles' middle less
+        the middle of their insets, which cancel exactly when the feet share a heading."""
+        (left, left_yaw), (right, right_yaw) = (self._feet_poses_at(t_s)[f] for f in Foot)
+        left_inset = lateral_offset_m(left_yaw, self.zmp_inset_m)
+        right_inset = lateral_offset_m(right_yaw, -self.zmp_inset_m)
+        return (left[:2] + right[:2]) / 2 - (left_inset + right_inset) / 2
+
     def transformed(self, pose: Pose2, leader_offset_m: Array) -> GaitPlan:
         """The mirror walk of a robot whose frame is `pose`, holding `leader_offset_m` to us.
 
         Each point p becomes pose.to_local(p + offset) (Eq. 17 with the formation offset); the
-        foot that lands there is the one on that side of the current support point.
+        foot that lands there is the one on that side of the current support point, along the
+        support foot's lateral axis. Headings are kept: the partner's feet face its own way, so
+        a foot's yaw in the world is ours plus pose.theta and pose.to_local takes pose.theta off
+        again; both robots turn the same way by the same amount.
         """
 
         def local(p: Array) -> Array:
             return np.asarray(pose.to_local(p + leader_offset_m))
 
         start = local(self.start_zmp_m)
-        support_point = start
+        support_point, support_heading = start, 0.0
         mirrored: list[Footstep] = []
         for step in self.given_footsteps:
             p = local(step.point)
-            foot = Foot.LEFT if p[1] > support_point[1] else Foot.RIGHT
-            mirrored.append(Footstep(foot, float(p[0]), float(p[1])))
-            support_point = p
+            lateral = float(np.dot(p - support_point, lateral_offset_m(support_heading, 1.0)))
+            foot = Foot.LEFT if lateral > 0 else Foot.RIGHT
+            mirrored.append(Footstep(foot, float(p[0]), float(p[1]), step.heading_rad))
+            support_point, support_heading = p, step.heading_rad
         return GaitPlan(
             start, mirrored, self.timing, self.stance_width_m, self.zmp_inset_m, self.close
         )
