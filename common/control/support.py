@@ -1,0 +1,103 @@
+"""The support polygon: NAO's sole outlines placed in the robot frame, their convex hull, how far
+a point lies inside it, and whether two soles overlap.
+
+Frames: a sole's outline is given in its ankle frame (nao.SOLE_X, nao.SOLE_Y_LEFT, the right
+foot mirrored in y); `sole_corners_m` turns it by the foot's yaw and puts it at the ankle (x, y)
+in the robot frame, x forward, y left.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from common.control.gait import Foot, GaitPlan, PhaseKind
+from common.control.lipm import Array
+from common.robot import nao
+
+Point = tuple[float, float]
+
+
+def _cross(o: Point, a: Point, b: Point) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _half_hull(points: list[Point]) -> list[Point]:
+    """One chain of Andrew's monotone chain: the points that turn left, in the given order."""
+    chain: list[Point] = []
+    for p in points:
+        while len(chain) >= 2 and _cross(chain[-2], chain[-1], p) <= 0:
+            chain.pop()
+        chain.append(p)
+    return chain
+
+
+def convex_hull(points: Array) -> Array:
+    """(m, 2) the hull's corners, counter-clockwise (Andrew's monotone chain); fewer than
+    three distinct points come back as they are."""
+    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points)})
+    if len(pts) < 3:
+        return np.array(pts).reshape(-1, 2)
+    lower, upper = _half_hull(pts), _half_hull(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def margin_inside(hull: Array, point: Array) -> float:
+    """Signed distance (m) from a point to a counter-clockwise convex polygon's edges: > 0
+    inside (the distance to the nearest edge), < 0 outside (the most violated edge's line);
+    −inf for a polygon of fewer than three corners (nothing supports)."""
+    if len(hull) < 3:
+        return float("-inf")
+    edges = np.roll(hull, -1, axis=0) - hull
+    normals = np.column_stack([-edges[:, 1], edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+    return float(np.min(np.sum((np.asarray(point) - hull) * normals, axis=1)))
+
+
+def sole_outline_m(foot: Foot) -> tuple[tuple[float, float], tuple[float, float]]:
+    """(x range, y range) m of a sole in its ankle frame; the right foot mirrors the left's y."""
+    y_low, y_high = nao.SOLE_Y_LEFT
+    return nao.SOLE_X, ((y_low, y_high) if foot is Foot.LEFT else (-y_high, -y_low))
+
+
+def sole_corners_m(foot: Foot, ankle_xy_m: Array, yaw_rad: float) -> Array:
+    """(4, 2) a sole's corners in the robot frame, counter-clockwise, for its ankle at
+    `ankle_xy_m` and the foot turned `yaw_rad`."""
+    (x0, x1), (y0, y1) = sole_outline_m(foot)
+    local = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return local @ np.array([[c, s], [-s, c]]) + np.asarray(ankle_xy_m)
+
+
+def separation_m(a: Array, b: Array) -> float:
+    """The widest gap (m) between two convex polygons along any edge normal of either
+    (separating axes): > 0 when they are apart (at most their distance), ≤ 0 when they
+    overlap or touch."""
+    gaps = []
+    for polygon in (a, b):
+        edges = np.roll(polygon, -1, axis=0) - polygon
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+        normals /= np.linalg.norm(normals, axis=1)[:, None]
+        pa, pb = a @ normals.T, b @ normals.T
+        gaps.append(np.maximum(pb.min(axis=0) - pa.max(axis=0), pa.min(axis=0) - pb.max(axis=0)))
+    return float(np.max(np.concatenate(gaps)))
+
+
+def support_polygon(soles: list[tuple[Foot, Array, float]]) -> Array:
+    """The convex hull (m, 2) of the soles on the ground, each (foot, ankle (x, y) m, yaw rad)."""
+    corners = [sole_corners_m(foot, ankle, yaw) for foot, ankle, yaw in soles]
+    return convex_hull(np.concatenate(corners) if corners else np.zeros((0, 2)))
+
+
+def zmp_in_support(zmp_m: Array, polygon: Array, margin_m: float = 0.0) -> bool:
+    """Whether a ZMP point lies in the support polygon, at least `margin_m` inside its edges."""
+    return margin_inside(polygon, zmp_m) >= margin_m
+
+
+def soles_down_at(gait: GaitPlan, t_s: float) -> list[tuple[Foot, Array, float]]:
+    """The soles a walk has on the ground at t (the support foot alone in single support),
+    each (foot, ankle (x, y) m, yaw rad)."""
+    phase = gait.phase_at(t_s)
+    feet, yaws = gait.feet_at(t_s), gait.feet_yaw_at(t_s)
+    down = [phase.support] if phase.kind is PhaseKind.SINGLE else list(Foot)
+    return [(foot, feet[foot][:2], yaws[foot]) for foot in down if foot is not None]
