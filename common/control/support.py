@@ -8,8 +8,6 @@ in the robot frame, x forward, y left.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from common.control.gait import Foot, GaitPlan, PhaseKind
@@ -63,24 +61,39 @@ def sole_outline_m(foot: Foot) -> tuple[tuple[float, float], tuple[float, float]
 def sole_corners_m(foot: Foot, ankle_xy_m: Array, yaw_rad: float) -> Array:
     """(4, 2) a sole's corners in the robot frame, counter-clockwise, for its ankle at
     `ankle_xy_m` and the foot turned `yaw_rad`."""
+    return soles_corners_m(foot, np.asarray(ankle_xy_m)[None, :], np.array([yaw_rad]))[0]
+
+
+def soles_corners_m(foot: Foot, ankles_xy_m: Array, yaws_rad: Array) -> Array:
+    """(n, 4, 2) the corners of one foot's sole at n ankle positions (n, 2) and yaws (n,)."""
     (x0, x1), (y0, y1) = sole_outline_m(foot)
     local = np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
-    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    return local @ np.array([[c, s], [-s, c]]) + np.asarray(ankle_xy_m)
+    c, s = np.cos(yaws_rad)[:, None], np.sin(yaws_rad)[:, None]
+    x = c * local[:, 0] - s * local[:, 1]
+    y = s * local[:, 0] + c * local[:, 1]
+    return np.stack([x, y], axis=-1) + np.asarray(ankles_xy_m)[:, None, :]
 
 
 def separation_m(a: Array, b: Array) -> float:
-    """The widest gap (m) between two convex polygons along any edge normal of either
-    (separating axes): > 0 when they are apart (at most their distance), ≤ 0 when they
-    overlap or touch."""
-    gaps = []
-    for polygon in (a, b):
-        edges = np.roll(polygon, -1, axis=0) - polygon
-        normals = np.column_stack([edges[:, 1], -edges[:, 0]])
-        normals /= np.linalg.norm(normals, axis=1)[:, None]
-        pa, pb = a @ normals.T, b @ normals.T
-        gaps.append(np.maximum(pb.min(axis=0) - pa.max(axis=0), pa.min(axis=0) - pb.max(axis=0)))
-    return float(np.max(np.concatenate(gaps)))
+    """The widest gap (m) between two convex polygons (corners in order) along any edge normal
+    of either (separating axes): > 0 when they are apart (at most their distance), ≤ 0 when
+    they overlap or touch."""
+    return float(separations_m(a[None], b[None])[0])
+
+
+def separations_m(a: Array, b: Array) -> Array:
+    """separation_m of n pairs of polygons at once: a (n, m, 2) and b (n, k, 2) or (k, 2)."""
+    b = np.broadcast_to(b, a.shape[:1] + b.shape[-2:])
+    after_a, after_b = (
+        np.arange(1, a.shape[1] + 1) % a.shape[1],
+        np.arange(1, b.shape[1] + 1) % b.shape[1],
+    )
+    edges = np.concatenate([a[:, after_a] - a, b[:, after_b] - b], axis=1)
+    normals = np.stack([edges[..., 1], -edges[..., 0]], axis=-1)
+    normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+    pa, pb = a @ normals.transpose(0, 2, 1), b @ normals.transpose(0, 2, 1)
+    gaps = np.maximum(pb.min(axis=1) - pa.max(axis=1), pa.min(axis=1) - pb.max(axis=1))
+    return np.asarray(gaps.max(axis=1))
 
 
 def support_polygon(soles: list[tuple[Foot, Array, float]]) -> Array:
