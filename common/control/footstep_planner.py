@@ -1,6 +1,6 @@
 """Footsteps to a goal pose within NAO's step limits (step_limits.py: the limits and their
 sources: NAOqi 1.14 ALMotion's foot planner clipping, maxStepX 0.08 m, minStepX −0.04 m,
-minFootSeparation 0.088 m … maxStepY 0.16 m, maxStepTheta 0.52 rad; ros-naoqi nao_apps'
+minFootSeparation 0.088 m … maxStepY 0.16 m, maxStepTheta 0.52359 rad; ros-naoqi nao_apps'
 nao_footstep_clipping with the turn at 0.5 rad; NAOqi's omnidirectional walk for the smaller
 inward turn). `walk_to` is what ALMotion's moveTo(x, y, theta) does: it plans the footsteps to
 a goal pose on the ground.
@@ -15,7 +15,7 @@ forward, turn to its heading; and the same walking backwards. The plan with the 
 is kept (on a tie: the foot on the side the route first goes or turns to leads; then the
 routes in that order). It ends when a foot lands exactly where the goal wants it; the gait's
 closing step (`GaitPlan(..., close=True)`) then puts the other foot beside it, so the walk ends
-exactly at the goal.
+at the goal to rounding.
 """
 
 from __future__ import annotations
