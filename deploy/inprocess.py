@@ -9,6 +9,7 @@ which makes it the cheap way to run many scenarios and to profile.
 from __future__ import annotations
 
 import threading
+from functools import partial
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -86,9 +87,7 @@ def run_in_process(
         loop = RobotLoop(
             role, scenario, options, session, LockstepHardware(session, keys, role.name)
         )
-        threads.append(
-            _thread(role.name, lambda loop=loop, s=session: _closing(loop.run, s), results)
-        )
+        threads.append(_thread(role.name, partial(_closing, loop.run, session), results))
     for thread in threads:
         thread.start()
     for thread in threads:
