@@ -9,9 +9,9 @@ which makes it the cheap way to run many scenarios and to profile.
 from __future__ import annotations
 
 import threading
-from functools import partial
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 

@@ -21,10 +21,10 @@ from common.control.metrics import (
     states_from_positions,
     zmp_tracking_errors,
 )
+from common.control.support import convex_hull, margin_inside
 from common.events import Progress, emit
 from common.protocol.messages import RobotState
 from common.viz.recorder import RunRecorder
-from common.control.support import convex_hull, margin_inside
 from simhost.world import ROLES, TickSnapshot, Timeline
 
 States = dict[str, dict[int, RobotState]]  # role → tick → its first state of that tick
