@@ -227,6 +227,36 @@ def _add_zenoh_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT")
 
 
+def _add_topology(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "topology",
+        help="print a run's processes and their command lines (deploy/topology.py)",
+        description="The processes `tandem demo` starts, in order; --compose prints the compose "
+        "file of the same topology (deploy/compose.yaml).",
+    )
+    p.add_argument("scenario", nargs="?", default="scenarios/paper.toml")
+    p.add_argument("--world", choices=["mujoco", "lipm"], default="mujoco")
+    p.add_argument("--run", default="tandem")
+    p.add_argument("--endpoint", default="tcp/127.0.0.1:7447")
+    p.add_argument("--router", action="store_true", help="with a router of its own")
+    p.add_argument("--compose", action="store_true", help="print deploy/compose.yaml")
+    p.add_argument("--tls", action="store_true", help="with --compose: deploy/compose.tls.yaml")
+
+
+def _run_topology(args: argparse.Namespace) -> int:
+    import shlex
+
+    from deploy.topology import RunSpec, compose_tls_yaml, compose_yaml, processes
+
+    if args.compose:
+        sys.stdout.write(compose_tls_yaml() if args.tls else compose_yaml())
+        return 0
+    spec = RunSpec(args.scenario, args.run, args.endpoint, world=args.world, router=args.router)
+    for process in processes(spec):
+        print(f"{process.name:9s} tandem {shlex.join(process.args)}")
+    return 0
+
+
 def _add_sweep(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "sweep",
@@ -252,6 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_router(sub)
     _add_demo(sub)
     _add_zenoh_config(sub)
+    _add_topology(sub)
     _add_sweep(sub)
     return parser
 
@@ -510,6 +541,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "router": _run_router,
         "demo": _run_demo,
         "zenoh-config": _run_zenoh_config,
+        "topology": _run_topology,
         "sweep": _run_sweep,
     }
     try:

@@ -1,8 +1,9 @@
-# Router, world, leader and follower as four containers on one network (docs/deploy.md):
+# Router, world, follower and leader as four containers on one network (docs/deploy.md):
+# `tandem topology --compose` writes it from deploy/topology.py (a test checks it).
 #   docker compose -f deploy/compose.yaml up --build --abort-on-container-exit
-# Recordings and metrics land in ./runs/$RUN/ (merge: rerun rrd merge runs/$RUN/*.rrd -o run.rrd).
-# Options: RUN (run id), WORLD (plant = kinematic LIPM, simhost = MuJoCo), SCENARIO;
-# `--profile viewer` adds a web viewer on http://localhost:9090 (set RERUN=connect=rerun+http://viewer:9876/proxy).
+# Recordings and metrics land in ./runs/$RUN/. Options: RUN, SCENARIO, WORLD (mujoco or
+# lipm: then STABILISER=off), RERUN; `--profile viewer` adds a web viewer on
+# http://localhost:9090 (set RERUN=connect=rerun+http://viewer:9876/proxy).
 # TLS and access control: add -f deploy/compose.tls.yaml.
 x-tandem: &tandem
   image: tandem
@@ -20,24 +21,17 @@ services:
   simhost:
     <<: *tandem
     depends_on: [router]
-    command: ["${WORLD:-plant}", "${SCENARIO:-scenarios/paper.toml}", "--run", "${RUN:-compose}",
-              "--mode", "client", "--connect", "tcp/router:7447",
-              "--rerun", "${RERUN:-save}", "--rerun-dir", "/runs/${RUN:-compose}",
-              "--metrics-out", "/runs/${RUN:-compose}/world.json"]
+    command: ["simhost", "${SCENARIO:-scenarios/paper.toml}", "--world", "${WORLD:-mujoco}", "--run", "${RUN:-compose}", "--rerun", "${RERUN:-save}", "--rerun-dir", "/runs/${RUN:-compose}", "--mode", "client", "--connect", "tcp/router:7447", "--metrics-out", "/runs/${RUN:-compose}/world.json"]
 
   follower:
     <<: *tandem
     depends_on: [simhost]
-    command: ["follower", "${SCENARIO:-scenarios/paper.toml}", "--run", "${RUN:-compose}",
-              "--mode", "client", "--connect", "tcp/router:7447",
-              "--rerun", "${RERUN:-save}", "--rerun-dir", "/runs/${RUN:-compose}"]
+    command: ["follower", "${SCENARIO:-scenarios/paper.toml}", "--run", "${RUN:-compose}", "--rerun", "${RERUN:-save}", "--rerun-dir", "/runs/${RUN:-compose}", "--connect", "tcp/router:7447", "--kind", "improved", "--stabiliser", "${STABILISER:-on}", "--follower", "predictive"]
 
   leader:
     <<: *tandem
     depends_on: [follower]
-    command: ["leader", "${SCENARIO:-scenarios/paper.toml}", "--run", "${RUN:-compose}",
-              "--mode", "client", "--connect", "tcp/router:7447",
-              "--rerun", "${RERUN:-save}", "--rerun-dir", "/runs/${RUN:-compose}"]
+    command: ["leader", "${SCENARIO:-scenarios/paper.toml}", "--run", "${RUN:-compose}", "--rerun", "${RERUN:-save}", "--rerun-dir", "/runs/${RUN:-compose}", "--connect", "tcp/router:7447", "--kind", "improved", "--stabiliser", "${STABILISER:-on}"]
 
   viewer:
     <<: *tandem

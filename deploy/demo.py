@@ -32,10 +32,10 @@ from deploy.reports.run_report import (
     write_run_figures,
 )
 from deploy.supervisor import Child, ChildError, free_port
+from deploy.topology import ROBOTS, STOP_ORDER, RunSpec, processes, recording_parts
 
 log = logging.getLogger("tandem.demo")
 
-ROBOTS = ("follower", "leader")  # the follower first: it must hear the leader's plan
 READY_TIMEOUT_S = 60.0
 STOP_TIMEOUT_S = 5.0
 
@@ -74,51 +74,45 @@ class DemoRun:
     view: ProgressView
     children: dict[str, Child] = field(default_factory=dict)
 
-    def _argv(self, *args: str) -> list[str]:
-        return [sys.executable, "-m", "deploy.cli", *args]
-
-    def _child(self, name: str, *args: str) -> Child:
-        child = Child(
-            name,
-            self._argv(*args),
-            log_path=self.directory / f"{name}.log",
-            on_event=self.view.on_event,
-            own_session=True,  # Ctrl-C reaches the demo, which stops them in order
+    def spec(self, endpoint: str) -> RunSpec:
+        o = self.options
+        return RunSpec(
+            scenario=str(o.scenario),
+            run=self.run,
+            endpoint=endpoint,
+            world=o.world,
+            kind=o.kind,
+            follower=o.follower,
+            link_args=o.link_args,
+            real_time=o.real_time,
+            rerun=o.rerun,
+            rerun_dir=str(self.directory),
+            router=o.router,
+            stabiliser=o.stabiliser,
+            metrics_out=str(self.directory / "world.json"),
         )
-        self.children[name] = child
-        return child
-
-    async def _start(self, child: Child, ready: bool) -> None:
-        await child.start()
-        if ready:
-            try:
-                await child.wait_for("ready", READY_TIMEOUT_S)
-            except (ChildError, TimeoutError) as exc:
-                raise DemoError(
-                    f"the {child.name} did not come up ({exc}); its log "
-                    f"{child.log_path}:\n{child.log_tail()}"
-                ) from exc
 
     async def start(self) -> None:
-        o = self.options
-        endpoint = f"tcp/127.0.0.1:{free_port()}"
-        common = ("--run", self.run, "--rerun", o.rerun, "--rerun-dir", str(self.directory))
-        scenario = str(o.scenario)
-        world_net: tuple[str, ...] = ("--listen", endpoint)
-        if o.router:
-            await self._start(self._child("router", "router", "--listen", endpoint), ready=True)
-            world_net = ("--mode", "client", "--connect", endpoint)
-        world_args = ["simhost", scenario, "--world", o.world, *common, *world_net]
-        world_args += ["--metrics-out", str(self.directory / "world.json")]
-        if o.real_time:
-            world_args.append("--real-time")
-        await self._start(self._child("simhost", *world_args), ready=True)
-        robot_args: tuple[str, ...] = (scenario, *common, "--connect", endpoint, "--kind", o.kind)
-        stabiliser = o.stabiliser or ("on" if o.world == "mujoco" else "off")
-        robot_args += ("--stabiliser", stabiliser)
-        follower = ("--follower", o.follower, *o.link_args)
-        await self._start(self._child("follower", "follower", *robot_args, *follower), False)
-        await self._start(self._child("leader", "leader", *robot_args), False)
+        """Every process of the run's topology, in order, each waiting for the last to be
+        ready where the topology says so."""
+        for process in processes(self.spec(f"tcp/127.0.0.1:{free_port()}")):
+            child = Child(
+                process.name,
+                process.argv(),
+                log_path=self.directory / f"{process.name}.log",
+                on_event=self.view.on_event,
+                own_session=True,  # Ctrl-C reaches the demo, which stops them in order
+            )
+            self.children[process.name] = child
+            await child.start()
+            if process.ready:
+                try:
+                    await child.wait_for("ready", READY_TIMEOUT_S)
+                except (ChildError, TimeoutError) as exc:
+                    raise DemoError(
+                        f"the {child.name} did not come up ({exc}); its log "
+                        f"{child.log_path}:\n{child.log_tail()}"
+                    ) from exc
 
     async def wait(self) -> dict[str, int]:
         """Every process but the router, to its end; then the router is stopped."""
@@ -131,7 +125,7 @@ class DemoRun:
 
     async def stop_all(self) -> None:
         """SIGINT to whatever still runs (robots first, then the world, then the router)."""
-        for name in ("leader", "follower", "simhost", "router"):
+        for name in STOP_ORDER:
             child = self.children.get(name)
             if child is not None and child.process is not None:
                 try:
@@ -144,7 +138,7 @@ class DemoRun:
     def merge(self) -> Path | None:
         if parse_target(self.options.rerun)[0] != "save":
             return None
-        parts = [self.directory / f"{name}.rrd" for name in ("simhost", *ROBOTS)]
+        parts = recording_parts(self.directory)
         try:
             return merge_recordings(parts, self.directory / "run.rrd")
         except (TandemError, OSError) as exc:

@@ -1,23 +1,33 @@
-"""Starting real peer processes for integration tests and reading their JSON-line reports."""
+"""Starting real processes for integration tests (the run's topology from deploy/topology.py)
+and reading their JSON-line events."""
 
 from __future__ import annotations
 
+import asyncio
+import json
 import sys
+import uuid
+from collections.abc import AsyncIterator
+from contextlib import AsyncExitStack, asynccontextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
+from typing import Any
 
 from deploy.supervisor import Child, free_port
+from deploy.topology import RunSpec, processes
 
 ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "scenarios" / "paper.toml"
 
-__all__ = ["ROOT", "PeerProcess", "free_port"]
+__all__ = ["PAPER", "ROOT", "PeerProcess", "RunProcesses", "free_port", "started_run"]
 
 
 class PeerProcess(Child):
     """`python -m MODULE ARGS` from the repository root, as an async context manager."""
 
-    def __init__(self, module: str, *args: str) -> None:
-        super().__init__(module, [sys.executable, "-m", module, *args], cwd=ROOT)
+    def __init__(self, module: str, *args: str, name: str | None = None) -> None:
+        super().__init__(name or module, [sys.executable, "-m", module, *args], cwd=ROOT)
 
     async def __aenter__(self) -> PeerProcess:
         await self.start()
@@ -27,3 +37,64 @@ class PeerProcess(Child):
         self, kind: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
     ) -> None:
         await self.stop()
+
+
+@dataclass
+class RunProcesses:
+    """A run's processes (by name: simhost, follower, leader, and router when there is one)."""
+
+    run: str
+    metrics_path: Path
+    processes: dict[str, PeerProcess] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> PeerProcess:
+        return self.processes[name]
+
+    async def wait_all(self, timeout_s: float = 120.0) -> dict[str, int]:
+        """Every process's exit status (the router, if any, is stopped after the others)."""
+        codes = {}
+        async with asyncio.timeout(timeout_s):
+            for name, process in self.processes.items():
+                if name != "router":
+                    codes[name] = await process.wait()
+        return codes
+
+    def metrics(self) -> dict[str, Any]:
+        return json.loads(self.metrics_path.read_text())
+
+    def summary(self, name: str) -> dict[str, Any]:
+        return self.processes[name].of_kind("summary")[0]
+
+
+@asynccontextmanager
+async def started_run(
+    tmp_path: Path,
+    scenario: Path = PAPER,
+    world: str = "lipm",
+    rerun: str = "off",
+    extra: dict[str, tuple[str, ...]] | None = None,
+    **spec: Any,
+) -> AsyncIterator[RunProcesses]:
+    """Start a run's processes in the topology's order (each waiting for the one before where
+    it says so); stop whatever is left at the end."""
+    run = f"t{uuid.uuid4().hex[:8]}"
+    metrics = tmp_path / f"{run}.json"
+    run_spec = RunSpec(
+        scenario=str(scenario),
+        run=run,
+        endpoint=f"tcp/127.0.0.1:{free_port()}",
+        world=world,
+        rerun=rerun,
+        rerun_dir=str(tmp_path),
+        metrics_out=str(metrics),
+        extra=extra or {},
+        **spec,
+    )
+    started = RunProcesses(run, metrics)
+    async with AsyncExitStack() as stack:
+        for process in processes(run_spec):
+            peer = PeerProcess("deploy.cli", *process.args, name=process.name)
+            started.processes[process.name] = await stack.enter_async_context(peer)
+            if process.ready:
+                await peer.wait_for("ready", 60)
+        yield started

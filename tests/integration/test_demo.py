@@ -82,7 +82,7 @@ async def test_ctrl_c_stops_every_process_of_the_demo(tmp_path: Path) -> None:
 async def test_a_bad_scenario_starts_nothing(tmp_path: Path) -> None:
     """A scenario with a wrong field: one clear message naming it, status 2, no run folder."""
     bad = tmp_path / "bad.toml"
-    bad.write_text(PAPER.read_text().replace("ts_s = 0.01", "ts_s = -1"))
+    bad.write_text(PAPER.read_text() + "\n[model]\nts_s = -1\n")
     demo = PeerProcess("deploy.cli", "demo", "--scenario", str(bad), "--runs-dir", str(tmp_path))
     async with demo:
         assert demo.process is not None

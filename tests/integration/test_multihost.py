@@ -70,7 +70,9 @@ async def test_each_process_on_its_own_host_through_the_router(
     router_argv = tandem("router", "--listen", router, *tls)
     async with started(hosts, "router", router_argv, tmp_path) as r:
         await r.wait_for("ready", 30)
-        world_argv = tandem("plant", str(PAPER), *client, "--metrics-out", str(metrics))
+        world_argv = tandem(
+            "simhost", str(PAPER), "--world", "lipm", *client, "--metrics-out", str(metrics)
+        )
         async with started(hosts, "simhost", world_argv, tmp_path) as world:
             await world.wait_for("ready", 30)
             async with (

@@ -3,105 +3,25 @@
 from __future__ import annotations
 
 import asyncio
-import json
 import signal
 import time
 import uuid
-from collections.abc import AsyncIterator, Callable
-from contextlib import asynccontextmanager
-from dataclasses import dataclass
+from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 from typing import Any
 
 import pytest
 
-from .harness import ROOT, PeerProcess, free_port
+from .harness import PAPER, PeerProcess, RunProcesses, free_port, started_run
 
-PAPER = ROOT / "scenarios" / "paper.toml"
 TICKS_PER_S = 100
-STABILISED: dict[str, tuple[str, ...]] = {
-    "follower_args": ("--stabiliser", "on"),
-    "leader_args": ("--stabiliser", "on"),
-}
 JITTERY = ("--delay", "0.05", "--jitter", "0.02", "--loss", "0.05", "--seed", "7")
+OK = {"simhost": 0, "leader": 0, "follower": 0}
 
 
-@dataclass
-class Trio:
-    plant: PeerProcess
-    leader: PeerProcess
-    follower: PeerProcess
-    metrics_path: Path
-
-    @property
-    def processes(self) -> dict[str, PeerProcess]:
-        return {"plant": self.plant, "leader": self.leader, "follower": self.follower}
-
-    async def wait_all(self, timeout_s: float = 90.0) -> dict[str, int]:
-        async with asyncio.timeout(timeout_s):
-            codes = {}
-            for name, process in self.processes.items():
-                assert process.process is not None
-                codes[name] = await process.process.wait()
-        return codes
-
-    def metrics(self) -> dict[str, Any]:
-        return json.loads(self.metrics_path.read_text())
-
-    def summary(self, name: str) -> dict[str, Any]:
-        return self.processes[name].of_kind("summary")[0]
-
-
-@asynccontextmanager
-async def trio(
-    tmp_path: Path,
-    scenario: Path = PAPER,
-    follower_args: tuple[str, ...] = (),
-    leader_args: tuple[str, ...] = (),
-    world: str = "plant",
-    world_args: tuple[str, ...] = (),
-) -> AsyncIterator[Trio]:
-    """Start the world (router; `plant` or `simhost`), then the follower and the leader; stop
-    whatever is left."""
-    port = free_port()
-    run = f"t{uuid.uuid4().hex[:8]}"
-    endpoint = f"tcp/127.0.0.1:{port}"
-    metrics = tmp_path / f"{run}.json"
-    common = ("--run", run, "--rerun", "off")
-    plant = PeerProcess(
-        "deploy.cli",
-        world,
-        str(scenario),
-        *common,
-        "--listen",
-        endpoint,
-        "--metrics-out",
-        str(metrics),
-        *world_args,
-    )
-    body = ("--stabiliser", "off") if world == "plant" else ()  # the LIPM world's body is ideal
-    follower = PeerProcess(
-        "deploy.cli",
-        "follower",
-        str(scenario),
-        *common,
-        "--connect",
-        endpoint,
-        *body,
-        *follower_args,
-    )
-    leader = PeerProcess(
-        "deploy.cli", "leader", str(scenario), *common, "--connect", endpoint, *body, *leader_args
-    )
-    async with plant:
-        await plant.wait_for("ready")
-        async with follower, leader:
-            yield Trio(plant, leader, follower, metrics)
-
-
-async def _run(tmp_path: Path, **kwargs: Any) -> tuple[Trio, dict[str, int]]:
-    async with trio(tmp_path, **kwargs) as t:
+async def _run(tmp_path: Path, **kwargs: Any) -> tuple[RunProcesses, dict[str, int]]:
+    async with started_run(tmp_path, **kwargs) as t:
         codes = await t.wait_all()
     return t, codes
 
@@ -114,10 +34,10 @@ async def test_paper_scenario_completes_within_4mm(tmp_path: Path) -> None:
     """The whole task (stand, grasp, lift, walk, place, release, stand) runs to its end; every
     process exits 0; the pair's CoM displacement error stays ≤ 4 mm; the ZMP settles."""
     t, codes = await _run(tmp_path)
-    assert codes == {"plant": 0, "leader": 0, "follower": 0}
-    fired = [e["command"] for e in t.leader.of_kind("action")]
+    assert codes == OK
+    fired = [e["command"] for e in t["leader"].of_kind("action")]
     assert fired == ["stand", "grasp", "lift", "walk", "place", "release", "stand"]
-    assert [e["command"] for e in t.follower.of_kind("action")] == fired
+    assert [e["command"] for e in t["follower"].of_kind("action")] == fired
     metrics = t.metrics()
     assert _pair(metrics)["x"] <= 0.004 and _pair(metrics)["y"] <= 0.004
     for robot in ("leader", "follower"):
@@ -128,12 +48,12 @@ async def test_jitter_and_loss_predictive_holds_4mm_naive_is_worse(tmp_path: Pat
     """50 ms ± 20 ms and 5 % loss on leader → follower: the predictive follower keeps ≤ 4 mm;
     the naive one (latest state as-is) is at least twice as far off; the same seed gives the
     same metrics again."""
-    predictive, codes = await _run(tmp_path, follower_args=JITTERY)
-    assert codes == {"plant": 0, "leader": 0, "follower": 0}
+    predictive, codes = await _run(tmp_path, link_args=JITTERY)
+    assert codes == OK
     link = predictive.summary("follower")["link"]
     assert link["dropped"] > 0 and 40 <= link["latency_mean_ms"] <= 60
-    naive, _ = await _run(tmp_path, follower_args=(*JITTERY, "--follower", "naive"))
-    again, _ = await _run(tmp_path, follower_args=JITTERY)
+    naive, _ = await _run(tmp_path, link_args=JITTERY, follower="naive")
+    again, _ = await _run(tmp_path, link_args=JITTERY)
     ours, theirs = _pair(predictive.metrics()), _pair(naive.metrics())
     assert ours["x"] <= 0.004 and ours["y"] <= 0.004
     assert theirs["x"] > 2 * ours["x"]
@@ -142,14 +62,14 @@ async def test_jitter_and_loss_predictive_holds_4mm_naive_is_worse(tmp_path: Pat
         assert first[key] == second[key]
 
 
-async def _kill_mid_walk(t: Trio, victim: str, sig: signal.Signals) -> None:
-    await t.leader.wait_for("action", 30)  # stand
+async def _kill_mid_walk(t: RunProcesses, victim: str, sig: signal.Signals) -> None:
+    await t["leader"].wait_for("action", 30)  # stand
     while True:
-        event = await t.leader.wait_for("action", 30)
+        event = await t["leader"].wait_for("action", 30)
         if event["command"] == "walk":
             break
     await asyncio.sleep(1.0)  # into the walk
-    process = t.processes[victim].process
+    process = t[victim].process
     assert process is not None
     process.send_signal(sig)
 
@@ -165,22 +85,22 @@ async def test_a_lost_peer_stops_the_other_within_1s(
     """The survivor stops (one clear reason), stands within 1 s of sim time after the peer's
     last tick, and exits with status 3 (a failed run)."""
     survivor = "follower" if victim == "leader" else "leader"
-    async with trio(tmp_path) as t:
+    async with started_run(tmp_path) as t:
         await _kill_mid_walk(t, victim, sig)
-        process = t.processes[survivor].process
+        process = t[survivor].process
         assert process is not None
         status = await asyncio.wait_for(process.wait(), 30)
         if sig is signal.SIGSTOP:
-            victim_process = t.processes[victim].process
+            victim_process = t[victim].process
             assert victim_process is not None
             victim_process.send_signal(signal.SIGKILL)
-        plant_process = t.plant.process
-        assert plant_process is not None
-        await asyncio.wait_for(plant_process.wait(), 30)
+        world_process = t["simhost"].process
+        assert world_process is not None
+        await asyncio.wait_for(world_process.wait(), 30)
     assert status == 3
-    stopping = t.processes[survivor].of_kind("stopping")[0]
+    stopping = t[survivor].of_kind("stopping")[0]
     assert victim in stopping["reason"]
-    standing = t.processes[survivor].of_kind("standing")[0]
+    standing = t[survivor].of_kind("standing")[0]
     last = t.metrics()["robots"][victim]["last_command_tick"]
     assert 0 < standing["tick"] - last <= TICKS_PER_S
 
@@ -194,20 +114,20 @@ async def test_one_way_partition_stops_both_together(tmp_path: Path) -> None:
     )
     t, codes = await _run(tmp_path, scenario=scenario)
     assert codes["leader"] == 3 and codes["follower"] == 3
-    follower_stop = t.follower.of_kind("stopping")[0]
+    follower_stop = t["follower"].of_kind("stopping")[0]
     assert "leader's state stream is silent" in follower_stop["reason"]
-    assert "follower is stopping" in t.leader.of_kind("stopping")[0]["reason"]
-    for robot in (t.leader, t.follower):
+    assert "follower is stopping" in t["leader"].of_kind("stopping")[0]["reason"]
+    for robot in (t["leader"], t["follower"]):
         assert robot.of_kind("standing")[0]["tick"] - 600 <= TICKS_PER_S
 
 
-@pytest.mark.parametrize("target", ["plant", "leader", "follower"])
+@pytest.mark.parametrize("target", ["simhost", "leader", "follower"])
 async def test_sigint_to_any_process_ends_every_process_within_2s(
     tmp_path: Path, target: str
 ) -> None:
-    async with trio(tmp_path) as t:
-        await t.leader.wait_for("action", 30)
-        process = t.processes[target].process
+    async with started_run(tmp_path) as t:
+        await t["leader"].wait_for("action", 30)
+        process = t[target].process
         assert process is not None
         sent = time.monotonic()
         process.send_signal(signal.SIGINT)
@@ -224,14 +144,16 @@ async def test_leader_without_follower_aborts_cleanly(tmp_path: Path) -> None:
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
-    plant = PeerProcess(
-        "deploy.cli", "plant", str(PAPER), "--run", run, "--listen", endpoint, "--rerun", "off"
+    world = PeerProcess(
+        "deploy.cli",
+        *("simhost", str(PAPER), "--world", "lipm", "--run", run, "--listen", endpoint),
+        *("--rerun", "off"),
     )
     leader = PeerProcess(
         "deploy.cli", "leader", str(PAPER), "--run", run, "--connect", endpoint, "--rerun", "off"
     )
-    async with plant:
-        await plant.wait_for("ready")
+    async with world:
+        await world.wait_for("ready")
         async with leader:
             assert leader.process is not None
             status = await asyncio.wait_for(leader.process.wait(), 30)
@@ -241,6 +163,7 @@ async def test_leader_without_follower_aborts_cleanly(tmp_path: Path) -> None:
     assert b"is the follower running" in leader.stderr
 
 
+@pytest.mark.slow
 async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path: Path) -> None:
     """simhost (MuJoCo) instead of the LIPM world, the same robot processes, the paper's
     scenario closed loop (DMPC on the measured ZMP and the estimated CoM) with the sole-sensor
@@ -254,30 +177,10 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     Every process saves its view of the run; merged with `rerun rrd merge` and read back with
     Rerun's own reader, the recording holds both robots' bodies, the stretcher and the metric
     series."""
-    port = free_port()
-    run = f"t{uuid.uuid4().hex[:8]}"
-    endpoint = f"tcp/127.0.0.1:{port}"
-    metrics = tmp_path / "physics.json"
-    common = ("--run", run, "--rerun", "save", "--rerun-dir", str(tmp_path))
-    robot = (str(PAPER), *common, "--connect", endpoint, "--stabiliser", "on")
-    world = PeerProcess(
-        "deploy.cli",
-        "simhost",
-        str(PAPER),
-        *common,
-        "--listen",
-        endpoint,
-        "--metrics-out",
-        str(metrics),
-    )
-    follower = PeerProcess("deploy.cli", "follower", *robot)
-    leader = PeerProcess("deploy.cli", "leader", *robot)
-    async with world:
-        await world.wait_for("ready")
-        async with follower, leader:
-            t = Trio(world, leader, follower, metrics)
-            codes = await t.wait_all()
-    assert codes == {"plant": 0, "leader": 0, "follower": 0}
+    async with started_run(tmp_path, world="mujoco", rerun="save") as t:
+        codes = await t.wait_all()
+    assert codes == OK
+    world, leader, run = t["simhost"], t["leader"], t.run
     assert b"FELL" not in world.stderr
     assert [e["command"] for e in leader.of_kind("action")][-1] == "stand"
     report = t.metrics()
@@ -353,6 +256,7 @@ def _with_push(text: str, impulse_ns: float) -> str:
         ("a 2 N·s lateral push on the leader mid-walk", partial(_with_push, impulse_ns=2.0), ()),
     ],
 )
+@pytest.mark.slow
 async def test_the_stabilised_walk_holds_at_low_friction_mass_error_and_a_push(
     tmp_path: Path, case: str, edit: Callable[[str], str] | None, world_args: tuple[str, ...]
 ) -> None:
@@ -365,13 +269,14 @@ async def test_the_stabilised_walk_holds_at_low_friction_mass_error_and_a_push(
     text = PAPER.read_text()
     scenario.write_text(text if edit is None else edit(text))
     t, codes = await _run(
-        tmp_path, scenario=scenario, world="simhost", world_args=world_args, **STABILISED
+        tmp_path, scenario=scenario, world="mujoco", extra={"simhost": world_args}
     )
-    assert codes == {"plant": 0, "leader": 0, "follower": 0}, case
-    assert b"FELL" not in t.plant.stderr, case
-    assert [e["command"] for e in t.leader.of_kind("action")][-1] == "stand"
+    assert codes == OK, case
+    assert b"FELL" not in t["simhost"].stderr, case
+    assert [e["command"] for e in t["leader"].of_kind("action")][-1] == "stand"
 
 
+@pytest.mark.slow
 async def test_in_physics_the_cumulative_error_removes_the_slopes_offset(
     tmp_path: Path,
 ) -> None:
@@ -383,11 +288,8 @@ async def test_in_physics_the_cumulative_error_removes_the_slopes_offset(
     against 2.0 mm here: docs/physics.md)."""
     results = {}
     for kind in ("improved", "baseline"):
-        args = ("--stabiliser", "on", "--kind", kind)
-        t, codes = await _run(
-            tmp_path, scenario=PAPER, world="simhost", leader_args=args, follower_args=args
-        )
-        assert codes == {"plant": 0, "leader": 0, "follower": 0}, kind
+        t, codes = await _run(tmp_path, scenario=PAPER, world="mujoco", kind=kind)
+        assert codes == OK, kind
         results[kind] = t.metrics()["leader"]
     improved, baseline = results["improved"], results["baseline"]
     assert improved["zmp_steady_max_m"]["x"] <= 0.01, improved

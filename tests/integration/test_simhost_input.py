@@ -86,7 +86,7 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
         assert world.process is not None
         status = await asyncio.wait_for(world.process.wait(), 60)
     assert status == 0
-    summary = world.of_kind("summary")[0]
+    summary = world.of_kind("summary")[0]["metrics"]
     leader_report = summary["robots"]["leader"]
     assert leader_report["malformed_commands"] == 1
     assert leader_report["clamped_commands"] == 1
