@@ -12,11 +12,11 @@ from common.control.controller import (
     PreviewController,
 )
 from common.control.formation import (
+    ADJACENCY,
     NODES,
     FormationMatrix,
     Pose2,
     follower_reference,
-    formation_error,
 )
 from common.control.gains import PreviewGains
 from common.control.lipm import Array, CartTableModel
@@ -35,17 +35,22 @@ class _DeviationFilter:
         tau = np.broadcast_to(np.asarray(time_constant_s, dtype=float), (2,))
         self.time_constant_s = tau
         self.alpha = np.where(tau > 0, ts_s / (np.maximum(tau, 0.0) + ts_s), 1.0)
+        self._alpha = self.alpha.tolist()
         self.value: Array | None = None
         self.tick = -1
+        self.passes = bool(np.all(self.alpha >= 1.0))  # time constant 0 on both axes
 
     def update(self, tick: int, deviation: Array) -> Array:
-        if np.all(self.alpha >= 1.0):
+        if self.passes:
             return deviation
         if self.value is None:
             self.value = deviation.copy()
         elif tick > self.tick:
-            keep = (1.0 - self.alpha) ** (tick - self.tick)
-            self.value = keep * self.value + (1.0 - keep) * deviation
+            steps = tick - self.tick
+            (ax, ay), (vx, vy) = self._alpha, self.value.tolist()
+            kx, ky = (1.0 - ax) ** steps, (1.0 - ay) ** steps
+            dx, dy = float(deviation[0]), float(deviation[1])
+            self.value = np.array([kx * vx + (1.0 - kx) * dx, ky * vy + (1.0 - ky) * dy])
         self.tick = max(self.tick, tick)
         return self.value
 
@@ -97,11 +102,17 @@ class FollowerController(PreviewController):
         super().__init__(model, gains, leader_plan, mode, initial_state, options)
         self.pose = pose
         self.formation = formation
+        self._leader_weight = float(ADJACENCY[FOLLOWER_NODE][LEADER_NODE])
         ts = model.ts_s
         lateral = lateral_filter_s if lateral_filter_s > 0 else reference_filter_s
         self._reference_filter = _DeviationFilter(ts, np.array([reference_filter_s, lateral]))
         preview_lateral = lateral_filter_s if lateral_filter_s > 0 else deviation_filter_s
         self._preview_filter = _DeviationFilter(ts, np.array([deviation_filter_s, preview_lateral]))
+
+    def _formation_error(self, zmp: Array, leader_reference: Array) -> Array:
+        """Eq. 20 for the follower, whose only neighbour is the leader (its row of Eq. 11):
+        a·(P(k) − P_L,ref(k))."""
+        return self._leader_weight * (zmp - leader_reference)
 
     def _deviation(self, leader: LeaderSample) -> Array:
         """The leader's actual ZMP minus its plan at the sample's tick (leader frame)."""
@@ -124,7 +135,7 @@ class FollowerController(PreviewController):
         """Control for tick k given the latest leader sample."""
         state, zmp, zmp_tick = self._observe(k, measured)
         reference = self.reference_now(zmp_tick, leader)
-        error = formation_error(zmp, {LEADER_NODE: reference}, FOLLOWER_NODE)
+        error = self._formation_error(zmp, reference)
         predicted = self.reference.window(k) + self._filtered_deviation(leader)
         preview = self._preview(k, follower_reference(predicted, self.pose, self.formation))
         return self._act(state, error, reference, preview)

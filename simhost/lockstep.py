@@ -24,6 +24,7 @@ from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
 from common.protocol.messages import JointCommand, RobotState, Sensors
 from common.robot.nao import JOINT_ORDER
+from common.timing import TickProfile
 from common.transport.session import Attach, Bus, Inbox, Publisher, Verify
 from simhost.observers import Observer
 from simhost.world import ROLES, RobotPort, Timeline, World
@@ -110,6 +111,7 @@ class LockstepLoop:
         self.links = {role: _RobotLink(bus, self.keys, role, verify, attach) for role in ROLES}
         self.bus = bus
         self._seen: set[str] = set()
+        self.profile = TickProfile("simhost")
         bus.on_liveliness(self.keys.alive_all, self._on_token)
 
     def _sim_ns(self) -> int:
@@ -137,9 +139,12 @@ class LockstepLoop:
         emit(Ready(role="simhost"))
         wall_start = timed_from = time.monotonic()
         stepped = 0
+        profile = self.profile
         for k in range(self.max_ticks):
+            profile.tick()
             if k > 0:
                 self._await_states(k - 1)
+                profile.mark("waits")
                 if self._over():
                     self._book(k - 1)
                     break
@@ -147,12 +152,16 @@ class LockstepLoop:
                 timed_from = time.monotonic()
             if self.options.real_time:
                 time.sleep(max(0.0, wall_start + k * self.ts_s - time.monotonic()))
+                profile.mark("pacing")
             readings = self._sense(k)
             if k > 0:
                 self._book(k - 1)  # the last tick's books while the robots compute this one
+                profile.mark("books")
             for role, link in self.links.items():
                 self._command(link, k, readings[role])
+            profile.mark("waits")
             self.world.advance()
+            profile.mark("physics")
             stepped = k + 1
             self.sim_ns += self.ts_ns
         else:
@@ -170,8 +179,10 @@ class LockstepLoop:
             role: self.world.sensors(role, k, self.stamper.header(), self.sim_ns)
             for role in self.links
         }
+        self.profile.mark("sensing")
         for role, reading in readings.items():
             self.links[role].sensors.put(reading)
+        self.profile.mark("messaging")
         return readings
 
     def _book(self, k: int) -> None:
@@ -290,6 +301,7 @@ class LockstepLoop:
         states = {role: link.by_tick for role, link in self.links.items()}
         for observer in self.observers:
             metrics.update(observer.finish(states))
+        self.profile.write()
         metrics.update(self._robots_report())
         metrics["loop"] = loop
         if self.options.metrics_out is not None:

@@ -50,6 +50,12 @@ def _standing_on(stance: Side, angles: list[float], tick: int) -> Sensors:
     )
 
 
+def _sensed(body: BodyControl, sensors: Sensors) -> None:
+    """What `measure` leaves for the tick's control: the sensors and their pose."""
+    body._sensors = sensors
+    body.measured.set(sensors.joint_angles)
+
+
 def test_unreachable_com_target_holds_the_last_targets(paper: Scenario) -> None:
     """A CoM target the legs cannot reach: the last joint targets are sent again and the
     reason is kept for the process, which stops the robot (never a crash mid-walk)."""
@@ -76,7 +82,7 @@ def test_the_swing_foot_rides_the_stance_legs_measured_sag(paper: Scenario) -> N
     knee = list(LEG_JOINTS).index("KneePitch")  # the left leg leads JOINT_ORDER
     measured = list(targets)
     measured[knee] += 0.05
-    body._sensors = _standing_on(Side.LEFT, measured, 0)
+    _sensed(body, _standing_on(Side.LEFT, measured, 0))
     assert np.allclose(body._stance_error(Side.LEFT), 0.0)  # no stabiliser: nothing
     body.stabiliser = Stabiliser(StabiliserConfig(swing_sag_compensation=1.0), paper.model.ts_s)
     for _ in range(200):
@@ -125,7 +131,7 @@ def test_in_single_support_the_com_moves_laterally_against_the_stance_legs_error
     assert body.ik_failure is None
     measured = list(targets)
     measured[JOINT_ORDER.index("RHipRoll")] += 0.02
-    body._sensors = _standing_on(Side.RIGHT, measured, k)
+    _sensed(body, _standing_on(Side.RIGHT, measured, k))
     error = (
         leg_fk(Side.RIGHT, split_joints(measured)["right_leg"])[:3, 3]
         - leg_fk(Side.RIGHT, split_joints(targets)["right_leg"])[:3, 3]

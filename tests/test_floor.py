@@ -8,6 +8,7 @@ import pytest
 
 from common.robot.body import join_joints, roll_pitch, torso_rotation
 from common.robot.floor_tilt import FloorTilt
+from common.robot.model import BodyPose
 from common.robot.nao import Side
 from simhost.floor import (
     MUJOCO_GRAVITY_MPS2,
@@ -57,6 +58,12 @@ def _standing_angles() -> list[float]:
     return join_joints({side: leg for side in Side}, {side: np.zeros(5) for side in Side})
 
 
+def _posed(angles: list[float]) -> BodyPose:
+    pose = BodyPose()
+    pose.set(angles)
+    return pose
+
+
 def test_the_floor_estimate_is_the_soles_tilt_in_double_support_and_held_in_single() -> None:
     """Soles parallel to a torso tilted (0.01, −0.03) rad, both loaded: after 5 s (ten filter
     time constants) the estimate is that tilt (1e-4 rad) and the torso stands square on the
@@ -65,12 +72,12 @@ def test_the_floor_estimate_is_the_soles_tilt_in_double_support_and_held_in_sing
     tilt = (0.01, -0.03)
     both = {Side.LEFT: 25.0, Side.RIGHT: 27.0}
     for _ in range(500):
-        floor.update(tilt, _standing_angles(), both)
+        floor.update(tilt, _posed(_standing_angles()), both)
     np.testing.assert_allclose(floor.roll_pitch, tilt, atol=1e-4)
     np.testing.assert_allclose(floor.torso_against_floor(tilt), (0.0, 0.0), atol=1e-4)
     held = floor.roll_pitch.copy()
     for _ in range(100):
-        floor.update((0.05, 0.02), _standing_angles(), {Side.LEFT: 50.0, Side.RIGHT: 2.0})
+        floor.update((0.05, 0.02), _posed(_standing_angles()), {Side.LEFT: 50.0, Side.RIGHT: 2.0})
     np.testing.assert_array_equal(floor.roll_pitch, held)
     np.testing.assert_allclose(
         floor.torso_against_floor((0.05, 0.02)), (0.04, 0.05), atol=2e-3

@@ -25,7 +25,7 @@ from common.scenario import Scenario  # noqa: E402
 from simhost.floor import tilt_from_vertical  # noqa: E402
 from simhost.observers import PhysicsTrack  # noqa: E402
 from simhost.physics.model import RobotPlacement, WorldSpec, world_xml  # noqa: E402
-from simhost.physics.sensing import fsr_readings, sole_corners  # noqa: E402
+from simhost.physics.sensing import fsr_readings, fsr_shares, sole_corners  # noqa: E402
 from simhost.physics.world import MujocoWorld  # noqa: E402
 
 ROBOTS = (RobotPlacement("leader", 0.0, 0.0, 0.0), RobotPlacement("follower", 1.0, 0.0, math.pi))
@@ -329,3 +329,21 @@ def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scen
     floor_deg = np.degrees(tilt_from_vertical(np.array([0.0, 0.0, 1.0]), world.up))
     assert stretcher["tilt_max_deg"] < floor_deg + 1.0  # on its stands, parallel to the floor
     assert set(stretcher) >= {"internal_force_max_n", "hand_force_max_n", "lift_max_m"}
+
+
+@pytest.mark.parametrize("side", list(Side))
+def test_fsr_shares_put_the_load_centre_at_the_point_inside_and_pin_it_outside(side: Side) -> None:
+    """The shares are the point's bilinear coordinates: the FSR-weighted centre equals the
+    point to 1e-12 m for points inside the FSRs' quadrilateral, the shares are in [0, 1] and
+    sum to 1; a point beyond the front edge reads on that edge."""
+    fsr = np.array(nao.fsr_positions(side))
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        w = rng.dirichlet(np.ones(4))
+        point = w @ fsr  # a convex combination: inside the quadrilateral
+        shares = np.array(fsr_shares(side, float(point[0]), float(point[1])))
+        assert shares.min() >= 0.0 and abs(shares.sum() - 1.0) < 1e-12
+        np.testing.assert_allclose(shares @ fsr, point, atol=1e-12)
+    front = float(fsr[:, 0].max())
+    shares = np.array(fsr_shares(side, front + 0.05, float(fsr[:, 1].mean())))
+    assert abs(float((shares @ fsr)[0]) - front) < 1e-12

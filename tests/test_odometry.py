@@ -9,6 +9,7 @@ import numpy as np
 
 from common.robot.arm import REST, mirrored
 from common.robot.body import join_joints, legs_ik
+from common.robot.model import BodyPose
 from common.robot.nao import Side
 from common.robot.odometry import MEASURE_FILTER, FootOdometry, sole_in_sole
 
@@ -23,6 +24,13 @@ def _angles(feet: dict[Side, np.ndarray], com: tuple[float, float] = (0.04, 0.0)
     return join_joints(legs, {side: mirrored(REST, side) for side in Side})
 
 
+def _posed(angles: list[float]) -> BodyPose:
+    """The robot's body at these joint angles (what the odometry reads its soles from)."""
+    pose = BodyPose()
+    pose.set(angles)
+    return pose
+
+
 def _landed_long(by_m: float) -> list[float]:
     """The left foot landed `by_m` further along x than planned, the right where planned."""
     feet = dict(PLANNED)
@@ -35,7 +43,7 @@ def test_sole_in_sole_reads_where_the_ik_put_the_feet() -> None:
     right sole's frame is (0.081, 0.080), the right sole's yaw under the torso 0 (1e-6)."""
     angles = _landed_long(0.001)
     np.testing.assert_allclose(
-        sole_in_sole(Side.RIGHT, Side.LEFT, angles), [0.081, 0.08, 0.0], atol=1e-6
+        sole_in_sole(Side.RIGHT, Side.LEFT, _posed(angles)), [0.081, 0.08, 0.0], atol=1e-6
     )
 
 
@@ -45,13 +53,13 @@ def test_a_landing_is_measured_in_double_support_and_low_passed() -> None:
     IK); in single support and with a foot unloaded nothing is measured."""
     odometry = FootOdometry()
     angles = _landed_long(0.001)
-    odometry.update("right", PLANNED, angles, {Side.LEFT: 0.0, Side.RIGHT: 54.0}, 0.0, TS)
+    odometry.update("right", PLANNED, _posed(angles), {Side.LEFT: 0.0, Side.RIGHT: 54.0}, 0.0, TS)
     assert np.allclose(odometry.offsets[Side.LEFT], 0.0)
-    odometry.update("double", PLANNED, angles, {Side.LEFT: 2.0, Side.RIGHT: 52.0}, 0.0, TS)
+    odometry.update("double", PLANNED, _posed(angles), {Side.LEFT: 2.0, Side.RIGHT: 52.0}, 0.0, TS)
     assert np.allclose(odometry.offsets[Side.LEFT], 0.0)  # not yet carrying a quarter
     n = 20
     for _ in range(n):
-        odometry.update("double", PLANNED, angles, LOADED, 0.0, TS)
+        odometry.update("double", PLANNED, _posed(angles), LOADED, 0.0, TS)
     expected = 0.001 * (1 - (1 - MEASURE_FILTER) ** n)
     np.testing.assert_allclose(odometry.offsets[Side.LEFT], [expected, 0.0], atol=1e-6)
     np.testing.assert_allclose(odometry.offsets[Side.RIGHT], [0.0, 0.0])
@@ -64,9 +72,10 @@ def test_the_standing_soles_yaw_turns_the_measured_step() -> None:
     odometry = FootOdometry()
     angles = _landed_long(0.0)
     theta = 0.02
-    odometry.update("right", PLANNED, angles, {Side.LEFT: 0.0, Side.RIGHT: 54.0}, theta / TS, TS)
+    standing = {Side.LEFT: 0.0, Side.RIGHT: 54.0}
+    odometry.update("right", PLANNED, _posed(angles), standing, theta / TS, TS)
     for _ in range(400):
-        odometry.update("double", PLANNED, angles, LOADED, 0.0, TS)
+        odometry.update("double", PLANNED, _posed(angles), LOADED, 0.0, TS)
     step = np.array([0.08, 0.08])
     c, s = math.cos(theta), math.sin(theta)
     expected = np.array([c * step[0] - s * step[1], s * step[0] + c * step[1]]) - step
@@ -80,9 +89,9 @@ def test_a_swing_foot_goes_from_where_it_stood_to_its_planned_place() -> None:
     offset (exact)."""
     odometry = FootOdometry()
     angles = _landed_long(0.001)
-    odometry.update("right", PLANNED, angles, {Side.LEFT: 0.0, Side.RIGHT: 54.0}, 0.0, TS)
+    odometry.update("right", PLANNED, _posed(angles), {Side.LEFT: 0.0, Side.RIGHT: 54.0}, 0.0, TS)
     for _ in range(400):
-        odometry.update("double", PLANNED, angles, LOADED, 0.0, TS)
+        odometry.update("double", PLANNED, _posed(angles), LOADED, 0.0, TS)
     offset = odometry.offsets[Side.LEFT].copy()
     assert abs(offset[0] - 0.001) < 1e-6
     standing = odometry.feet(PLANNED, None, 1.0)
@@ -90,7 +99,7 @@ def test_a_swing_foot_goes_from_where_it_stood_to_its_planned_place() -> None:
     # the left foot swings (right support) …
     before = odometry.feet(PLANNED, Side.LEFT, 0.0)  # lift-off not registered yet: where it is
     np.testing.assert_allclose(before[Side.LEFT][:2], PLANNED[Side.LEFT][:2] + offset)
-    odometry.update("right", PLANNED, angles, {Side.LEFT: 0.0, Side.RIGHT: 54.0}, 0.0, TS)
+    odometry.update("right", PLANNED, _posed(angles), {Side.LEFT: 0.0, Side.RIGHT: 54.0}, 0.0, TS)
     for travel, share in ((0.0, 1.0), (0.5, 0.5), (1.0, 0.0)):
         feet = odometry.feet(PLANNED, Side.LEFT, travel)
         np.testing.assert_allclose(feet[Side.LEFT][:2], PLANNED[Side.LEFT][:2] + share * offset)

@@ -85,6 +85,10 @@ class PreviewController:
         self.options = options
         self._error_share = np.asarray(options.error_share, dtype=float)
         self._offset = options.preview_offset
+        self._padded_offset: Array | None = None
+        if options.preview_offset is not None:  # zeros beyond its end: windows are views
+            tail = np.zeros((gains.preview_steps + 1, 2))
+            self._padded_offset = np.vstack([options.preview_offset, tail])
 
     def offset_window(self, k: int) -> Array:
         """preview_offset(k+1 … k+N_L) (N_L, 2); zero where none is given."""
@@ -97,7 +101,12 @@ class PreviewController:
 
     def _preview(self, k: int, window: Array) -> Array:
         """The previewed reference with the links' own ZMP taken off (when given)."""
-        return window if self._offset is None else window - self.offset_window(k)
+        padded = self._padded_offset
+        if padded is None:
+            return window
+        steps = self.law.gains.preview_steps
+        start = min(k + 1, len(padded) - steps)
+        return window - padded[start : start + steps]
 
     def _observe(self, k: int, measured: Measurement | None) -> tuple[Array, Array, int]:
         """(X(k), p, the tick p belongs to): the model's in open loop, measured in closed."""

@@ -41,6 +41,7 @@ class Pose2:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rotation", rotation_z(self.theta_rad))
+        object.__setattr__(self, "_origin", np.array([self.x_m, self.y_m]))
 
     @property
     def origin(self) -> Array:
@@ -48,7 +49,7 @@ class Pose2:
 
     def to_local(self, points_m: Array) -> Array:
         """Points (…, 2) in the leader's frame → this frame."""
-        return (np.asarray(points_m) - self.origin) @ self.rotation
+        return (np.asarray(points_m) - self.__dict__["_origin"]) @ self.rotation
 
     def to_world(self, points_m: Array) -> Array:
         """Points (…, 2) in this frame → the leader's frame."""
@@ -85,7 +86,13 @@ class FormationMatrix:
 
     @property
     def position_offset_m(self) -> Array:
-        return self.delta[:2]
+        """(Δx, Δy) (a read-only array, computed once)."""
+        cached: Array | None = self.__dict__.get("_offset")
+        if cached is None:
+            cached = self.delta[:2]
+            cached.flags.writeable = False
+            object.__setattr__(self, "_offset", cached)
+        return cached
 
 
 def follower_reference(

@@ -16,6 +16,7 @@ straight walk, bit for bit.
 
 from __future__ import annotations
 
+import bisect
 import copy
 import enum
 import math
@@ -238,10 +239,17 @@ class GaitPlan:
 
     def phase_at(self, t_s: float) -> Phase:
         """The phase holding time t (the last one past the end)."""
-        for phase in self.phases:
-            if t_s < phase.t1_s:
-                return phase
-        return self.phases[-1]
+        phases = self.phases
+        ends = self._phase_ends()
+        return phases[min(bisect.bisect_right(ends, t_s), len(phases) - 1)]
+
+    def _phase_ends(self) -> list[float]:
+        """The phases' end times, in order (kept while `phases` is the same list)."""
+        cached = self.__dict__.get("_ends")
+        if cached is None or cached[0] is not self.phases:
+            cached = (self.phases, [phase.t1_s for phase in self.phases])
+            self.__dict__["_ends"] = cached
+        return cached[1]
 
     def support_at(self, t_s: float) -> str:
         """ "left" or "right" (the foot standing alone) in single support, else "double"."""
@@ -278,26 +286,38 @@ class GaitPlan:
 
     def _feet_poses_at(self, t_s: float) -> dict[Foot, tuple[Array, float]]:
         """Each foot's ankle (x, y, z) m and yaw (rad) at time t."""
-        feet = {
-            f: (np.append(self._ankle(f, p), 0.0), 0.0) for f, p in self.initial_feet_zmp.items()
-        }
-        for phase in self.phases:
-            if phase.kind is not PhaseKind.SINGLE:
-                continue
+        phases = self.phases
+        i = min(bisect.bisect_right(self._phase_ends(), t_s), len(phases) - 1)
+        landed = dict(self._landed_before()[i])  # (x, y), z, yaw of each foot
+        phase = phases[i]
+        if phase.kind is PhaseKind.SINGLE and phase.t0_s <= t_s < phase.t1_s:
             assert phase.swing is not None and phase.swing_from is not None
             assert phase.swing_to is not None
-            if t_s >= phase.t1_s:
-                feet[phase.swing] = (np.append(phase.swing_to, 0.0), phase.swing_yaw_to_rad)
-                continue
-            if t_s >= phase.t0_s:
-                tau = (t_s - phase.t0_s) / (phase.t1_s - phase.t0_s)
-                travel = self._travel(tau)
-                xy = phase.swing_from + travel * (phase.swing_to - phase.swing_from)
-                z = self.timing.swing_height_m * swing_height_profile(tau)
-                turn = phase.swing_yaw_to_rad - phase.swing_yaw_from_rad
-                feet[phase.swing] = (np.append(xy, z), phase.swing_yaw_from_rad + travel * turn)
-            break
-        return feet
+            tau = (t_s - phase.t0_s) / (phase.t1_s - phase.t0_s)
+            travel = self._travel(tau)
+            xy = phase.swing_from + travel * (phase.swing_to - phase.swing_from)
+            z = self.timing.swing_height_m * swing_height_profile(tau)
+            turn = phase.swing_yaw_to_rad - phase.swing_yaw_from_rad
+            landed[phase.swing] = (xy, z, phase.swing_yaw_from_rad + travel * turn)
+        return {f: (np.array((xy[0], xy[1], z)), yaw) for f, (xy, z, yaw) in landed.items()}
+
+    def _landed_before(self) -> list[dict[Foot, tuple[Array, float, float]]]:
+        """Where each foot stands ((x, y), 0, yaw) as each phase begins (kept while `phases`
+        is the same list)."""
+        cached = self.__dict__.get("_landed")
+        if cached is not None and cached[0] is self.phases:
+            return list(cached[1])
+        feet: dict[Foot, tuple[Array, float, float]] = {
+            f: (self._ankle(f, p), 0.0, 0.0) for f, p in self.initial_feet_zmp.items()
+        }
+        out = []
+        for phase in self.phases:
+            out.append(dict(feet))
+            if phase.kind is PhaseKind.SINGLE:
+                assert phase.swing is not None and phase.swing_to is not None
+                feet[phase.swing] = (phase.swing_to, 0.0, phase.swing_yaw_to_rad)
+        self.__dict__["_landed"] = (self.phases, out)
+        return out
 
     @staticmethod
     def _travel(tau: float) -> float:

@@ -45,8 +45,19 @@ class CartTableModel:
         )
 
     def step(self, state: Array, jerk: Array) -> Array:
-        """Advance (3, 2) state by one tick under per-axis jerk (2,) (Eq. 10)."""
-        return self.A @ state + self.B * jerk
+        """Advance (3, 2) state by one tick under per-axis jerk (2,) (Eq. 10): A·X + B·u,
+        written out (A's ones and zeros need no products)."""
+        ts = self.ts_s
+        h2, h3 = ts**2 / 2, ts**3 / 6
+        (x, y), (vx, vy), (ax, ay) = state.tolist()
+        jx, jy = float(jerk[0]), float(jerk[1])
+        return np.array(
+            [
+                [x + ts * vx + h2 * ax + h3 * jx, y + ts * vy + h2 * ay + h3 * jy],
+                [vx + ts * ax + h2 * jx, vy + ts * ay + h2 * jy],
+                [ax + ts * jx, ay + ts * jy],
+            ]
+        )
 
     def zmp(self, state: Array) -> Array:
         """ZMP (2,) of a (3, 2) state: p = x − (zc/g)·ẍ (Eq. 7)."""

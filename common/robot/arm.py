@@ -12,7 +12,7 @@ from common.control.lipm import Array
 from common.errors import TandemError
 from common.robot.body import hand_point
 from common.robot.kinematics import arm_rotations
-from common.robot.nao import ARM_JOINTS, Side, joint_limit
+from common.robot.nao import ARM_JOINTS, SIDES, Side, joint_limit
 
 
 def trapezoid(tau: float, accel_fraction: float = 0.25) -> float:
@@ -90,11 +90,37 @@ class ArmMotion:
 
     def at(self, t_s: float) -> dict[Side, Array]:
         s = move_share(t_s, self.t0_s, self.duration_s)
-        pose = tuple(a + s * (b - a) for a, b in zip(self.start, self.end, strict=True))
-        return {side: clamp_arm(side, mirrored(pose, side)) for side in Side}
+        pose = [a + s * (b - a) for a, b in zip(self.start, self.end, strict=True)]
+        return {side: _clamped_mirror(side, pose) for side in SIDES}
+
+
+_ARM_LIMITS = {
+    side: (
+        np.array([joint_limit(side, j).low for j in ARM_JOINTS]),
+        np.array([joint_limit(side, j).high for j in ARM_JOINTS]),
+    )
+    for side in SIDES
+}
 
 
 def clamp_arm(side: Side, q: Array) -> Array:
     """Arm angles held inside NAO's limits."""
-    limits = [joint_limit(side, j) for j in ARM_JOINTS]
-    return np.array([np.clip(v, lim.low, lim.high) for v, lim in zip(q, limits, strict=True)])
+    low, high = _ARM_LIMITS[side]
+    return np.minimum(np.maximum(q, low), high)
+
+
+_MIRROR = {Side.LEFT: (1.0, 1.0, 1.0, 1.0, 1.0), Side.RIGHT: (1.0, -1.0, -1.0, -1.0, 1.0)}
+_ARM_BOUNDS = {
+    side: tuple(zip(low.tolist(), high.tolist(), strict=True))
+    for side, (low, high) in _ARM_LIMITS.items()
+}
+
+
+def _clamped_mirror(side: Side, pose: list[float]) -> Array:
+    """mirrored(pose, side) held inside NAO's limits (clamp_arm), on plain floats."""
+    return np.array(
+        [
+            min(max(value * sign, low), high)
+            for value, sign, (low, high) in zip(pose, _MIRROR[side], _ARM_BOUNDS[side], strict=True)
+        ]
+    )

@@ -387,12 +387,16 @@ class CoMObserver:
         self.state = np.array(state, dtype=float)
         spread = min(0.05, (1.0 - pole) / 4)
         self.gain = observer_gain(model.A, (pole, pole + spread, pole + 2 * spread))  # (3,)
+        self._gain = self.gain.tolist()
 
     def predict(self, jerk: Array) -> Array:
         self.state = self.model.step(self.state, jerk)
         return self.state
 
     def correct(self, position_m: Array) -> Array:
-        innovation = np.asarray(position_m) - self.state[0]
-        self.state = self.state + np.outer(self.gain, innovation)
+        (x, y), (px, py) = self.state[0].tolist(), (float(position_m[0]), float(position_m[1]))
+        ix, iy = px - x, py - y
+        rows = self.state.tolist()
+        gains = zip(rows, self._gain, strict=True)
+        self.state = np.array([[r[0] + g * ix, r[1] + g * iy] for r, g in gains])
         return self.state

@@ -1,11 +1,14 @@
 """One robot's tick: sensors in → CoM and ZMP estimates → DMPC → leg IK → joint targets out.
 
 Robot-side only (no simulator): it reads what a NAO's hardware gives (joint angles, the four
-FSRs of each sole) and writes joint position targets.
+FSRs of each sole, the IMU) and writes joint position targets. Forward kinematics and the
+whole-body CoM come from the robot's own body model in MuJoCo (common/robot/model.py): one pass
+for the sensed angles, one per IK round, one for the targets sent.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,42 +19,28 @@ from common.control.lipm import Array, CartTableModel, rest_state
 from common.control.preview import LoopMode, Measurement, ReferenceTrack
 from common.protocol.codec import Header
 from common.protocol.messages import RobotState, Sensors
-from common.robot.body import (
-    CoMObserver,
-    SensorError,
-    centre_of_pressure,
-    com_from_stance,
-    join_joints,
-    load_zmp_shift,
-    sole_pose,
-    solve_whole_body,
-    split_joints,
-    torso_rotation,
-    whole_body_com,
-)
+from common.robot import whole_body
+from common.robot.body import CoMObserver, fsr_sites_world
 from common.robot.floor_tilt import FloorTilt
-from common.robot.hand_load import hand_load_kg
-from common.robot.kinematics import leg_fk
-from common.robot.leg_ik import KinematicsError
+from common.robot.hand_load import SHOULDER_PITCH, hand_load_kg
+from common.robot.leg_ik import KinematicsError, Mat3
+from common.robot.model import BodyPose
 from common.robot.motion import Motion
-from common.robot.nao import Side
+from common.robot.nao import SIDES, Side
 from common.robot.odometry import FootOdometry
 from common.robot.stabiliser import Corrections, Stabiliser, StabiliserConfig
-
-
-def standing_joints(motion: Motion, com_m: Array, com_height_m: float) -> list[float]:
-    """Joint angles of the initial stand: the whole-body CoM over com_m, feet where the gait
-    starts."""
-    arms = motion.arm_angles(0.0)
-    legs, _ = solve_whole_body(com_m, com_height_m, motion.feet(0.0), arms)
-    return join_joints(legs, arms)
-
+from common.timing import TickProfile
 
 LOADED_N = 1.0  # a sole carrying less than this does not locate the body
+AIRBORNE_N = 1.0  # soles carrying less than this in all: the robot is not on the ground
 SAG_FILTER_S = 0.03  # low-pass of the stance leg's sag
 LOAD_FILTER_S = 0.03  # low-pass of the load the arms' servos read
 LOAD_LIMIT_KG = (-1.0, 5.0)  # a read load outside this is clipped (a collision, a fall)
 STOP_HORIZON_S = 10.0  # a stopped robot's own walk is tracked this far ahead
+FSR_SITES = {  # each sole's four FSR sites (x, y) in its ankle frame, as plain floats
+    side: tuple((float(x), float(y)) for x, y in fsr_sites_world(side, np.zeros(2)))
+    for side in SIDES
+}
 
 
 @dataclass
@@ -62,6 +51,13 @@ class TickResult:
     zmp_tick: int
     joint_targets: list[float]
     load_shift: Array  # how far the held load moves the soles' ZMP from the body's own
+
+
+def _undo_tilt(roll_rad: float, pitch_rad: float) -> Mat3:
+    """(Ry(pitch)·Rx(roll))ᵀ, row-major: the turn that undoes a tilt."""
+    ca, sa = math.cos(roll_rad), math.sin(roll_rad)
+    cb, sb = math.cos(pitch_rad), math.sin(pitch_rad)
+    return (cb, 0.0, -sb, sb * sa, ca, cb * sa, sb * ca, -sa, cb * ca)
 
 
 class BodyControl:
@@ -81,137 +77,180 @@ class BodyControl:
         self.controller = controller
         self.observer = CoMObserver(model, rest_state(start_com_m), observer_pole)
         self.stabiliser = None if stabiliser is None else Stabiliser(stabiliser, model.ts_s)
+        self.measured = BodyPose()  # the sensed angles, this tick
+        self.working = BodyPose()  # the IK's rounds
+        self.sent = BodyPose()  # the targets sent last
         self._sensors: Sensors | None = None
         self.floor = FloorTilt(model.ts_s)  # what the swing sole is levelled against
         self._zmp: Array = np.zeros(2)  # the soles' ZMP
         self._load_shift: Array = np.zeros(2)
         self._sag: Array = np.zeros(3)
         self._held_kg: float | None = None  # the load the arms' servos read (low-passed)
-        self._previous_angles: Array | None = None
+        self._previous_angles: list[float] | None = None
         self._last_jerk: Array = np.zeros(2)
         self._started = False
         self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
         self.ik_failure: str | None = None
         self.last_targets: list[float] | None = None
-        self._com_in_torso: Array | None = None  # the last IK's, to warm-start the next
+        self._com_in_torso: tuple[float, float, float] | None = None  # the last IK's offset
+        self._offsets: list[tuple[float, float, float]] = []  # the IK's last three offsets
+        self._newton = whole_body.OffsetNewton()
         odometry = stabiliser is not None and stabiliser.leg_odometry > 0
         self.odometry = FootOdometry() if odometry else None  # None: the plan's feet
+        self._feet: dict[float, dict[Side, Array]] = {}  # feet(t) until the odometry moves
+        self.profile = TickProfile("body", directory="")  # the loop's, when it profiles
 
     def feet(self, t_s: float) -> dict[Side, Array]:
         """Where the feet stand and swing at t: the plan's, placed by the leg odometry when it
-        runs (FootOdometry)."""
-        planned = self.motion.feet(t_s)
-        if self.odometry is None:
-            return planned
-        swing = self.motion.swing_side(t_s)
-        return self.odometry.feet(planned, swing, self.motion.swing_travel(t_s))
+        runs (FootOdometry). Kept until the odometry next learns something (a new dict each
+        call; the arrays are shared: never change them in place)."""
+        found = self._feet.get(t_s)
+        if found is None:
+            planned = self.motion.feet(t_s)
+            if self.odometry is not None:
+                swing = self.motion.swing_side(t_s)
+                planned = self.odometry.feet(planned, swing, self.motion.swing_travel(t_s))
+            found = self._feet[t_s] = planned
+        return dict(found)
 
+    # --- estimation ---------------------------------------------------------------------
     def measure(self, k: int, sensors: Sensors) -> Measurement:
         """CoM state from the joint angles (the whole-body CoM placed from each loaded sole,
         flat, weighted by the sole's load; observer); the body's ZMP: the FSRs' less what the
         held load adds (load_zmp_shift), so that the DMPC keeps the body's CoM on its plan and
-        the soles carry the load's moment. (Placing the CoM along the IMU's torso tilt instead
-        was tried in physics and tracked worse: docs/physics.md.)"""
+        the soles carry the load's moment."""
         ts = self.model.ts_s
         t = k * ts
-        com_in_torso = whole_body_com(sensors.joint_angles)
-        loads = {Side.LEFT: sum(sensors.fsr_left), Side.RIGHT: sum(sensors.fsr_right)}
+        self.measured.set(sensors.joint_angles)
+        com_in_torso = self.measured.com()
+        left, right = sensors.fsr_left, sensors.fsr_right
+        loads = {Side.LEFT: left[0] + left[1] + left[2] + left[3]}
+        loads[Side.RIGHT] = right[0] + right[1] + right[2] + right[3]
         if self.odometry is not None:
             self.odometry.update(
                 self.motion.support(t),
                 self.motion.feet(t),
-                sensors.joint_angles,
+                self.measured,
                 loads,
                 sensors.gyro[2],
                 ts,
             )
-        com = self.com_position(t, sensors, com_in_torso, loads)[:2]
+        self._feet.clear()  # the feet as the odometry now places them
+        com = self.com_position(t, com_in_torso, loads)
         if self._started:
             self.observer.predict(self._last_jerk)
         self._started = True
         state = self.observer.correct(com)
-        fsr_feet = self.feet(sensors.fsr_tick * ts)
-        try:
-            zmp = centre_of_pressure(
-                {Side.LEFT: sensors.fsr_left, Side.RIGHT: sensors.fsr_right},
-                {side: fsr_feet[side][:2] for side in Side},
-            )
-            self.airborne_ticks = 0
-        except SensorError:
+        zmp = self._centre_of_pressure(sensors)
+        if zmp is None:
             # no weight on the soles (a fall, or a world still settling): the model's ZMP
-            # stands in, and the caller stops the robot if it lasts
+            # stands in, and the robot stops if it lasts
             self.airborne_ticks += 1
             zmp = self.model.zmp(state)
+        else:
+            self.airborne_ticks = 0
         self._sensors, self._zmp = sensors, zmp
         if self.stabiliser is not None and self.stabiliser.config.swing_level > 0:
-            self.floor.update(sensors.torso_angle, sensors.joint_angles, loads)  # for _level
-        self._load_shift = load_zmp_shift(sensors.joint_angles, self._held_load_kg(t), com_in_torso)
+            self.floor.update(sensors.torso_angle, self.measured, loads)  # for _level
+        self._load_shift = self._load_zmp_shift(self._held_load_kg(t), com_in_torso)
         return Measurement(state.copy(), zmp - self._load_shift, sensors.fsr_tick)
+
+    def _centre_of_pressure(self, sensors: Sensors) -> Array | None:
+        """The ZMP the soles measure: Σ fᵢ·rᵢ / Σ fᵢ over every FSR, each sole's sensors where
+        its foot stood at the FSRs' tick; None when the soles carry less than AIRBORNE_N."""
+        feet = self.feet(sensors.fsr_tick * self.model.ts_s)
+        total = mx = my = 0.0
+        for side, forces in ((Side.LEFT, sensors.fsr_left), (Side.RIGHT, sensors.fsr_right)):
+            ax, ay = float(feet[side][0]), float(feet[side][1])
+            for (sx, sy), force in zip(FSR_SITES[side], forces, strict=True):
+                f = force if force > 0.0 else 0.0
+                total += f
+                mx += f * (sx + ax)
+                my += f * (sy + ay)
+        if total < AIRBORNE_N:
+            return None
+        return np.array([mx / total, my / total])
+
+    def _load_zmp_shift(self, load_kg: float, com_in_torso: Array) -> Array:
+        """(2,) how far a load held in the hands (load_kg shared by both, hanging still) moves
+        the ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright (a
+        negative load: the hands pushed up, the shift points back)."""
+        if load_kg == 0:
+            return np.zeros(2)
+        (lx, ly, _), (rx, ry, _) = (self.measured.hand(side).tolist() for side in SIDES)
+        cx, cy, _ = com_in_torso.tolist()
+        share = load_kg / (self.measured.total_mass_kg + load_kg)
+        return np.array([share * ((lx + rx) / 2 - cx), share * ((ly + ry) / 2 - cy)])
 
     def _held_load_kg(self, t_s: float) -> float:
         """What the hands hold at t: read from the arms' servos (hand_load_kg, low-passed) with
-        the stabiliser's `load_sensing`, else the plan's (the lift's load, ramped over the lift
-        and the place). Once per tick, after the sensors are in: it keeps the angles for the
-        next tick's rates."""
+        `load_sensing`, else the plan's (the lift's load, ramped over the lift and the place).
+        Once per tick, after the sensors are in: it keeps the angles for the next tick's
+        rates."""
         sensors = self._sensors
-        angles = None if sensors is None else np.asarray(sensors.joint_angles, dtype=float)
+        angles = None if sensors is None else sensors.joint_angles
         previous, self._previous_angles = self._previous_angles, angles
         sensing = self.stabiliser is not None and self.stabiliser.config.load_sensing > 0
         if not sensing or angles is None or previous is None or self.last_targets is None:
             return self.motion.load_kg(t_s)
-        rates = (angles - previous) / self.model.ts_s
-        read = float(np.clip(hand_load_kg(angles, self.last_targets, rates), *LOAD_LIMIT_KG))
+        ts = self.model.ts_s
+        rates = [0.0] * len(angles)
+        for i in SHOULDER_PITCH.values():  # all the reading needs of the rates
+            rates[i] = (angles[i] - previous[i]) / ts
+        read = hand_load_kg(angles, self.last_targets, rates, self.measured)
+        read = min(max(read, LOAD_LIMIT_KG[0]), LOAD_LIMIT_KG[1])
         alpha = self.model.ts_s / (self.model.ts_s + LOAD_FILTER_S)
         held = read if self._held_kg is None else self._held_kg + alpha * (read - self._held_kg)
         self._held_kg = held
         return held
 
-    def com_position(
-        self, t_s: float, sensors: Sensors, com_in_torso: Array, loads: dict[Side, float]
-    ) -> Array:
-        """The whole-body CoM (3,) in this robot's frame from its sensors at time t, given its
-        place in the torso frame (whole_body_com of the sensed joint angles) and each sole's
-        FSR load (N)."""
-        joints = split_joints(sensors.joint_angles)
+    def com_position(self, t_s: float, com_in_torso: Array, loads: dict[Side, float]) -> Array:
+        """The whole-body CoM (x, y) in this robot's frame from the sensed pose at time t
+        (self.measured), given its place in the torso frame and each sole's FSR load (N): from
+        each loaded sole, flat where its foot stands, weighted by its load."""
         feet = self.feet(t_s)
-        support = self.motion.support(t_s)
         if loads[Side.LEFT] < LOADED_N and loads[Side.RIGHT] < LOADED_N:
-            stance = Side.RIGHT if support == "right" else Side.LEFT
-            loads = {side: float(side is stance) for side in Side}
+            stance = Side.RIGHT if self.motion.support(t_s) == "right" else Side.LEFT
+            loads = {side: float(side is stance) for side in SIDES}
         weights = {
             side: max(load, 0.0) if load >= LOADED_N else 0.0 for side, load in loads.items()
         }
-        total = sum(weights.values())
-        com = np.zeros(3)
+        total = weights[Side.LEFT] + weights[Side.RIGHT]
+        cx, cy, cz = com_in_torso.tolist()
+        x = y = 0.0
         for side, weight in weights.items():
             if weight > 0:
-                leg = joints[f"{side.value}_leg"]
-                sole = sole_pose(np.append(feet[side][:2], 0.0))
-                com += weight / total * com_from_stance(sole, side, leg, com_in_torso)
-        return com
+                rotation, origin = self.measured.sole(side)
+                (r00, r01, _), (r10, r11, _), (r20, r21, _) = rotation.tolist()
+                dx, dy, dz = cx - origin[0], cy - origin[1], cz - origin[2]
+                # the torso placed from the flat sole: CoM = foot + Rᵀ·(c − p)
+                share = weight / total
+                x += share * (float(feet[side][0]) + (r00 * dx + r10 * dy + r20 * dz))
+                y += share * (float(feet[side][1]) + (r01 * dx + r11 * dy + r21 * dz))
+        return np.array([x, y])
 
+    # --- control ------------------------------------------------------------------------
     def command(self, k: int, output: ControlOutput) -> list[float]:
         """Joint targets reaching the controller's CoM target at tick k+1; if the legs cannot
         reach it, the last targets are held and `ik_failure` says why (the caller stops)."""
         t_next = (k + 1) * self.model.ts_s
         target, feet, corrections = self.ik_targets(k, output)
         swing = self.motion.swing_side(t_next)
+        arms = {side: a.tolist() for side, a in self.motion.arm_angles(t_next).items()}
         try:
-            arms = self.motion.arm_angles(t_next)
-            legs, self._com_in_torso = solve_whole_body(
+            legs, offset = whole_body.solve(
+                self.working,
                 target,
                 self.model.com_height_m,
-                feet,
+                {side: xyz.tolist() for side, xyz in feet.items()},
                 arms,
                 sole_rotations=self._level(t_next),
-                start_offset=self._com_in_torso,
+                start_offset=self._predicted_offset(),
                 swing=swing,
+                newton=self._newton,
             )
-            if corrections is not None:
-                legs = {
-                    side: angles + np.r_[0, 0, 0, 0, corrections.ankle_rad[side]]
-                    for side, angles in legs.items()
-                }
+            self._com_in_torso = offset
+            self._offsets = [*self._offsets[-2:], offset]
         except KinematicsError as exc:
             self.ik_failure = (
                 f"{exc} (CoM target {np.round(target * 1e3, 1).tolist()} mm, feet "
@@ -223,8 +262,23 @@ class BodyControl:
             if self.last_targets is None:
                 raise
             return self.last_targets
-        self.last_targets = join_joints(legs, arms)
-        return self.last_targets
+        if corrections is not None:
+            for side in SIDES:
+                pitch, roll = corrections.ankle_rad[side].tolist()
+                angles = legs[side]
+                legs[side] = (*angles[:4], angles[4] + pitch, angles[5] + roll)
+        targets = whole_body.joined(legs, arms)
+        self.last_targets = targets
+        self.sent.set(targets, com=False)
+        return targets
+
+    def _predicted_offset(self) -> tuple[float, float, float] | None:
+        """The CoM's offset in the torso frame a tick on, extrapolated from its last three (it
+        moves smoothly with the legs): the IK's first guess."""
+        if len(self._offsets) < 3:
+            return self._com_in_torso
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = self._offsets
+        return (3 * (c0 - b0) + a0, 3 * (c1 - b1) + a1, 3 * (c2 - b2) + a2)
 
     def ik_targets(
         self, k: int, output: ControlOutput
@@ -237,7 +291,9 @@ class BodyControl:
         planned = output.next_state(self.model)
         target = self._led(planned, output.jerk)[0]
         feet = self.feet(t_next)
+        self.profile.mark("control")
         corrections = self._stabilise(k, planned)
+        self.profile.mark("stabiliser")
         if corrections is not None:
             target = target + corrections.com_m
             feet = {
@@ -263,24 +319,22 @@ class BodyControl:
 
     def _stance_error(self, stance: Side) -> Array:
         """(3,) how far the stance sole sits from where the last targets put it, in the torso
-        frame (measured − commanded leg angles through the leg's FK), low-passed: the servos
+        frame (the sensed pose's sole less the sent targets' sole), low-passed: the servos
         give under the body's weight (the torso rides lower, and a swing foot placed from the
-        plan would land early and short) and lag behind its lateral sway (±2 mm with the
-        sway's velocity: docs/physics.md). Zero without the stabiliser or with neither
-        `swing_sag_compensation` nor `lateral_lag_feedback`."""
+        plan would land early and short) and lag behind its lateral sway. Zero without the
+        stabiliser or with neither `swing_sag_compensation` nor `lateral_lag_feedback`."""
         if self.stabiliser is None or self._sensors is None or self.last_targets is None:
             return np.zeros(3)
         config = self.stabiliser.config
         if config.swing_sag_compensation <= 0 and config.lateral_lag_feedback <= 0:
             return np.zeros(3)
-        key = f"{stance.value}_leg"
-        measured = leg_fk(stance, split_joints(self._sensors.joint_angles)[key])[:3, 3]
-        commanded = leg_fk(stance, split_joints(self.last_targets)[key])[:3, 3]
+        measured = self.measured.sole(stance)[1]
+        commanded = self.sent.sole(stance)[1]
         alpha = self.model.ts_s / (self.model.ts_s + SAG_FILTER_S)
         self._sag = self._sag + alpha * ((measured - commanded) - self._sag)
         return self._sag
 
-    def _level(self, t_s: float) -> dict[Side, Array] | None:
+    def _level(self, t_s: float) -> dict[Side, Mat3] | None:
         """The swing sole's turn in the torso frame that keeps it parallel to the floor under
         the torso's measured tilt against it (stabiliser `swing_level`; FloorTilt); None in
         double support or when off."""
@@ -291,7 +345,7 @@ class BodyControl:
         if share <= 0 or swing is None:
             return None
         roll, pitch = self.floor.torso_against_floor(self._sensors.torso_angle)
-        return {swing: torso_rotation(share * roll, share * pitch).T}
+        return {swing: _undo_tilt(share * roll, share * pitch)}
 
     def _stabilise(self, k: int, planned: Array) -> Corrections | None:
         """The stabiliser's corrections for the next targets (None when it is off)."""
@@ -300,16 +354,19 @@ class BodyControl:
         t = k * self.model.ts_s
         feet = self.feet(t)
         inset = self.motion.gait.zmp_inset_m
-        ankles = {side: xyz[:2] for side, xyz in feet.items()}
-        feet_zmp: dict[Side, Array] = {
-            side: ankles[side] - np.array([0.0, side.sign * inset]) for side in Side
-        }
+        sx, sy = self._load_shift.tolist()  # the stabiliser works on the soles' ZMP
+        ankles: dict[Side, tuple[float, float]] = {}
+        feet_zmp: dict[Side, tuple[float, float]] = {}
+        for side in SIDES:
+            x, y, _ = feet[side].tolist()
+            ankles[side] = (x, y)
+            feet_zmp[side] = (x + sx, y - side.sign * inset + sy)
+        (px, py), _, (ax, ay) = planned.tolist()
+        tilt = -self.model.com_height_m / self.model.gravity_mps2  # p = x − (zc/g)·ẍ
         sensors = self._sensors
-        shift = self._load_shift  # the stabiliser works on the soles' ZMP
-        feet_zmp = {side: point + shift for side, point in feet_zmp.items()}
         return self.stabiliser.step(
-            self.model.zmp(planned) + shift,
-            self._zmp,
+            (px + tilt * ax + sx, py + tilt * ay + sy),
+            self._zmp.tolist(),
             self.motion.support(t),
             ankles,
             feet_zmp,
@@ -318,18 +375,24 @@ class BodyControl:
         )
 
     def step(self, k: int, sensors: Sensors, leader: LeaderSample | None) -> TickResult:
+        profile = self.profile
         measured = self.measure(k, sensors)
+        profile.mark("estimation")
         output = self.controller.control(k, measured, leader)
         self._last_jerk = output.jerk
+        profile.mark("control")
         targets = self.command(k, output)
+        profile.mark("kinematics")
         return TickResult(
             output.jerk, output, self._zmp, sensors.fsr_tick, targets, self._load_shift.copy()
         )
 
+    # --- stopping and reporting ---------------------------------------------------------
     def stop(self, k: int) -> None:
         """A safety stop at tick k: the walk brought to a stand as soon as it safely can, the
         arms held (the load), this robot's own stopped walk tracked from now."""
         self.motion.stop(k * self.model.ts_s)
+        self._feet.clear()
         self.track_own_stop(k, horizon_ticks=round(STOP_HORIZON_S / self.model.ts_s))
 
     def state_message(
@@ -337,19 +400,18 @@ class BodyControl:
     ) -> RobotState:
         """This tick's RobotState (own frame): the CoM estimate, the soles' ZMP of its tick
         and the reference it should meet (the body's plus the held load's shift)."""
-        x = self.observer.state
-        shift = result.load_shift
+        x = self.observer.state.tolist()
+        shift = result.load_shift.tolist()
+        zmp = result.zmp_measured.tolist()
+        reference = result.output.reference_m.tolist()
         return RobotState(
             **header,
             tick=k,
-            com_x=(float(x[0, 0]), float(x[1, 0]), float(x[2, 0])),
-            com_y=(float(x[0, 1]), float(x[1, 1]), float(x[2, 1])),
-            zmp_measured=(float(result.zmp_measured[0]), float(result.zmp_measured[1])),
-            zmp_reference=(
-                float(result.output.reference_m[0] + shift[0]),
-                float(result.output.reference_m[1] + shift[1]),
-            ),
-            zmp_load_shift=(float(shift[0]), float(shift[1])),
+            com_x=(x[0][0], x[1][0], x[2][0]),
+            com_y=(x[0][1], x[1][1], x[2][1]),
+            zmp_measured=(zmp[0], zmp[1]),
+            zmp_reference=(reference[0] + shift[0], reference[1] + shift[1]),
+            zmp_load_shift=(shift[0], shift[1]),
             support=self.motion.support(k * self.model.ts_s),  # type: ignore[arg-type]
             zmp_tick=result.zmp_tick,
             stopping=stopping,

@@ -10,14 +10,13 @@ sole turned to the horizon lands on its heel or toe.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
 
 import numpy as np
 
-from common.control.lipm import Array
-from common.robot.body import both_soles_loaded, roll_pitch, split_joints, torso_rotation
-from common.robot.kinematics import leg_fk
-from common.robot.nao import Side
+from common.robot.body import both_soles_loaded
+from common.robot.model import BodyPose
+from common.robot.nao import SIDES, Side
 
 FLOOR_FILTER_S = 0.5  # low-pass of the double-support samples
 
@@ -32,21 +31,35 @@ class FloorTilt:
     def update(
         self,
         torso_angle: tuple[float, float],
-        joint_angles: Sequence[float] | Array,
+        pose: BodyPose,
         loads_n: dict[Side, float],
     ) -> None:
-        """One tick's IMU roll and pitch, joint angles and each sole's FSR load (N)."""
+        """One tick's IMU roll and pitch, the measured angles' pose and each sole's FSR load
+        (N)."""
         if not both_soles_loaded(loads_n):
             return
-        torso = torso_rotation(*torso_angle)
-        legs = split_joints(joint_angles)
-        sample = np.mean(
-            [roll_pitch(torso @ leg_fk(side, legs[f"{side.value}_leg"])[:3, :3]) for side in Side],
-            axis=0,
-        )
+        roll, pitch = torso_angle
+        # the third row of the torso's rotation Ry(pitch)·Rx(roll): all a tilt needs
+        cp = math.cos(pitch)
+        up = (-math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll))
+        rolls, pitches = 0.0, 0.0
+        for side in SIDES:
+            sole = pose.sole(side)[0].tolist()
+            row = [up[0] * a + up[1] * b + up[2] * c for a, b, c in zip(*sole, strict=True)]
+            rolls += math.atan2(row[1], row[2])
+            pitches += math.asin(min(max(-row[0], -1.0), 1.0))
+        sample = np.array([rolls / 2, pitches / 2])
         self.roll_pitch += self.alpha * (sample - self.roll_pitch)
 
     def torso_against_floor(self, torso_angle: tuple[float, float]) -> tuple[float, float]:
-        """The torso's roll and pitch against the floor (the IMU's, less the floor's tilt)."""
-        floor = torso_rotation(*self.roll_pitch)
-        return roll_pitch(floor.T @ torso_rotation(*torso_angle))
+        """The torso's roll and pitch against the floor (the IMU's, less the floor's tilt):
+        those of Fᵀ·T, F and T the floor's and the torso's Ry(pitch)·Rx(roll); its third row
+        is F's third column (sp·cr, −sr, cp·cr) times T."""
+        fr, fp = self.roll_pitch.tolist()
+        f0, f1, f2 = math.sin(fp) * math.cos(fr), -math.sin(fr), math.cos(fp) * math.cos(fr)
+        tr, tp = torso_angle
+        cr, sr, cp, sp = math.cos(tr), math.sin(tr), math.cos(tp), math.sin(tp)
+        row0 = f0 * cp - f2 * sp
+        row1 = f0 * sp * sr + f1 * cr + f2 * cp * sr
+        row2 = f0 * sp * cr - f1 * sr + f2 * cp * cr
+        return math.atan2(row1, row2), math.asin(min(max(-row0, -1.0), 1.0))

@@ -19,35 +19,38 @@ from collections.abc import Sequence
 
 from common.control.lipm import Array
 from common.robot import nao
-from common.robot.body import arm_mass_table, hand_point, split_joints
-from common.robot.kinematics import arm_rotations
-from common.robot.nao import Side
+from common.robot.model import BodyPose
+from common.robot.nao import JOINT_ORDER, SIDES, Side
 
 GRAVITY = 9.81
 MIN_LEVER_M = 0.02  # a hand closer than this (in x) to its shoulder tells nothing of its load
+
+
+SHOULDER_PITCH = {
+    side: JOINT_ORDER.index(f"{'L' if side is Side.LEFT else 'R'}ShoulderPitch") for side in SIDES
+}
 
 
 def hand_load_kg(
     measured: Sequence[float] | Array,
     commanded: Sequence[float] | Array,
     rates: Sequence[float] | Array,
+    pose: BodyPose | None = None,
 ) -> float:
     """The mass (kg) both hands hold up, from all joints' measured angles, the targets sent for
-    them and the measured angles' rates (rad/s), in JOINT_ORDER; 0 where a hand has no lever."""
+    them and the measured angles' rates (rad/s), in JOINT_ORDER; 0 where a hand has no lever.
+    `pose`: the measured angles' pose when the caller has it (else one is computed)."""
     kp, kv, _ = nao.ARM_SERVO
     damping = kv + nao.JOINT_DAMPING_NMS
-    angles, targets, speeds = (split_joints(v) for v in (measured, commanded, rates))
-    masses, coms = arm_mass_table()
+    if pose is None:
+        pose = BodyPose()
+        pose.set(measured)
     total = 0.0
-    for side in Side:
-        key = f"{side.value}_arm"
-        rotations, origins = arm_rotations(side, angles[key])
-        shoulder = origins[0]
-        lever = hand_point(rotations, origins)[0] - shoulder[0]
+    for side in SIDES:
+        moment, lever = pose.arm_moment_about_shoulder(side)
         if abs(lever) < MIN_LEVER_M:
             continue
-        links_x = (rotations @ coms)[:, 0, 0] + origins[:, 0]
-        weight_moment = GRAVITY * float(masses @ (links_x - shoulder[0]))
-        servo = kp * (targets[key][0] - angles[key][0]) - damping * speeds[key][0]
-        total += -(servo + weight_moment) / (GRAVITY * lever)
+        i = SHOULDER_PITCH[side]
+        servo = kp * (commanded[i] - measured[i]) - damping * rates[i]
+        total += -(servo + GRAVITY * moment) / (GRAVITY * lever)
     return total

@@ -37,6 +37,7 @@ from common.robot.role import Role, RoleContext
 from common.robot.safety import Observations, SafetyMonitor, StopKind, StopReason
 from common.robot.task import task_end_ns
 from common.scenario import Scenario
+from common.timing import TickProfile
 from common.transport.impairment import ImpairedLink
 from common.transport.session import Attach, Bus, Verify
 from common.viz.recorder import RunRecorder
@@ -134,6 +135,7 @@ class RobotLoop:
             verify,
             attach,
         )
+        self.profile = TickProfile(role.name)
         self.stop_reason: StopReason | None = None
         self.stop_tick: int | None = None
         self.standing_tick: int | None = None
@@ -161,6 +163,7 @@ class RobotLoop:
             return self._ticks(plan)
         finally:
             self.recorder.close()
+            self.profile.write()
 
     def _body(self, plan: Plan) -> BodyControl:
         on = (
@@ -186,6 +189,7 @@ class RobotLoop:
 
     def _ticks(self, plan: Plan) -> int:
         body = self._body(plan)
+        body.profile = profile = self.profile
         feed = self._feed()
         safety = self.scenario.safety
         ts = self.scenario.model.ts_s
@@ -200,8 +204,11 @@ class RobotLoop:
         peer_responsive = True
         last_tick = -1
         while True:
+            profile.tick()
+            profile.mark("other")
             wait_s = FIRST_SAMPLE_WAIT_S if last_tick < 0 else safety.sensor_timeout_s
             reading = self._next_sample(last_tick, wait_s)
+            profile.mark("waits")
             if reading is None:
                 return self._world_gone(last_tick, feed, body)
             k = last_tick = reading.tick
@@ -212,10 +219,12 @@ class RobotLoop:
             if peer_responsive and k > 0:
                 peer_wait = safety.peer_wait_s if k > EARLY_TICKS else EARLY_PEER_WAIT_S
                 peer_responsive = self._await_peer(feed, k, peer_wait)
+            profile.mark("waits")
             now = self.clock.now_ns()
             self.role.serve(now)
             self.executor.poll(now)
             peer = feed.visible(now)
+            profile.mark("plan and peer")
             reason = self.monitor.check(
                 Observations(
                     k,
@@ -229,6 +238,7 @@ class RobotLoop:
             )
             if reason is not None:
                 self._stop(k, reason, body)
+            profile.mark("safety")
             result = body.step(k, reading, self.role.leader_sample(k, peer))
             status = self._answer(k, body, result, feed, now >= end_ns)
             if status is not None:
@@ -251,7 +261,9 @@ class RobotLoop:
         )
         state = body.state_message(k, self.stamper.header(), result, stopping, done)
         self.peer.publish(state)
+        self.profile.mark("messaging")
         self._log(k, state, feed)
+        self.profile.mark("logging")
         if done:
             return EXIT_OK
         if stopping and self.stop_tick is not None and k > self.stop_tick + GIVE_UP_TICKS:

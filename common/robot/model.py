@@ -42,7 +42,10 @@ class BodyPose:
     def __init__(self) -> None:
         m = self.model = body_model()
         self.data = mujoco.MjData(m)
-        self._qpos = np.array([m.joint(f"{NAME}_{j}").qposadr[0] for j in JOINT_ORDER])
+        addresses = [int(m.joint(f"{NAME}_{j}").qposadr[0]) for j in JOINT_ORDER]
+        first = addresses[0]
+        assert addresses == list(range(first, first + len(JOINT_ORDER))), "joints not in a row"
+        self._joints = slice(first, first + len(JOINT_ORDER))  # JOINT_ORDER's qpos, in a row
         self._torso = m.body(f"{NAME}_torso").id
         self._sole = {s: m.site(f"{NAME}_{s.value}_sole_frame").id for s in Side}
         self._hand = {s: m.site(f"{NAME}_{s.value}_hand").id for s in Side}
@@ -55,11 +58,13 @@ class BodyPose:
         self.total_mass_kg = float(m.body_subtreemass[self._torso])
         self.set(np.zeros(len(JOINT_ORDER)))
 
-    def set(self, angles: Sequence[float] | Array) -> None:
-        """The 22 joint angles of JOINT_ORDER (head at rest); frames and CoM computed."""
-        self.data.qpos[self._qpos] = angles
+    def set(self, angles: Sequence[float] | Array, com: bool = True) -> None:
+        """The 22 joint angles of JOINT_ORDER (head at rest); frames computed, and the CoM
+        unless `com` is False (then `com()` and the Jacobians are stale)."""
+        self.data.qpos[self._joints] = angles
         mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_comPos(self.model, self.data)
+        if com:
+            mujoco.mj_comPos(self.model, self.data)
 
     def com(self) -> Array:
         """The whole-body CoM (3,) in the torso frame."""
@@ -67,13 +72,13 @@ class BodyPose:
 
     def sole(self, side: Side) -> tuple[Array, Array]:
         """A sole's frame in the torso frame: rotation (3, 3), origin (3,) (the point FOOT_HEIGHT
-        below the ankle along the foot's z)."""
+        below the ankle along the foot's z). Views into the pose: valid until the next set."""
         site = self._sole[side]
-        return self.data.site_xmat[site].reshape(3, 3).copy(), self.data.site_xpos[site].copy()
+        return self.data.site_xmat[site].reshape(3, 3), self.data.site_xpos[site]
 
     def hand(self, side: Side) -> Array:
-        """A hand's grip point (3,) in the torso frame."""
-        return self.data.site_xpos[self._hand[side]].copy()
+        """A hand's grip point (3,) in the torso frame (a view: valid until the next set)."""
+        return self.data.site_xpos[self._hand[side]]
 
     def arm_moment_about_shoulder(self, side: Side) -> tuple[float, float]:
         """(Σ mᵢ·(xᵢ − x_shoulder) over the arm's links (kg·m), x_hand − x_shoulder (m)): what
@@ -84,6 +89,10 @@ class BodyPose:
         mass = self.model.body_subtreemass[shoulder]
         moment = float(mass * (self.data.subtree_com[shoulder][0] - x0))
         return moment, float(self.data.site_xpos[self._hand[side]][0] - x0)
+
+    def link_coms(self) -> tuple[Array, Array]:
+        """Every link's mass (n,) and CoM (n, 3) in the torso frame."""
+        return self.model.body_mass[1:], self.data.xipos[1:].copy()
 
     def jacobian_com(self) -> Array:
         """∂CoM/∂q (3, 22) in the torso frame, columns in JOINT_ORDER."""

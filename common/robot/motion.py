@@ -45,6 +45,10 @@ class Motion:
         self.loads: list[LoadShare] = []  # in the order the actions came
         self.grasp = grasp_pose(0.0)  # the arms at the handles (schedule: the plan's lift)
         self.stopped_at_s: float | None = None
+        # what the walk and the arms give at a time, kept: a tick asks for the same few times
+        # again and again (feet, support, travel: until the walk changes; arms: an action)
+        self._walk_cache: dict[tuple[str, float], Any] = {}
+        self._arms_cache: dict[float, dict[Side, Array]] = {}
 
     def seconds(self, t_ns: int) -> float:
         return (t_ns - self.epoch_ns) / _NS
@@ -57,6 +61,7 @@ class Motion:
                 self.walk_start_s = self.seconds(from_datetime(action.execute_at))
             if action.command == "lift":
                 self.grasp = grasp_pose(action.params.get("height_m", 0.0))
+        self._walk_cache.clear()
 
     def gait_time(self, t_s: float) -> float:
         return -1e9 if self.walk_start_s is None else t_s - self.walk_start_s
@@ -75,6 +80,7 @@ class Motion:
         }
         if action.command in targets:
             self.arms = ArmMotion(current, targets[action.command], t_s, duration)
+            self._arms_cache.clear()
         if action.command in ("lift", "place"):
             held = self.load_kg(t_s)
             load = action.params.get("load_kg", 0.0) if action.command == "lift" else 0.0
@@ -93,6 +99,8 @@ class Motion:
         self.stopped_at_s = t_s
         held = tuple(float(v) for v in self.arms.at(t_s)[Side.LEFT])
         self.arms = ArmMotion(held, held, t_s, 0.0)
+        self._arms_cache.clear()
+        self._walk_cache.clear()
         if self.walk_start_s is None or self.gait_time(t_s) < 0:
             self.walk_start_s = None  # the walk never starts
             return
@@ -111,17 +119,30 @@ class Motion:
         return self.gait.zmp_reference(np.array([self.gait_time(k * ts_s) for k in ticks]))
 
     def feet(self, t_s: float) -> dict[Side, Array]:
-        """Ankle (x, y, height above ground) of both feet."""
-        feet = self.gait.feet_at(max(self.gait_time(t_s), 0.0))
-        return {SIDE_OF[foot]: xyz for foot, xyz in feet.items()}
+        """Ankle (x, y, height above ground) of both feet (a new dict; the arrays are shared:
+        never change them in place)."""
+        key = ("feet", t_s)
+        feet = self._walk_cache.get(key)
+        if feet is None:
+            at = self.gait.feet_at(max(self.gait_time(t_s), 0.0))
+            feet = self._walk_cache[key] = {SIDE_OF[foot]: xyz for foot, xyz in at.items()}
+        return dict(feet)
 
     def swing_travel(self, t_s: float) -> float:
         """How far the swinging foot has travelled at t (0 → 1; 1 when none swings)."""
-        gait_t = self.gait_time(t_s)
-        return 1.0 if gait_t < 0 else self.gait.swing_travel(gait_t)
+        key = ("travel", t_s)
+        travel = self._walk_cache.get(key)
+        if travel is None:
+            gait_t = self.gait_time(t_s)
+            travel = self._walk_cache[key] = 1.0 if gait_t < 0 else self.gait.swing_travel(gait_t)
+        return float(travel)
 
     def support(self, t_s: float) -> str:
-        return self.gait.support_at(self.gait_time(t_s))
+        key = ("support", t_s)
+        support = self._walk_cache.get(key)
+        if support is None:
+            support = self._walk_cache[key] = self.gait.support_at(self.gait_time(t_s))
+        return str(support)
 
     def swing_side(self, t_s: float) -> Side | None:
         """The foot in the air at t (None in double support)."""
@@ -129,4 +150,8 @@ class Motion:
         return None if support == "double" else Side(support).other
 
     def arm_angles(self, t_s: float) -> dict[Side, Array]:
-        return self.arms.at(t_s)
+        """Both arms' five angles at t (a new dict; the arrays are shared)."""
+        arms = self._arms_cache.get(t_s)
+        if arms is None:
+            arms = self._arms_cache[t_s] = self.arms.at(t_s)
+        return dict(arms)

@@ -20,9 +20,9 @@ from common.control.leader import LeaderController
 from common.control.lipm import Array, CartTableModel
 from common.control.preview import LoopMode
 from common.errors import ControlError
-from common.robot.body import join_joints, link_coms, solve_whole_body
-from common.robot.kinematics import transform
+from common.robot import whole_body
 from common.robot.leg_ik import KinematicsError
+from common.robot.model import BodyPose
 from common.robot.motion import Motion
 
 MARGIN_S = 0.1  # computed from this long before the first step to after the walk
@@ -68,20 +68,27 @@ def multibody_zmp_offset(
     if len(walking) < 5:
         return np.zeros((n, 2))
     first, last = walking[0], walking[-1] + 1
+    pose = BodyPose()
     for k in range(first, last):
         t = (k + 1) * ts
         arms = motion.arm_angles(t if arms_t_s is None else arms_t_s)
         feet = motion.feet(t)
         try:
-            legs, _ = solve_whole_body(com_plan[k], zc, feet, arms, iterations=IK_ITERATIONS)
+            whole_body.solve(
+                pose,
+                com_plan[k],
+                zc,
+                {side: xyz.tolist() for side, xyz in feet.items()},
+                {side: a.tolist() for side, a in arms.items()},
+                iterations=IK_ITERATIONS,
+            )
         except KinematicsError:
             rows.append(None)
             continue
-        joints = join_joints(legs, arms)
-        masses, local = link_coms(joints)
+        masses, local = pose.link_coms()
         com_local = masses @ local / masses.sum()
-        torso = transform(np.eye(3), np.array([com_plan[k][0], com_plan[k][1], zc]) - com_local)
-        rows.append((torso[:3, :3] @ local.T).T + torso[:3, 3])
+        torso = np.array([com_plan[k][0], com_plan[k][1], zc]) - com_local
+        rows.append(local + torso)
     if masses.size == 0:
         return np.zeros((n, 2))
     filled = [r if r is not None else np.full((len(masses), 3), np.nan) for r in rows]

@@ -65,6 +65,9 @@ class Side(enum.StrEnum):
         return Side.RIGHT if self is Side.LEFT else Side.LEFT
 
 
+SIDES = (Side.LEFT, Side.RIGHT)  # iterating the tuple is far cheaper than the enum (hot paths)
+
+
 @dataclass(frozen=True)
 class JointLimit:
     name: str

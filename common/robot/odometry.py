@@ -16,26 +16,24 @@ creeps alone carrying the body is not seen (no encoder sees it).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
 
 from common.control.lipm import Array
-from common.robot.body import both_soles_loaded, split_joints
-from common.robot.kinematics import leg_fk
-from common.robot.nao import Side
+from common.robot.body import both_soles_loaded
+from common.robot.model import BodyPose
+from common.robot.nao import SIDES, Side
 
 MEASURE_FILTER = 0.1  # per tick: the landing's measurement low-passed over double support
 
 
-def sole_in_sole(stance: Side, other: Side, joint_angles: Sequence[float] | Array) -> Array:
+def sole_in_sole(stance: Side, other: Side, pose: BodyPose) -> Array:
     """(x, y) of the `other` sole in the `stance` sole's frame, and the stance sole's yaw under
-    the torso (rad): (3,), from both legs' FK."""
-    legs = split_joints(joint_angles)
-    stance_sole = leg_fk(stance, legs[f"{stance.value}_leg"])
-    other_sole = leg_fk(other, legs[f"{other.value}_leg"])
-    relative = np.linalg.solve(stance_sole, other_sole)[:2, 3]
-    yaw = math.atan2(stance_sole[1, 0], stance_sole[0, 0])
+    the torso (rad): (3,), from both legs' FK (the measured angles' pose)."""
+    rotation, origin = pose.sole(stance)
+    _, other_origin = pose.sole(other)
+    relative = rotation.T @ (other_origin - origin)
+    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
     return np.array([relative[0], relative[1], yaw])
 
 
@@ -43,7 +41,7 @@ class FootOdometry:
     """Each foot's offset (x, y) from its planned place, in the robot's frame."""
 
     def __init__(self) -> None:
-        self.offsets: dict[Side, Array] = {side: np.zeros(2) for side in Side}
+        self.offsets: dict[Side, Array] = {side: np.zeros(2) for side in SIDES}
         self.torso_yaw_rad = 0.0  # the gyro's yaw rate integrated
         self._lifted_from: Array = np.zeros(2)  # the swinging foot's offset at lift-off
         self._swinging: Side | None = None
@@ -53,7 +51,7 @@ class FootOdometry:
         self,
         support: str,
         planned: dict[Side, Array],
-        joint_angles: Sequence[float] | Array,
+        pose: BodyPose,
         loads: dict[Side, float],
         yaw_rate_rps: float,
         ts_s: float,
@@ -73,7 +71,7 @@ class FootOdometry:
         if self._stood is None or not both_soles_loaded(loads):
             return
         stood, landed = self._stood, self._stood.other
-        x, y, sole_yaw = sole_in_sole(stood, landed, joint_angles)
+        x, y, sole_yaw = sole_in_sole(stood, landed, pose)
         yaw = self.torso_yaw_rad + sole_yaw
         step = np.array(
             [x * math.cos(yaw) - y * math.sin(yaw), x * math.sin(yaw) + y * math.cos(yaw)]
@@ -91,8 +89,9 @@ class FootOdometry:
         out = {}
         for side, xyz in planned.items():
             if side is swing and self._swinging is side:
-                offset = (1.0 - travel) * self._lifted_from
+                ox, oy = ((1.0 - travel) * self._lifted_from).tolist()
             else:
-                offset = self.offsets[side]
-            out[side] = xyz + np.array([offset[0], offset[1], 0.0])
+                ox, oy = self.offsets[side].tolist()
+            x, y, z = xyz.tolist()
+            out[side] = np.array([x + ox, y + oy, z + 0.0])
         return out

@@ -22,14 +22,14 @@ scenario's `[stabiliser]` table (docs/scenarios.md).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from common.control.lipm import Array
 from common.robot.body import fsr_sites_world
-from common.robot.nao import Side
+from common.robot.nao import SIDES, Side
 from common.scenario.schema import ScenarioFile
 
 
@@ -143,109 +143,169 @@ class Corrections:
 
     com_m: Array = field(default_factory=lambda: np.zeros(2))
     ankle_rad: dict[Side, Array] = field(
-        default_factory=lambda: {side: np.zeros(2) for side in Side}
+        default_factory=lambda: {side: np.zeros(2) for side in SIDES}
     )  # (pitch, roll) per foot
-    sole_z_m: dict[Side, float] = field(default_factory=lambda: {side: 0.0 for side in Side})
+    sole_z_m: dict[Side, float] = field(default_factory=lambda: {side: 0.0 for side in SIDES})
 
 
 LOADED_N = 2.0  # a foot carrying less than this is not controlled (in the air)
+FSR_XY = {  # each sole's FSR sites in its ankle frame, as plain floats (the tick's hot path)
+    side: tuple((float(x), float(y)) for x, y in fsr_sites_world(side, np.zeros(2)))
+    for side in SIDES
+}
+FSR_BOX = {  # each sole's FSR bounding box in its ankle frame: (x_low, y_low, x_high, y_high)
+    side: (
+        min(x for x, _ in FSR_XY[side]),
+        min(y for _, y in FSR_XY[side]),
+        max(x for x, _ in FSR_XY[side]),
+        max(y for _, y in FSR_XY[side]),
+    )
+    for side in SIDES
+}
+
+
+def _clip(value: float, low: float, high: float) -> float:
+    return low if value < low else high if value > high else value
 
 
 def foot_cop(side: Side, ankle_xy: Array, forces: Sequence[float]) -> tuple[Array, float]:
     """A foot's centre of pressure (2,) from its FSRs and its load (N); CoP at the ankle when
     unloaded."""
-    f = np.clip(np.asarray(forces, dtype=float), 0.0, None)
-    total = float(f.sum())
+    (x, y), load = _foot_cop(side, float(ankle_xy[0]), float(ankle_xy[1]), forces)
+    return np.array([x, y]), load
+
+
+def _foot_cop(
+    side: Side, ax: float, ay: float, forces: Sequence[float]
+) -> tuple[tuple[float, float], float]:
+    f = [v if v > 0.0 else 0.0 for v in forces]
+    total = f[0] + f[1] + f[2] + f[3]
     if total < LOADED_N:
-        return np.asarray(ankle_xy[:2], dtype=float), total
-    return f @ fsr_sites_world(side, ankle_xy) / total, total
+        return (ax, ay), total
+    sites = FSR_XY[side]
+    x = sum(fi * (sx + ax) for fi, (sx, _) in zip(f, sites, strict=True)) / total
+    y = sum(fi * (sy + ay) for fi, (_, sy) in zip(f, sites, strict=True)) / total
+    return (x, y), total
 
 
 def clip_to_foot(side: Side, ankle_xy: Array, point: Array, margin_m: float) -> Array:
     """The point kept inside the foot's FSR rectangle (bounding box) by a margin."""
-    sites = fsr_sites_world(side, ankle_xy)
-    low = sites.min(axis=0) + margin_m
-    high = sites.max(axis=0) - margin_m
-    return np.clip(point, low, np.maximum(low, high))
+    ax, ay = float(ankle_xy[0]), float(ankle_xy[1])
+    x, y = _clip_to_foot(side, ax, ay, (float(point[0]), float(point[1])), margin_m)
+    return np.array([x, y])
+
+
+def _clip_to_foot(
+    side: Side, ax: float, ay: float, point: Sequence[float], margin_m: float
+) -> tuple[float, float]:
+    x0, y0, x1, y1 = FSR_BOX[side]
+    low_x, low_y = x0 + ax + margin_m, y0 + ay + margin_m
+    high_x, high_y = x1 + ax - margin_m, y1 + ay - margin_m
+    return (
+        _clip(float(point[0]), low_x, max(low_x, high_x)),
+        _clip(float(point[1]), low_y, max(low_y, high_y)),
+    )
 
 
 class Stabiliser:
-    """Kajita-style stabiliser state for one robot (see the module docstring)."""
+    """Kajita-style stabiliser state for one robot (see the module docstring). Its tick runs
+    on plain floats: a few hundred scalar operations, no arrays until the corrections."""
 
     def __init__(self, config: StabiliserConfig, ts_s: float) -> None:
         self.config = config
         self.ts_s = ts_s
         self.corrections = Corrections()
         self.last_split: float = 0.5
-        self._integrated: dict[Side, Array] = {side: np.zeros(2) for side in Side}
+        self._com = [0.0, 0.0]
+        self._integrated: dict[Side, list[float]] = {side: [0.0, 0.0] for side in SIDES}
+        self._dz = 0.0
 
     def distribute(
         self, zmp_d: Array, feet_zmp: dict[Side, Array], support: str
     ) -> tuple[dict[Side, float], dict[Side, Array]]:
         """Desired load share and CoP per foot for a desired ZMP (feet's ZMP points given)."""
+        share, cops = self._distribute(
+            (float(zmp_d[0]), float(zmp_d[1])),
+            {side: (float(p[0]), float(p[1])) for side, p in feet_zmp.items()},
+            support,
+        )
+        return share, {side: np.array(cop) for side, cop in cops.items()}
+
+    def _distribute(
+        self,
+        zmp_d: tuple[float, float],
+        feet_zmp: dict[Side, tuple[float, float]],
+        support: str,
+    ) -> tuple[dict[Side, float], dict[Side, tuple[float, float]]]:
         if support in ("left", "right"):
             stance = Side(support)
-            share = {side: float(side is stance) for side in Side}
-            return share, {side: zmp_d.copy() for side in Side}
-        left, right = feet_zmp[Side.LEFT], feet_zmp[Side.RIGHT]
-        axis = left - right
-        length2 = float(axis @ axis)
-        alpha = 0.5 if length2 < 1e-9 else float(np.clip((zmp_d - right) @ axis / length2, 0, 1))
+            return {side: float(side is stance) for side in SIDES}, {side: zmp_d for side in SIDES}
+        (lx, ly), (rx, ry) = feet_zmp[Side.LEFT], feet_zmp[Side.RIGHT]
+        ax, ay = lx - rx, ly - ry
+        length2 = ax * ax + ay * ay
+        if length2 < 1e-9:
+            alpha = 0.5
+        else:
+            alpha = _clip(((zmp_d[0] - rx) * ax + (zmp_d[1] - ry) * ay) / length2, 0.0, 1.0)
         self.last_split = alpha
-        along = right + alpha * axis
-        residual = zmp_d - along  # across the line between the feet: both feet carry it
+        # across the line between the feet: both feet carry the residual
+        ex, ey = zmp_d[0] - (rx + alpha * ax), zmp_d[1] - (ry + alpha * ay)
         return {Side.LEFT: alpha, Side.RIGHT: 1.0 - alpha}, {
-            Side.LEFT: left + residual,
-            Side.RIGHT: right + residual,
+            Side.LEFT: (lx + ex, ly + ey),
+            Side.RIGHT: (rx + ex, ry + ey),
         }
 
     def step(
         self,
-        zmp_desired: Array,
-        zmp_measured: Array,
+        zmp_desired: Sequence[float],
+        zmp_measured: Sequence[float],
         support: str,
-        ankles: dict[Side, Array],
-        feet_zmp: dict[Side, Array],
+        ankles: Mapping[Side, Sequence[float]],
+        feet_zmp: Mapping[Side, Sequence[float]],
         forces: dict[Side, Sequence[float]],
         gyro_rps: Sequence[float] = (0.0, 0.0, 0.0),
     ) -> Corrections:
         """Update the corrections from this tick's desired and measured ZMP and FSR forces."""
         c, ts = self.config, self.ts_s
-        out = self.corrections
+        dx, dy = float(zmp_desired[0]), float(zmp_desired[1])
         # CoM–ZMP feedback
-        rate = c.com_zmp_gain_per_s * (np.asarray(zmp_measured) - zmp_desired)
-        out.com_m = np.clip(
-            out.com_m + ts * (rate - out.com_m / c.com_leak_s), -c.com_limit_m, c.com_limit_m
-        )
-        share, cop_d = self.distribute(np.asarray(zmp_desired), feet_zmp, support)
+        com = self._com
+        for i, error in enumerate((float(zmp_measured[0]) - dx, float(zmp_measured[1]) - dy)):
+            rate = c.com_zmp_gain_per_s * error
+            moved = com[i] + ts * (rate - com[i] / c.com_leak_s)
+            com[i] = _clip(moved, -c.com_limit_m, c.com_limit_m)
+        feet = {side: (float(p[0]), float(p[1])) for side, p in feet_zmp.items()}
+        share, cop_d = self._distribute((dx, dy), feet, support)
+        out = self.corrections
         loads: dict[Side, float] = {}
-        for side in Side:
-            ankle = ankles[side]
-            cop, load = foot_cop(side, ankle, forces[side])
+        gains = (c.ankle_pitch_gain_rad_per_ms, -c.ankle_roll_gain_rad_per_ms)
+        limit = c.ankle_limit_rad
+        for side in SIDES:
+            ax, ay = float(ankles[side][0]), float(ankles[side][1])
+            (cx, cy), load = _foot_cop(side, ax, ay, forces[side])
             loads[side] = load
+            drive = [0.0, 0.0]
             if load >= LOADED_N and share[side] > 0.05:
-                target = clip_to_foot(side, ankle, cop_d[side], c.foot_margin_m)
-                error = target - cop
+                tx, ty = _clip_to_foot(side, ax, ay, cop_d[side], c.foot_margin_m)
                 weight = min(1.0, load / max(sum(loads.values()), LOADED_N))
                 # pitch (about +y) presses the toes down: CoP forward; roll (about +x) lifts
                 # the +y edge: CoP towards −y
-                gains = np.array([c.ankle_pitch_gain_rad_per_ms, -c.ankle_roll_gain_rad_per_ms])
-                drive = gains * weight * error
-            else:
-                drive = np.zeros(2)
-            self._integrated[side] = delta = np.clip(
-                self._integrated[side] + ts * (drive - self._integrated[side] / c.ankle_leak_s),
-                -c.ankle_limit_rad,
-                c.ankle_limit_rad,
-            )
+                drive = [gains[0] * weight * (tx - cx), gains[1] * weight * (ty - cy)]
+            held = self._integrated[side]
+            for i in range(2):
+                held[i] = _clip(held[i] + ts * (drive[i] - held[i] / c.ankle_leak_s), -limit, limit)
+            delta = list(held)
             if load >= LOADED_N:
                 # the torso rocking about the sole: turn the ankle with it (pitch ← ω_y,
                 # roll ← ω_x), a damper on the body's rotation over the foot
-                damping = c.gyro_damping_s * np.array([gyro_rps[1], gyro_rps[0]])
-                delta = delta + damping
-            out.ankle_rad[side] = np.clip(delta, -c.ankle_limit_rad, c.ankle_limit_rad)
+                delta = [
+                    delta[0] + c.gyro_damping_s * float(gyro_rps[1]),
+                    delta[1] + c.gyro_damping_s * float(gyro_rps[0]),
+                ]
+            out.ankle_rad[side] = np.array(
+                [_clip(delta[0], -limit, limit), _clip(delta[1], -limit, limit)]
+            )
         # foot force difference control
-        dz = out.sole_z_m[Side.LEFT] - out.sole_z_m[Side.RIGHT]
         total = loads[Side.LEFT] + loads[Side.RIGHT]
         drive_z = 0.0
         if support == "double" and total >= LOADED_N:
@@ -253,8 +313,9 @@ class Stabiliser:
             measured = loads[Side.LEFT] - loads[Side.RIGHT]
             # a foot loaded less than wanted is lowered (pushed into the ground)
             drive_z = -c.force_gain_m_per_ns * (wanted - measured)
-        dz = float(
-            np.clip(dz + ts * (drive_z - dz / c.force_leak_s), -c.force_limit_m, c.force_limit_m)
-        )
+        dz = self._dz
+        dz = _clip(dz + ts * (drive_z - dz / c.force_leak_s), -c.force_limit_m, c.force_limit_m)
+        self._dz = dz
+        out.com_m = np.array(com)
         out.sole_z_m = {Side.LEFT: dz / 2, Side.RIGHT: -dz / 2}
         return out
