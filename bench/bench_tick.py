@@ -3,8 +3,9 @@
 Run by hand: `python bench/bench_tick.py [--scenario F] [--world mujoco|lipm] [--runs N]`.
 Each run is one `tandem demo` (world, follower and leader as processes over Zenoh, no
 recording) with TANDEM_TICK_PROFILE set: every process writes its wall and CPU time per group
-(common/timing.py) and this prints them per tick, side by side; then raw MuJoCo stepping of
-the same world in this process, interleaved with the runs so that machine noise hits both.
+(common/timing.py) and this prints them per tick, side by side. After each run, the raw MuJoCo
+stepping of the same walking world: the run replayed from its servo targets
+(simhost/physics/replay.py) in this process, interleaved so that machine noise hits both.
 """
 
 from __future__ import annotations
@@ -25,21 +26,23 @@ PAPER = ROOT / "scenarios" / "paper.toml"
 ROLES = ("simhost", "follower", "leader")
 
 
-def raw_real_time_factor(scenario_path: Path, sim_s: float) -> float:
-    """Step the world's own model (both robots, stretcher; 1 ms) for sim_s in this process."""
-    import mujoco
+def raw_real_time_factor(scenario_path: Path, trace_path: Path) -> float:
+    """The walking world's raw stepping: a fresh MuJoCo world driven by the run's own servo
+    targets (simhost/physics/replay.py: the same bodies, contacts, grips and pushes; no
+    robots, no protocol, no books), timed in this process."""
+    import numpy as np
 
     from common.scenario import load_scenario
-    from simhost.physics.model import world_xml
-    from simhost.physics.placement import world_spec
+    from simhost.physics.replay import replay
 
-    model = mujoco.MjModel.from_xml_string(world_xml(world_spec(load_scenario(scenario_path))))
-    data = mujoco.MjData(model)
-    steps = round(sim_s / model.opt.timestep)
+    trace = np.load(trace_path)
+    targets = {role: trace[f"{role}_joint_targets"] for role in ("leader", "follower")}
+    scenario = load_scenario(scenario_path)
+    replay(scenario, {role: t[:1] for role, t in targets.items()})  # imports, caches
     start = time.perf_counter()
-    for _ in range(steps):
-        mujoco.mj_step(model, data)
-    return sim_s / (time.perf_counter() - start)
+    world = replay(scenario, targets)
+    elapsed = time.perf_counter() - start
+    return world.tick * scenario.model.ts_s / elapsed
 
 
 def profiled_run(scenario: Path, world: str, directory: Path) -> dict[str, object]:
@@ -66,7 +69,7 @@ def profiled_run(scenario: Path, world: str, directory: Path) -> dict[str, objec
     profiles = {
         role: json.loads((directory / "profile" / f"{role}.json").read_text()) for role in ROLES
     }
-    return {"wall_s": wall, "loop": loop, "profiles": profiles}
+    return {"wall_s": wall, "loop": loop, "profiles": profiles, "trace": run / "world.trace.npz"}
 
 
 def print_groups(runs: list[dict[str, object]]) -> None:
@@ -95,15 +98,19 @@ def main() -> None:
     runs, raw = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.runs):
-            raw.append(raw_real_time_factor(args.scenario, 5.0))
             runs.append(profiled_run(args.scenario, args.world, Path(tmp) / f"run{i}"))
+            if args.world == "mujoco":
+                raw.append(raw_real_time_factor(args.scenario, runs[-1]["trace"]))  # type: ignore[arg-type]
     loop_rtf = [r["loop"]["real_time_factor"] for r in runs]  # type: ignore[index]
     sim_s = [r["loop"]["ticks_timed"] * 0.01 for r in runs]  # type: ignore[index]
     whole = [s / r["wall_s"] for s, r in zip(sim_s, runs, strict=True)]  # type: ignore[operator]
-    print(f"raw MuJoCo stepping:            {statistics.median(raw):6.1f}x real time")
+    share = ""
+    if raw:
+        print(f"raw MuJoCo stepping, the run replayed: {statistics.median(raw):6.1f}x real time")
+        share = f" ({100 * statistics.median(loop_rtf) / statistics.median(raw):.0f} % of raw)"
     print(
-        f"three-process loop ({args.world}):    {statistics.median(loop_rtf):6.1f}x real time "
-        f"({100 * statistics.median(loop_rtf) / statistics.median(raw):.0f} % of raw)"
+        f"three-process loop ({args.world}):    {statistics.median(loop_rtf):6.1f}x real time"
+        + share
     )
     print(
         f"tandem demo whole (no figures): {statistics.median(whole):6.2f}x "

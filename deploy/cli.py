@@ -206,12 +206,27 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--real-time", action="store_true", help="pace the world to the wall clock")
     _add_rerun(p, "save (default: runs/<id>/run.rrd), a live viewer, or none")
     p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
+    p.add_argument(
+        "--figures",
+        action="store_true",
+        help="draw report.md's figures after the summary (else later: tandem figures RUN_DIR)",
+    )
     p.add_argument("--run", help="run id (default demo-<UTC time>-<random>)")
     p.add_argument("--runs-dir", default="runs", help="where runs/<id>/ goes")
     p.add_argument("--router", action="store_true", help="route through a separate router")
     p.add_argument(
         "--timeout-s", type=float, default=900.0, help="wall-time limit of the whole run"
     )
+
+
+def _add_figures(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "figures",
+        help="draw a finished run's figures into its directory (listed in its report.md)",
+        description="The paper's figures for one run (ZMP tracking, ZMP error, the pair's "
+        "errors, the links' latency), from runs/<id>/world.trace.npz and metrics.json.",
+    )
+    p.add_argument("run_dir", help="the run's directory (runs/<id>)")
 
 
 def _add_zenoh_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -281,6 +296,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_simhost(sub)
     _add_router(sub)
     _add_demo(sub)
+    _add_figures(sub)
     _add_zenoh_config(sub)
     _add_topology(sub)
     _add_sweep(sub)
@@ -445,9 +461,21 @@ def _run_demo(args: argparse.Namespace) -> int:
         router=args.router,
         timeout_s=args.timeout_s,
         stabiliser=args.stabiliser,
+        figures=args.figures,
         command=shlex.join(["tandem", *sys.argv[1:]]),
     )
     return run_until_signalled(lambda: run_demo(options), "demo", interrupted_status=130)
+
+
+def _run_figures(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from deploy.demo import draw_figures
+
+    directory = Path(args.run_dir)
+    written = draw_figures(directory)
+    print(f"{len(written)} figures in {directory}/ (report.md lists them)", file=sys.stderr)
+    return 0
 
 
 def _run_zenoh_config(args: argparse.Namespace) -> int:
@@ -540,6 +568,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "simhost": _run_simhost,
         "router": _run_router,
         "demo": _run_demo,
+        "figures": _run_figures,
         "zenoh-config": _run_zenoh_config,
         "topology": _run_topology,
         "sweep": _run_sweep,

@@ -25,12 +25,7 @@ from common.scenario import Scenario, load_scenario
 from common.viz.recorder import merge_recordings, parse_target, rerun_binary
 from deploy.progress import ProgressView
 from deploy.reports.report import format_table
-from deploy.reports.run_report import (
-    run_metrics,
-    write_latency_figure,
-    write_report,
-    write_run_figures,
-)
+from deploy.reports.run_report import rewrite_report, run_metrics, write_report
 from deploy.supervisor import Child, ChildError, free_port
 from deploy.topology import ROBOTS, STOP_ORDER, RunSpec, processes, recording_parts
 
@@ -59,7 +54,7 @@ class DemoOptions:
     router: bool = False
     timeout_s: float = 900.0
     command: str = "tandem demo"
-    figures: bool = True  # report.md's PNGs (a sweep's cells skip them)
+    figures: bool = False  # draw report.md's PNGs after the summary (`tandem figures` later)
     stabiliser: str | None = None  # on | off; None: on in MuJoCo, off in the LIPM world
 
 
@@ -164,26 +159,10 @@ class DemoRun:
             world,
             {r: self.summary(r) for r in ROBOTS},
         )
+        metrics["command"] = self.options.command
+        metrics["scenario_file"] = str(self.options.scenario.resolve())
         (self.directory / "metrics.json").write_text(json.dumps(metrics, indent=2))
-        figures: list[Path] = []
-        trace = world_file.with_suffix(".trace.npz")
-        if not self.options.figures:
-            write_report(metrics, [], self.options.command, self.directory / "report.md")
-            return metrics
-        if trace.exists():
-            figures = write_run_figures(
-                trace,
-                self.scenario.model.ts_s,
-                self.scenario.formation,
-                self.directory,
-            )
-        for name in ("leader_to_follower", "follower_to_leader"):
-            figure = write_latency_figure(
-                metrics["network"][name], name, self.directory / f"latency_{name}.png"
-            )
-            if figure is not None:
-                figures.append(figure)
-        write_report(metrics, figures, self.options.command, self.directory / "report.md")
+        write_report(metrics, [], self.options.command, self.directory / "report.md")
         return metrics
 
 
@@ -263,7 +242,30 @@ async def run_demo(options: DemoOptions) -> int:
             print(f"open the recording: {shlex.quote(rerun_binary())} {outcome.merged}")
         elif options.rerun != "off":
             print(f"the recording was streamed ({options.rerun})")
+        if not options.figures:
+            print(f"draw the figures: tandem figures {directory}")
+    if options.figures:
+        written = draw_figures(directory)
+        print(f"{len(written)} figures in {directory}/", file=sys.stderr)
     if not outcome.ok:
         print(f"tandem demo: the run did not finish:\n{outcome.failures}", file=sys.stderr)
         return 1
     return 0
+
+
+def draw_figures(directory: Path) -> list[Path]:
+    """`tandem figures RUN_DIR`: a finished run's figures (deploy/reports/run_figures.py),
+    listed in its report.md."""
+    metrics_file = directory / "metrics.json"
+    if not metrics_file.exists():
+        raise DemoError(f"{directory} holds no metrics.json: is it a run directory?")
+    from deploy.reports.run_figures import write_all_figures
+
+    metrics = json.loads(metrics_file.read_text())
+    scenario_file = Path(metrics.get("scenario_file", ""))
+    if not scenario_file.is_file():
+        raise DemoError(f"the run's scenario {scenario_file} is gone: its figures need it")
+    scenario = load_scenario(scenario_file)
+    figures = write_all_figures(directory, scenario.model.ts_s, scenario.formation, metrics)
+    rewrite_report(directory, figures)
+    return figures

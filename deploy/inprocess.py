@@ -60,6 +60,7 @@ def run_in_process(
     robot: RobotOptions | None = None,
     naive: bool = False,
     metrics_out: Path | None = None,
+    max_sim_s: float | None = None,
 ) -> InProcessResult:
     """The run of a scenario with the world and both robots as threads of this process."""
     world = world or WorldOptions()
@@ -75,7 +76,10 @@ def run_in_process(
         _thread(
             "simhost",
             lambda: run_world(
-                built, world_session, LockstepOptions(run, metrics_out=metrics_out), recorder
+                built,
+                world_session,
+                LockstepOptions(run, max_sim_s=max_sim_s, metrics_out=metrics_out),
+                recorder,
             ),
             results,
         )

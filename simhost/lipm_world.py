@@ -126,7 +126,9 @@ class LipmWorld:
         self.body_names: list[str] = []
         self.destination_xy: tuple[float, float] | None = None
         self.ts_s = scenario.model.ts_s
-        self.rng = np.random.default_rng(scenario.world.seed)  # the FSRs' noise
+        self.rngs = {  # the FSRs' noise: a stream per robot, whatever order they are read in
+            role: np.random.default_rng([scenario.world.seed, i]) for i, role in enumerate(ROLES)
+        }
         self.bodies = {role: self._body(role) for role in ROLES}
         epoch_ns = from_datetime(SIM_EPOCH)
         timeline = Motion(scenario.leader_gait, epoch_ns)
@@ -160,7 +162,7 @@ class LipmWorld:
         zmp = body.true_zmp_previous(self.ts_s) + load_zmp_shift(body.joints, held)
         noise = self.scenario.world.zmp_noise_std_m
         if noise > 0:
-            zmp = zmp + self.rng.normal(0.0, noise, 2)
+            zmp = zmp + self.rngs[role].normal(0.0, noise, 2)
         contacts = {s: body.feet[s][:2] for s in Side if body.contacts[s]}
         weight = body.mismatch.mass_kg * body.gravity
         forces, _ = distribute_weight(zmp, contacts, weight)
@@ -195,6 +197,10 @@ class LipmWorld:
                 feet_m=np.array([body.pose.to_world(body.feet[s][:2]) for s in Side]),
             )
         return TickSnapshot(k, robots)
+
+    def physics_track(self) -> None:
+        """The kinematic world has no stretcher, contacts or soles."""
+        return None
 
     def report(self) -> dict[str, dict[str, Any]]:
         return {role: {"clamped_commands": 0, "fell_at_tick": None} for role in ROLES}

@@ -35,6 +35,7 @@ RESEND_S = 0.2  # wall: re-send a tick's sensors while waiting for a robot's com
 STATE_WAIT_S = 0.05  # wall: how long a tick waits for a robot's state after its command
 FIRST_COMMAND_WAIT_S = 30.0  # wall: the first tick waits for the robots to agree a plan
 AFTER_TASK_S = 15.0  # sim: a run that has not ended this long after the task's end is stopped
+SENSE_ORDER = ("follower", "leader")
 
 
 @dataclass(frozen=True)
@@ -68,17 +69,24 @@ class _RobotLink:
             keys.state(role), RobotState, 100_000, verify=verify
         )
         self.by_tick: dict[int, RobotState] = {}
+        self.last: RobotState | None = None  # the state of the latest tick
+
+    def record(self, state: RobotState) -> None:
+        """A state that came: each tick's first kept (a later one for the same tick is a
+        duplicate or a forgery: it never replaces the first)."""
+        if state.tick not in self.by_tick:
+            self.by_tick[state.tick] = state
+            if self.last is None or state.tick > self.last.tick:
+                self.last = state
 
     def record_states(self) -> None:
-        """Every state that came, each tick's first kept (a later one for the same tick is a
-        duplicate or a forgery: it never replaces the first)."""
+        """Every state already here."""
         for state in self.states.take_all():
-            self.by_tick.setdefault(state.tick, state)
+            self.record(state)
 
     def finished(self) -> bool:
         """The robot's last state says it finished the task."""
-        last = self.by_tick.get(max(self.by_tick, default=-1))
-        return last is not None and last.finished
+        return self.last is not None and self.last.finished
 
 
 class LockstepLoop:
@@ -175,14 +183,14 @@ class LockstepLoop:
         return self._finish(stepped, loop_wall_s)
 
     def _sense(self, k: int) -> dict[str, Sensors]:
-        readings = {
-            role: self.world.sensors(role, k, self.stamper.header(), self.sim_ns)
-            for role in self.links
-        }
-        self.profile.mark("sensing")
-        for role, reading in readings.items():
-            self.links[role].sensors.put(reading)
-        self.profile.mark("messaging")
+        """Each robot's sensors, sent as soon as they are read: the follower's first (its
+        tick is the longer one)."""
+        readings = {}
+        for role in SENSE_ORDER:
+            readings[role] = self.world.sensors(role, k, self.stamper.header(), self.sim_ns)
+            self.profile.mark("sensing")
+            self.links[role].sensors.put(readings[role])
+            self.profile.mark("messaging")
         return readings
 
     def _book(self, k: int) -> None:
@@ -276,10 +284,9 @@ class LockstepLoop:
                 if remaining <= 0:
                     return
                 try:
-                    state = link.states.get(remaining)
+                    link.record(link.states.get(remaining))
                 except TimeoutError:
                     return
-                link.by_tick.setdefault(state.tick, state)
 
     def _over(self) -> bool:
         """Both robots finished, stopped or gone."""

@@ -8,11 +8,11 @@ compute); everything derived — errors, margins, hulls — is computed once at 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from common.control.formation import FormationMatrix, Pose2
+from common.control.formation import FormationMatrix
 from common.control.lipm import Array
 from common.control.metrics import (
     PairErrors,
@@ -21,11 +21,13 @@ from common.control.metrics import (
     states_from_positions,
     zmp_tracking_errors,
 )
-from common.control.support import convex_hull, margin_inside
 from common.events import Progress, emit
 from common.protocol.messages import RobotState
 from common.viz.recorder import RunRecorder
 from simhost.world import ROLES, TickSnapshot, Timeline
+
+if TYPE_CHECKING:
+    from simhost.physics.track import PhysicsTrack
 
 States = dict[str, dict[int, RobotState]]  # role → tick → its first state of that tick
 PROGRESS_S = 0.5  # sim: how often a `progress` event reports the run so far
@@ -166,95 +168,6 @@ class ProgressReport:
         return {}
 
 
-class PhysicsTrack:
-    """What only a physical world has: each robot's feet, true centre of pressure, torso lean
-    and soles on the floor; the stretcher. Its metrics: the stretcher while held and where it
-    ends; each robot's ZMP against its true support polygon."""
-
-    def __init__(self, poses: dict[str, Pose2], destination_xy: tuple[float, float]) -> None:
-        self.poses = poses
-        self.destination_xy = np.asarray(destination_xy)
-        self.feet = {role: Series((2, 2)) for role in ROLES}
-        self.cop = {role: Series((2,)) for role in ROLES}
-        self.torso = {role: Series((3,)) for role in ROLES}
-        self.tilt = {role: Series(()) for role in ROLES}
-        self.corners: dict[str, list[Array]] = {role: [] for role in ROLES}
-        self.stretcher = Series((10,))  # held, tilt, internal force, 4 hand forces, height, x, y
-
-    def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
-        for role, robot in snapshot.robots.items():
-            self.feet[role].append(robot.feet_m)
-            self.cop[role].append(robot.true_cop_own_m)
-            self.torso[role].append(robot.torso_z_axis)
-            self.tilt[role].append(robot.tilt_rad)
-            corners = robot.support_corners_m
-            self.corners[role].append(np.zeros((0, 2)) if corners is None else corners)
-        s = snapshot.stretcher
-        if s is not None:
-            self.stretcher.append(
-                [
-                    float(s.held),
-                    s.tilt_rad,
-                    s.internal_force_n,
-                    *s.hand_forces_n,
-                    s.height_m,
-                    s.position_m[0],
-                    s.position_m[1],
-                ]
-            )
-
-    def finish(self, states: States) -> dict[str, Any]:
-        return {**self._stretcher_metrics(), **self._support_metrics(states)}
-
-    def _stretcher_metrics(self) -> dict[str, Any]:
-        """The stretcher while it is held (tilt, internal force, the hands' forces, the lift)
-        and where it ends: how far from the place's stands (x, y), above them, and tilted."""
-        rows = self.stretcher.values
-        held = rows[:, 0] > 0 if len(rows) else np.zeros(0, dtype=bool)
-        if not held.any():
-            return {"stretcher": {"held_ticks": 0}}
-        height = rows[:, 7]
-        miss = rows[-1, 8:10] - self.destination_xy
-        return {
-            "stretcher": {
-                "held_ticks": int(held.sum()),
-                "final_miss_m": {"x": float(miss[0]), "y": float(miss[1])},
-                "final_height_m": float(height[-1] - height[0]),
-                "final_tilt_deg": float(np.degrees(rows[-1, 1])),
-                "tilt_max_deg": float(np.degrees(rows[held, 1].max())),
-                "internal_force_max_n": float(np.abs(rows[held, 2]).max()),
-                "hand_force_max_n": float(rows[held, 3:7].max()),
-                "lift_max_m": float(height[held].max() - height[0]),
-            }
-        }
-
-    def _support_metrics(self, states: States) -> dict[str, Any]:
-        """Per robot, against the soles' true support polygon: the reported (FSR) ZMP's
-        smallest margin inside it and the ticks it lay outside (by > 1 mm); the true centre
-        of pressure's smallest margin (0: on the edge, the foot about to roll)."""
-        out: dict[str, Any] = {}
-        for role, pose in self.poses.items():
-            hulls = [convex_hull(c) for c in self.corners[role]]
-            if not hulls:
-                continue
-            margins = []
-            for state in states[role].values():
-                hull = hulls[min(max(state.zmp_tick - 1, 0), len(hulls) - 1)]
-                margins.append(margin_inside(hull, pose.to_world(np.asarray(state.zmp_measured))))
-            cops = [
-                margin_inside(hull, pose.to_world(cop))
-                for hull, cop in zip(hulls, self.cop[role].values, strict=False)
-                if not np.isnan(cop).any()
-            ]
-            finite = [v for v in margins if np.isfinite(v)]
-            out[role] = {
-                "zmp_min_margin_m": min(finite, default=None),
-                "zmp_outside_ticks": sum(1 for v in margins if v < -0.001),
-                "true_cop_min_margin_m": min((v for v in cops if np.isfinite(v)), default=None),
-            }
-        return {"support": out}
-
-
 class Trace:
     """The run's per-tick series as a numpy .npz beside the metrics (the report's figures)."""
 
@@ -289,8 +202,9 @@ class Trace:
             series["stretcher_height_m"] = rows[:, 7]
             for role in ROLES:
                 series[f"{role}_feet_world"] = p.feet[role].values
-                series[f"{role}_true_cop"] = p.cop[role].values
+                series[f"{role}_true_cop"] = p.true_cops_own(role)
                 series[f"{role}_torso_z_axis"] = p.torso[role].values
+                series[f"{role}_joint_targets"] = p.targets[role].values
         np.savez(self.path, **series)  # type: ignore[arg-type]
         return {}
 

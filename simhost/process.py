@@ -21,7 +21,6 @@ from simhost.observers import (
     BodiesTrack,
     Observer,
     PaperMetrics,
-    PhysicsTrack,
     ProgressReport,
     RerunLog,
     Trace,
@@ -59,10 +58,7 @@ def observers_for(
     """What simhost keeps of a run: the metrics, the progress, the trace (beside the metrics
     file), the recording."""
     bodies = BodiesTrack(world.scenario.formation)
-    physics = None
-    if world.destination_xy is not None:  # a physical world, with a stretcher
-        poses = {role: world.pose(role) for role in ROLES}
-        physics = PhysicsTrack(poses, world.destination_xy)
+    physics = world.physics_track()
     observers: list[Observer] = [
         bodies,
         PaperMetrics(bodies, timeline),

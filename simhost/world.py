@@ -2,14 +2,14 @@
 targets in) and the physics between two ticks; and what it leaves after each tick, for the
 observers (simhost/observers.py).
 
-Two worlds implement it: the MuJoCo world (simhost/mujoco/world.py), the centre of the
+Two worlds implement it: the MuJoCo world (simhost/physics/world.py), the centre of the
 project, and the kinematic LIPM world (simhost/lipm_world.py), a fast stand-in.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from common.clock import SIM_EPOCH, from_datetime
 from common.control.formation import Pose2
@@ -18,6 +18,10 @@ from common.protocol.codec import Header
 from common.protocol.messages import Sensors
 from common.robot.task import task_end_ns
 from common.scenario import Scenario
+
+if TYPE_CHECKING:
+    from simhost.physics.sensing import ContactFrame
+    from simhost.physics.track import PhysicsTrack
 
 ROLES = ("leader", "follower")
 
@@ -62,11 +66,10 @@ class RobotSnapshot:
 
     com_m: Array  # (2,) its true CoM
     feet_m: Array | None = None  # (2, 2) the left and right ankles' (x, y)
-    true_cop_own_m: Array | None = None  # (2,) its contacts' centre of pressure, own frame
     torso_z_axis: Array | None = None  # (3,) the torso's up axis
     tilt_rad: float = 0.0  # the torso's lean from the true vertical
-    support_corners_m: Array | None = None  # (n, 2) the bottom corners of its soles on the floor
     fell: bool = False
+    joint_targets: Array | None = None  # (22,) the servos' targets the tick ended at
 
 
 @dataclass(frozen=True)
@@ -83,12 +86,14 @@ class StretcherSnapshot:
 
 @dataclass(frozen=True)
 class TickSnapshot:
-    """What tick k's physics left: each robot's body, the stretcher, every body's pose."""
+    """What tick k's physics left: each robot's body, the stretcher, every body's pose, the
+    contacts (raw, as the world's physics track reads them)."""
 
     tick: int
     robots: dict[str, RobotSnapshot]
     stretcher: StretcherSnapshot | None = None
     body_poses: Array | None = None  # (n, 7): position, quaternion (w, x, y, z)
+    contacts: ContactFrame | None = None
 
 
 @dataclass
@@ -134,6 +139,10 @@ class World(Protocol):
 
     def snapshot(self, k: int) -> TickSnapshot:
         """What tick k's physics left (nothing moves until the next `advance`)."""
+        ...
+
+    def physics_track(self) -> PhysicsTrack | None:
+        """The books of what only a physical world has (None: the world has none)."""
         ...
 
     def report(self) -> dict[str, dict[str, Any]]:

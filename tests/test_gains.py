@@ -20,6 +20,7 @@ from common.control.gains import (
     preview_steps,
 )
 from common.control.lipm import CartTableModel
+from common.control.riccati import solve_dare
 from common.errors import ControlError
 
 CASES = [
@@ -40,6 +41,26 @@ def test_riccati_solution_satisfies_the_dare(
     assert gains.riccati.relative_residual() < 1e-9
     radius = max(abs(np.linalg.eigvals(gains.riccati.closed_loop())))
     assert radius < 1.0
+
+
+@pytest.mark.parametrize(("ts", "zc", "weights"), CASES)
+def test_the_doubling_solver_equals_scipys_qz_solver(
+    ts: float, zc: float, weights: PreviewWeights
+) -> None:
+    """common/control/riccati.py's doubling P equals scipy.linalg.solve_discrete_are's (a
+    generalised-eigenvector method: independent) to 1e-11 relative, both controllers' DAREs."""
+    scipy_linalg = pytest.importorskip("scipy.linalg")
+    model = CartTableModel(ts, zc)
+    for kind in ControllerKind:
+        problem = gains_for(kind, model, weights, 10).riccati
+        reference = scipy_linalg.solve_discrete_are(problem.A, problem.B, problem.Q, problem.R)
+        assert np.abs(problem.P - reference).max() <= 1e-11 * np.abs(reference).max()
+
+
+def test_a_dare_without_a_stabilising_solution_is_refused() -> None:
+    """An unstable mode the input cannot reach (A = 2, B = 0) has no stabilising P."""
+    with pytest.raises(ControlError, match="no stabilising solution"):
+        solve_dare(np.array([[2.0]]), np.array([[0.0]]), np.eye(1), np.eye(1))
 
 
 @pytest.mark.parametrize("kind", list(ControllerKind))

@@ -23,7 +23,6 @@ from common.robot.hand_load import hand_load_kg  # noqa: E402
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, JOINT_ORDER, Side, joint_limit  # noqa: E402
 from common.scenario import Scenario  # noqa: E402
 from simhost.floor import tilt_from_vertical  # noqa: E402
-from simhost.observers import PhysicsTrack  # noqa: E402
 from simhost.physics.model import RobotPlacement, WorldSpec, world_xml  # noqa: E402
 from simhost.physics.sensing import fsr_readings, fsr_shares, sole_corners  # noqa: E402
 from simhost.physics.world import MujocoWorld  # noqa: E402
@@ -316,7 +315,7 @@ def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scen
         world, grasp_pose(paper.task.lift_height_m)
     )  # as the grasp leaves them: at the handles
     assert world.destination_xy is not None
-    track = PhysicsTrack({r: world.pose(r) for r in world.bodies}, world.destination_xy)
+    track = world.physics_track()
     while world.tick < world.grasp_tick + 20:
         world.advance()
         track.on_tick(world.snapshot(world.tick), {})
@@ -347,3 +346,22 @@ def test_fsr_shares_put_the_load_centre_at_the_point_inside_and_pin_it_outside(s
     front = float(fsr[:, 0].max())
     shares = np.array(fsr_shares(side, front + 0.05, float(fsr[:, 1].mean())))
     assert abs(float((shares @ fsr)[0]) - front) < 1e-12
+
+
+def test_the_imu_reads_roll_and_pitch_of_the_floor_times_its_orientation() -> None:
+    """imu_roll_pitch (third row of floor · R(q), on floats) equals body.roll_pitch of the
+    full product with MuJoCo's quaternion-to-matrix, to 1e-12 rad, random orientations and
+    floors."""
+    from common.robot.body import roll_pitch
+    from simhost.floor import floor_rotation
+    from simhost.physics.sensing import imu_roll_pitch
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        floor = floor_rotation(rng.uniform(-10.0, 10.0, 2))
+        matrix = np.empty(9)
+        mujoco.mju_quat2Mat(matrix, q)
+        expected = roll_pitch(floor @ matrix.reshape(3, 3))
+        np.testing.assert_allclose(imu_roll_pitch(q, floor), expected, atol=1e-12)

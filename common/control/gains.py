@@ -30,9 +30,9 @@ import enum
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from common.control.lipm import Array, CartTableModel
+from common.control.riccati import solve_dare
 from common.errors import ControlError
 
 
@@ -121,11 +121,7 @@ def augmented_system(model: CartTableModel) -> tuple[Array, Array, Array, Array]
 
 
 def _solve(A: Array, B: Array, Q: Array, R: Array) -> RiccatiProblem:
-    try:
-        P = scipy.linalg.solve_discrete_are(A, B, Q, R)
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        raise ControlError(f"the preview DARE has no stabilising solution: {exc}") from exc
-    return RiccatiProblem(A=A, B=B, Q=Q, R=R, P=P)
+    return RiccatiProblem(A=A, B=B, Q=Q, R=R, P=solve_dare(A, B, Q, R))
 
 
 def improved_gains(model: CartTableModel, weights: PreviewWeights, n_preview: int) -> PreviewGains:

@@ -17,7 +17,8 @@ import matplotlib.pyplot as plt
 
 from common.scenario import load_scenario
 from deploy.reports.plots import save_figure
-from deploy.reports.run_report import versions, write_run_figures
+from deploy.reports.run_figures import write_run_figures
+from deploy.reports.run_report import versions
 
 Row = dict[str, Any]
 DESIGNS = (

@@ -3,13 +3,15 @@ FSRs, the IMU, the contacts' true centre of pressure and the soles on the floor.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 
 import mujoco
 import numpy as np
 
 from common.control.lipm import Array
-from common.robot.body import roll_pitch
 from common.robot.body_mjcf import fsr_split, sole_extent
 from common.robot.nao import FSR_ORDER, Side, fsr_positions
 
@@ -93,63 +95,124 @@ def fsr_shares(side: Side, x_m: float, y_m: float) -> tuple[float, float, float,
 
 def imu_roll_pitch(quaternion_wxyz: Array, floor_rotation: Array) -> tuple[float, float]:
     """The IMU's roll and pitch against the true vertical, from its orientation in the floor's
-    frame (MuJoCo's world) and the floor's rotation in the true one (simhost/floor.py)."""
-    in_floor = np.empty(9)
-    mujoco.mju_quat2Mat(in_floor, quaternion_wxyz)
-    return roll_pitch(floor_rotation @ in_floor.reshape(3, 3))
+    frame (MuJoCo's world) and the floor's rotation in the true one (simhost/floor.py): those
+    of common/robot/body.py roll_pitch, from the third row of floor · R(q) alone."""
+    w, x, y, z = quaternion_wxyz.tolist()
+    f0, f1, f2 = floor_rotation[2].tolist()
+    r20 = f0 * (1 - 2 * (y * y + z * z)) + f1 * 2 * (x * y + w * z) + f2 * 2 * (x * z - w * y)
+    r21 = f0 * 2 * (x * y - w * z) + f1 * (1 - 2 * (x * x + z * z)) + f2 * 2 * (y * z + w * x)
+    r22 = f0 * 2 * (x * z + w * y) + f1 * 2 * (y * z - w * x) + f2 * (1 - 2 * (x * x + y * y))
+    return math.atan2(r21, r22), math.asin(min(max(-r20, -1.0), 1.0))
 
 
-def contacts(
-    model: mujoco.MjModel, data: mujoco.MjData, owners: dict[str, Array]
-) -> tuple[set[int], dict[str, Array]]:
-    """MuJoCo's contacts at once: the geoms in contact now, and each robot's true centre of
-    pressure (x, y), world frame, from the contact forces on its bodies (`owners`: role → a
-    mask over body ids; NaN when nothing touches it). With elliptic cones a contact's first
-    three constraint forces are its force in its own frame (what mj_contactForce gives)."""
-    n = data.ncon
-    if n == 0:
-        return set(), {role: np.full(2, np.nan) for role in owners}
-    found = data.contact
-    geoms = np.stack([found.geom1[:n], found.geom2[:n]])
-    touching = set(np.unique(geoms).tolist())
-    bodies = model.geom_bodyid[geoms]
-    if model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and np.all(found.dim[:n] >= 3):
-        rows = found.efc_address[:n, None] + np.arange(3)
-        local = data.efc_force[rows]  # (n, 3)
-    else:
-        local = np.zeros((n, 3))
-        force = np.zeros(6)
-        for i in range(n):
-            mujoco.mj_contactForce(model, data, i, force)
-            local[i] = force[:3]
-    frames = found.frame[:n].reshape(n, 3, 3)
-    f = np.einsum("nji,nj->ni", frames, local)  # frameᵀ · local: the world-frame force
-    p = found.pos[:n]
-    moments = np.stack(
-        [f[:, 2], p[:, 1] * f[:, 2] - p[:, 2] * f[:, 1], p[:, 2] * f[:, 0] - p[:, 0] * f[:, 2]],
-        axis=1,
-    )
-    cops = {}
-    for role, mask in owners.items():
-        mine = mask[bodies[0]] | mask[bodies[1]]
-        fz, mx, my = moments[mine].sum(axis=0).tolist()
-        cops[role] = np.full(2, np.nan) if fz <= 1e-9 else np.array([-my / fz, mx / fz])
-    return touching, cops
+@dataclass(frozen=True)
+class ContactFrame:
+    """A tick's contacts and soles as MuJoCo left them, copied raw (cheap on the tick path;
+    ContactReader derives the centres of pressure and the soles on the floor from them)."""
+
+    geoms: Array  # (n, 2) the geoms in each contact
+    position_m: Array  # (n, 3) world frame
+    frame: Array  # (n, 9) each contact's frame, rows: normal, tangents
+    local_force_n: Array  # (n, 3) its force in its own frame
+    sole_position_m: Array  # (s, 3) every robot's sole geoms, ContactReader.soles order
+    sole_frame: Array  # (s, 9)
 
 
-def sole_corners_on_floor(
-    model: mujoco.MjModel, data: mujoco.MjData, soles: tuple[int, ...], touching: set[int]
-) -> Array:
-    """(n, 2) the bottom corners of the sole geoms that touch something now, world frame (the
-    support polygon is their hull)."""
-    down = [geom for geom in soles if geom in touching]
-    if not down:
-        return np.zeros((0, 2))
-    hx, hy, hz = model.geom_size[down].T[:, :, None]  # (n, 1) each
-    signs = np.array([(1, 1), (1, -1), (-1, 1), (-1, -1)], dtype=float)
-    local = np.stack(  # (n, 4, 3): each sole box's bottom corners in its frame
-        [signs[None, :, 0] * hx, signs[None, :, 1] * hy, -hz * np.ones((1, 4))], axis=2
-    )
-    frames = data.geom_xmat[down].reshape(-1, 3, 3)
-    world = data.geom_xpos[down][:, None, :] + np.einsum("nij,ncj->nci", frames, local)
-    return world[:, :, :2].reshape(-1, 2)
+class ContactReader:
+    """What MuJoCo's contacts say of each robot: its true centre of pressure (world frame,
+    from the contact forces on its bodies) and the bottom corners of its soles that touch
+    something (its true support polygon is their hull). `read` copies a tick's contacts;
+    the rest works on many ticks at once."""
+
+    def __init__(
+        self, model: mujoco.MjModel, owners: dict[str, Array], soles: dict[str, tuple[int, ...]]
+    ) -> None:
+        self.model = model
+        self.roles = list(owners)
+        body_robot = np.full(model.nbody, -1)
+        for i, role in enumerate(self.roles):
+            body_robot[owners[role]] = i
+        self.geom_robot = body_robot[model.geom_bodyid]  # (ngeom,) the robot owning a geom, -1
+        self.soles = np.array([g for role in self.roles for g in soles[role]])
+        self.sole_robot = self.geom_robot[self.soles]
+        # With elliptic cones and no contact of dimension < 3 a contact's first three
+        # constraint forces are its force in its own frame (what mj_contactForce gives).
+        self.elliptic = (
+            model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+            and model.npair == 0
+            and int(model.geom_condim.min()) >= 3
+        )
+        hx, hy, hz = model.geom_size[self.soles].T[:, :, None]  # (s, 1) each
+        signs = np.array([(1, 1), (1, -1), (-1, 1), (-1, -1)], dtype=float)
+        self._corners_local = np.stack(  # (s, 4, 3): each sole box's bottom corners, own frame
+            [signs[None, :, 0] * hx, signs[None, :, 1] * hy, -hz * np.ones((1, 4))], axis=2
+        )
+
+    def read(self, data: mujoco.MjData) -> ContactFrame:
+        n = data.ncon
+        found = data.contact
+        if self.elliptic:
+            address = found.efc_address[:n]
+            local = np.column_stack(
+                [data.efc_force[address], data.efc_force[address + 1], data.efc_force[address + 2]]
+            )
+        else:
+            local = np.zeros((n, 3))
+            force = np.zeros(6)
+            for i in range(n):
+                mujoco.mj_contactForce(self.model, data, i, force)
+                local[i] = force[:3]
+        return ContactFrame(
+            found.geom[:n].copy(),
+            found.pos[:n].copy(),
+            found.frame[:n].copy(),
+            local,
+            data.geom_xpos[self.soles].copy(),
+            data.geom_xmat[self.soles].copy(),
+        )
+
+    def centres_of_pressure(self, frames: Sequence[ContactFrame]) -> Array:
+        """(ticks, robots, 2): each robot's true centre of pressure (x, y), world frame, tick by
+        tick (NaN when nothing touches it): the point about which its contact forces have no
+        moment about x and y."""
+        out = np.full((len(frames), len(self.roles), 2), np.nan)
+        counts = [len(f.geoms) for f in frames]
+        if not sum(counts):
+            return out
+        tick = np.repeat(np.arange(len(frames)), counts)
+        geoms = np.concatenate([f.geoms for f in frames])
+        p = np.concatenate([f.position_m for f in frames])
+        frame = np.concatenate([f.frame for f in frames]).reshape(-1, 3, 3)
+        local = np.concatenate([f.local_force_n for f in frames])
+        f = np.einsum("nji,nj->ni", frame, local)  # frameᵀ · local: the world-frame force
+        fx, fy, fz = f.T
+        moments = (fz, p[:, 1] * fz - p[:, 2] * fy, p[:, 2] * fx - p[:, 0] * fz)
+        owner = self.geom_robot[geoms]  # (n, 2)
+        for i in range(len(self.roles)):
+            mine = (owner[:, 0] == i) | (owner[:, 1] == i)
+            load, mx, my = (
+                np.bincount(tick[mine], weights=m[mine], minlength=len(frames)) for m in moments
+            )
+            loaded = load > 1e-9
+            out[loaded, i, 0] = -my[loaded] / load[loaded]
+            out[loaded, i, 1] = mx[loaded] / load[loaded]
+        return out
+
+    def soles_on_floor(self, frames: Sequence[ContactFrame], role: str) -> list[Array]:
+        """Per tick, (n, 2): the bottom corners (world x, y) of the robot's sole geoms that
+        touch something."""
+        if not frames:
+            return []
+        mine = self.sole_robot == self.roles.index(role)
+        position = np.stack([f.sole_position_m[mine] for f in frames])  # (T, s, 3)
+        rotation = np.stack([f.sole_frame[mine] for f in frames]).reshape(len(frames), -1, 3, 3)
+        corners = (
+            position[:, :, None, :2]
+            + np.einsum("tsij,scj->tsci", rotation, self._corners_local[mine])[..., :2]
+        )
+        soles = self.soles[mine]
+        out = []
+        for t, frame in enumerate(frames):
+            down = np.isin(soles, frame.geoms)
+            out.append(corners[t, down].reshape(-1, 2))
+        return out

@@ -12,6 +12,7 @@ A target beyond a joint's limit is clamped to it and counted. The hands hold the
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -26,7 +27,7 @@ from common.protocol.codec import Header
 from common.protocol.messages import Sensors
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
 from common.scenario import Scenario
-from simhost.floor import floor_rotation, tilt_from_vertical, up_in_floor
+from simhost.floor import floor_rotation, up_in_floor
 from simhost.physics.model import (
     HANDLE_AXES,
     TIMESTEP_S,
@@ -36,7 +37,8 @@ from simhost.physics.model import (
     world_xml,
 )
 from simhost.physics.placement import lower_onto_floor, robot_pose, stance, world_spec
-from simhost.physics.sensing import contacts, fsr_readings, imu_roll_pitch, sole_corners_on_floor
+from simhost.physics.sensing import ContactReader, fsr_readings, imu_roll_pitch
+from simhost.physics.track import PhysicsTrack
 from simhost.world import ROLES, RobotSnapshot, StretcherSnapshot, TickSnapshot, Timeline
 
 log = logging.getLogger("tandem.world")
@@ -58,6 +60,7 @@ class Body:
     high: Array
     torso: int
     feet: tuple[int, int]  # the foot (ankle) bodies, left, right
+    feet_ids: Array  # the same, as an index
     owns: Array  # (nbody,) bool: its bodies
     soles: tuple[int, ...]  # the sole geoms
     fsr: dict[Side, list[int]]
@@ -102,7 +105,9 @@ class MujocoWorld:
         self.handle_qpos = m.jnt_qposadr[self.handle_joints]
         self.handle_dofs = m.jnt_dofadr[self.handle_joints]
         self.timeline = Timeline.of(scenario)
-        self.rng = np.random.default_rng(scenario.world.seed)  # the FSRs' noise
+        self.rngs = {  # the FSRs' noise: a stream per robot, whatever order they are read in
+            role: np.random.default_rng([scenario.world.seed, i]) for i, role in enumerate(ROLES)
+        }
         self.grasp_tick, self.release_tick = self._grip_ticks()
         self.tick = 0
         self.ts_s = scenario.model.ts_s
@@ -110,6 +115,13 @@ class MujocoWorld:
         self._fractions = (np.arange(self.substeps) + 1.0) / self.substeps
         self.bodies = {role: self._body(role) for role in ROLES}
         self.body_names = [m.body(b).name for b in range(1, m.nbody)]
+        self.contacts = ContactReader(
+            m,
+            {role: b.owns for role, b in self.bodies.items()},
+            {role: b.soles for role, b in self.bodies.items()},
+        )
+        self._up = tuple(self.up.tolist())
+        self._handle_gains = (m.jnt_stiffness[self.handle_joints], m.dof_damping[self.handle_dofs])
         lower_onto_floor(m, self.data, list(ROLES))
         mujoco.mj_forward(m, self.data)
         for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the soles before tick 0
@@ -133,6 +145,7 @@ class MujocoWorld:
             high=np.array([m.jnt_range[m.joint(n).id][1] for n in names]),
             torso=m.body(f"{role}_torso").id,
             feet=(m.body(f"{role}_left_foot").id, m.body(f"{role}_right_foot").id),
+            feet_ids=np.array([m.body(f"{role}_{s}_foot").id for s in ("left", "right")]),
             owns=np.array([m.body(b).name.startswith(f"{role}_") for b in range(m.nbody)]),
             soles=tuple(m.geom(f"{role}_{side.value}_sole").id for side in Side),
             fsr={
@@ -191,7 +204,7 @@ class MujocoWorld:
             side: fsr_readings(
                 side,
                 np.maximum(d.sensordata[body.fsr[side]], 0.0),
-                self.rng.normal(0.0, noise, 2) if noise > 0 else None,
+                self.rngs[role].normal(0.0, noise, 2) if noise > 0 else None,
             )
             for side in Side
         }
@@ -215,8 +228,8 @@ class MujocoWorld:
         tick, from where the last tick left them."""
         body = self.bodies[role]
         target = np.asarray(positions, dtype=float)
-        clipped = np.clip(target, body.low, body.high)
-        if np.any(np.abs(clipped - target) > 1e-9):
+        clipped = np.minimum(np.maximum(target, body.low), body.high)
+        if float(np.abs(clipped - target).max()) > 1e-9:
             body.clamped += 1
         start = self.data.ctrl[body.actuators]
         body.steps = start + np.outer(self._fractions, clipped - start)
@@ -281,67 +294,74 @@ class MujocoWorld:
 
     # --- what a tick left ---------------------------------------------------------------
     def snapshot(self, k: int) -> TickSnapshot:
-        m, d = self.model, self.data
-        touching, cops = contacts(m, d, {role: b.owns for role, b in self.bodies.items()})
+        """What the tick left, copied cheaply (the contacts raw: PhysicsTrack derives from them
+        at the run's end); a fall is seen, and logged, at its tick."""
+        d = self.data
         robots = {}
         for role, body in self.bodies.items():
-            z_axis = d.xmat[body.torso].reshape(3, 3)[:, 2].copy()
-            tilt = tilt_from_vertical(z_axis, self.up)
-            if body.fell_at_tick is None and (
-                d.xpos[body.torso][2] < FALL_TORSO_HEIGHT_M or tilt > FALL_TILT_RAD
-            ):
+            z_axis = d.xmat[body.torso, 2::3].copy()  # the rotation's third column
+            tilt = self._tilt(z_axis)
+            height = float(d.xpos[body.torso, 2])
+            if body.fell_at_tick is None and (height < FALL_TORSO_HEIGHT_M or tilt > FALL_TILT_RAD):
                 body.fell_at_tick = k
                 log.error(
-                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
-                    role,
-                    k,
-                    d.xpos[body.torso][2],
-                    tilt,
+                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad", role, k, height, tilt
                 )
             robots[role] = RobotSnapshot(
-                com_m=d.subtree_com[body.torso][:2].copy(),
-                feet_m=d.xpos[list(body.feet)][:, :2].copy(),
-                true_cop_own_m=body.pose.to_local(cops[role]),
+                com_m=d.subtree_com[body.torso, :2].copy(),
+                feet_m=d.xpos[body.feet_ids, :2].copy(),
                 torso_z_axis=z_axis,
                 tilt_rad=tilt,
-                support_corners_m=sole_corners_on_floor(m, d, body.soles, touching),
                 fell=body.fell_at_tick is not None,
+                joint_targets=d.ctrl[body.actuators],
             )
         forces = self.grip_forces()
         held = self.grasp and self.grasp_tick <= self.tick < self.release_tick
         stretcher = StretcherSnapshot(
             held=bool(held),
-            tilt_rad=tilt_from_vertical(d.xmat[self.stretcher].reshape(3, 3)[:, 2], self.up),
+            tilt_rad=self._tilt(d.xmat[self.stretcher, 2::3]),
             internal_force_n=self.internal_force_n(forces),
-            hand_forces_n=np.linalg.norm(forces, axis=1),
-            height_m=float(d.xpos[self.stretcher][2]),
+            hand_forces_n=np.sqrt((forces * forces).sum(axis=1)),
+            height_m=float(d.xpos[self.stretcher, 2]),
             position_m=d.xpos[self.stretcher].copy(),
         )
-        poses = np.hstack([d.xpos[1:], d.xquat[1:]])
-        return TickSnapshot(k, robots, stretcher, poses)
+        poses = np.concatenate((d.xpos[1:], d.xquat[1:]), axis=1)
+        return TickSnapshot(k, robots, stretcher, poses, self.contacts.read(d))
+
+    def _tilt(self, z_axis: Array) -> float:
+        """A body's lean (rad) from the true vertical, from its up axis in the floor's frame
+        (simhost/floor.py tilt_from_vertical, on floats)."""
+        x, y, z = z_axis.tolist()
+        ux, uy, uz = self._up
+        return math.acos(min(max(x * ux + y * uy + z * uz, -1.0), 1.0))
 
     def grip_forces(self) -> Array:
         """(4, 3): each hand's force on the stretcher (world frame, N), in grip order: the
         spring–damper force of its handle's mount (simhost/physics/model.py GripCompliance)."""
-        m, d = self.model, self.data
+        d = self.data
         frame = d.xmat[self.stretcher].reshape(3, 3)
-        q = d.qpos[self.handle_qpos]
-        v = d.qvel[self.handle_dofs]
-        k = m.jnt_stiffness[self.handle_joints]
-        b = m.dof_damping[self.handle_dofs]
-        local = (k * q + b * v).reshape(4, 3)
-        return np.asarray(local @ frame.T)
+        stiffness, damping = self._handle_gains
+        local = stiffness * d.qpos[self.handle_qpos] + damping * d.qvel[self.handle_dofs]
+        return np.asarray(local.reshape(4, 3) @ frame.T)
 
     def internal_force_n(self, forces: Array) -> float:
         """The stretcher's internal force along its poles: half the difference of the two
         robots' pushes toward the other end (> 0 compression, < 0 tension)."""
-        axis = self.data.xmat[self.stretcher].reshape(3, 3)[:, 0]  # near (leader) → far
-        leader, follower = forces[:2].sum(axis=0), forces[2:].sum(axis=0)
-        return float((leader - follower) @ axis / 2)
+        axis = self.data.xmat[self.stretcher, 0::3]  # near (leader) → far
+        push = forces[0] + forces[1] - forces[2] - forces[3]
+        return float(push @ axis / 2)
 
     def true_cop(self, role: str) -> Array:
-        """The robot's true centre of pressure (x, y), world frame."""
-        return contacts(self.model, self.data, {role: self.bodies[role].owns})[1][role]
+        """The robot's true centre of pressure (x, y), world frame, now."""
+        cops = self.contacts.centres_of_pressure([self.contacts.read(self.data)])
+        return np.asarray(cops[0, self.contacts.roles.index(role)])
+
+    def physics_track(self) -> PhysicsTrack:
+        """The books of what only this world has (the stretcher, contacts, soles)."""
+        assert self.destination_xy is not None
+        return PhysicsTrack(
+            {role: b.pose for role, b in self.bodies.items()}, self.destination_xy, self.contacts
+        )
 
     def report(self) -> dict[str, dict[str, Any]]:
         return {

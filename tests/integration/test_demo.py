@@ -36,6 +36,7 @@ async def test_demo_through_a_router_with_jitter_and_loss_holds_4mm(tmp_path: Pa
         "deploy.cli",
         "demo",
         "--json",
+        "--figures",
         "--router",
         "--runs-dir",
         str(tmp_path),
@@ -62,6 +63,7 @@ async def test_demo_through_a_router_with_jitter_and_loss_holds_4mm(tmp_path: Pa
     report = (run / "report.md").read_text()
     assert "CoM displacement err max" in report and "latency mean" in report
     assert "router.log" in os.listdir(run)
+    assert "![leader_zmp](leader_zmp.png)" in report
 
 
 async def test_ctrl_c_stops_every_process_of_the_demo(tmp_path: Path) -> None:
