@@ -331,10 +331,11 @@ def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scen
 
 
 @pytest.mark.parametrize("side", list(Side))
-def test_fsr_shares_put_the_load_centre_at_the_point_inside_and_pin_it_outside(side: Side) -> None:
+def test_fsr_shares_put_the_load_centre_at_the_point_inside(side: Side) -> None:
     """The shares are the point's bilinear coordinates: the FSR-weighted centre equals the
     point to 1e-12 m for points inside the FSRs' quadrilateral, the shares are in [0, 1] and
-    sum to 1; a point beyond the front edge reads on that edge."""
+    sum to 1; a point beyond the front edge has none (fsr_readings reads it by least
+    squares: at most 1 mm inside that edge, never beyond it)."""
     fsr = np.array(nao.fsr_positions(side))
     rng = np.random.default_rng(7)
     for _ in range(200):
@@ -344,8 +345,13 @@ def test_fsr_shares_put_the_load_centre_at_the_point_inside_and_pin_it_outside(s
         assert shares.min() >= 0.0 and abs(shares.sum() - 1.0) < 1e-12
         np.testing.assert_allclose(shares @ fsr, point, atol=1e-12)
     front = float(fsr[:, 0].max())
-    shares = np.array(fsr_shares(side, front + 0.05, float(fsr[:, 1].mean())))
-    assert abs(float((shares @ fsr)[0]) - front) < 1e-12
+    assert fsr_shares(side, front + 0.05, float(fsr[:, 1].mean())) is None
+    corners = sole_corners(side)
+    front_corners = corners[:, 0] > 0
+    loads = np.where(front_corners, 10.0, 0.0)  # all the load on the sole's toe
+    readings = np.array(fsr_readings(side, loads))
+    x = float(readings @ fsr[:, 0] / readings.sum())
+    assert front - 0.001 <= x <= front + 1e-9
 
 
 def test_the_imu_reads_roll_and_pitch_of_the_floor_times_its_orientation() -> None:

@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 
 from common.control.lipm import Array
+from common.robot.body import sole_shares
 from common.robot.body_mjcf import fsr_split, sole_extent
 from common.robot.nao import FSR_ORDER, Side, fsr_positions
 
@@ -39,8 +40,10 @@ def fsr_readings(
     of the sole, not at its FSR: read as-is the FSRs would see the centre of pressure move
     only (FSR spacing / sole length ≈ 0.64) as far as it does. The sole's load and true centre
     of pressure are taken from the corners and spread over the four FSRs by their bilinear
-    coordinates (fsr_shares): exact inside the FSRs' quadrilateral, pinned to its edge
-    outside it, as a real sole's FSRs are."""
+    coordinates (fsr_shares): exact inside the FSRs' quadrilateral; outside it (the foot
+    rolling on an edge beyond its FSRs) the FSRs read the non-negative shares nearest to it
+    (common/robot/body.py sole_shares: the least squares of the CoP and the sum), as a real
+    sole's FSRs can only read a centre of pressure between them."""
     loads = quarter_loads.tolist()
     total = loads[0] + loads[1] + loads[2] + loads[3]
     if total <= 0.0:
@@ -50,19 +53,23 @@ def fsr_readings(
     y = sum(f * cy for f, (_, cy) in zip(loads, corners, strict=True)) / total
     if cop_noise_m is not None:
         x, y = x + float(cop_noise_m[0]), y + float(cop_noise_m[1])
-    a, b, c, e = fsr_shares(side, x, y)
+    shares = fsr_shares(side, x, y)
+    if shares is None:
+        shares = tuple(sole_shares(side, np.array([x, y])).tolist())
+    a, b, c, e = shares
     return (a * total, b * total, c * total, e * total)
 
 
+INSIDE_TOLERANCE = 1e-12  # bilinear coordinates this far beyond [0, 1] are on the edge
 _CORNERS = {side: tuple(tuple(c) for c in sole_corners(side).tolist()) for side in Side}
 _FSR = {side: dict(zip(FSR_ORDER, fsr_positions(side), strict=True)) for side in Side}
 
 
-def fsr_shares(side: Side, x_m: float, y_m: float) -> tuple[float, float, float, float]:
+def fsr_shares(side: Side, x_m: float, y_m: float) -> tuple[float, float, float, float] | None:
     """(4,) the FSRs' shares (FSR_ORDER) of a load at (x, y) in the ankle frame: the point's
     bilinear coordinates (u front–back, v left–right) in the FSRs' quadrilateral, found by
-    Newton's method (exact to 1e-13 m), clamped to [0, 1] (a point outside is pinned to the
-    quadrilateral's edge); the shares sum to 1 and put the load's centre there."""
+    Newton's method (exact to 1e-13 m); the shares sum to 1 and put the load's centre there.
+    None for a point outside the quadrilateral."""
     f = _FSR[side]
     left = 1.0 if side is Side.LEFT else -1.0  # v grows towards the foot's outer (+y) edge
     rear_in, front_in = (f["RR"], f["FR"]) if side is Side.LEFT else (f["RL"], f["FL"])
@@ -83,6 +90,10 @@ def fsr_shares(side: Side, x_m: float, y_m: float) -> tuple[float, float, float,
         det = dxu * dyv - dxv * dyu
         u -= (ex * dyv - ey * dxv) / det
         v -= (ey * dxu - ex * dyu) / det
+    if not (-INSIDE_TOLERANCE <= u <= 1 + INSIDE_TOLERANCE) or not (
+        -INSIDE_TOLERANCE <= v <= 1 + INSIDE_TOLERANCE
+    ):
+        return None
     u, v = min(max(u, 0.0), 1.0), min(max(v, 0.0), 1.0)
     shares = {
         "FL" if left > 0 else "FR": u * v,  # front, outer
