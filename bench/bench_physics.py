@@ -8,7 +8,7 @@ import time
 
 import mujoco
 
-from simhost.mjcf import RobotPlacement, StretcherSpec, WorldSpec, world_xml
+from simhost.physics.model import RobotPlacement, StretcherSpec, WorldSpec, world_xml
 
 
 def steps_per_second(spec: WorldSpec, seconds: float = 3.0) -> float:
