@@ -73,9 +73,10 @@ class Summary(Event, frozen=True, tag="summary"):
     standing_tick: int | None = None
     duplicates: int = 0
     stale: int = 0
-    refused: int = 0
+    refused: int = 0  # the peer's states outside the tick window
+    refused_samples: int = 0  # the world's samples of a tick the run cannot reach
     link: dict[str, Any] | None = None
-    rejections: dict[str, int] = {}
+    rejections: dict[str, dict[str, int]] = {}  # key → reason → messages refused
     metrics: dict[str, Any] | None = None
 
 

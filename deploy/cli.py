@@ -72,6 +72,12 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
     p.set_defaults(default_mode=default_mode)
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
     _add_tls(p)
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="the run key every process of the run shares (tandem keygen FILE; else "
+        "$TANDEM_RUN_KEY): every message is tagged with it and checked (docs/protocol.md)",
+    )
     _add_rerun(p, "where this process logs (default: save runs/<run>/<role>.rrd)")
     p.add_argument("--rerun-dir", metavar="DIR", help="where --rerun save writes (runs/<run>)")
 
@@ -219,6 +225,17 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
 
 
+def _add_keygen(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "keygen",
+        help="write a new run key: every process of a run needs the same one (--key FILE)",
+        description="32 random bytes as 64 hex digits, readable by you only; never overwrites. "
+        "Copy it to each host of the run (or give it as $TANDEM_RUN_KEY); `tandem demo` "
+        "makes one per run by itself.",
+    )
+    p.add_argument("file", help="where to write it")
+
+
 def _add_figures(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "figures",
@@ -297,6 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_router(sub)
     _add_demo(sub)
     _add_figures(sub)
+    _add_keygen(sub)
     _add_zenoh_config(sub)
     _add_topology(sub)
     _add_sweep(sub)
@@ -311,6 +329,11 @@ def _session(args: argparse.Namespace) -> SessionConfig:
     if mode is None and args.zenoh_config:
         mode = mode_in_file(args.zenoh_config)  # the file's, unless --mode says otherwise
     mode = mode or args.default_mode
+    auth = None
+    if hasattr(args, "key"):  # a process of a run: its messages are tagged and checked
+        from common.protocol.auth import RunAuth, load_run_key
+
+        auth = RunAuth(load_run_key(args.key), args.run, role)
     return SessionConfig(
         Mode(mode),
         tuple(args.listen),
@@ -318,6 +341,7 @@ def _session(args: argparse.Namespace) -> SessionConfig:
         config_file=args.zenoh_config,
         tls_dir=args.tls,
         role=role,
+        auth=auth,
     )
 
 
@@ -467,6 +491,16 @@ def _run_demo(args: argparse.Namespace) -> int:
     return run_until_signalled(lambda: run_demo(options), "demo", interrupted_status=130)
 
 
+def _run_keygen(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.protocol.auth import write_run_key
+
+    write_run_key(Path(args.file))
+    print(f"wrote a run key to {args.file}: give it to every process of the run (--key)")
+    return 0
+
+
 def _run_figures(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -569,6 +603,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "router": _run_router,
         "demo": _run_demo,
         "figures": _run_figures,
+        "keygen": _run_keygen,
         "zenoh-config": _run_zenoh_config,
         "topology": _run_topology,
         "sweep": _run_sweep,

@@ -1,5 +1,6 @@
 # Router, world, follower and leader as four containers on one network (docs/deploy.md):
 # `tandem topology --compose` writes it from deploy/topology.py (a test checks it).
+#   export TANDEM_RUN_KEY=$(openssl rand -hex 32)  # the run key every process shares
 #   docker compose -f deploy/compose.yaml up --build --abort-on-container-exit
 # Recordings and metrics land in ./runs/$RUN/. Options: RUN, SCENARIO, WORLD (mujoco or
 # lipm: then STABILISER=off), RERUN; `--profile viewer` adds a web viewer on
@@ -9,6 +10,7 @@ x-tandem: &tandem
   image: tandem
   build: { context: .., dockerfile: deploy/Dockerfile }
   volumes: ["../runs:/runs"]
+  environment: { TANDEM_RUN_KEY: "${TANDEM_RUN_KEY:?the run key, 64 hex digits}" }
   stop_signal: SIGINT
   stop_grace_period: 10s
 

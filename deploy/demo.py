@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import TandemError
+from common.protocol.auth import write_run_key
 from common.scenario import Scenario, load_scenario
 from common.viz.recorder import merge_recordings, parse_target, rerun_binary
 from deploy.progress import ProgressView
@@ -85,6 +86,7 @@ class DemoRun:
             router=o.router,
             stabiliser=o.stabiliser,
             metrics_out=str(self.directory / "world.json"),
+            key_file=str(self.directory / "run.key"),
         )
 
     async def start(self) -> None:
@@ -205,6 +207,7 @@ async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     if directory.exists():
         raise DemoError(f"{directory} exists already: give another --run")
     directory.mkdir(parents=True)
+    write_run_key(directory / "run.key")  # this run's own: its processes tag every message
     run = DemoRun(options, scenario, run_id, directory, view)
     try:
         await run.start()

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import TandemError
+from common.protocol.auth import RunAuth, new_run_key
 from common.protocol.keys import RunKeys
 from common.robot.hardware import LockstepHardware
 from common.robot.loop import RobotLoop, RobotOptions
@@ -68,7 +69,8 @@ def run_in_process(
     keys = RunKeys(run)
     options = robot or RobotOptions(run=run, stabiliser=world.kind == "mujoco")
     built = build_world(scenario, world)
-    world_session = bus.session()
+    run_key = new_run_key()  # tagged and verified as over Zenoh
+    world_session = bus.session(RunAuth(run_key, run, "simhost"))
     world_session.liveliness_token(keys.alive("simhost"))
     recorder = RunRecorder(run, "simhost", "off", Path("."), scenario.model.ts_s)
     results: dict[str, Any] = {}
@@ -86,7 +88,7 @@ def run_in_process(
     ]
     roles: list[Role] = [FollowerRole(naive=naive), LeaderRole()]
     for role in roles:
-        session = bus.session()
+        session = bus.session(RunAuth(run_key, run, role.name))
         session.liveliness_token(keys.alive(role.name))
         loop = RobotLoop(
             role, scenario, options, session, LockstepHardware(session, keys, role.name)

@@ -32,6 +32,7 @@ class RunSpec:
     stabiliser: str | None = None  # on | off; None: on in MuJoCo, off in the LIPM world
     metrics_out: str | None = None
     tls_dir: str | None = None
+    key_file: str | None = None  # the run key (--key); None: $TANDEM_RUN_KEY
     extra: dict[str, tuple[str, ...]] = field(default_factory=dict)  # more arguments by process
 
 
@@ -55,6 +56,8 @@ def processes(spec: RunSpec) -> list[Process]:
     common: tuple[str, ...] = ("--run", spec.run, "--rerun", spec.rerun)
     if spec.rerun_dir is not None:
         common += ("--rerun-dir", spec.rerun_dir)
+    if spec.key_file is not None:
+        common += ("--key", spec.key_file)
     tls = ("--tls", spec.tls_dir) if spec.tls_dir else ()
     out: list[Process] = []
     if spec.router:
@@ -129,6 +132,7 @@ def compose_yaml() -> str:
     lines = [
         "# Router, world, follower and leader as four containers on one network (docs/deploy.md):",
         "# `tandem topology --compose` writes it from deploy/topology.py (a test checks it).",
+        "#   export TANDEM_RUN_KEY=$(openssl rand -hex 32)  # the run key every process shares",
         "#   docker compose -f deploy/compose.yaml up --build --abort-on-container-exit",
         "# Recordings and metrics land in ./runs/$RUN/. Options: RUN, SCENARIO, WORLD (mujoco or",
         "# lipm: then STABILISER=off), RERUN; `--profile viewer` adds a web viewer on",
@@ -138,6 +142,7 @@ def compose_yaml() -> str:
         "  image: tandem",
         "  build: { context: .., dockerfile: deploy/Dockerfile }",
         '  volumes: ["../runs:/runs"]',
+        '  environment: { TANDEM_RUN_KEY: "${TANDEM_RUN_KEY:?the run key, 64 hex digits}" }',
         "  stop_signal: SIGINT",
         "  stop_grace_period: 10s",
         "",

@@ -38,8 +38,8 @@ class FollowerRole:
         keys, bus = context.keys, context.bus
         start = context.scenario.leader_gait.start_zmp_m
         self.start_zmp_m = (float(start[0]), float(start[1]))
-        self._plans = bus.inbox(keys.plan("leader"), Plan, verify=context.verify)
-        replies = bus.publisher(keys.ack("follower"), context.attach)
+        self._plans = bus.inbox(keys.plan("leader"), Plan)
+        replies = bus.publisher(keys.ack("follower"))
         accepted: list[Plan] = []
         refused: list[str] = []
 

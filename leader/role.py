@@ -24,8 +24,8 @@ class LeaderRole:
         actions = context.scenario.task_actions(context.clock.now_ns())
         plan = build_plan(context.stamper, f"{context.run}-task", actions)
         keys, bus = context.keys, context.bus
-        replies = bus.inbox(keys.ack("follower"), PlanAck | PlanNack, verify=context.verify)
-        publisher = bus.publisher(keys.plan("leader"), context.attach)
+        replies = bus.inbox(keys.ack("follower"), PlanAck | PlanNack)
+        publisher = bus.publisher(keys.plan("leader"))
         agree_plan(plan, publisher, replies, deadline_s=context.plan_deadline_s)
         return plan
 

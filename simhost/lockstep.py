@@ -25,7 +25,7 @@ from common.protocol.keys import RunKeys
 from common.protocol.messages import JointCommand, RobotState, Sensors
 from common.robot.nao import JOINT_ORDER
 from common.timing import TickProfile
-from common.transport.session import Attach, Bus, Inbox, Publisher, Verify
+from common.transport.session import Bus, Inbox, Publisher
 from simhost.observers import Observer
 from simhost.world import ROLES, RobotPort, Timeline, World
 
@@ -57,32 +57,30 @@ class _RobotLink:
         bus: Bus,
         keys: RunKeys,
         role: str,
-        verify: Verify | None,
-        attach: Attach | None,
     ) -> None:
         self.port = RobotPort(role)
-        self.sensors: Publisher = bus.publisher(keys.sensors(role), attach)
-        self.commands: Inbox[JointCommand] = bus.inbox(
-            keys.cmd(role), JointCommand, 64, verify=verify
-        )
-        self.states: Inbox[RobotState] = bus.inbox(
-            keys.state(role), RobotState, 100_000, verify=verify
-        )
+        self.sensors: Publisher = bus.publisher(keys.sensors(role))
+        self.commands: Inbox[JointCommand] = bus.inbox(keys.cmd(role), JointCommand, 64)
+        self.states: Inbox[RobotState] = bus.inbox(keys.state(role), RobotState, 100_000)
         self.by_tick: dict[int, RobotState] = {}
         self.last: RobotState | None = None  # the state of the latest tick
 
-    def record(self, state: RobotState) -> None:
-        """A state that came: each tick's first kept (a later one for the same tick is a
-        duplicate or a forgery: it never replaces the first)."""
+    def record(self, state: RobotState, now_tick: int, window: int) -> None:
+        """A state that came while the world is at `now_tick`: each tick's first kept (a later
+        one for the same tick is a duplicate: it never replaces the first); one whose tick
+        (or whose ZMP's tick) lies outside the window is refused and counted."""
+        if not (now_tick - window <= state.zmp_tick <= state.tick <= now_tick + window):
+            self.port.refused += 1
+            return
         if state.tick not in self.by_tick:
             self.by_tick[state.tick] = state
             if self.last is None or state.tick > self.last.tick:
                 self.last = state
 
-    def record_states(self) -> None:
+    def record_states(self, now_tick: int, window: int) -> None:
         """Every state already here."""
         for state in self.states.take_all():
-            self.record(state)
+            self.record(state, now_tick, window)
 
     def finished(self) -> bool:
         """The robot's last state says it finished the task."""
@@ -98,8 +96,6 @@ class LockstepLoop:
         bus: Bus,
         options: LockstepOptions,
         observers: list[Observer],
-        verify: Verify | None = None,
-        attach: Attach | None = None,
     ) -> None:
         self.world = world
         self.options = options
@@ -114,9 +110,10 @@ class LockstepLoop:
             (options.max_sim_s or self.timeline.task_end_s + AFTER_TASK_S) / self.ts_s
         )
         self.command_timeout_s = options.command_timeout_s or scenario.safety.command_timeout_s
+        self.window = scenario.safety.tick_window  # a state's tick this far behind is refused
         self.stamper = Stamper("simhost", self._sim_ns)
         self.sim_ns = self.epoch_ns
-        self.links = {role: _RobotLink(bus, self.keys, role, verify, attach) for role in ROLES}
+        self.links = {role: _RobotLink(bus, self.keys, role) for role in ROLES}
         self.bus = bus
         self._seen: set[str] = set()
         self.profile = TickProfile("simhost")
@@ -179,7 +176,7 @@ class LockstepLoop:
         loop_wall_s = time.monotonic() - timed_from
         time.sleep(0.1)
         for link in self.links.values():
-            link.record_states()
+            link.record_states(stepped, self.window)
         return self._finish(stepped, loop_wall_s)
 
     def _sense(self, k: int) -> dict[str, Sensors]:
@@ -278,13 +275,13 @@ class LockstepLoop:
         or about to be (waiting up to STATE_WAIT_S wall for stragglers)."""
         give_up = time.monotonic() + STATE_WAIT_S
         for link in self.links.values():
-            link.record_states()
+            link.record_states(k, self.window)
             while k not in link.by_tick and link.port.responsive:
                 remaining = give_up - time.monotonic()
                 if remaining <= 0:
                     return
                 try:
-                    link.record(link.states.get(remaining))
+                    link.record(link.states.get(remaining), k, self.window)
                 except TimeoutError:
                     return
 
@@ -330,6 +327,7 @@ class LockstepLoop:
                 "last_command_tick": port.last_command_tick,
                 "malformed_commands": port.malformed,
                 "late_commands": port.late,
+                "refused_states": port.refused,
                 **world.get(role, {}),
             }
-        return {"robots": robots, "rejected_messages": dict(self.bus.rejections.counts)}
+        return {"robots": robots, "rejected_messages": self.bus.rejections.as_dict()}

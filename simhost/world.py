@@ -106,6 +106,7 @@ class RobotPort:
     missed: int = 0  # ticks its command did not come in time
     malformed: int = 0  # commands of the right tick with the wrong number of joints
     late: int = 0  # commands for a tick already stepped
+    refused: int = 0  # states of a tick outside the world's window
     last_command_tick: int = -1
     extra: dict[str, Any] = field(default_factory=dict)
 

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from common.protocol.codec import Codec, ProtocolError, Rejections, Stamper, encode
 from common.protocol.keys import KeyExprError, RunKeys
-from common.protocol.messages import ALL_MESSAGES, SCHEMA_VERSION, Heartbeat, Message, RobotState
+from common.protocol.messages import ALL_MESSAGES, SCHEMA_VERSION, JointCommand, Message, RobotState
 
 from .strategies import messages
 
@@ -60,7 +60,7 @@ def test_the_hand_built_state_is_valid() -> None:
         ({"support": "hopping"}, "Invalid enum value 'hopping'"),
         ({"extra": 1}, "unknown field `extra`"),
         ({"schema": 2}, "Invalid enum value 2"),
-        ({"type": "Heartbeat"}, "Invalid value 'Heartbeat'"),
+        ({"type": "JointCommand"}, "Invalid value 'JointCommand'"),
         ({"sender": "a b"}, "sender"),
     ],
 )
@@ -93,7 +93,7 @@ def test_naive_datetimes_are_rejected() -> None:
 
 def test_rejections_are_counted_per_key() -> None:
     rejections = Rejections()
-    codec = Codec(Heartbeat)
+    codec = Codec(JointCommand)
     for payload in (b"\x01", b"\xc1"):
         with pytest.raises(ProtocolError) as caught:
             codec.decode("a", payload)
@@ -111,7 +111,7 @@ def test_run_keys() -> None:
     keys = RunKeys("run-1")
     assert keys.plan() == "tandem/run-1/leader/plan"
     assert keys.state("follower") == "tandem/run-1/follower/state"
-    assert keys.sim_clock == "tandem/run-1/sim/clock"
+    assert keys.sensors("leader") == "tandem/run-1/leader/sensors"
     assert keys.alive("simhost") == "tandem/run-1/alive/simhost"
     with pytest.raises(KeyExprError, match="run id"):
         RunKeys("a/b")

@@ -5,14 +5,14 @@ from __future__ import annotations
 import msgspec
 
 from common.protocol.keys import RunKeys
-from common.protocol.messages import ALL_MESSAGES, BodyPose, PlanAction
+from common.protocol.messages import ALL_MESSAGES, PlanAction
 
 from .conftest import ROOT
 
 
 def test_protocol_doc_lists_every_message_and_field() -> None:
     text = (ROOT / "docs" / "protocol.md").read_text()
-    for kind in (*ALL_MESSAGES, PlanAction, BodyPose):
+    for kind in (*ALL_MESSAGES, PlanAction):
         assert f"**{kind.__name__}**" in text, kind.__name__
         for name in msgspec.structs.fields(kind):
             assert f"`{name.name}`" in text, f"{kind.__name__}.{name.name}"
@@ -21,7 +21,7 @@ def test_protocol_doc_lists_every_message_and_field() -> None:
 def test_protocol_doc_lists_every_key() -> None:
     text = (ROOT / "docs" / "protocol.md").read_text()
     keys = RunKeys("RUN")
-    for key in (keys.plan(), keys.ack(), keys.state("leader"), keys.sim_clock, keys.sim_world):
+    for key in (keys.plan(), keys.ack(), keys.state("leader")):
         assert key.replace("RUN", "<run>") in text
-    for leaf in ("cmd", "sensors", "heartbeat", "time", "alive"):
+    for leaf in ("cmd", "sensors", "alive"):
         assert f"/{leaf}" in text

@@ -16,7 +16,7 @@ WORLD: dict[str, Any] = {
     "leader": ZMP,
     "follower": ZMP,
     "robots": {"leader": {"fell_at_tick": 812}, "follower": {"fell_at_tick": None}},
-    "rejected_messages": {"tandem/r/leader/cmd": 2},
+    "rejected_messages": {"tandem/r/leader/cmd": {"bad tag": 2}},
 }
 
 
@@ -26,7 +26,9 @@ def test_metrics_have_the_offline_shape_plus_network_and_safety() -> None:
     assert set(metrics["results"]["improved"]) == {"leader", "follower", "pair"}
     assert metrics["network"]["leader_to_follower"] == {"sent": 5}
     assert metrics["network"]["follower_to_leader"] is None
-    assert metrics["network"]["rejected_messages"]["simhost"] == {"tandem/r/leader/cmd": 2}
+    assert metrics["network"]["rejected_messages"]["simhost"] == {
+        "tandem/r/leader/cmd": {"bad tag": 2}
+    }
     assert metrics["safety"]["leader"]["status"] is None  # it said nothing: not made up
     assert metrics["safety"]["follower"]["stop_reason"] == "peer silent"
     assert metrics["safety"]["falls"] == {"leader": 812}

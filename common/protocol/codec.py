@@ -24,9 +24,10 @@ _ENCODER = msgspec.msgpack.Encoder()
 class ProtocolError(TandemError):
     """A payload that is not a valid message for its key."""
 
-    def __init__(self, key: str, reason: str) -> None:
+    def __init__(self, key: str, reason: str, kind: str = "ill-formed") -> None:
         self.key = key
         self.reason = reason
+        self.kind = kind  # the reason's class: ill-formed, no tag, bad tag, wrong sender, …
         super().__init__(f"rejected message on {key}: {reason}")
 
 
@@ -52,15 +53,18 @@ class Codec(Generic[M]):
 
 @dataclass
 class Rejections:
-    """Counts of rejected payloads per key; logs the first few of each key and then every 100th."""
+    """Counts of rejected payloads per key, and per key and reason; logs the first few of each
+    key and then every 100th."""
 
     counts: Counter[str] = field(default_factory=Counter)
+    by_reason: Counter[tuple[str, str]] = field(default_factory=Counter)
     last_reason: dict[str, str] = field(default_factory=dict)
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def record(self, error: ProtocolError) -> None:
         with self._lock:
             self.counts[error.key] += 1
+            self.by_reason[error.key, error.kind] += 1
             self.last_reason[error.key] = error.reason
             n = self.counts[error.key]
         if n <= 3 or n % 100 == 0:
@@ -69,6 +73,14 @@ class Rejections:
     @property
     def total(self) -> int:
         return sum(self.counts.values())
+
+    def as_dict(self) -> dict[str, dict[str, int]]:
+        """key → reason → count (what a run's metrics report)."""
+        out: dict[str, dict[str, int]] = {}
+        with self._lock:
+            for (key, kind), n in sorted(self.by_reason.items()):
+                out.setdefault(key, {})[kind] = n
+        return out
 
 
 class Header(TypedDict):

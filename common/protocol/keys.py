@@ -1,4 +1,5 @@
-"""Key expressions of one run (design.md, Wire), in one place."""
+"""Key expressions of one run (docs/protocol.md, Key expressions), in one place, with who
+publishes on each (what a message's tag is checked against: common/protocol/auth.py)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,16 @@ ROBOTS = ("leader", "follower")
 ROLES = ("leader", "follower", "simhost", "router", "tool")
 _RUN_ID = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 ANY_RUN = "*"  # RunKeys(ANY_RUN): the same keys in every run (access control rules)
+WORLD = "simhost"
+
+# leaf → who publishes `tandem/<run>/<robot>/<leaf>` (None: the robot named in the key)
+_ROBOT_LEAVES: dict[str, str | None] = {
+    "plan": "leader",  # only under leader/
+    "ack": "follower",  # only under follower/
+    "state": None,
+    "cmd": None,
+    "sensors": WORLD,
+}
 
 
 class KeyExprError(TandemError):
@@ -19,8 +30,8 @@ class KeyExprError(TandemError):
 
 @dataclass(frozen=True)
 class RunKeys:
-    """tandem/<run>/<robot>/{plan,ack,state,cmd,sensors,time}, tandem/<run>/sim/{clock,world},
-    tandem/<run>/alive/<role>."""
+    """tandem/<run>/leader/plan, tandem/<run>/follower/ack, tandem/<run>/<robot>/{state,cmd,
+    sensors}, tandem/<run>/alive/<role>."""
 
     run: str
 
@@ -52,29 +63,32 @@ class RunKeys:
     def sensors(self, robot: str) -> str:
         return self._robot(robot, "sensors")
 
-    def time(self, robot: str) -> str:
-        return self._robot(robot, "time")
-
-    def heartbeat(self, role: str) -> str:
-        return f"{self.root}/{self._role(role)}/heartbeat"
-
-    @property
-    def sim_clock(self) -> str:
-        return f"{self.root}/sim/clock"
-
-    @property
-    def sim_world(self) -> str:
-        return f"{self.root}/sim/world"
-
     def alive(self, role: str) -> str:
-        return f"{self.root}/alive/{self._role(role)}"
+        if role not in ROLES:
+            raise KeyExprError(f"unknown role {role!r}: expected one of {', '.join(ROLES)}")
+        return f"{self.root}/alive/{role}"
 
     @property
     def alive_all(self) -> str:
         return f"{self.root}/alive/*"
 
-    @staticmethod
-    def _role(role: str) -> str:
-        if role not in ROLES:
-            raise KeyExprError(f"unknown role {role!r}: expected one of {', '.join(ROLES)}")
-        return role
+    def data_keys(self) -> list[str]:
+        """Every key a message is published on in this run."""
+        keys = [self.plan("leader"), self.ack("follower")]
+        for robot in ROBOTS:
+            keys += [self.state(robot), self.cmd(robot), self.sensors(robot)]
+        return keys
+
+    def publisher_of(self, key: str) -> str | None:
+        """The role that publishes on `key` in this run (None: no key of this run)."""
+        prefix = self.root + "/"
+        if not key.startswith(prefix):
+            return None
+        parts = key[len(prefix) :].split("/")
+        if len(parts) != 2 or parts[0] not in ROBOTS or parts[1] not in _ROBOT_LEAVES:
+            return None
+        robot, leaf = parts
+        owner = _ROBOT_LEAVES[leaf]
+        if leaf in ("plan", "ack"):
+            return owner if robot == owner else None
+        return robot if owner is None else owner

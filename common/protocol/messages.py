@@ -1,4 +1,4 @@
-"""Wire messages: msgspec Structs, encoded as msgpack (design.md, Wire).
+"""Wire messages: msgspec Structs, encoded as msgpack (docs/protocol.md).
 
 Strict by construction: unknown fields are rejected, every float is bounded (so NaN and ±inf
 are rejected), datetimes must carry a timezone, and the schema version is a literal, so a
@@ -26,7 +26,6 @@ MetersPerSecond2 = Annotated[float, msgspec.Meta(ge=-1e4, le=1e4)]
 Radians = Annotated[float, msgspec.Meta(ge=-10.0, le=10.0)]
 RadiansPerSecond = Annotated[float, msgspec.Meta(ge=-1e3, le=1e3)]
 Newtons = Annotated[float, msgspec.Meta(ge=-1e5, le=1e5)]
-Quaternion = Annotated[float, msgspec.Meta(ge=-1.0001, le=1.0001)]
 Parameter = Annotated[float, msgspec.Meta(ge=-1e6, le=1e6)]
 Tick = Annotated[int, msgspec.Meta(ge=0, le=2**53)]
 Nanoseconds = Annotated[int, msgspec.Meta(ge=-(2**62), le=2**62)]
@@ -35,7 +34,6 @@ Text = Annotated[str, msgspec.Meta(max_length=2000)]
 UtcDatetime = Annotated[datetime, msgspec.Meta(tz=True)]
 Vec2 = tuple[Meters, Meters]
 AxisState = tuple[Meters, MetersPerSecond, MetersPerSecond2]  # [x, ẋ, ẍ]
-Role = Literal["leader", "follower", "simhost", "router", "tool"]
 
 
 class Message(msgspec.Struct, kw_only=True, frozen=True, forbid_unknown_fields=True, tag=True):
@@ -117,52 +115,6 @@ class Sensors(Message, frozen=True):
     fsr_tick: Tick = 0  # the tick the FSR forces belong to (a sensor pipeline may lag)
 
 
-class SimClockTick(Message, frozen=True):
-    """simhost's sim time: the clock master in lockstep runs."""
-
-    tick: Tick
-    sim_ns: Nanoseconds
-
-
-class BodyPose(msgspec.Struct, kw_only=True, frozen=True, forbid_unknown_fields=True):
-    name: Name
-    position: tuple[Meters, Meters, Meters]
-    quaternion: tuple[Quaternion, Quaternion, Quaternion, Quaternion]  # w, x, y, z
-
-
-class WorldState(Message, frozen=True):
-    """The world as simhost sees it: body poses, the stretcher, what coordination costs."""
-
-    tick: Tick
-    bodies: Annotated[list[BodyPose], msgspec.Meta(max_length=128)]
-    stretcher: BodyPose
-    stretcher_tilt_rad: Radians
-    internal_force_n: Newtons
-    contacts: Annotated[int, msgspec.Meta(ge=0, le=10_000)]
-
-
-class Heartbeat(Message, frozen=True):
-    """A process's liveness and mode, a few times a second."""
-
-    role: Role
-    status: Literal["starting", "ready", "running", "stopping", "stopped", "failed"]
-    detail: Text = ""
-
-
-class TimeRequest(Message, frozen=True):
-    """NTP-style probe: t1 is the requester's clock at send."""
-
-    t1_ns: Nanoseconds
-
-
-class TimeReply(Message, frozen=True):
-    """NTP-style answer: t2 at receipt, t3 at reply, both on the replier's clock."""
-
-    t1_ns: Nanoseconds
-    t2_ns: Nanoseconds
-    t3_ns: Nanoseconds
-
-
 ALL_MESSAGES: tuple[type[Message], ...] = (
     Plan,
     PlanAck,
@@ -170,9 +122,4 @@ ALL_MESSAGES: tuple[type[Message], ...] = (
     RobotState,
     JointCommand,
     Sensors,
-    SimClockTick,
-    WorldState,
-    Heartbeat,
-    TimeRequest,
-    TimeReply,
 )

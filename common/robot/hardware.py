@@ -8,12 +8,13 @@ same thread (tests of the loop, single-robot tools).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Protocol
 
 from common.protocol.keys import RunKeys
 from common.protocol.messages import JointCommand, Sensors
-from common.transport.session import Attach, Bus, Verify
+from common.transport.session import Bus
 
 WORLD_ROLE = "simhost"
 
@@ -21,14 +22,17 @@ WORLD_ROLE = "simhost"
 class Hardware(Protocol):
     """Sensors in, joint targets out (lockstep: one sample per tick, one command per sample)."""
 
+    refused: int  # samples refused as implausible
+
     @property
     def alive(self) -> bool:
         """False once the hardware is known to be gone (not merely slow)."""
         ...
 
-    def read(self, after_tick: int, timeout_s: float) -> Sensors | None:
-        """The newest sample of a tick after `after_tick`, waiting up to timeout_s (wall);
-        None when none came."""
+    def read(self, after_tick: int, timeout_s: float, last_tick: int) -> Sensors | None:
+        """The newest sample of a tick in (after_tick, last_tick], waiting up to timeout_s
+        (wall); None when none came. A sample beyond `last_tick` (the run cannot reach it) is
+        refused and counted."""
         ...
 
     def write(self, command: JointCommand) -> None: ...
@@ -44,14 +48,13 @@ class LockstepHardware:
         bus: Bus,
         keys: RunKeys,
         robot: str,
-        verify: Verify | None = None,
-        attach: Attach | None = None,
     ) -> None:
         self.keys = keys
-        self._sensors = bus.inbox(keys.sensors(robot), Sensors, maxsize=64, verify=verify)
-        self._commands = bus.publisher(keys.cmd(robot), attach)
+        self._sensors = bus.inbox(keys.sensors(robot), Sensors, maxsize=64)
+        self._commands = bus.publisher(keys.cmd(robot))
         self._alive = True
         self.skipped = 0  # samples passed over for a newer one
+        self.refused = 0  # samples of a tick the run cannot reach
         bus.on_liveliness(keys.alive(WORLD_ROLE), self._on_token)
 
     def _on_token(self, key: str, alive: bool) -> None:
@@ -61,22 +64,29 @@ class LockstepHardware:
     def alive(self) -> bool:
         return self._alive
 
-    def read(self, after_tick: int, timeout_s: float) -> Sensors | None:
+    def read(self, after_tick: int, timeout_s: float, last_tick: int) -> Sensors | None:
         newest: Sensors | None = None
         for sample in self._sensors.take_all():
-            if sample.tick > after_tick:
+            if self._plausible(sample, last_tick) and sample.tick > after_tick:
                 if newest is not None:
                     self.skipped += 1
                 newest = sample
         if newest is not None:
             return newest
+        give_up = time.monotonic() + timeout_s
         try:
             while True:
-                sample = self._sensors.get(timeout_s)
-                if sample.tick > after_tick:
+                sample = self._sensors.get(max(give_up - time.monotonic(), 0.0))
+                if self._plausible(sample, last_tick) and sample.tick > after_tick:
                     return sample
         except TimeoutError:
             return None
+
+    def _plausible(self, sample: Sensors, last_tick: int) -> bool:
+        if sample.tick > last_tick or sample.fsr_tick > sample.tick:
+            self.refused += 1
+            return False
+        return True
 
     def write(self, command: JointCommand) -> None:
         self._commands.put(command)
@@ -92,9 +102,10 @@ class DirectHardware:
         self._sample = sample
         self._command = command
         self.alive = True
+        self.refused = 0
 
-    def read(self, after_tick: int, timeout_s: float) -> Sensors | None:
-        sample = self._sample(after_tick + 1)
+    def read(self, after_tick: int, timeout_s: float, last_tick: int) -> Sensors | None:
+        sample = self._sample(after_tick + 1) if after_tick < last_tick else None
         if sample is None:
             self.alive = False
         return sample

@@ -39,7 +39,7 @@ from common.robot.task import task_end_ns
 from common.scenario import Scenario
 from common.timing import TickProfile
 from common.transport.impairment import ImpairedLink
-from common.transport.session import Attach, Bus, Verify
+from common.transport.session import Bus
 from common.viz.recorder import RunRecorder
 
 log = logging.getLogger("tandem.robot")
@@ -51,6 +51,7 @@ EARLY_TICKS = 5
 STAND_TICKS = 10  # a stopped robot standing this long ends its run
 GIVE_UP_TICKS = 300  # a stop that has not come to a stand after this long ends the run
 LATE_TOLERANCE_S = 0.011  # an action fires within a tick of its time, or is refused
+DRAIN_GRACE_S = 0.2  # wall: after a deadline, what the network still holds is read first
 
 
 @dataclass(frozen=True)
@@ -75,11 +76,9 @@ class PeerLink:
         keys: RunKeys,
         role: str,
         peer: str,
-        verify: Verify | None = None,
-        attach: Attach | None = None,
     ) -> None:
-        self.states = bus.inbox(keys.state(peer), RobotState, maxsize=4096, verify=verify)
-        self._out = bus.publisher(keys.state(role), attach)
+        self.states = bus.inbox(keys.state(peer), RobotState, maxsize=4096)
+        self._out = bus.publisher(keys.state(role))
         self.alive = True
         bus.on_liveliness(keys.alive(peer), self._on_token)
 
@@ -101,8 +100,6 @@ class RobotLoop:
         bus: Bus,
         hardware: Hardware,
         recorder: RunRecorder | None = None,
-        verify: Verify | None = None,
-        attach: Attach | None = None,
     ) -> None:
         self.role = role
         self.scenario = scenario
@@ -114,7 +111,7 @@ class RobotLoop:
         self.epoch_ns = from_datetime(SIM_EPOCH)
         self.ts_ns = round(scenario.model.ts_s * 1e9)
         self.stamper = Stamper(role.name, self.clock.now_ns)
-        self.peer = PeerLink(bus, self.keys, role.name, role.peer, verify, attach)
+        self.peer = PeerLink(bus, self.keys, role.name, role.peer)
         self.monitor = SafetyMonitor(scenario.safety, role.peer)
         directory = Path(options.rerun_dir or f"runs/{options.run}")
         self.recorder = recorder or RunRecorder(
@@ -132,12 +129,11 @@ class RobotLoop:
             self.stamper,
             self.executor,
             options.plan_deadline_s,
-            verify,
-            attach,
         )
         self.profile = TickProfile(role.name)
         self.stop_reason: StopReason | None = None
         self.stop_tick: int | None = None
+        self.final_tick = 0  # the last tick the run can reach (set when the plan is agreed)
         self.standing_tick: int | None = None
 
     # --- the run --------------------------------------------------------------------------
@@ -201,6 +197,9 @@ class RobotLoop:
 
         self.executor.on_action = on_action
         end_ns = task_end_ns(list(plan.actions))
+        # no sample beyond this tick can be genuine: the plan's end, a stop's longest, a window
+        self.final_tick = (end_ns - self.epoch_ns) // self.ts_ns + GIVE_UP_TICKS
+        self.final_tick += safety.tick_window
         peer_responsive = True
         last_tick = -1
         while True:
@@ -211,6 +210,7 @@ class RobotLoop:
             profile.mark("waits")
             if reading is None:
                 return self._world_gone(last_tick, feed, body)
+            missed = reading.tick - last_tick - 1  # ticks the world stepped without us
             k = last_tick = reading.tick
             self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
             self._offer(feed, k)
@@ -234,6 +234,7 @@ class RobotLoop:
                     self.hardware.alive,
                     body.ik_failure,
                     body.airborne_ticks,
+                    missed,
                 )
             )
             if reason is not None:
@@ -275,14 +276,17 @@ class RobotLoop:
     # --- waiting ---------------------------------------------------------------------------
     def _next_sample(self, last_tick: int, timeout_s: float) -> Sensors | None:
         """The world's next sample; None when the world is gone (its token went, or nothing
-        came within timeout_s wall: without a world there is nothing to stand on)."""
+        came within timeout_s wall: without a world there is nothing to stand on). Past the
+        deadline what the network still holds is read before deciding (a robot paused past
+        its deadline finds the world's samples waiting)."""
         give_up = time.monotonic() + timeout_s
         while True:
             if not self.hardware.alive:
                 log.error("%s: the world (simhost) is gone", self.role.name)
                 return None
             remaining = give_up - time.monotonic()
-            reading = self.hardware.read(last_tick, min(0.1, max(remaining, 0.0)))
+            wait = min(0.1, remaining) if remaining > 0 else DRAIN_GRACE_S
+            reading = self.hardware.read(last_tick, wait, self.final_tick)
             if reading is not None:
                 return reading
             if remaining <= 0:
@@ -349,7 +353,8 @@ class RobotLoop:
             stale=feed.stale,
             refused=feed.refused,
             link=feed.link.stats.as_dict() if feed.link else None,
-            rejections=dict(self.bus.rejections.counts),
+            rejections=self.bus.rejections.as_dict(),
+            refused_samples=self.hardware.refused,
         )
 
     # --- the recording ---------------------------------------------------------------------

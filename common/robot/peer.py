@@ -35,7 +35,9 @@ class PeerFeed:
 
     def offer(self, state: RobotState, own_tick: int) -> None:
         """A state off the wire, while this robot is at `own_tick`."""
-        if abs(state.tick - own_tick) > self.window_ticks:
+        if abs(state.tick - own_tick) > self.window_ticks or not (
+            state.tick - self.window_ticks <= state.zmp_tick <= state.tick
+        ):
             self.refused += 1
             return
         if state.tick <= self.raw_latest_tick:

@@ -15,7 +15,7 @@ from common.protocol.messages import Plan, RobotState
 from common.protocol.plan import PlanExecutor
 from common.robot.assembly import ControllerInputs
 from common.scenario import Scenario
-from common.transport.session import Attach, Bus, Verify
+from common.transport.session import Bus
 
 
 @dataclass(frozen=True)
@@ -30,8 +30,6 @@ class RoleContext:
     stamper: Stamper
     executor: PlanExecutor
     plan_deadline_s: float
-    verify: Verify | None = None
-    attach: Attach | None = None
 
 
 class Role(Protocol):

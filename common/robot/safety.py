@@ -2,8 +2,9 @@
 
 Zenoh's link lease is 10 s, far too slow: the deadlines here count sim ticks. A robot stops
 when its legs cannot reach their target, when no sole carries weight (fallen), when the world
-or the peer is gone (their liveliness tokens), when the peer says it is stopping, when the
-peer's state stream falls silent, or when its newest state is too old. The first reason stops
+or the peer is gone (their liveliness tokens), when the world stepped ticks without it (it was
+paused or starved), when the peer says it is stopping, when the peer's state stream falls
+silent, or when its newest state is too old. The first reason stops
 the robot; the monitor then stays quiet (one stop, one reason).
 """
 
@@ -27,6 +28,7 @@ class StopKind(enum.StrEnum):
     PEER_STOPPING = "peer_stopping"
     PEER_SILENT = "peer_silent"
     PEER_STALE = "peer_stale"
+    MISSED_TICKS = "missed_ticks"
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,7 @@ class Observations:
     world_alive: bool
     ik_failure: str | None = None
     airborne_ticks: int = 0
+    missed_ticks: int = 0  # world ticks stepped since this robot's last (paused, starved)
 
 
 class SafetyMonitor:
@@ -78,6 +81,12 @@ class SafetyMonitor:
             )
         if not seen.world_alive:
             return StopReason(StopKind.WORLD_GONE, "the world (simhost) is gone")
+        if seen.missed_ticks > 0:
+            return StopReason(
+                StopKind.MISSED_TICKS,
+                f"the world stepped {seen.missed_ticks} ticks without this robot's commands "
+                f"(was it paused or starved of CPU?); now at tick {seen.tick}",
+            )
         if not seen.peer_alive:
             return StopReason(
                 StopKind.PEER_GONE, f"the {peer}'s liveliness token is gone (process lost)"

@@ -6,10 +6,14 @@ import enum
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import zenoh
 
 from common.errors import TandemError
+
+if TYPE_CHECKING:
+    from common.protocol.auth import RunAuth
 
 
 class TransportError(TandemError):
@@ -40,7 +44,8 @@ class SessionConfig:
 
     With `config_file` the file is the base and only the fields given here override it.
     With `tls_dir` the session uses mutual TLS with the role's certificate from that directory
-    (and, in router mode, the access control of common/transport/security.py).
+    (and, in router mode, the access control of common/transport/security.py). With `auth`
+    every message is tagged and verified (common/protocol/auth.py).
     Endpoints look like `tcp/127.0.0.1:7447` (`tls/HOST:PORT` with TLS).
     """
 
@@ -51,6 +56,7 @@ class SessionConfig:
     config_file: str | None = None
     tls_dir: str | None = None
     role: str = "tool"  # whose certificate, with tls_dir
+    auth: RunAuth | None = None
 
     def to_zenoh(self) -> zenoh.Config:
         if self.tls_dir is not None:

@@ -12,8 +12,9 @@ from collections import Counter, defaultdict
 from collections.abc import Callable
 from typing import Any
 
+from common.protocol.auth import RunAuth
 from common.protocol.codec import Codec, Rejections
-from common.transport.session import Attach, Inbox, Publisher, Verify
+from common.transport.session import Inbox, Publisher
 
 
 def _matches(expression: str, key: str) -> bool:
@@ -34,9 +35,11 @@ class LocalBus:
         self._tokens: Counter[str] = Counter()
         self._watchers: list[tuple[str, Callable[[str, bool], None]]] = []
 
-    def session(self, now_ns: Callable[[], int] = time.time_ns) -> LocalSession:
-        """One process's view of the bus."""
-        return LocalSession(self, now_ns)
+    def session(
+        self, auth: RunAuth | None = None, now_ns: Callable[[], int] = time.time_ns
+    ) -> LocalSession:
+        """One process's view of the bus (with `auth`, tagging and verifying as over Zenoh)."""
+        return LocalSession(self, auth, now_ns)
 
     def send(self, key: str, payload: bytes, attachment: bytes | None) -> None:
         with self._lock:
@@ -79,26 +82,26 @@ class LocalSession:
     """A process's session on a LocalBus: the `Bus` protocol, closed like a Zenoh session (its
     tokens go, its inboxes stop)."""
 
-    def __init__(self, bus: LocalBus, now_ns: Callable[[], int]) -> None:
+    def __init__(self, bus: LocalBus, auth: RunAuth | None, now_ns: Callable[[], int]) -> None:
         self.bus = bus
+        self.auth = auth
         self.now_ns = now_ns
         self.rejections = Rejections()
         self.overflows: Counter[str] = Counter()
         self._closers: list[Callable[[], None]] = []
 
-    def publisher(self, key: str, attach: Attach | None = None) -> Publisher:
+    def publisher(self, key: str) -> Publisher:
         bus = self.bus
 
         def send(payload: bytes, attachment: bytes | None) -> None:
             bus.send(key, payload, attachment)
 
-        publisher = Publisher(key, send, attach)
+        publisher = Publisher(key, send, None if self.auth is None else self.auth.attach)
         self._closers.append(publisher.close)
         return publisher
 
-    def inbox(
-        self, key: str, kind: Any, maxsize: int = 256, verify: Verify | None = None
-    ) -> Inbox[Any]:
+    def inbox(self, key: str, kind: Any, maxsize: int = 256) -> Inbox[Any]:
+        verify = None if self.auth is None else self.auth.verify
         inbox: Inbox[Any] = Inbox(
             key, Codec(kind), maxsize, self.rejections, self.overflows, self.now_ns, verify
         )

@@ -24,7 +24,7 @@ from common.protocol.codec import Rejections, encode
 from common.protocol.messages import Message
 from common.transport.config import SessionConfig, TransportError
 from common.transport.impairment import ImpairedLink
-from common.transport.session import Arrival, Inbox, ZenohSession, callback_handler
+from common.transport.session import Arrival, Inbox, ZenohSession
 
 M = TypeVar("M", bound=Message)
 
@@ -282,37 +282,6 @@ class ZenohNode:
         )
         self._closers.append(subscription.close)
         return subscription
-
-    def queryable(self, key: str, answer: Callable[[bytes], bytes]) -> None:
-        """Answer queries on key with answer(payload) → reply payload (on the zenoh thread)."""
-        self.session.queryable(key, answer)
-
-    async def query(self, key: str, payload: bytes, timeout_s: float) -> list[bytes]:
-        """Replies' payloads to one query; TimeoutError when none came within timeout_s."""
-        replies: asyncio.Queue[bytes | None] = asyncio.Queue()
-        loop = self.loop
-
-        def on_reply(reply: zenoh.Reply) -> None:
-            if reply.ok is not None:
-                data = reply.ok.payload.to_bytes()
-                with contextlib.suppress(RuntimeError):
-                    loop.call_soon_threadsafe(replies.put_nowait, data)
-
-        def on_done() -> None:
-            with contextlib.suppress(RuntimeError):
-                loop.call_soon_threadsafe(replies.put_nowait, None)
-
-        self.raw.get(key, callback_handler(on_reply, on_done), payload=payload, timeout=timeout_s)
-        out: list[bytes] = []
-        try:
-            async with asyncio.timeout(timeout_s + 1.0):
-                while (item := await replies.get()) is not None:
-                    out.append(item)
-        except TimeoutError:
-            pass
-        if not out:
-            raise TimeoutError(f"no reply on {key} within {timeout_s} s: is its peer running?")
-        return out
 
     def liveliness_token(self, key: str) -> None:
         self.session.liveliness_token(key)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import AsyncIterable, Callable
+from collections.abc import Callable
 from typing import Any, Protocol
 
 from common.clock import Clock
@@ -109,8 +109,3 @@ class PlanServer:
         if self.on_verdict is not None:
             self.on_verdict(plan, problems)
         return problems
-
-    async def serve(self, plans: AsyncIterable[Plan]) -> None:
-        """Answer every plan as it comes (an asyncio task); tick loops call `handle`."""
-        async for plan in plans:
-            self.handle(plan)

@@ -44,7 +44,7 @@ def role_grants(keys: RunKeys | None = None) -> dict[str, Grants]:
             token=k.alive("follower"),
         ),
         "simhost": Grants(
-            publishes=(*(k.sensors(r) for r in ROBOTS), k.sim_clock, k.sim_world),
+            publishes=tuple(k.sensors(r) for r in ROBOTS),
             subscribes=(*(k.cmd(r) for r in ROBOTS), *(k.state(r) for r in ROBOTS)),
             token=k.alive("simhost"),
         ),
@@ -66,7 +66,6 @@ def access_control(keys: RunKeys | None = None) -> dict[str, Any]:
     certificate's common name."""
     k = keys or RunKeys(ANY_RUN)
     alive = (f"{k.root}/alive/**",)
-    time_keys = tuple(k.time(r) for r in ROBOTS)
     rules = [
         # watching who is alive, and seeing the tokens of the others
         _rule(
@@ -76,8 +75,6 @@ def access_control(keys: RunKeys | None = None) -> dict[str, Any]:
             alive,
         ),
         _rule("alive-see", ["egress"], ["liveliness_token"], alive),
-        # clock offset probes (common/transport/timesync.py): any role serves or asks
-        _rule("time", ["ingress", "egress"], ["declare_queryable", "query", "reply"], time_keys),
     ]
     policies = []
     for role, grants in role_grants(k).items():
@@ -94,7 +91,7 @@ def access_control(keys: RunKeys | None = None) -> dict[str, Any]:
             {
                 "id": f"{role}-policy",
                 "subjects": [role],
-                "rules": [f"{role}-{r}" for r in own] + ["alive-watch", "alive-see", "time"],
+                "rules": [f"{role}-{r}" for r in own] + ["alive-watch", "alive-see"],
             }
         )
     return {

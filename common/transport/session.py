@@ -48,9 +48,9 @@ class Arrival(Generic[M]):
 
 Verify = Callable[[str, bytes, bytes | None], bytes]
 """(key, payload, attachment) → the payload to decode, or ProtocolError (a message's
-authentication: common/protocol/auth.py)."""
+authentication: common/protocol/auth.py RunAuth.verify)."""
 Attach = Callable[[str, bytes], bytes]
-"""(key, payload) → the attachment to send with it."""
+"""(key, payload) → the attachment to send with it (RunAuth.attach)."""
 
 
 class Inbox(Generic[M]):
@@ -173,16 +173,16 @@ class Publisher:
 
 class Bus(Protocol):
     """What a process's loops need of the network: a Zenoh session, or an in-process bus
-    (common/transport/local.py) that behaves alike."""
+    (common/transport/local.py) that behaves alike. With a RunAuth every message it publishes
+    is tagged as its role's and every message it receives is verified before it is decoded
+    (common/protocol/auth.py)."""
 
     rejections: Rejections
     overflows: Counter[str]
 
-    def publisher(self, key: str, attach: Attach | None = None) -> Publisher: ...
+    def publisher(self, key: str) -> Publisher: ...
 
-    def inbox(
-        self, key: str, kind: Any, maxsize: int = 256, verify: Verify | None = None
-    ) -> Inbox[Any]: ...
+    def inbox(self, key: str, kind: Any, maxsize: int = 256) -> Inbox[Any]: ...
 
     def liveliness_token(self, key: str) -> None: ...
 
@@ -196,6 +196,7 @@ class ZenohSession:
 
     def __init__(self, config: SessionConfig, now_ns: Callable[[], int] = time.time_ns) -> None:
         self.config = config
+        self.auth = config.auth
         self.now_ns = now_ns  # what arrivals are stamped with
         self.rejections = Rejections()
         self.overflows: Counter[str] = Counter()
@@ -244,7 +245,7 @@ class ZenohSession:
         with self._lock:
             self._closers.append(closer)
 
-    def publisher(self, key: str, attach: Attach | None = None) -> Publisher:
+    def publisher(self, key: str) -> Publisher:
         """A publisher on key, batched (not `express`): an express message is a batch of its
         own and a link's queue holds only a few batches, so a receiver starved of CPU for a
         millisecond made Zenoh drop lockstep commands (docs/decisions); batched, the queue
@@ -254,15 +255,14 @@ class ZenohSession:
         def send(payload: bytes, attachment: bytes | None) -> None:
             raw.put(payload, attachment=attachment)
 
-        publisher = Publisher(key, send, attach)
+        publisher = Publisher(key, send, None if self.auth is None else self.auth.attach)
         publisher.on_close = raw.undeclare
         self._keep(publisher.close)
         return publisher
 
-    def inbox(
-        self, key: str, kind: Any, maxsize: int = 256, verify: Verify | None = None
-    ) -> Inbox[Any]:
-        """Decoded messages of one type (or a union of types) on key."""
+    def inbox(self, key: str, kind: Any, maxsize: int = 256) -> Inbox[Any]:
+        """Decoded messages of one type (or a union of types) on key (verified first)."""
+        verify = None if self.auth is None else self.auth.verify
         inbox: Inbox[Any] = Inbox(
             key, Codec(kind), maxsize, self.rejections, self.overflows, self.now_ns, verify
         )
@@ -293,19 +293,3 @@ class ZenohSession:
             key, callback_handler(on_sample), history=True
         )
         self._keep(subscriber.undeclare)
-
-    def queryable(self, key: str, answer: Callable[[bytes], bytes]) -> None:
-        """Answer queries on key with answer(payload) → reply payload, on the zenoh thread (it
-        must be quick and never block: that is what makes time replies accurate). An exception
-        becomes an error reply, and is logged."""
-
-        def on_query(query: zenoh.Query) -> None:
-            payload = query.payload.to_bytes() if query.payload is not None else b""
-            try:
-                query.reply(query.key_expr, answer(payload))
-            except Exception as exc:
-                log.warning("queryable %s failed: %s", key, exc)
-                query.reply_err(str(exc).encode())
-
-        queryable = self.raw.declare_queryable(key, callback_handler(on_query))
-        self._keep(queryable.undeclare)

@@ -14,6 +14,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+from common.protocol.auth import write_run_key
 from deploy.supervisor import Child, free_port
 from deploy.topology import RunSpec, processes
 
@@ -45,6 +46,7 @@ class RunProcesses:
 
     run: str
     metrics_path: Path
+    key_file: Path  # the run key its processes share
     processes: dict[str, PeerProcess] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> PeerProcess:
@@ -79,6 +81,8 @@ async def started_run(
     it says so); stop whatever is left at the end."""
     run = f"t{uuid.uuid4().hex[:8]}"
     metrics = tmp_path / f"{run}.json"
+    key_file = tmp_path / f"{run}.key"
+    write_run_key(key_file)
     run_spec = RunSpec(
         scenario=str(scenario),
         run=run,
@@ -87,10 +91,11 @@ async def started_run(
         rerun=rerun,
         rerun_dir=str(tmp_path),
         metrics_out=str(metrics),
+        key_file=str(key_file),
         extra=extra or {},
         **spec,
     )
-    started = RunProcesses(run, metrics)
+    started = RunProcesses(run, metrics, key_file)
     async with AsyncExitStack() as stack:
         for process in processes(run_spec):
             peer = PeerProcess("deploy.cli", *process.args, name=process.name)

@@ -10,6 +10,7 @@ from pathlib import Path
 import msgspec
 
 from common.clock import WallClock
+from common.protocol.auth import RunAuth, write_run_key
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
 from common.protocol.messages import JointCommand, Sensors
@@ -26,11 +27,15 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
     """This test plays both robots. Tick 0: garbage bytes, a NaN target, a command with five
     joints, then a command with the knee far past its limit (for the leader); a good one for
     the follower. The world steps (tick 1 arrives) with the knee clamped, counts each bad
-    command, then — both 'robots' falling silent — holds their commands, reports, exits 0."""
+    command, then — both 'robots' falling silent — holds their commands, reports, exits 0.
+    Each 'robot' has its role's session with the run key: the garbage is tagged, so it is
+    refused as ill-formed."""
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
     keys = RunKeys(run)
+    key_file = tmp_path / "run.key"
+    run_key = write_run_key(key_file)
     world = PeerProcess(
         "deploy.cli",
         "simhost",
@@ -43,14 +48,22 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
         "off",
         "--max-sim-s",
         "1.0",
+        "--key",
+        str(key_file),
     )
     async with world:
         await world.wait_for("ready")
         clock = WallClock()
-        async with ZenohNode(SessionConfig(connect=(endpoint,)), clock) as node:
+
+        def as_robot(role: str) -> ZenohNode:
+            auth = RunAuth(run_key, run, role)
+            return ZenohNode(SessionConfig(connect=(endpoint,), auth=auth), clock)
+
+        async with as_robot("leader") as leader_node, as_robot("follower") as follower_node:
+            nodes = {"leader": leader_node, "follower": follower_node}
             stamper = Stamper("tool", clock.now_ns)
-            sensors = {r: node.subscribe(keys.sensors(r), Sensors) for r in ("leader", "follower")}
-            commands = {r: node.publisher(keys.cmd(r)) for r in ("leader", "follower")}
+            sensors = {r: nodes[r].subscribe(keys.sensors(r), Sensors) for r in nodes}
+            commands = {r: nodes[r].publisher(keys.cmd(r)) for r in nodes}
             # the world re-sends a tick's sensors only to the robot it is waiting for: the
             # leader first, then the follower
             first_leader = await sensors["leader"].next(20.0)
@@ -90,5 +103,5 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
     leader_report = summary["robots"]["leader"]
     assert leader_report["malformed_commands"] == 1
     assert leader_report["clamped_commands"] == 1
-    assert summary["rejected_messages"][keys.cmd("leader")] == 2
+    assert summary["rejected_messages"][keys.cmd("leader")] == {"ill-formed": 2}
     assert b"holding its last command" in world.stderr

@@ -12,14 +12,17 @@ from pathlib import Path
 import pytest
 
 from common.clock import Clock, SimClock, WallClock
+from common.protocol.auth import write_run_key
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
-from common.protocol.messages import Heartbeat
+from common.protocol.messages import JointCommand
 from common.transport.config import Mode, SessionConfig, TransportError
 from common.transport.impairment import ImpairedLink, ImpairmentConfig
 from common.transport.node import ZenohNode
 
-from .harness import PeerProcess, free_port
+from .harness import ROOT, PeerProcess, free_port
+
+PAPER = ROOT / "scenarios" / "paper.toml"
 
 
 async def _pair(clock: Clock) -> AsyncIterator[tuple[ZenohNode, ZenohNode]]:
@@ -30,8 +33,8 @@ async def _pair(clock: Clock) -> AsyncIterator[tuple[ZenohNode, ZenohNode]]:
         yield a, b
 
 
-def _beat(stamper: Stamper) -> Heartbeat:
-    return Heartbeat(**stamper.header(), role="leader", status="running")
+def _beat(stamper: Stamper) -> JointCommand:
+    return JointCommand(**stamper.header(), tick=0, positions=[0.0] * 22)
 
 
 async def test_sim_time_delay_is_counted_in_sim_time() -> None:
@@ -40,7 +43,7 @@ async def test_sim_time_delay_is_counted_in_sim_time() -> None:
     clock = SimClock()
     async for a, b in _pair(clock):
         key = f"t/{uuid.uuid4().hex[:6]}/hb"
-        inbox = b.subscribe(key, Heartbeat)
+        inbox = b.subscribe(key, JointCommand)
         await asyncio.sleep(0.3)
         link = ImpairedLink(ImpairmentConfig(delay_s=0.050), clock.now_ns())
         publisher = a.publisher(key, link)
@@ -61,7 +64,7 @@ async def test_real_time_delay_is_a_real_wait() -> None:
     clock = WallClock()
     async for a, b in _pair(clock):
         key = f"t/{uuid.uuid4().hex[:6]}/hb"
-        inbox = b.subscribe(key, Heartbeat)
+        inbox = b.subscribe(key, JointCommand)
         await asyncio.sleep(0.3)
         publisher = a.publisher(key, ImpairedLink(ImpairmentConfig(delay_s=0.030), clock.now_ns()))
         stamper = Stamper("leader", clock.now_ns)
@@ -76,7 +79,7 @@ async def test_a_full_queue_drops_the_oldest_and_counts_it() -> None:
     clock = WallClock()
     async for a, b in _pair(clock):
         key = f"t/{uuid.uuid4().hex[:6]}/hb"
-        inbox = b.subscribe(key, Heartbeat, maxsize=4)
+        inbox = b.subscribe(key, JointCommand, maxsize=4)
         await asyncio.sleep(0.3)
         publisher = a.publisher(key)
         stamper = Stamper("leader", clock.now_ns)
@@ -98,23 +101,28 @@ async def watcher() -> AsyncIterator[tuple[ZenohNode, RunKeys, int]]:
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 async def test_liveliness_follows_the_peer_and_signals_exit_it_cleanly(
-    watcher: tuple[ZenohNode, RunKeys, int], sig: signal.Signals
+    watcher: tuple[ZenohNode, RunKeys, int], sig: signal.Signals, tmp_path: Path
 ) -> None:
-    """The peer's token appears; a signal stops the peer within 2 s, status 0, and its token
-    goes."""
+    """A follower process (waiting for its plan) shows its token; a signal stops it within
+    2 s with the interrupted status (130), and its token goes."""
     node, keys, port = watcher
     events = node.watch_liveliness(keys.alive_all)
+    key_file = tmp_path / "run.key"
+    write_run_key(key_file)
     peer = PeerProcess(
-        "tests.peers.plan_peer", "--run", keys.run, "--connect", f"tcp/127.0.0.1:{port}"
+        "deploy.cli",
+        "follower",
+        str(PAPER),
+        *("--run", keys.run, "--connect", f"tcp/127.0.0.1:{port}", "--key", str(key_file)),
+        *("--rerun", "off"),
     )
     async with peer:
-        await peer.wait_for("ready")
-        async with asyncio.timeout(5):
+        async with asyncio.timeout(20):
             async for key, alive in events:
                 if key == keys.alive("follower") and alive:
                     break
         status = await peer.stop(sig)
-    assert status == 0
+    assert status == 130
     assert peer.exit_seconds is not None and peer.exit_seconds < 2.0
     async with asyncio.timeout(5):
         async for key, alive in events:
