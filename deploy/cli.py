@@ -184,6 +184,12 @@ def _add_router(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     )
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
     _add_tls(p)
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="with --tls: the run key (else $TANDEM_RUN_KEY); each role logs in with a "
+        "password derived from it, so a certificate alone opens no session",
+    )
 
 
 def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -257,6 +263,13 @@ def _add_zenoh_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--tls", metavar="DIR", required=True, help="certificate directory")
     p.add_argument("--listen", action="append", default=[], metavar="ENDPOINT")
     p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT")
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="add the role's login derived from this run key (the router's: with "
+        "--credentials, where its user:password file is written)",
+    )
+    p.add_argument("--credentials", metavar="FILE", help="router: write its logins here")
 
 
 def _add_topology(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -447,6 +460,19 @@ def _run_router(args: argparse.Namespace) -> int:
     _logging("router")
     default = "tls/0.0.0.0:7447" if args.tls else "tcp/0.0.0.0:7447"
     listen = tuple(args.listen) or (() if args.zenoh_config else (default,))
+    auth, credentials = None, None
+    if args.tls:  # the run's roles log in: the router checks them against the run key
+        import tempfile
+        from pathlib import Path
+
+        from common.protocol.auth import RunAuth, load_run_key
+        from common.protocol.keys import ANY_RUN
+        from common.transport.security import write_credentials
+
+        run_key = load_run_key(args.key)
+        auth = RunAuth(run_key, ANY_RUN, "router")
+        directory = tempfile.TemporaryDirectory(prefix="tandem-router-")
+        credentials = write_credentials(run_key, Path(directory.name) / "logins")
     session = SessionConfig(
         Mode.ROUTER,
         listen,
@@ -454,6 +480,8 @@ def _run_router(args: argparse.Namespace) -> int:
         config_file=args.zenoh_config,
         tls_dir=args.tls,
         role="router",
+        auth=auth,
+        credentials=credentials,
     )
     return run_until_signalled(lambda: serve(session), "router", interrupted_status=0)
 
@@ -515,9 +543,18 @@ def _run_figures(args: argparse.Namespace) -> int:
 def _run_zenoh_config(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from common.transport.security import TlsFiles, tls_config
+    from common.transport.security import TlsFiles, tls_config, write_credentials
 
     mode = "router" if args.role == "router" else "client"
+    run_key, credentials = None, None
+    if args.key is not None:
+        from common.protocol.auth import load_run_key
+
+        run_key = load_run_key(args.key)
+        if mode == "router":
+            if args.credentials is None:
+                raise TandemError("a router's logins need --credentials FILE to be written to")
+            credentials = write_credentials(run_key, Path(args.credentials))
     document = tls_config(
         args.role,
         mode,
@@ -525,6 +562,8 @@ def _run_zenoh_config(args: argparse.Namespace) -> int:
         tuple(args.connect),
         TlsFiles(Path(args.tls)),
         check_files=False,
+        run_key=run_key,
+        credentials=credentials,
     )
     print(json.dumps(document, indent=2))
     return 0

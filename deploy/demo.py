@@ -26,7 +26,7 @@ from common.scenario import Scenario, load_scenario
 from common.viz.recorder import merge_recordings, parse_target, rerun_binary
 from deploy.progress import ProgressView
 from deploy.reports.report import format_table
-from deploy.reports.run_report import rewrite_report, run_metrics, write_report
+from deploy.reports.run_report import exit_status, rewrite_report, run_metrics, write_report
 from deploy.supervisor import Child, ChildError, free_port
 from deploy.topology import ROBOTS, STOP_ORDER, RunSpec, processes, recording_parts
 
@@ -146,7 +146,7 @@ class DemoRun:
         events = self.children[name].of_kind("summary") if name in self.children else []
         return events[-1] if events else None
 
-    def results(self) -> dict[str, Any]:
+    def results(self, codes: dict[str, int]) -> dict[str, Any]:
         world_file = self.directory / "world.json"
         if not world_file.exists():
             raise DemoError(
@@ -160,6 +160,7 @@ class DemoRun:
             self.options.kind,
             world,
             {r: self.summary(r) for r in ROBOTS},
+            codes,
         )
         metrics["command"] = self.options.command
         metrics["scenario_file"] = str(self.options.scenario.resolve())
@@ -178,7 +179,8 @@ def _explain(codes: dict[str, int], run: DemoRun) -> str:
         if code != 0:
             summary = run.summary(name) or {}
             reason = summary.get("reason") or "see its log"
-            lines.append(f"{name} exited {code}: {reason} ({run.directory / (name + '.log')})")
+            status = exit_status(None, code)
+            lines.append(f"{name} exited {status}: {reason} ({run.directory / (name + '.log')})")
     return "\n".join(lines)
 
 
@@ -223,7 +225,7 @@ async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     finally:
         await run.stop_all()
     merged = run.merge()
-    metrics = run.results()
+    metrics = run.results(codes)
     return RunOutcome(run_id, directory, codes, metrics, merged, _explain(codes, run))
 
 

@@ -6,7 +6,7 @@ import io
 from typing import Any
 
 from deploy.progress import ProgressView
-from deploy.reports.run_report import run_metrics
+from deploy.reports.run_report import exit_status, run_metrics
 
 ZMP = {"zmp_max_m": {"x": 0.01, "y": 0.0}, "zmp_rms_m": {"x": 0.0, "y": 0.0}}
 WORLD: dict[str, Any] = {
@@ -103,3 +103,10 @@ def test_the_table_skips_what_no_run_measured_and_dashes_what_one_did_not() -> N
     assert mid.split()[-2:] == ["—", "—"] and "1.000" in mid
     alone = format_table({"scenario": "s", "results": {"b": {"leader": stopped}}})
     assert "mid-SS" not in alone and "ZMP error max" in alone
+
+
+def test_a_process_killed_by_a_signal_is_reported_as_that_signal() -> None:
+    """No summary and exit code −9: the status reads SIGKILL; a reported status stands."""
+    metrics = run_metrics("r", "lipm", "improved", WORLD, {"leader": None}, {"leader": -9})
+    assert metrics["safety"]["leader"]["status"] == "SIGKILL"
+    assert exit_status(3, 3) == 3 and exit_status(None, 0) == 0 and exit_status(None, None) is None

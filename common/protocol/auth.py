@@ -97,6 +97,7 @@ class RunAuth:
             raise RunKeyError(f"unknown role {role!r}: expected one of {', '.join(ROLES)}")
         self.keys = RunKeys(run)
         self.role = role
+        self.run_key = run_key  # a TLS session's login is derived from it too
         self._signing = {
             r: hmac.new(run_key, f"tandem/role-key/{r}".encode(), hashlib.sha256).digest()
             for r in ROLES

@@ -57,6 +57,7 @@ class SessionConfig:
     tls_dir: str | None = None
     role: str = "tool"  # whose certificate, with tls_dir
     auth: RunAuth | None = None
+    credentials: Path | None = None  # a TLS router's user:password file (with auth)
 
     def to_zenoh(self) -> zenoh.Config:
         if self.tls_dir is not None:
@@ -85,8 +86,15 @@ class SessionConfig:
         if self.config_file is not None:
             raise TransportError("give either a TLS directory or a zenoh config file, not both")
         assert self.tls_dir is not None
+        run_key = None if self.auth is None else self.auth.run_key
         document = tls_config(
-            self.role, self.mode.value, self.listen, self.connect, TlsFiles(Path(self.tls_dir))
+            self.role,
+            self.mode.value,
+            self.listen,
+            self.connect,
+            TlsFiles(Path(self.tls_dir)),
+            run_key=run_key,
+            credentials=self.credentials,
         )
         try:
             return zenoh.Config.from_json5(json.dumps(document))

@@ -10,6 +10,10 @@ is dropped, silently, by the router (Zenoh reports no error to the sender).
 
 from __future__ import annotations
 
+import hashlib
+import hmac
+import os
+import ssl
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -61,9 +65,9 @@ def _rule(rule_id: str, flows: list[str], messages: list[str], keys: tuple[str, 
     }
 
 
-def access_control(keys: RunKeys | None = None) -> dict[str, Any]:
+def access_control(keys: RunKeys | None = None, logins: bool = False) -> dict[str, Any]:
     """The router's `access_control` section: default deny, one policy per role by its
-    certificate's common name."""
+    certificate's common name (and, with `logins`, its user name too)."""
     k = keys or RunKeys(ANY_RUN)
     alive = (f"{k.root}/alive/**",)
     rules = [
@@ -98,7 +102,10 @@ def access_control(keys: RunKeys | None = None) -> dict[str, Any]:
         "enabled": True,
         "default_permission": "deny",
         "rules": rules,
-        "subjects": [{"id": role, "cert_common_names": [role]} for role in SECURE_ROLES],
+        "subjects": [
+            {"id": role, "cert_common_names": [role], **({"usernames": [role]} if logins else {})}
+            for role in SECURE_ROLES
+        ],
         "policies": policies,
     }
 
@@ -132,6 +139,45 @@ class TlsFiles:
             )
 
 
+def certificate_names(path: Path) -> list[str]:
+    """The common names in a PEM certificate's subject, in order."""
+    try:
+        decoded = ssl._ssl._test_decode_cert(str(path))  # type: ignore[attr-defined]
+    except (OSError, ssl.SSLError) as exc:
+        raise TransportError(f"cannot read the certificate {path}: {exc}") from exc
+    return [
+        value for rdn in decoded.get("subject", ()) for name, value in rdn if name == "commonName"
+    ]
+
+
+def check_role_certificate(path: Path, role: str) -> None:
+    """A role's certificate names exactly that role, once: Zenoh's access control reads a
+    certificate's first common name only, so one that carries two (`leader`, then another)
+    would pass as the first."""
+    names = certificate_names(path)
+    if names != [role]:
+        raise TransportError(
+            f"the {role}'s certificate {path} must carry exactly one common name, {role!r}; "
+            f"it carries {names}"
+        )
+
+
+def role_password(run_key: bytes, role: str) -> str:
+    """The role's Zenoh user/password credential, derived from the run key: with TLS the
+    router admits a session only with its certificate's role and that role's password, so a
+    certificate alone (a CA-signed one naming a role, or two) opens nothing."""
+    return hmac.new(run_key, f"tandem/usrpwd/{role}".encode(), hashlib.sha256).hexdigest()
+
+
+def write_credentials(run_key: bytes, path: Path) -> Path:
+    """The router's user:password dictionary for the run's roles (readable by its owner)."""
+    lines = "".join(f"{role}:{role_password(run_key, role)}\n" for role in SECURE_ROLES)
+    descriptor = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    with os.fdopen(descriptor, "w") as handle:
+        handle.write(lines)
+    return path
+
+
 def tls_config(
     role: str,
     mode: str,
@@ -139,13 +185,18 @@ def tls_config(
     connect: tuple[str, ...],
     files: TlsFiles,
     check_files: bool = True,
+    run_key: bytes | None = None,
+    credentials: Path | None = None,
 ) -> dict[str, Any]:
     """A whole Zenoh config for one role: mutual TLS; at the router, access control too.
+    With the run key, each role also logs in as itself (user/password derived from the key;
+    the router's dictionary is `credentials`) and the router's subjects require both.
 
     `check_files=False` writes a config for another machine (the files need not exist here).
     """
     if check_files:
         files.check(role)
+        check_role_certificate(files.certificate(role), role)
     endpoints = (*listen, *connect)
     plain = [e for e in endpoints if not e.startswith("tls/")]
     if plain:
@@ -176,5 +227,12 @@ def tls_config(
     if connect:
         config["connect"] = {"endpoints": list(connect)}
     if mode == "router":
-        config["access_control"] = access_control()
+        config["access_control"] = access_control(logins=run_key is not None)
+    if run_key is not None:
+        login: dict[str, Any] = {"user": role, "password": role_password(run_key, role)}
+        if mode == "router":
+            if credentials is None:
+                raise TransportError("a router that checks logins needs its credentials file")
+            login["dictionary_file"] = str(credentials)
+        config["transport"]["auth"] = {"usrpwd": login}
     return config

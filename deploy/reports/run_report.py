@@ -27,8 +27,12 @@ def run_metrics(
     controller_kind: str,
     world: dict[str, Any],
     summaries: dict[str, dict[str, Any] | None],
+    exit_codes: dict[str, int] | None = None,
 ) -> dict[str, Any]:
-    """Join the world's metrics with the robots' `summary` events (None: the robot said none)."""
+    """Join the world's metrics with the robots' `summary` events (None: the robot said none)
+    and the processes' exit codes (a process killed by a signal says no summary: its status is
+    reported as that signal, e.g. "SIGKILL")."""
+    codes = exit_codes or {}
     results = {key: world[key] for key in (*ROBOTS, "pair") if key in world}
 
     def summary(role: str) -> dict[str, Any]:
@@ -53,7 +57,7 @@ def run_metrics(
         "safety": {
             **{
                 r: {
-                    "status": summary(r).get("status"),
+                    "status": exit_status(summary(r).get("status"), codes.get(r)),
                     "stop_reason": summary(r).get("reason"),
                     "stop_tick": summary(r).get("stop_tick"),
                     "standing_tick": summary(r).get("standing_tick"),
@@ -71,6 +75,19 @@ def run_metrics(
         **({"error": world["error"]} if "error" in world else {}),
         "versions": versions(),
     }
+
+
+def exit_status(reported: int | None, code: int | None) -> int | str | None:
+    """A process's status: what it reported, else its exit code — a negative code is the
+    signal that killed it, named ("SIGKILL")."""
+    if code is not None and code < 0:
+        import signal
+
+        try:
+            return signal.Signals(-code).name
+        except ValueError:
+            return f"signal {-code}"
+    return reported if reported is not None else code
 
 
 def stretcher_lines(metrics: dict[str, Any]) -> list[str]:

@@ -7,6 +7,7 @@
 #   ca.pem, ca-key.pem               the deployment's CA
 #   ROLE.pem, ROLE-key.pem           ROLE = router leader follower simhost, CN = ROLE
 #   stranger.pem, stranger-key.pem   signed by the CA, CN not a role (gets no rights)
+#   twocn.pem, twocn-key.pem         signed by the CA, two CNs: leader, then mallory (refused)
 #   rogue-ca.pem, intruder.pem, intruder-key.pem   another CA and a certificate it signed
 # The router's certificate names localhost, 127.0.0.1, ::1 and "router", plus each
 # ROUTER_NAME_OR_IP given: clients check that it names the host they dial.
@@ -27,9 +28,9 @@ make_ca() { # basename common-name
     -addext "subjectKeyIdentifier=hash" -out "$1.pem"
 }
 
-make_leaf() { # role ca-basename subject-alt-names
+make_leaf() { # role ca-basename subject-alt-names [subject]
   newkey "$1-key.pem"
-  openssl req -new -key "$1-key.pem" -subj "/O=Tandem Test/CN=$1" -out "$1.csr"
+  openssl req -new -key "$1-key.pem" -subj "${4:-/O=Tandem Test/CN=$1}" -out "$1.csr"
   cat >"$1.ext" <<EOF
 basicConstraints=critical,CA:FALSE
 keyUsage=critical,digitalSignature
@@ -55,6 +56,7 @@ for name in "$@"; do
 done
 make_leaf router ca "$router_names"
 for role in leader follower simhost stranger; do make_leaf "$role" ca "DNS:$role"; done
+make_leaf twocn ca "DNS:twocn" "/O=Tandem Test/CN=leader/CN=mallory"
 make_leaf intruder rogue-ca "DNS:intruder"
 rm -f ./*.srl rogue-ca-key.pem
 chmod 600 ./*-key.pem

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from common.protocol.auth import write_run_key
 from deploy.supervisor import Child
 
 from .harness import ROOT
@@ -53,7 +54,8 @@ async def test_each_process_on_its_own_host_through_the_router(
 ) -> None:
     """World, leader and follower as clients of a router on another host: the whole task runs,
     every process exits 0, and the pair stays within 4 mm; also with mutual TLS and the
-    router's access control on (each process holding its role's certificate)."""
+    router's access control on (each process holding its role's certificate and logging in
+    with the run key)."""
     if secure and shutil.which("openssl") is None:
         pytest.skip("openssl not installed: no test certificates")
     scheme = "tls" if secure else "tcp"
@@ -65,9 +67,11 @@ async def test_each_process_on_its_own_host_through_the_router(
         certs = tmp_path / "certs"
         subprocess.run(["bash", str(MAKE_CERTS), str(certs), hosts.ip("router")], check=True)
         tls = ("--tls", str(certs))
-    client = ("--run", run, "--rerun", "off", "--mode", "client", "--connect", router, *tls)
+    key = ("--key", str(tmp_path / "run.key"))
+    write_run_key(tmp_path / "run.key")
+    client = ("--run", run, "--rerun", "off", "--mode", "client", "--connect", router, *tls, *key)
     robot = (*client, "--stabiliser", "off")  # the LIPM world's body is ideal
-    router_argv = tandem("router", "--listen", router, *tls)
+    router_argv = tandem("router", "--listen", router, *tls, *(key if secure else ()))
     async with started(hosts, "router", router_argv, tmp_path) as r:
         await r.wait_for("ready", 30)
         world_argv = tandem(

@@ -1,5 +1,6 @@
-"""Mutual TLS and the router's access control (common/transport/security.py), against a real
-`tandem router --tls` process: who may open a session, who may put a plan, who reads state."""
+"""Mutual TLS, the roles' logins and the router's access control (common/transport/security.py),
+against a real `tandem router --tls` process — docs/deploy.md's matrix: who may open a
+session, who may put a plan, who reads state."""
 
 from __future__ import annotations
 
@@ -12,9 +13,10 @@ from pathlib import Path
 import pytest
 
 from common.clock import SimClock
+from common.protocol.auth import RunAuth, write_run_key
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
-from common.protocol.messages import Plan, RobotState
+from common.protocol.messages import Plan
 from common.protocol.plan import build_plan
 from common.scenario import load_scenario
 from common.transport.config import Mode, SessionConfig, TransportError
@@ -38,17 +40,28 @@ def certs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return make_certs(tmp_path_factory.mktemp("certs"))
 
 
+@pytest.fixture(scope="module")
+def run_key(certs: Path) -> bytes:
+    return write_run_key(certs / "run.key")
+
+
 @pytest.fixture
-async def router(certs: Path) -> AsyncIterator[str]:
+async def router(certs: Path, run_key: bytes) -> AsyncIterator[str]:
     endpoint = f"tls/127.0.0.1:{free_port()}"
-    async with PeerProcess("deploy.cli", "router", "--tls", str(certs), "--listen", endpoint) as r:
+    key = str(certs / "run.key")
+    args = ("router", "--tls", str(certs), "--listen", endpoint, "--key", key)
+    async with PeerProcess("deploy.cli", *args) as r:
         await r.wait_for("ready", 30)
         yield endpoint
 
 
-def client(endpoint: str, certs: Path, role: str) -> ZenohNode:
-    """A session holding `role`'s certificate (`certs/<role>.pem`)."""
-    config = SessionConfig(Mode.CLIENT, connect=(endpoint,), tls_dir=str(certs), role=role)
+def client(endpoint: str, certs: Path, role: str, run_key: bytes | None) -> ZenohNode:
+    """A session holding `role`'s certificate (`certs/<role>.pem`) and, with the run key, that
+    role's login (a tool's session: no message tags, so robots would refuse what it says)."""
+    auth = None if run_key is None else RunAuth(run_key, "secure", "tool")
+    config = SessionConfig(
+        Mode.CLIENT, connect=(endpoint,), tls_dir=str(certs), role=role, auth=auth
+    )
     return ZenohNode(config, SimClock())
 
 
@@ -65,7 +78,7 @@ async def delivered(subscription: object) -> list[object]:
 
 @pytest.mark.parametrize("role", ["intruder", "nobody"], ids=["other-CA", "no-certificate"])
 async def test_without_a_valid_certificate_no_session_opens(
-    router: str, certs: Path, tmp_path: Path, role: str
+    router: str, certs: Path, tmp_path: Path, role: str, run_key: bytes
 ) -> None:
     """A certificate of another CA, or none at all (only the CA, to check the router's):
     the TLS handshake fails, so nothing is published or read."""
@@ -75,7 +88,7 @@ async def test_without_a_valid_certificate_no_session_opens(
         (tmp_path / "nobody-key.pem").write_text("")
         certs = tmp_path
     with pytest.raises(TransportError, match="cannot open a zenoh session"):
-        async with client(router, certs, role):
+        async with client(router, certs, role, None):
             pass
 
 
@@ -86,49 +99,72 @@ async def test_a_plain_tcp_client_cannot_reach_the_tls_router(router: str) -> No
             pass
 
 
-async def test_only_the_leaders_certificate_may_put_a_plan(router: str, certs: Path) -> None:
-    """The follower's certificate (or a CA-signed one that is no role) puts a plan on the
-    leader's key: the router drops it; the leader's own plan arrives."""
+@pytest.mark.parametrize("role", ["leader", "stranger", "twocn"])
+async def test_a_certificate_alone_opens_no_session(router: str, certs: Path, role: str) -> None:
+    """Without the role's login (derived from the run key) the router refuses the session,
+    whatever the certificate: a role's own, a CA-signed one naming no role, or one naming the
+    leader first and another name after it (Zenoh's access control would read it as the
+    leader's)."""
+    directory = certs
+    if role == "twocn":  # the two-name certificate where the leader's would be
+        directory = certs / "twocn-as-leader"
+        directory.mkdir(exist_ok=True)
+        shutil.copy(certs / "ca.pem", directory / "ca.pem")
+        shutil.copy(certs / "twocn.pem", directory / "leader.pem")
+        shutil.copy(certs / "twocn-key.pem", directory / "leader-key.pem")
+    name = "leader" if role == "twocn" else role
+    with pytest.raises(TransportError, match="cannot open a zenoh session"):
+        async with client(router, directory, name, None):
+            pass
+
+
+async def test_the_two_name_certificate_is_refused_even_with_the_run_key(
+    router: str, certs: Path, run_key: bytes, tmp_path: Path
+) -> None:
+    """Our own processes check their certificate: one carrying two common names is refused
+    before any session opens, even with the run key."""
+    shutil.copy(certs / "ca.pem", tmp_path / "ca.pem")
+    shutil.copy(certs / "twocn.pem", tmp_path / "leader.pem")
+    shutil.copy(certs / "twocn-key.pem", tmp_path / "leader-key.pem")
+    with pytest.raises(TransportError, match="exactly one common name"):
+        async with client(router, tmp_path, "leader", run_key):
+            pass
+
+
+async def test_only_the_leaders_certificate_may_put_a_plan(
+    router: str, certs: Path, run_key: bytes
+) -> None:
+    """The follower's session puts a plan on the leader's key: the router drops it; the
+    leader's own plan arrives."""
     keys = RunKeys("secure")
     async with (
-        client(router, certs, "follower") as follower,
-        client(router, certs, "follower") as impostor,
-        client(router, certs, "stranger") as stranger,
-        client(router, certs, "leader") as leader,
+        client(router, certs, "follower", run_key) as follower,
+        client(router, certs, "follower", run_key) as impostor,
+        client(router, certs, "leader", run_key) as leader,
     ):
         plans = follower.subscribe(keys.plan("leader"), Plan)
         await asyncio.sleep(0.3)  # the subscription reaches the router
         impostor.publisher(keys.plan("leader")).put(a_plan("follower"))
-        stranger.publisher(keys.plan("leader")).put(a_plan("stranger"))
         assert await delivered(plans) == []
         leader.publisher(keys.plan("leader")).put(a_plan("leader"))
         arrived = await delivered(plans)
         assert [plan.sender for plan in arrived] == ["leader"]  # type: ignore[attr-defined]
 
 
-async def test_a_stranger_reads_no_state(router: str, certs: Path) -> None:
-    """A CA-signed certificate whose name is no role opens a session but receives nothing the
-    robots publish; the follower, holding its own certificate, does."""
+async def test_a_role_reads_only_what_it_is_granted(
+    router: str, certs: Path, run_key: bytes
+) -> None:
+    """The simhost's session may not subscribe to the leader's plan: it receives nothing of
+    it; the follower, whose the plan is to read, does."""
     keys = RunKeys("secure")
-    state = RobotState(
-        sender="leader",
-        seq=0,
-        sent_ns=0,
-        tick=0,
-        com_x=(0.0, 0.0, 0.0),
-        com_y=(0.0, 0.0, 0.0),
-        zmp_measured=(0.0, 0.0),
-        zmp_reference=(0.0, 0.0),
-        support="double",
-    )
     async with (
-        client(router, certs, "stranger") as stranger,
-        client(router, certs, "follower") as follower,
-        client(router, certs, "leader") as leader,
+        client(router, certs, "simhost", run_key) as world,
+        client(router, certs, "follower", run_key) as follower,
+        client(router, certs, "leader", run_key) as leader,
     ):
-        stolen = stranger.subscribe(keys.state("leader"), RobotState)
-        received = follower.subscribe(keys.state("leader"), RobotState)
+        stolen = world.subscribe(keys.plan("leader"), Plan)
+        received = follower.subscribe(keys.plan("leader"), Plan)
         await asyncio.sleep(0.3)
-        leader.publisher(keys.state("leader")).put(state)
+        leader.publisher(keys.plan("leader")).put(a_plan("leader"))
         assert len(await delivered(received)) == 1
         assert await delivered(stolen) == []
