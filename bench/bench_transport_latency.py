@@ -1,12 +1,14 @@
 """Benchmark: one-way latency of a RobotState through our transport vs raw zenoh-python.
 
 Run by hand: `python bench/bench_transport_latency.py [--messages N]`. Two OS processes on
-loopback: this one publishes, alternately, a RobotState through `ZenohNode` (encode, publish;
-receiver: strict decode on the zenoh thread, then the event loop) and the same bytes through
-a raw zenoh publisher (receiver: zenoh-python's default callback). Both read one host clock,
-so one-way latency is receive time − the send time carried in the message. Prints p50/p99 of
-raw, of ours when the message is available (decoded and validated), and of ours when an
-asyncio task sees it (plus the event loop's wake-up). Target: ours p50 ≤ 1.2 × raw.
+loopback: this one publishes, in turn, a RobotState through `ZenohNode` (encode, publish;
+receiver: strict decode on the zenoh thread, then the event loop), the same through a session
+with the run's authentication (the HMAC tag in the attachment, checked before decoding:
+common/protocol/auth.py), and the same bytes through a raw zenoh publisher (receiver:
+zenoh-python's default callback). All read one host clock, so one-way latency is receive time
+− the send time carried in the message. Prints p50/p99 of raw, of ours when the message is
+available (decoded and validated; tagged and verified too), and of ours when an asyncio task
+sees it (plus the event loop's wake-up). Targets: ours p50 ≤ 1.2 × raw, authenticated ≤ 1.3 ×.
 """
 
 from __future__ import annotations
@@ -23,12 +25,16 @@ import numpy as np
 import zenoh
 
 from common.clock import WallClock
+from common.protocol.auth import RunAuth
 from common.protocol.codec import Stamper, encode
+from common.protocol.keys import RunKeys
 from common.protocol.messages import RobotState
 from common.transport.config import SessionConfig
 from common.transport.node import ZenohNode
 
 OURS, RAW, DONE = "bench/ours", "bench/raw", "bench/done"
+KEY = bytes(range(32))  # the benchmark's run key
+AUTHENTICATED = RunKeys("bench").state("leader")
 
 
 def _state(stamper: Stamper, tick: int) -> RobotState:
@@ -46,7 +52,14 @@ def _state(stamper: Stamper, tick: int) -> RobotState:
 async def receive(endpoint: str) -> None:
     clock = WallClock()
     raw_latency: list[int] = []
-    async with ZenohNode(SessionConfig(listen=(endpoint,)), clock) as node:
+    port = int(endpoint.rsplit(":", 1)[1])
+    tagged = SessionConfig(
+        listen=(f"tcp/127.0.0.1:{port + 1}",), auth=RunAuth(KEY, "bench", "follower")
+    )
+    async with (
+        ZenohNode(SessionConfig(listen=(endpoint,)), clock) as node,
+        ZenohNode(tagged, clock) as checked,
+    ):
         decoder = msgspec.msgpack.Decoder(RobotState)
 
         def on_raw(sample: zenoh.Sample) -> None:
@@ -55,37 +68,53 @@ async def receive(endpoint: str) -> None:
 
         node.raw.declare_subscriber(RAW, zenoh.handlers.Callback(on_raw))
         ours = node.subscribe(OURS, RobotState, maxsize=100_000)
+        verified = checked.subscribe(AUTHENTICATED, RobotState, maxsize=100_000)
         done = node.subscribe(DONE, RobotState)
         print("ready", flush=True)
         available: list[int] = []
         consumed: list[int] = []
+        authenticated: list[int] = []
 
         async def collect() -> None:
             async for arrival in ours.arrivals():
                 consumed.append(clock.now_ns() - arrival.message.sent_ns)
                 available.append(arrival.arrived_ns - arrival.message.sent_ns)
 
-        collector = asyncio.create_task(collect())
+        async def collect_verified() -> None:
+            async for arrival in verified.arrivals():
+                authenticated.append(arrival.arrived_ns - arrival.message.sent_ns)
+
+        collectors = [asyncio.create_task(collect()), asyncio.create_task(collect_verified())]
         await done.next(600)
         await asyncio.sleep(0.2)
-        collector.cancel()
-    print(
-        json.dumps({"raw": raw_latency, "ours": available, "ours_in_asyncio": consumed}), flush=True
-    )
+        for collector in collectors:
+            collector.cancel()
+    result = {"raw": raw_latency, "ours": available, "ours_in_asyncio": consumed}
+    print(json.dumps({**result, "ours_authenticated": authenticated}), flush=True)
 
 
 async def send(endpoint: str, messages: int, period_s: float) -> None:
     clock = WallClock()
-    async with ZenohNode(SessionConfig(connect=(endpoint,)), clock) as node:
+    port = int(endpoint.rsplit(":", 1)[1])
+    tagged = SessionConfig(
+        connect=(f"tcp/127.0.0.1:{port + 1}",), auth=RunAuth(KEY, "bench", "leader")
+    )
+    async with (
+        ZenohNode(SessionConfig(connect=(endpoint,)), clock) as node,
+        ZenohNode(tagged, clock) as signing,
+    ):
         stamper = Stamper("leader", clock.now_ns)
         ours = node.publisher(OURS)
+        signed = signing.publisher(AUTHENTICATED)
         raw = node.raw.declare_publisher(RAW, express=True)
         await asyncio.sleep(0.5)
         for tick in range(messages):
             ours.put(_state(stamper, tick))
-            await asyncio.sleep(period_s / 2)
+            await asyncio.sleep(period_s / 3)
+            signed.put(_state(stamper, tick))
+            await asyncio.sleep(period_s / 3)
             raw.put(encode(_state(stamper, tick)))
-            await asyncio.sleep(period_s / 2)
+            await asyncio.sleep(period_s / 3)
         node.publisher(DONE).put(_state(stamper, 0))
         await asyncio.sleep(0.3)
 
@@ -115,6 +144,7 @@ def main() -> None:
     labels = {
         "raw": "raw zenoh callback (bytes)",
         "ours": "ours: decoded, validated",
+        "ours_authenticated": "ours: tagged, verified, decoded",
         "ours_in_asyncio": "ours: seen by an asyncio task",
     }
     print(f"{'path':34}{'n':>7}{'p50 µs':>10}{'p99 µs':>10}")
@@ -124,7 +154,8 @@ def main() -> None:
         p50[name] = float(np.percentile(values, 50))
         print(f"{label:34}{values.size:7d}{p50[name]:10.1f}{np.percentile(values, 99):10.1f}")
     print(
-        f"p50 ratio ours / raw: {p50['ours'] / p50['raw']:.2f} "
+        f"p50 ratio ours / raw: {p50['ours'] / p50['raw']:.2f}, authenticated / raw: "
+        f"{p50['ours_authenticated'] / p50['raw']:.2f} "
         f"(asyncio wake-up adds {p50['ours_in_asyncio'] - p50['ours']:.0f} µs)"
     )
 

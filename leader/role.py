@@ -26,7 +26,9 @@ class LeaderRole:
         keys, bus = context.keys, context.bus
         replies = bus.inbox(keys.ack("follower"), PlanAck | PlanNack)
         publisher = bus.publisher(keys.plan("leader"))
-        agree_plan(plan, publisher, replies, deadline_s=context.plan_deadline_s)
+        agree_plan(
+            plan, publisher, replies, deadline_s=context.plan_deadline_s, stamper=context.stamper
+        )
         return plan
 
     def serve(self, now_ns: int) -> None:

@@ -195,6 +195,7 @@ class LipmWorld:
             robots[role] = RobotSnapshot(
                 com_m=body.pose.to_world(np.asarray(body.com_history[-1])),
                 feet_m=np.array([body.pose.to_world(body.feet[s][:2]) for s in Side]),
+                joint_targets=np.array(body.joints),
             )
         return TickSnapshot(k, robots)
 

@@ -23,6 +23,7 @@ from common.control.metrics import (
 )
 from common.events import Progress, emit
 from common.protocol.messages import RobotState
+from common.robot.nao import JOINT_ORDER
 from common.viz.recorder import RunRecorder
 from simhost.world import ROLES, TickSnapshot, Timeline
 
@@ -62,16 +63,20 @@ class Series:
 
 
 class BodiesTrack:
-    """The robots' true CoM in the world, tick by tick (the pair's metrics and the progress
-    read it)."""
+    """The robots' true CoM in the world and the joint targets their bodies took, tick by tick
+    (the pair's metrics and the progress read the CoM; the targets let a run be compared
+    command for command, and a MuJoCo run be replayed: simhost/physics/replay.py)."""
 
     def __init__(self, formation: FormationMatrix) -> None:
         self.formation = formation
         self.com = {role: Series((2,)) for role in ROLES}
+        self.targets = {role: Series((len(JOINT_ORDER),)) for role in ROLES}
 
     def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
         for role, robot in snapshot.robots.items():
             self.com[role].append(robot.com_m)
+            if robot.joint_targets is not None:
+                self.targets[role].append(robot.joint_targets)
 
     def displacement_error(self) -> Array:
         """(n, 2): follower − leader − Δ of the bodies' true CoM, tick by tick."""
@@ -183,6 +188,7 @@ class Trace:
         series: dict[str, Array] = {}
         for role in ROLES:
             series[f"{role}_com_world"] = self.bodies.com[role].values
+            series[f"{role}_joint_targets"] = self.bodies.targets[role].values
             by_tick = states[role]
             ticks = sorted(by_tick)
             series[f"{role}_tick"] = np.array(ticks)
@@ -204,7 +210,6 @@ class Trace:
                 series[f"{role}_feet_world"] = p.feet[role].values
                 series[f"{role}_true_cop"] = p.true_cops_own(role)
                 series[f"{role}_torso_z_axis"] = p.torso[role].values
-                series[f"{role}_joint_targets"] = p.targets[role].values
         np.savez(self.path, **series)  # type: ignore[arg-type]
         return {}
 

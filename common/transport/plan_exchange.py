@@ -8,6 +8,8 @@ import time
 from collections.abc import Callable
 from typing import Any, Protocol
 
+import msgspec
+
 from common.clock import Clock
 from common.protocol.codec import Stamper
 from common.protocol.messages import Plan, PlanAck, PlanNack
@@ -39,9 +41,11 @@ def agree_plan(
     replies: Receives,
     retry_s: float = 0.2,
     deadline_s: float = 3.0,
+    stamper: Stamper | None = None,
 ) -> PlanAck:
     """Publish the plan and re-publish every retry_s until the follower answers it (blocks the
-    calling thread; asyncio code runs it with `asyncio.to_thread`).
+    calling thread; asyncio code runs it with `asyncio.to_thread`). Each re-send is stamped
+    anew by `stamper` (receivers drop a message whose seq they have seen: a replay).
 
     Returns the ack (same id and digest); raises PlanRejectedError on a nack and
     PlanTimeoutError when nothing came within deadline_s (wall time) — is the follower running?
@@ -49,6 +53,8 @@ def agree_plan(
     give_up = time.monotonic() + deadline_s
     attempts = 0
     while time.monotonic() < give_up:
+        if attempts and stamper is not None:
+            plan = msgspec.structs.replace(plan, **stamper.header())
         publisher.put(plan)
         attempts += 1
         wait_until = min(give_up, time.monotonic() + retry_s)

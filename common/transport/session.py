@@ -84,18 +84,27 @@ class Inbox(Generic[M]):
         self.on_arrival: Callable[[], None] | None = None
         self.on_close: Callable[[], None] | None = None
         self.closed = False
+        self._last_seq = -1
 
     def deliver(self, payload: bytes, attachment: bytes | None = None) -> None:
-        """One payload off the wire: verified, decoded, queued; a bad one counted and dropped."""
+        """One payload off the wire: verified, decoded, queued; a bad one counted and dropped.
+        A key has one publisher, whose messages arrive in order, so one whose `seq` is not
+        after the last one taken is a replay: dropped at the door (a flood of replays never
+        pushes a genuine message out of the bounded queue)."""
         if self.closed:
             return
         try:
             if self._verify is not None:
                 payload = self._verify(self.key, payload, attachment)
             message = self._codec.decode(self.key, payload)
+            if message.seq <= self._last_seq:
+                raise ProtocolError(
+                    self.key, f"replayed: seq {message.seq} ≤ {self._last_seq}", kind="replayed"
+                )
         except ProtocolError as error:
             self._rejections.record(error)
             return
+        self._last_seq = message.seq
         arrival = Arrival(self._now_ns(), message)
         self.received += 1
         self.latest = arrival

@@ -2,8 +2,7 @@
 lean, true centre of pressure and soles on the floor; the stretcher. Per tick it keeps what the
 snapshot copied; the centres of pressure and the support polygons are derived from the raw
 contacts once, at the run's end. Its metrics: the stretcher while held and where it ends; each
-robot's ZMP against its true support polygon. The servos' targets, tick by tick, let the
-run be replayed (simhost/physics/replay.py)."""
+robot's ZMP against its true support polygon."""
 
 from __future__ import annotations
 
@@ -34,7 +33,6 @@ class PhysicsTrack:
         self.feet = {role: Series((2, 2)) for role in ROLES}
         self.torso = {role: Series((3,)) for role in ROLES}
         self.tilt = {role: Series(()) for role in ROLES}
-        self.targets = {role: Series((22,)) for role in ROLES}
         self.contacts: list[ContactFrame] = []
         self.stretcher = Series((10,))  # held, tilt, internal force, 4 hand forces, height, x, y
 
@@ -43,7 +41,6 @@ class PhysicsTrack:
             self.feet[role].append(robot.feet_m)
             self.torso[role].append(robot.torso_z_axis)
             self.tilt[role].append(robot.tilt_rad)
-            self.targets[role].append(robot.joint_targets)
         if snapshot.contacts is not None:
             self.contacts.append(snapshot.contacts)
         s = snapshot.stretcher

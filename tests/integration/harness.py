@@ -7,7 +7,7 @@ import asyncio
 import json
 import sys
 import uuid
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from contextlib import AsyncExitStack, asynccontextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -47,6 +47,7 @@ class RunProcesses:
     run: str
     metrics_path: Path
     key_file: Path  # the run key its processes share
+    endpoint: str  # where the world (or the router) listens
     processes: dict[str, PeerProcess] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> PeerProcess:
@@ -75,18 +76,21 @@ async def started_run(
     world: str = "lipm",
     rerun: str = "off",
     extra: dict[str, tuple[str, ...]] | None = None,
+    on_world_ready: Callable[[str, str], None] | None = None,
     **spec: Any,
 ) -> AsyncIterator[RunProcesses]:
     """Start a run's processes in the topology's order (each waiting for the one before where
-    it says so); stop whatever is left at the end."""
+    it says so); stop whatever is left at the end. `on_world_ready(run, endpoint)` is called
+    once the world is up, before the robots start (a listener then hears the whole run)."""
     run = f"t{uuid.uuid4().hex[:8]}"
     metrics = tmp_path / f"{run}.json"
     key_file = tmp_path / f"{run}.key"
     write_run_key(key_file)
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
     run_spec = RunSpec(
         scenario=str(scenario),
         run=run,
-        endpoint=f"tcp/127.0.0.1:{free_port()}",
+        endpoint=endpoint,
         world=world,
         rerun=rerun,
         rerun_dir=str(tmp_path),
@@ -95,11 +99,13 @@ async def started_run(
         extra=extra or {},
         **spec,
     )
-    started = RunProcesses(run, metrics, key_file)
+    started = RunProcesses(run, metrics, key_file, endpoint)
     async with AsyncExitStack() as stack:
         for process in processes(run_spec):
             peer = PeerProcess("deploy.cli", *process.args, name=process.name)
             started.processes[process.name] = await stack.enter_async_context(peer)
             if process.ready:
                 await peer.wait_for("ready", 60)
+            if process.name == "simhost" and on_world_ready is not None:
+                on_world_ready(run, endpoint)
         yield started

@@ -13,6 +13,8 @@ from typing import Any
 
 import pytest
 
+from common.protocol.auth import write_run_key
+
 from .harness import PAPER, PeerProcess, RunProcesses, free_port, started_run
 
 TICKS_PER_S = 100
@@ -144,13 +146,14 @@ async def test_leader_without_follower_aborts_cleanly(tmp_path: Path) -> None:
     port = free_port()
     run = f"t{uuid.uuid4().hex[:8]}"
     endpoint = f"tcp/127.0.0.1:{port}"
+    key = ("--key", str(tmp_path / "run.key"), "--rerun", "off")
+    write_run_key(tmp_path / "run.key")
     world = PeerProcess(
         "deploy.cli",
-        *("simhost", str(PAPER), "--world", "lipm", "--run", run, "--listen", endpoint),
-        *("--rerun", "off"),
+        *("simhost", str(PAPER), "--world", "lipm", "--run", run, "--listen", endpoint, *key),
     )
     leader = PeerProcess(
-        "deploy.cli", "leader", str(PAPER), "--run", run, "--connect", endpoint, "--rerun", "off"
+        "deploy.cli", "leader", str(PAPER), "--run", run, "--connect", endpoint, *key
     )
     async with world:
         await world.wait_for("ready")

@@ -5,12 +5,14 @@ session, who may put a plan, who reads state."""
 from __future__ import annotations
 
 import asyncio
+import json
 import shutil
 import subprocess
 from collections.abc import AsyncIterator
 from pathlib import Path
 
 import pytest
+import zenoh
 
 from common.clock import SimClock
 from common.protocol.auth import RunAuth, write_run_key
@@ -21,6 +23,7 @@ from common.protocol.plan import build_plan
 from common.scenario import load_scenario
 from common.transport.config import Mode, SessionConfig, TransportError
 from common.transport.node import ZenohNode
+from common.transport.security import TlsFiles, tls_config
 
 from .harness import ROOT, PeerProcess, free_port
 
@@ -57,8 +60,8 @@ async def router(certs: Path, run_key: bytes) -> AsyncIterator[str]:
 
 def client(endpoint: str, certs: Path, role: str, run_key: bytes | None) -> ZenohNode:
     """A session holding `role`'s certificate (`certs/<role>.pem`) and, with the run key, that
-    role's login (a tool's session: no message tags, so robots would refuse what it says)."""
-    auth = None if run_key is None else RunAuth(run_key, "secure", "tool")
+    role's login and message tags."""
+    auth = None if run_key is None else RunAuth(run_key, "secure", role)
     config = SessionConfig(
         Mode.CLIENT, connect=(endpoint,), tls_dir=str(certs), role=role, auth=auth
     )
@@ -87,7 +90,7 @@ async def test_without_a_valid_certificate_no_session_opens(
         (tmp_path / "nobody.pem").write_text("")
         (tmp_path / "nobody-key.pem").write_text("")
         certs = tmp_path
-    with pytest.raises(TransportError, match="cannot open a zenoh session"):
+    with pytest.raises(TransportError, match=r"cannot open a zenoh session|cannot read"):
         async with client(router, certs, role, None):
             pass
 
@@ -113,9 +116,10 @@ async def test_a_certificate_alone_opens_no_session(router: str, certs: Path, ro
         shutil.copy(certs / "twocn.pem", directory / "leader.pem")
         shutil.copy(certs / "twocn-key.pem", directory / "leader-key.pem")
     name = "leader" if role == "twocn" else role
-    with pytest.raises(TransportError, match="cannot open a zenoh session"):
-        async with client(router, directory, name, None):
-            pass
+    # a third party's session: the config our code makes, opened without our checks
+    document = tls_config(name, "client", (), (router,), TlsFiles(directory), check_files=False)
+    with pytest.raises(zenoh.ZError):
+        zenoh.open(zenoh.Config.from_json5(json.dumps(document))).close()
 
 
 async def test_the_two_name_certificate_is_refused_even_with_the_run_key(
