@@ -33,6 +33,7 @@ from common.transport.config import SessionConfig
 from common.transport.node import ZenohNode
 
 OURS, RAW, DONE = "bench/ours", "bench/raw", "bench/done"
+RAW_BESIDE = "bench/raw-beside"  # raw, on the authenticated sessions' own link
 KEY = bytes(range(32))  # the benchmark's run key
 AUTHENTICATED = RunKeys("bench").state("leader")
 
@@ -66,7 +67,14 @@ async def receive(endpoint: str) -> None:
             now = time.time_ns()
             raw_latency.append(now - decoder.decode(sample.payload.to_bytes()).sent_ns)
 
+        beside_latency: list[int] = []
+
+        def on_raw_beside(sample: zenoh.Sample) -> None:
+            now = time.time_ns()
+            beside_latency.append(now - decoder.decode(sample.payload.to_bytes()).sent_ns)
+
         node.raw.declare_subscriber(RAW, zenoh.handlers.Callback(on_raw))
+        checked.raw.declare_subscriber(RAW_BESIDE, zenoh.handlers.Callback(on_raw_beside))
         ours = node.subscribe(OURS, RobotState, maxsize=100_000)
         verified = checked.subscribe(AUTHENTICATED, RobotState, maxsize=100_000)
         done = node.subscribe(DONE, RobotState)
@@ -90,7 +98,8 @@ async def receive(endpoint: str) -> None:
         for collector in collectors:
             collector.cancel()
     result = {"raw": raw_latency, "ours": available, "ours_in_asyncio": consumed}
-    print(json.dumps({**result, "ours_authenticated": authenticated}), flush=True)
+    result |= {"ours_authenticated": authenticated, "raw_beside": beside_latency}
+    print(json.dumps(result), flush=True)
 
 
 async def send(endpoint: str, messages: int, period_s: float) -> None:
@@ -107,14 +116,17 @@ async def send(endpoint: str, messages: int, period_s: float) -> None:
         ours = node.publisher(OURS)
         signed = signing.publisher(AUTHENTICATED)
         raw = node.raw.declare_publisher(RAW, express=True)
+        beside = signing.raw.declare_publisher(RAW_BESIDE, express=True)
         await asyncio.sleep(0.5)
         for tick in range(messages):
             ours.put(_state(stamper, tick))
-            await asyncio.sleep(period_s / 3)
+            await asyncio.sleep(period_s / 4)
             signed.put(_state(stamper, tick))
-            await asyncio.sleep(period_s / 3)
+            await asyncio.sleep(period_s / 4)
             raw.put(encode(_state(stamper, tick)))
-            await asyncio.sleep(period_s / 3)
+            await asyncio.sleep(period_s / 4)
+            beside.put(encode(_state(stamper, tick)))
+            await asyncio.sleep(period_s / 4)
         node.publisher(DONE).put(_state(stamper, 0))
         await asyncio.sleep(0.3)
 
@@ -144,6 +156,7 @@ def main() -> None:
     labels = {
         "raw": "raw zenoh callback (bytes)",
         "ours": "ours: decoded, validated",
+        "raw_beside": "raw, on the authenticated link",
         "ours_authenticated": "ours: tagged, verified, decoded",
         "ours_in_asyncio": "ours: seen by an asyncio task",
     }
@@ -154,8 +167,8 @@ def main() -> None:
         p50[name] = float(np.percentile(values, 50))
         print(f"{label:34}{values.size:7d}{p50[name]:10.1f}{np.percentile(values, 99):10.1f}")
     print(
-        f"p50 ratio ours / raw: {p50['ours'] / p50['raw']:.2f}, authenticated / raw: "
-        f"{p50['ours_authenticated'] / p50['raw']:.2f} "
+        f"p50 ratio ours / raw: {p50['ours'] / p50['raw']:.2f}, authenticated / raw on its "
+        f"link: {p50['ours_authenticated'] / p50['raw_beside']:.2f} "
         f"(asyncio wake-up adds {p50['ours_in_asyncio'] - p50['ours']:.0f} µs)"
     )
 

@@ -102,12 +102,14 @@ class RunAuth:
             r: hmac.new(run_key, f"tandem/role-key/{r}".encode(), hashlib.sha256).digest()
             for r in ROLES
         }
+        self._prefixes: dict[str, bytes] = {}  # key → its UTF-8 and the 0 byte
 
     def _tag(self, role: str, key: str, payload: bytes) -> bytes:
-        mac = hmac.new(self._signing[role], key.encode(), hashlib.sha256)
-        mac.update(b"\x00")
-        mac.update(payload)
-        return mac.digest()[:TAG_BYTES]
+        """One C call (hmac.digest), as it runs on a receiver's zenoh thread per message."""
+        prefix = self._prefixes.get(key)
+        if prefix is None:
+            prefix = self._prefixes[key] = key.encode() + b"\x00"
+        return hmac.digest(self._signing[role], prefix + payload, "sha256")[:TAG_BYTES]
 
     def attach(self, key: str, payload: bytes) -> bytes:
         """The attachment that goes with `payload` on `key`, signed as this process's role."""
