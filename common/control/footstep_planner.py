@@ -38,7 +38,7 @@ from common.control.step_limits import (
 )
 from common.errors import ControlError
 
-__all__ = ["StepLimits", "walk_to"]
+__all__ = ["StepLimits", "foot_pose", "footstep_at", "walk_to", "wrap_angle"]
 
 MAX_STEPS = 400
 """A route that has not reached its goal after this many steps is given up."""
@@ -48,7 +48,7 @@ WIDENINGS = 8
 sole."""
 
 
-def _foot_pose(body: Pose2, foot: Foot, separation_m: float) -> Pose2:
+def foot_pose(body: Pose2, foot: Foot, separation_m: float) -> Pose2:
     """The ankle pose of `foot` standing `separation_m` wide about the body pose."""
     x, y = body.to_world(np.array([0.0, foot.outward * separation_m / 2]))
     return Pose2(float(x), float(y), body.theta_rad)
@@ -59,11 +59,11 @@ def _walk_route(
 ) -> list[tuple[Foot, Pose2]] | None:
     """Greedy steps along the body poses of `route` leading with `first`: (foot, ankle pose)
     per step, ending with a foot exactly where the last pose wants it; None past MAX_STEPS."""
-    feet = {f: _foot_pose(start, f, separation_m) for f in Foot}
+    feet = {f: foot_pose(start, f, separation_m) for f in Foot}
     steps: list[tuple[Foot, Pose2]] = []
     foot, index = first, 0
     while len(steps) < MAX_STEPS:
-        target = _foot_pose(route[index], foot, separation_m)
+        target = foot_pose(route[index], foot, separation_m)
         feet[foot], reached = _take_step(foot, feet[foot.other], feet[foot], target, limits)
         steps.append((foot, feet[foot]))
         if reached:
@@ -101,7 +101,7 @@ def _clear_swing(foot: Foot, lift_off: Step, step: Step, limits: StepLimits) -> 
     return candidate
 
 
-def _wrap(angle_rad: float) -> float:
+def wrap_angle(angle_rad: float) -> float:
     """The angle in (−π, π]."""
     wrapped = math.remainder(angle_rad, 2 * math.pi)
     return math.pi if wrapped == -math.pi else wrapped
@@ -111,14 +111,14 @@ def _routes(start: Pose2, goal_xy: Array, goal_heading_rad: float) -> list[list[
     """Body poses to walk through: straight at the goal; facing it, forward; facing away,
     backward (each turns in place, walks, turns to the goal heading the short way)."""
     gx, gy = float(goal_xy[0]), float(goal_xy[1])
-    direct = [Pose2(gx, gy, _wrap(goal_heading_rad))]
+    direct = [Pose2(gx, gy, wrap_angle(goal_heading_rad))]
     distance = math.hypot(gx - start.x_m, gy - start.y_m)
     if distance < 1e-9:
         return [direct]
     routes = [direct]
     bearing = math.atan2(gy - start.y_m, gx - start.x_m)
-    for facing in (bearing, _wrap(bearing + math.pi)):
-        final = facing + _wrap(goal_heading_rad - facing)
+    for facing in (bearing, wrap_angle(bearing + math.pi)):
+        final = facing + wrap_angle(goal_heading_rad - facing)
         poses = [Pose2(start.x_m, start.y_m, facing), Pose2(gx, gy, facing), Pose2(gx, gy, final)]
         route = _without_repeats(start, poses)
         if route not in routes:
@@ -147,7 +147,7 @@ def _leading_foot(route: list[Pose2], start: Pose2) -> Foot:
     return Foot.RIGHT if sideways < -1e-9 else Foot.LEFT
 
 
-def _footstep(foot: Foot, ankle: Pose2, zmp_inset_m: float) -> Footstep:
+def footstep_at(foot: Foot, ankle: Pose2, zmp_inset_m: float) -> Footstep:
     """The footstep whose ankle lands at `ankle`: its ZMP point `zmp_inset_m` further in."""
     point = ankle.origin - lateral_offset_m(ankle.theta_rad, foot.outward * zmp_inset_m)
     return Footstep(foot, float(point[0]), float(point[1]), ankle.theta_rad)
@@ -175,14 +175,14 @@ def walk_to(
     _check_stance(separation, limits)
     start = Pose2(float(start_xy[0]), float(start_xy[1]), 0.0)
     goal_xy = np.array([goal_x_m, goal_y_m], dtype=float)
-    if np.linalg.norm(goal_xy - start_xy) < 1e-12 and abs(_wrap(goal_heading_rad)) < 1e-12:
+    if np.linalg.norm(goal_xy - start_xy) < 1e-12 and abs(wrap_angle(goal_heading_rad)) < 1e-12:
         return []
     steps = _fewest_steps(start, _routes(start, goal_xy, goal_heading_rad), separation, limits)
     if steps is None:
         raise ControlError(
             f"no walk to ({goal_x_m}, {goal_y_m}, {goal_heading_rad} rad) within {MAX_STEPS} steps"
         )
-    return [_footstep(foot, ankle, zmp_inset_m) for foot, ankle in steps]
+    return [footstep_at(foot, ankle, zmp_inset_m) for foot, ankle in steps]
 
 
 def _fewest_steps(

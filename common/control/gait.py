@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from common.control.formation import Pose2
+from common.control.formation import Pose2, rotation_z
 from common.control.lipm import Array
 from common.errors import ControlError
 
@@ -284,6 +284,16 @@ class GaitPlan:
         profile as it moves (swing_travel)."""
         return {f: yaw for f, (_, yaw) in self._feet_poses_at(t_s).items()}
 
+    def heading_at(self, t_s: float) -> float:
+        """The body's heading (rad) at t: the mean of both feet's yaws."""
+        yaws = self.feet_yaw_at(t_s)
+        return 0.5 * (yaws[Foot.LEFT] + yaws[Foot.RIGHT])
+
+    @property
+    def turns(self) -> bool:
+        """Whether any footstep is turned."""
+        return any(step.heading_rad != 0.0 for step in self.footsteps)
+
     def _feet_poses_at(self, t_s: float) -> dict[Foot, tuple[Array, float]]:
         """Each foot's ankle (x, y, z) m and yaw (rad) at time t."""
         phases = self.phases
@@ -379,24 +389,31 @@ class GaitPlan:
         right_inset = lateral_offset_m(right_yaw, -self.zmp_inset_m)
         return (left[:2] + right[:2]) / 2 - (left_inset + right_inset) / 2
 
-    def transformed(self, pose: Pose2, leader_offset_m: Array) -> GaitPlan:
+    def transformed(
+        self, pose: Pose2, leader_offset_m: Array, offset_turns: bool = False
+    ) -> GaitPlan:
         """The mirror walk of a robot whose frame is `pose`, holding `leader_offset_m` to us.
 
-        Each point p becomes pose.to_local(p + offset) (Eq. 17 with the formation offset); the
-        foot that lands there is the one on that side of the current support point, along the
-        support foot's lateral axis. Headings are kept: the partner's feet face its own way, so
-        a foot's yaw in the world is ours plus pose.theta and pose.to_local takes pose.theta off
-        again; both robots turn the same way by the same amount.
+        Each point p becomes pose.to_local(p + offset) (Eq. 17 with the formation offset); with
+        `offset_turns` the offset turns with the landing's heading θ, pose.to_local(p +
+        R(θ)·offset): the pair turns as one body (a carry). The foot that lands there is the
+        one on that side of the current support point, along the support foot's lateral axis.
+        Headings are kept: the partner's feet face its own way, so a foot's yaw in the world is
+        ours plus pose.theta and pose.to_local takes pose.theta off again; both robots turn the
+        same way by the same amount.
         """
 
-        def local(p: Array) -> Array:
-            return np.asarray(pose.to_local(p + leader_offset_m))
+        def local(p: Array, heading_rad: float = 0.0) -> Array:
+            offset = leader_offset_m
+            if offset_turns and heading_rad != 0.0:
+                offset = rotation_z(heading_rad) @ np.asarray(leader_offset_m)
+            return np.asarray(pose.to_local(p + offset))
 
         start = local(self.start_zmp_m)
         support_point, support_heading = start, 0.0
         mirrored: list[Footstep] = []
         for step in self.given_footsteps:
-            p = local(step.point)
+            p = local(step.point, step.heading_rad)
             lateral = float(np.dot(p - support_point, lateral_offset_m(support_heading, 1.0)))
             foot = Foot.LEFT if lateral > 0 else Foot.RIGHT
             mirrored.append(Footstep(foot, float(p[0]), float(p[1]), step.heading_rad))

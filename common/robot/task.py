@@ -1,5 +1,6 @@
 """The transport task as a consensus plan: stand, grasp, lift, walk the footsteps, place,
-release, stand (section 4.1, Fig. 8)."""
+release, stand (section 4.1, Fig. 8); without the stretcher (`[task] carry = false`) stand,
+walk, stand."""
 
 from __future__ import annotations
 
@@ -41,6 +42,9 @@ def task_actions(
         ("release", timing.place_s, {"duration_s": timing.release_s}),
         ("stand", timing.release_s, {"duration_s": timing.final_stand_s}),
     ]
+    if not timing.carry:  # walking alone: stand, walk, stand
+        walk, final = rows[3], rows[6]
+        rows = [rows[0], (walk[0], timing.settle_s, walk[2]), (final[0], gait.duration_s, final[2])]
     t = start_ns
     actions = []
     for command, after_s, params in rows:

@@ -19,9 +19,11 @@ import numpy as np
 
 from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import PreviewWeights, preview_steps
-from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming
+from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming, lateral_offset_m
 from common.control.lipm import CartTableModel
+from common.control.pair_walk import Route, body_start, lockstep_walks
 from common.control.preview import LoopMode
+from common.control.step_limits import StepLimits, walk_problems
 from common.errors import ControlError, ScenarioError
 from common.protocol.messages import PlanAction
 from common.robot.task import task_actions
@@ -66,6 +68,7 @@ class Scenario:
     follower_pose: Pose2
     formation: FormationMatrix
     leader_gait: GaitPlan
+    follower_gait: GaitPlan  # the follower's walk in its own frame (Eq. 17, or planned)
     links: dict[str, ImpairmentConfig]
 
     @property
@@ -120,36 +123,100 @@ class Scenario:
         """A directed link's impairments ("leader_to_follower", "follower_to_leader")."""
         return self.links.get(name, ImpairmentConfig())
 
-    @property
-    def follower_gait(self) -> GaitPlan:
-        """The follower's mirror walk in its own frame (Eq. 17 with the offset)."""
-        return self.leader_gait.transformed(self.follower_pose, self.formation.position_offset_m)
 
 
 def _footsteps(gait: schema.GaitSettings, problems: list[str]) -> list[Footstep]:
-    """Alternate feet from the first; each must land on its own side of the support point."""
+    """Alternate feet from the first; each must land on its own side of the support point,
+    along the support foot's lateral axis; a third number is the foot's heading (deg)."""
     steps: list[Footstep] = []
     foot = Foot(gait.first_foot)
-    support_y = gait.start_zmp_m[1]
+    support = np.array(gait.start_zmp_m, dtype=float)
+    support_heading = 0.0
     for i, point in enumerate(gait.footsteps_m):
         x, y = point[0], point[1]
-        if len(point) == 3 and point[2] != 0.0:
-            problems.append(
-                f"gait.footsteps_m[{i}]: a heading ({point[2]}°) needs turning, which this "
-                "version's gait does not do: give [x, y]"
-            )
-        if (y - support_y) * foot.outward <= 0:
+        heading = math.radians(point[2]) if len(point) == 3 else 0.0
+        lateral = float(np.dot(np.array([x, y]) - support, lateral_offset_m(support_heading, 1.0)))
+        if lateral * foot.outward <= 0:
             side = "left of" if foot is Foot.LEFT else "right of"
             problems.append(
                 f"gait.footsteps_m[{i}]: the {foot} foot must land {side} the support point "
-                f"(y = {support_y:+.3f} m), got y = {y:+.3f} m"
+                f"(y = {support[1]:+.3f} m), got y = {y:+.3f} m"
             )
-        steps.append(Footstep(foot, x, y))
-        support_y = y
+        steps.append(Footstep(foot, x, y, heading))
+        support, support_heading = np.array([x, y]), heading
         foot = foot.other
-    if not steps:
-        problems.append("gait.footsteps_m: give at least one footstep")
+    if gait.goal is not None and steps:
+        problems.append("gait: give footsteps_m or goal, not both")
+    if gait.goal is None and not steps:
+        problems.append("gait.footsteps_m: give at least one footstep (or a goal)")
     return steps
+
+
+def _walks(
+    settings: schema.ScenarioFile,
+    footsteps: list[Footstep],
+    pose: Pose2,
+    formation: FormationMatrix,
+    timing: GaitTiming,
+) -> tuple[GaitPlan, GaitPlan]:
+    """Both robots' walks in their own frames: the leader's footsteps and the follower's mirror
+    of them (Eq. 17 with the formation offset, turning with each landing's heading when the
+    pair turns about itself: `pivot = "pair"`), or both planned in lockstep to the goal
+    (common/control/pair_walk.py). ControlError when a walk breaks NAO's step limits."""
+    g = settings.gait
+    start = np.array(g.start_zmp_m, dtype=float)
+
+    def walk(origin: Array, steps: list[Footstep]) -> GaitPlan:
+        return GaitPlan(origin, steps, timing, g.stance_width_m, g.zmp_inset_m, g.close)
+
+    if g.goal is None:
+        leader = walk(start, footsteps)
+        follower = leader.transformed(
+            pose, formation.position_offset_m, offset_turns=g.pivot == "pair"
+        )
+        if leader.turns:
+            _check_limits({"leader": leader, "follower": follower}, g)
+        return leader, follower
+    limits = StepLimits()
+    shared = Pose2(0.0, 0.0, 0.0)
+    starts = {"leader": body_start(start, shared)}
+    follower_start = pose.to_local(start + formation.position_offset_m)
+    starts["follower"] = body_start(follower_start, pose)
+    gx, gy, heading_deg = g.goal
+    turn = math.radians(heading_deg)
+    if g.pivot == "pair":
+        centre = 0.5 * (starts["leader"].origin + starts["follower"].origin)
+        pivots = {role: (centre, np.array([gx, gy])) for role in starts}
+    else:
+        moved = np.array([gx, gy]) - starts["leader"].origin
+        pivots = {role: (b.origin, b.origin + moved) for role, b in starts.items()}
+    frames = {"leader": shared, "follower": pose}
+    routes = [
+        Route(
+            starts[role],
+            (float(pivots[role][0][0]), float(pivots[role][0][1])),
+            (float(pivots[role][1][0]), float(pivots[role][1][1])),
+            turn,
+            frames[role],
+        )
+        for role in ("leader", "follower")
+    ]
+    leader_steps, follower_steps = lockstep_walks(
+        routes, stance_width_m=g.stance_width_m, zmp_inset_m=g.zmp_inset_m, limits=limits
+    )
+    return walk(start, leader_steps), walk(follower_start, follower_steps)
+
+
+def _check_limits(walks: dict[str, GaitPlan], gait: schema.GaitSettings) -> None:
+    """A turning walk given as footsteps must keep NAO's step limits, both robots' (the
+    minimum separation relaxed to the stance's own when that is narrower)."""
+    separation = gait.stance_width_m + 2 * gait.zmp_inset_m
+    limits = StepLimits(min_separation_m=min(StepLimits().min_separation_m, separation))
+    problems = [f"{role}'s {p}" for role, w in walks.items() for p in walk_problems(w, limits)]
+    if problems:
+        raise ControlError(
+            "gait.footsteps_m: the turning walk breaks NAO's step limits: " + "; ".join(problems)
+        )
 
 
 def _window(value: tuple[float, float] | None) -> Window | None:
@@ -221,9 +288,7 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
         timing = GaitTiming(
             g.step_s, g.double_support_ratio, g.initial_stand_s, g.final_stand_s, g.swing_height_m
         )
-        gait = GaitPlan(
-            np.array(g.start_zmp_m), footsteps, timing, g.stance_width_m, g.zmp_inset_m, g.close
-        )
+        gait, follower_gait = _walks(settings, footsteps, pose, formation, timing)
     except ControlError as exc:
         raise ScenarioError(source, [str(exc)]) from exc
     return Scenario(
@@ -236,6 +301,7 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
         follower_pose=pose,
         formation=formation,
         leader_gait=gait,
+        follower_gait=follower_gait,
         links=links,
     )
 

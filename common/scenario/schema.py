@@ -64,7 +64,9 @@ class FormationSettings(Table, frozen=True):
 class GaitSettings(Table, frozen=True):
     """`[gait]`: the leader's walk in its frame."""
 
-    footsteps_m: list[Footstep]  # ZMP target of each landing, alternately left and right
+    footsteps_m: list[Footstep] = []  # ZMP target of each landing, alternately left and right
+    goal: tuple[float, float, float] | None = None  # x m, y m, heading deg: walk there instead
+    pivot: Literal["pair", "self"] = "pair"  # what the pair's walk turns about
     start_zmp_m: Vec2 = (0.0, 0.0)
     first_foot: Literal["left", "right"] = "left"
     stance_width_m: Positive = 0.06
@@ -125,6 +127,7 @@ class TaskSettings(Table, frozen=True):
     place_s: NonNegative = 1.0
     release_s: NonNegative = 1.0
     final_stand_s: NonNegative = 1.0
+    carry: bool = True  # grasp, lift, and place the stretcher around the walk
 
 
 class LinkSettings(Table, frozen=True):
