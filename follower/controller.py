@@ -17,6 +17,7 @@ from common.control.formation import (
     FormationMatrix,
     Pose2,
     follower_reference,
+    rotation_z,
 )
 from common.control.gains import PreviewGains
 from common.control.lipm import Array, CartTableModel
@@ -69,6 +70,13 @@ class FollowerController(PreviewController):
 
     `reference` (of the base class) holds the leader's plan ZMP, in the leader's frame.
 
+    A pair that turns gives the follower its own plan (`own_plan`, its frame: the walk the
+    formation gives it, Eq. 17 with the offset turned by the pair's heading at each landing)
+    and the leader's planned heading per tick: the reference is then that plan plus the
+    leader's deviation turned into the follower's frame, P1_ref(k) = P1_plan(k) + R_Fᵀ·d, the
+    same as Eq. 17 on the leader's actual ZMP wherever the follower's plan is Eq. 17's image
+    of the leader's; the filters act along and across the leader's heading.
+
     `reference_filter_s` > 0 low-passes the leader's deviation in the reference itself too (not
     only in the preview): the follower then follows the leader's slow deviations (its CoM
     lagging, a bias) but not the fast ones its body makes alone (landing spikes, the ZMP's
@@ -91,6 +99,8 @@ class FollowerController(PreviewController):
         reference_filter_s: float = 0.0,
         lateral_filter_s: float = 0.0,
         options: LawOptions = NO_OPTIONS,
+        own_plan: ReferenceTrack | None = None,
+        leader_heading_rad: Array | None = None,
     ) -> None:
         for name, value in (
             ("deviation", deviation_filter_s),
@@ -108,6 +118,10 @@ class FollowerController(PreviewController):
         self._reference_filter = _DeviationFilter(ts, np.array([reference_filter_s, lateral]))
         preview_lateral = lateral_filter_s if lateral_filter_s > 0 else deviation_filter_s
         self._preview_filter = _DeviationFilter(ts, np.array([deviation_filter_s, preview_lateral]))
+        if (own_plan is None) != (leader_heading_rad is None):
+            raise ControlError("a turning walk needs the follower's own plan and the leader's heading")
+        self.own_plan = own_plan
+        self._heading = None if leader_heading_rad is None else np.asarray(leader_heading_rad)
 
     def _formation_error(self, zmp: Array, leader_reference: Array) -> Array:
         """Eq. 20 for the follower, whose only neighbour is the leader (its row of Eq. 11):
@@ -122,12 +136,36 @@ class FollowerController(PreviewController):
         """The leader's deviation from the plan, low-passed once per new leader tick."""
         return self._preview_filter.update(leader.tick, self._deviation(leader))
 
+    def _turn(self, tick: int) -> Array:
+        """The leader's planned heading's rotation at a tick (the last one past the plan)."""
+        assert self._heading is not None
+        return rotation_z(float(self._heading[min(max(tick, 0), len(self._heading) - 1)]))
+
+    def _along_leader(self, deviation: Array, tick: int) -> Array:
+        """A deviation (leader's start frame) in the leader's planned heading at `tick`: the
+        filters' x is along its walk and y across it, whatever its heading."""
+        return deviation @ self._turn(tick)
+
     def reference_now(self, k: int, leader: LeaderSample) -> Array:
         """The follower's reference P1_ref(k) in its own frame (the sample carried along the
         plan to tick k, forward or back)."""
+        if self.own_plan is not None:
+            along = self._along_leader(self._deviation(leader), leader.tick)
+            deviation = self._turn(k) @ self._reference_filter.update(leader.tick, along)
+            return self.own_plan.at(k) + deviation @ self.pose.rotation
         deviation = self._reference_filter.update(leader.tick, self._deviation(leader))
         actual = self.reference.at(k) + deviation
         return follower_reference(actual, self.pose, self.formation)
+
+    def _predicted(self, k: int, leader: LeaderSample) -> Array:
+        """The follower's preview window in its own frame: the plan's future plus the leader's
+        deviation low-passed, through Eq. 17."""
+        if self.own_plan is not None:
+            along = self._along_leader(self._deviation(leader), leader.tick)
+            deviation = self._turn(k) @ self._preview_filter.update(leader.tick, along)
+            return self.own_plan.window(k) + deviation @ self.pose.rotation
+        predicted = self.reference.window(k) + self._filtered_deviation(leader)
+        return follower_reference(predicted, self.pose, self.formation)
 
     def step(
         self, k: int, leader: LeaderSample, measured: Measurement | None = None
@@ -136,8 +174,7 @@ class FollowerController(PreviewController):
         state, zmp, zmp_tick = self._observe(k, measured)
         reference = self.reference_now(zmp_tick, leader)
         error = self._formation_error(zmp, reference)
-        predicted = self.reference.window(k) + self._filtered_deviation(leader)
-        preview = self._preview(k, follower_reference(predicted, self.pose, self.formation))
+        preview = self._preview(k, self._predicted(k, leader))
         return self._act(state, error, reference, preview)
 
     def control(

@@ -13,6 +13,7 @@ from common.protocol.messages import Plan, RobotState
 from common.protocol.plan import PlanRejectedError
 from common.robot.assembly import ControllerInputs
 from common.robot.role import RoleContext
+from common.robot.task import walk_disagreements
 from common.transport.plan_exchange import PlanServer
 from common.transport.session import Inbox
 from follower.controller import FollowerController
@@ -49,8 +50,15 @@ class FollowerRole:
             elif not accepted:
                 accepted.append(plan)
 
+        scenario = context.scenario
+        walks = {"leader": scenario.leader_gait, "follower": scenario.follower_gait}
         self._server = PlanServer(
-            context.executor, replies, context.stamper, context.clock, on_verdict=on_verdict
+            context.executor,
+            replies,
+            context.stamper,
+            context.clock,
+            on_verdict=on_verdict,
+            check=lambda plan: walk_disagreements(plan.actions, walks),
         )
         give_up = time.monotonic() + context.plan_deadline_s + PLAN_WAIT_EXTRA_S
         while not accepted:
@@ -100,4 +108,6 @@ class FollowerRole:
             settings.reference_filter_s if inputs.physical else 0.0,
             settings.lateral_filter_s if inputs.physical else 0.0,
             inputs.options,
+            inputs.own_plan,
+            inputs.leader_heading_rad,
         )

@@ -8,6 +8,8 @@ a rigid plate, B(s) = pivot(s) ⊕ (B(0) relative to the pivot's start), s from 
 robots carrying the stretcher share one pivot, the stretcher's centre: the formation (Eq. 19's
 offset) then turns with the pair's heading. A robot walking alone pivots about itself.
 
+A walk may have several legs (through waypoints): each starts where the one before ended.
+
 Each step both robots move their next foot (feet alternate, each robot from its own leading
 foot) to where their body pose at one shared s wants it: the largest s (on a grid over what is
 left of the route) at which every robot's step is within the limits and its swing clears the
@@ -89,70 +91,79 @@ def _step_ok(
 
 
 def _lockstep(
-    routes: Sequence[Route], firsts: Sequence[Foot], separation_m: float, limits: StepLimits
+    legs: Sequence[Sequence[Route]],
+    firsts: Sequence[Foot],
+    separation_m: float,
+    limits: StepLimits,
 ) -> list[list[tuple[Foot, Pose2]]] | None:
-    """The steps of every robot (foot, ankle pose, shared frame) led by `firsts`; None when a
-    step finds no place or past MAX_STEPS."""
-    feet = [{f: foot_pose(r.start, f, separation_m) for f in Foot} for r in routes]
+    """The steps of every robot (foot, ankle pose, shared frame) along its routes one leg
+    after another (legs[j][i]: robot i's route of leg j), led by `firsts`; None when a step
+    finds no place or past MAX_STEPS."""
+    feet = [{f: foot_pose(r.start, f, separation_m) for f in Foot} for r in legs[0]]
     nexts = list(firsts)
-    steps: list[list[tuple[Foot, Pose2]]] = [[] for _ in routes]
-    s, still = 0.0, 0
-    while len(steps[0]) < MAX_STEPS:
-        chosen: list[Pose2] | None = None
-        for candidate in _candidates(s):
-            targets = [foot_pose(r.body(candidate), f, separation_m) for r, f in zip(routes, nexts)]
-            feasible = all(
-                _step_ok(f, ft, t, limits, swing=False)
-                for f, ft, t in zip(nexts, feet, targets, strict=True)
-            )
-            if feasible and all(
-                _step_ok(f, ft, t, limits, swing=True)
-                for f, ft, t in zip(nexts, feet, targets, strict=True)
-            ):
-                chosen, moved = targets, candidate > s
-                s = candidate
-                break
-        if chosen is None:
-            return None
-        still = 0 if moved else still + 1
-        if still > 2:  # three steps without moving on: stuck
-            return None
-        for i, target in enumerate(chosen):
-            feet[i][nexts[i]] = target
-            steps[i].append((nexts[i], target))
-            nexts[i] = nexts[i].other
-        if s == 1.0:
-            return steps
-    return None
+    steps: list[list[tuple[Foot, Pose2]]] = [[] for _ in legs[0]]
+    for routes in legs:
+        s, still = 0.0, 0
+        while s < 1.0:
+            if len(steps[0]) >= MAX_STEPS:
+                return None
+            chosen, moved = None, False
+            for candidate in _candidates(s):
+                targets = [
+                    foot_pose(r.body(candidate), f, separation_m)
+                    for r, f in zip(routes, nexts, strict=True)
+                ]
+                ok = all(
+                    _step_ok(f, ft, t, limits, swing=False)
+                    for f, ft, t in zip(nexts, feet, targets, strict=True)
+                ) and all(
+                    _step_ok(f, ft, t, limits, swing=True)
+                    for f, ft, t in zip(nexts, feet, targets, strict=True)
+                )
+                if ok:
+                    chosen, moved, s = targets, candidate > s, candidate
+                    break
+            if chosen is None:
+                return None
+            still = 0 if moved else still + 1
+            if still > 2:  # three steps without moving on: stuck
+                return None
+            for i, target in enumerate(chosen):
+                feet[i][nexts[i]] = target
+                steps[i].append((nexts[i], target))
+                nexts[i] = nexts[i].other
+    return steps
 
 
 def lockstep_walks(
-    routes: Sequence[Route],
+    legs: Sequence[Sequence[Route]],
     *,
     stance_width_m: float,
     zmp_inset_m: float = 0.0,
     limits: StepLimits | None = None,
 ) -> list[list[Footstep]]:
-    """Every robot's footsteps along its route (module docstring), each list in that robot's
+    """Every robot's footsteps along its routes (module docstring; legs[j][i] is robot i's
+    route of leg j, each leg starting where the one before ends), each list in that robot's
     own frame, all of one length; build each walk with GaitPlan(its start ZMP, steps, timing,
     stance_width_m, zmp_inset_m, close=True). Raises ControlError naming the goals when no
     lockstep walk is found."""
     limits = limits or StepLimits()
     separation = stance_width_m + 2 * zmp_inset_m
+    first_leg = legs[0]
     best: list[list[tuple[Foot, Pose2]]] | None = None
-    for firsts in itertools.product(_leading_feet(routes[0]), *map(_leading_feet, routes[1:])):
-        steps = _lockstep(routes, firsts, separation, limits)
+    for firsts in itertools.product(*map(_leading_feet, first_leg)):
+        steps = _lockstep(legs, firsts, separation, limits)
         if steps is not None and (best is None or len(steps[0]) < len(best[0])):
             best = steps
     if best is None:
         goals = "; ".join(
             f"({g.x_m:.3f}, {g.y_m:.3f}, {math.degrees(g.theta_rad):.1f}°)"
-            for g in (r.goal for r in routes)
+            for g in (r.goal for r in legs[-1])
         )
         raise ControlError(f"no lockstep walk within the step limits reaches the goals {goals}")
     return [
         [_own(route.frame, footstep_at(foot, ankle, zmp_inset_m)) for foot, ankle in steps]
-        for route, steps in zip(routes, best, strict=True)
+        for route, steps in zip(first_leg, best, strict=True)
     ]
 
 

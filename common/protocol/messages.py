@@ -47,12 +47,27 @@ class Message(msgspec.Struct, kw_only=True, frozen=True, forbid_unknown_fields=T
     schema: Literal[1] = 1  # SCHEMA_VERSION
 
 
+class PlannedStep(msgspec.Struct, frozen=True, forbid_unknown_fields=True, array_like=True):
+    """One landing of a walk in the walking robot's own frame: the foot, its ZMP target (m)
+    and its heading (rad, continuous). On the wire: [foot, x, y, heading]."""
+
+    foot: Literal["left", "right"]
+    x_m: Meters
+    y_m: Meters
+    heading_rad: Radians
+
+
+Walk = Annotated[list[PlannedStep], msgspec.Meta(max_length=256)]
+
+
 class PlanAction(msgspec.Struct, kw_only=True, frozen=True, forbid_unknown_fields=True):
-    """One row of the consensus protocol (Table 3): a command and its execution datetime."""
+    """One row of the consensus protocol (Table 3): a command and its execution datetime; a
+    walk carries both robots' footsteps (`walks`, by role), so that both agree on them."""
 
     command: Annotated[str, msgspec.Meta(max_length=32)]  # validated against the known commands
     execute_at: UtcDatetime
     params: Annotated[dict[Name, Parameter], msgspec.Meta(max_length=16)] = {}
+    walks: Annotated[dict[Literal["leader", "follower"], Walk], msgspec.Meta(max_length=2)] = {}
 
 
 class Plan(Message, frozen=True):

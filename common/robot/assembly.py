@@ -23,7 +23,7 @@ from common.robot.body_control import BodyControl
 from common.robot.motion import Motion
 from common.robot.multibody import multibody_zmp_offset, planned_com
 from common.robot.stabiliser import StabiliserConfig
-from common.robot.task import task_end_ns
+from common.robot.task import task_end_ns, walk_of
 from common.scenario import Scenario
 
 
@@ -37,6 +37,8 @@ class ControllerInputs:
     initial_state: Array  # (3, 2) the robot standing at its start
     options: LawOptions
     physical: bool  # the stabiliser on: the body is a physical one (docs/scenarios.md)
+    own_plan: ReferenceTrack | None = None  # a turning walk: the robot's own ZMP plan …
+    leader_heading_rad: Array | None = None  # … and the leader's planned heading per tick
 
 
 class ControllerFactory(Protocol):
@@ -58,10 +60,10 @@ def build_body(
     n_preview = scenario.controller.preview_steps(model.ts_s)
     gains = gains_for(kind, model, scenario.controller.weights, n_preview)
     ticks = np.arange((task_end_ns(actions) - epoch_ns) // ts_ns + 1)
-    leader_motion = Motion(scenario.leader_gait, epoch_ns)
+    leader_motion = Motion(walk_of(actions, "leader", scenario.leader_gait), epoch_ns)
     leader_motion.schedule(actions)
     leader_plan = ReferenceTrack(leader_motion.zmp_reference(ticks, model.ts_s), n_preview)
-    own = Motion(scenario.gait_of(role), epoch_ns)
+    own = Motion(walk_of(actions, role, scenario.gait_of(role)), epoch_ns)
     own.schedule(actions)
     start = own.gait.start_zmp_m
     config = StabiliserConfig.from_settings(scenario.settings) if physical else None
@@ -76,8 +78,14 @@ def build_body(
                 model, own, plan, delay_s=config.multibody_feedforward_delay_s
             )
         options = LawOptions((1.0, config.cumulative_error_y_share), offset)
+    own_plan = heading = None
+    if scenario.turns:
+        own_plan = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
+        heading = leader_motion.headings(ticks, model.ts_s)
     controller = make_controller(
-        ControllerInputs(scenario, gains, leader_plan, rest_state(start), options, physical)
+        ControllerInputs(
+            scenario, gains, leader_plan, rest_state(start), options, physical, own_plan, heading
+        )
     )
     if config is None:
         return BodyControl(model, own, controller, start)

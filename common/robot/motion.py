@@ -118,6 +118,20 @@ class Motion:
         """The ZMP reference (n, 2) at ticks (sim time k·Ts)."""
         return self.gait.zmp_reference(np.array([self.gait_time(k * ts_s) for k in ticks]))
 
+    def headings(self, ticks: npt.NDArray[np.integer[Any]], ts_s: float) -> Array:
+        """The body's planned heading (rad) at ticks (the feet's mean yaw)."""
+        gait = self.gait
+        return np.array([gait.heading_at(max(self.gait_time(k * ts_s), 0.0)) for k in ticks])
+
+    def feet_yaw(self, t_s: float) -> dict[Side, float]:
+        """Both feet's yaw (rad, own frame) at t."""
+        key = ("yaw", t_s)
+        yaws = self._walk_cache.get(key)
+        if yaws is None:
+            at = self.gait.feet_yaw_at(max(self.gait_time(t_s), 0.0))
+            yaws = self._walk_cache[key] = {SIDE_OF[foot]: yaw for foot, yaw in at.items()}
+        return dict(yaws)
+
     def feet(self, t_s: float) -> dict[Side, Array]:
         """Ankle (x, y, height above ground) of both feet (a new dict; the arrays are shared:
         never change them in place)."""

@@ -4,19 +4,29 @@ walk, stand."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from common.clock import from_datetime, to_datetime
-from common.control.gait import GaitPlan
-from common.protocol.messages import PlanAction
+from common.control.gait import Foot, Footstep, GaitPlan
+from common.protocol.messages import PlanAction, PlannedStep
 from common.scenario.schema import TaskSettings
+
+STEP_TOLERANCE = 1e-9
+"""How far (m, rad) a carried footstep may differ from the one a robot derives itself."""
 
 _NS = 1_000_000_000
 
 
 def task_actions(
-    start_ns: int, timing: TaskSettings, gait: GaitPlan, load_kg: float
+    start_ns: int,
+    timing: TaskSettings,
+    gait: GaitPlan,
+    load_kg: float,
+    walks: Mapping[str, GaitPlan] | None = None,
 ) -> list[PlanAction]:
     """The plan's actions, each `after` the previous one, from start_ns + lead; the lift takes
-    up `load_kg` in each robot's hands (its share of the stretcher)."""
+    up `load_kg` in each robot's hands (its share of the stretcher); the walk carries the
+    footsteps of `walks` (by role, each in its robot's frame)."""
     rows: list[tuple[str, float, dict[str, float]]] = [
         ("stand", timing.lead_s, {}),
         ("grasp", timing.settle_s, {"duration_s": timing.grasp_s}),
@@ -47,10 +57,63 @@ def task_actions(
         rows = [rows[0], (walk[0], timing.settle_s, walk[2]), (final[0], gait.duration_s, final[2])]
     t = start_ns
     actions = []
+    carried = {role: planned_steps(walk) for role, walk in (walks or {}).items()}
     for command, after_s, params in rows:
         t += round(after_s * _NS)
-        actions.append(PlanAction(command=command, execute_at=to_datetime(t), params=params))
+        extra = {"walks": carried} if command == "walk" and carried else {}
+        actions.append(
+            PlanAction(command=command, execute_at=to_datetime(t), params=params, **extra)
+        )
     return actions
+
+
+def planned_steps(gait: GaitPlan) -> list[PlannedStep]:
+    """A walk's given footsteps (its closing step is the gait's own) as the plan carries them."""
+    return [
+        PlannedStep(step.foot.value, step.x_m, step.y_m, step.heading_rad)
+        for step in gait.given_footsteps
+    ]
+
+
+def walk_of(actions: list[PlanAction], role: str, own: GaitPlan) -> GaitPlan:
+    """A robot's walk as the agreed plan carries it: its footsteps from the plan's walk, the
+    rest (start, timing, stance) its own gait's; its own gait when the plan carries none."""
+    walk = next((a for a in actions if a.command == "walk"), None)
+    if walk is None or role not in walk.walks:
+        return own
+    steps = [Footstep(Foot(s.foot), s.x_m, s.y_m, s.heading_rad) for s in walk.walks[role]]
+    return GaitPlan(
+        own.start_zmp_m, steps, own.timing, own.stance_width_m, own.zmp_inset_m, own.close
+    )
+
+
+def walk_disagreements(actions: list[PlanAction], walks: Mapping[str, GaitPlan]) -> list[str]:
+    """Where a plan's walk differs from the walks a robot derives itself (by role): one
+    reason per robot's walk; [] when they agree to STEP_TOLERANCE (or it carries none)."""
+    walk = next((a for a in actions if a.command == "walk"), None)
+    if walk is None or not walk.walks:
+        return []
+    problems = []
+    for role, gait in walks.items():
+        carried, own = walk.walks.get(role), planned_steps(gait)
+        if carried is None:
+            problems.append(f"walk: the plan carries no footsteps for the {role}")
+            continue
+        if len(carried) != len(own):
+            problems.append(
+                f"walk: the {role}'s {len(carried)} footsteps, not the {len(own)} of the formation"
+            )
+            continue
+        for i, (a, b) in enumerate(zip(carried, own, strict=True)):
+            far = max(abs(a.x_m - b.x_m), abs(a.y_m - b.y_m), abs(a.heading_rad - b.heading_rad))
+            if a.foot != b.foot or far > STEP_TOLERANCE:
+                problems.append(
+                    f"walk: the {role}'s footstep {i} is {a.foot} ({a.x_m:.4f}, {a.y_m:.4f}, "
+                    f"{a.heading_rad:.4f} rad), the formation gives {b.foot} ({b.x_m:.4f}, "
+                    f"{b.y_m:.4f}, {b.heading_rad:.4f} rad)"
+                )
+                break
+    return problems
 
 
 def task_end_ns(actions: list[PlanAction]) -> int:

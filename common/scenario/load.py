@@ -112,12 +112,21 @@ class Scenario:
         return build_scenario(msgspec.structs.replace(self.settings, **tables), self.source)
 
     def task_actions(self, start_ns: int) -> list[PlanAction]:
-        """The task's consensus plan rows from start_ns (common/robot/task.py)."""
-        return task_actions(start_ns, self.task, self.leader_gait, self.load_share_kg)
+        """The task's consensus plan rows from start_ns (common/robot/task.py), the walk
+        carrying both robots' footsteps."""
+        walks = {"leader": self.leader_gait, "follower": self.follower_gait}
+        return task_actions(start_ns, self.task, self.leader_gait, self.load_share_kg, walks)
 
     def gait_of(self, role: str) -> GaitPlan:
         """A robot's walk in its own frame: the leader's, or the follower's mirror of it."""
         return self.leader_gait if role == "leader" else self.follower_gait
+
+    @property
+    def turns(self) -> bool:
+        """Whether the walks turn or were planned to a goal: the follower then tracks its own
+        plan plus the leader's deviation (follower/controller.py)."""
+        gaits = (self.leader_gait, self.follower_gait)
+        return self.settings.gait.goal is not None or any(g.turns for g in gaits)
 
     def link(self, name: str) -> ImpairmentConfig:
         """A directed link's impairments ("leader_to_follower", "follower_to_leader")."""
@@ -147,6 +156,8 @@ def _footsteps(gait: schema.GaitSettings, problems: list[str]) -> list[Footstep]
         foot = foot.other
     if gait.goal is not None and steps:
         problems.append("gait: give footsteps_m or goal, not both")
+    if gait.waypoints and gait.goal is None:
+        problems.append("gait.waypoints: lead to a goal; give gait.goal too")
     if gait.goal is None and not steps:
         problems.append("gait.footsteps_m: give at least one footstep (or a goal)")
     return steps
@@ -182,27 +193,30 @@ def _walks(
     starts = {"leader": body_start(start, shared)}
     follower_start = pose.to_local(start + formation.position_offset_m)
     starts["follower"] = body_start(follower_start, pose)
-    gx, gy, heading_deg = g.goal
-    turn = math.radians(heading_deg)
-    if g.pivot == "pair":
-        centre = 0.5 * (starts["leader"].origin + starts["follower"].origin)
-        pivots = {role: (centre, np.array([gx, gy])) for role in starts}
-    else:
-        moved = np.array([gx, gy]) - starts["leader"].origin
-        pivots = {role: (b.origin, b.origin + moved) for role, b in starts.items()}
     frames = {"leader": shared, "follower": pose}
-    routes = [
-        Route(
-            starts[role],
-            (float(pivots[role][0][0]), float(pivots[role][0][1])),
-            (float(pivots[role][1][0]), float(pivots[role][1][1])),
-            turn,
-            frames[role],
-        )
-        for role in ("leader", "follower")
-    ]
+    legs, here = [], dict(starts)
+    for gx, gy, heading_deg in [*g.waypoints, g.goal]:
+        if g.pivot == "pair":
+            centre = 0.5 * (here["leader"].origin + here["follower"].origin)
+            pivots = {role: (centre, np.array([gx, gy])) for role in here}
+        else:
+            moved = np.array([gx, gy]) - here["leader"].origin
+            pivots = {role: (b.origin, b.origin + moved) for role, b in here.items()}
+        turn = math.radians(heading_deg) - here["leader"].theta_rad
+        routes = [
+            Route(
+                here[role],
+                (float(pivots[role][0][0]), float(pivots[role][0][1])),
+                (float(pivots[role][1][0]), float(pivots[role][1][1])),
+                turn,
+                frames[role],
+            )
+            for role in ("leader", "follower")
+        ]
+        legs.append(routes)
+        here = {role: route.goal for role, route in zip(("leader", "follower"), routes)}
     leader_steps, follower_steps = lockstep_walks(
-        routes, stance_width_m=g.stance_width_m, zmp_inset_m=g.zmp_inset_m, limits=limits
+        legs, stance_width_m=g.stance_width_m, zmp_inset_m=g.zmp_inset_m, limits=limits
     )
     return walk(start, leader_steps), walk(follower_start, follower_steps)
 

@@ -66,6 +66,7 @@ class GaitSettings(Table, frozen=True):
 
     footsteps_m: list[Footstep] = []  # ZMP target of each landing, alternately left and right
     goal: tuple[float, float, float] | None = None  # x m, y m, heading deg: walk there instead
+    waypoints: list[tuple[float, float, float]] = []  # poses the walk to the goal passes first
     pivot: Literal["pair", "self"] = "pair"  # what the pair's walk turns about
     start_zmp_m: Vec2 = (0.0, 0.0)
     first_foot: Literal["left", "right"] = "left"

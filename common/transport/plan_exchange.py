@@ -84,6 +84,7 @@ class PlanServer:
         clock: Clock,
         min_lead_s: float = 0.05,
         on_verdict: Callable[[Plan, list[str]], None] | None = None,
+        check: Callable[[Plan], list[str]] | None = None,
     ) -> None:
         self.executor = executor
         self.replies = replies
@@ -91,6 +92,7 @@ class PlanServer:
         self.clock = clock
         self.min_lead_s = min_lead_s
         self.on_verdict = on_verdict
+        self.check = check  # the robot's own checks of a plan's content, beyond validate_plan
         self.accepted: set[tuple[str, str]] = set()
 
     def handle(self, plan: Plan) -> list[str]:
@@ -99,6 +101,8 @@ class PlanServer:
             self.replies.put(ack_for(self.stamper, plan))
             return []
         problems = validate_plan(plan, self.clock.now_ns(), self.min_lead_s, self.executor.plan_id)
+        if self.check is not None:
+            problems += self.check(plan)
         if problems:
             log.error("refusing plan %s: %s", plan.plan_id, "; ".join(problems))
             self.replies.put(nack_for(self.stamper, plan, problems))
