@@ -119,7 +119,9 @@ class FollowerController(PreviewController):
         preview_lateral = lateral_filter_s if lateral_filter_s > 0 else deviation_filter_s
         self._preview_filter = _DeviationFilter(ts, np.array([deviation_filter_s, preview_lateral]))
         if (own_plan is None) != (leader_heading_rad is None):
-            raise ControlError("a turning walk needs the follower's own plan and the leader's heading")
+            raise ControlError(
+                "a turning walk needs the follower's own plan and the leader's heading"
+            )
         self.own_plan = own_plan
         self._heading = None if leader_heading_rad is None else np.asarray(leader_heading_rad)
 

@@ -34,7 +34,7 @@ from common.robot.body import (
     split_joints,
     whole_body_com,
 )
-from common.robot.kinematics import leg_fk
+from common.robot.kinematics import leg_fk, rot_z
 from common.robot.motion import Motion
 from common.robot.nao import Side
 from common.scenario import Scenario
@@ -62,6 +62,7 @@ class KinematicBody:
     gravity: float
     com_history: deque[Array] = field(default_factory=lambda: deque(maxlen=3))
     contacts: dict[Side, bool] = field(default_factory=lambda: {s: True for s in Side})
+    yaws: dict[Side, float] = field(default_factory=lambda: {s: 0.0 for s in Side})
 
     def __post_init__(self) -> None:
         com = self.com_now()
@@ -71,8 +72,15 @@ class KinematicBody:
     def _leg(self, side: Side) -> Array:
         return split_joints(self.joints)[f"{side.value}_leg"]
 
+    def _sole(self, side: Side) -> Array:
+        """A sole's pose (4, 4), own frame: on its ankle, turned by its yaw."""
+        pose = sole_pose(self.feet[side])
+        if self.yaws[side]:
+            pose[:3, :3] = rot_z(self.yaws[side])
+        return pose
+
     def _torso_on(self, stance: Side) -> Array:
-        return sole_pose(self.feet[stance]) @ np.linalg.inv(leg_fk(stance, self._leg(stance)))
+        return self._sole(stance) @ np.linalg.inv(leg_fk(stance, self._leg(stance)))
 
     def _stance(self) -> Side:
         """The foot the body stands on: of the feet on the ground, the one that leaves the
@@ -96,10 +104,12 @@ class KinematicBody:
         stance_side = self._stance()
         torso = self._torso_on(stance_side)
         other = stance_side.other
-        sole = sole_from_torso(torso, other, self._leg(other))[:3, 3]
+        frame = sole_from_torso(torso, other, self._leg(other))
+        sole = frame[:3, 3]
         self.contacts[stance_side] = True
         self.contacts[other] = bool(sole[2] <= CONTACT_M)
         self.feet[other] = np.array([sole[0], sole[1], max(sole[2], 0.0)])
+        self.yaws[other] = float(np.arctan2(frame[1, 0], frame[0, 0]))
         self.com_history.append((torso @ np.append(whole_body_com(self.joints), 1.0))[:2])
 
     def true_zmp_previous(self, ts_s: float) -> Array:
@@ -165,7 +175,7 @@ class LipmWorld:
             zmp = zmp + self.rngs[role].normal(0.0, noise, 2)
         contacts = {s: body.feet[s][:2] for s in Side if body.contacts[s]}
         weight = body.mismatch.mass_kg * body.gravity
-        forces, _ = distribute_weight(zmp, contacts, weight)
+        forces, _ = distribute_weight(zmp, contacts, weight, body.yaws)
         return Sensors(
             **header,
             tick=k,
@@ -195,6 +205,7 @@ class LipmWorld:
             robots[role] = RobotSnapshot(
                 com_m=body.pose.to_world(np.asarray(body.com_history[-1])),
                 feet_m=np.array([body.pose.to_world(body.feet[s][:2]) for s in Side]),
+                feet_yaw_rad=np.array([body.pose.theta_rad + body.yaws[s] for s in Side]),
             )
         return TickSnapshot(k, robots)
 

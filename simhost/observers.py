@@ -65,9 +65,23 @@ class BodiesTrack:
     """The robots' true CoM in the world, tick by tick (the pair's metrics and the progress
     read it)."""
 
-    def __init__(self, formation: FormationMatrix) -> None:
+    def __init__(self, formation: FormationMatrix, planned: Array | None = None) -> None:
         self.formation = formation
+        self.planned = planned  # (n, 2) a turning pair's formation tick by tick (com_plan.py)
         self.com = {role: Series((2,)) for role in ROLES}
+
+    def formation_at(self, n: int) -> Array:
+        """(n, 2) or (2,): what should lie between the bodies' CoMs over the first n ticks."""
+        if self.planned is None:
+            return self.formation.position_offset_m
+        index = np.minimum(np.arange(n), len(self.planned) - 1)
+        return self.planned[index]
+
+    def planned_states(self, n: int, ts_s: float) -> Array | None:
+        """(n, 3, 2) the planned formation's states (None: the constant Δ of Eq. 19)."""
+        if self.planned is None:
+            return None
+        return states_from_positions(np.asarray(self.formation_at(n)), ts_s)
 
     def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
         for role, robot in snapshot.robots.items():
@@ -77,7 +91,7 @@ class BodiesTrack:
         """(n, 2): follower − leader − Δ of the bodies' true CoM, tick by tick."""
         leader, follower = self.com["leader"].values, self.com["follower"].values
         n = min(len(leader), len(follower))
-        return np.asarray(follower[:n] - leader[:n] - self.formation.position_offset_m)
+        return np.asarray(follower[:n] - leader[:n] - self.formation_at(n))
 
     def finish(self, states: States) -> dict[str, Any]:
         return {}
@@ -104,6 +118,7 @@ class PaperMetrics:
             states_from_positions(positions["leader"][:n], ts),
             states_from_positions(positions["follower"][:n], ts),
             self.bodies.formation,
+            self.bodies.planned_states(n, ts),
         )
         start = min(self.timeline.tick(self.timeline.task_start_s), n - 1)  # before: standing
         out: dict[str, Any] = {

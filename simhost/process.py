@@ -10,12 +10,15 @@ from typing import Any, Literal
 
 import numpy as np
 
+from common.clock import SIM_EPOCH, from_datetime
 from common.protocol.keys import RunKeys
+from common.robot.com_plan import planned_formation
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.transport.session import Bus, ZenohSession
 from common.viz.blueprint import run_blueprint
 from common.viz.recorder import RunRecorder
+from simhost.goal import GoalMetrics, planned_end
 from simhost.lockstep import LockstepLoop, LockstepOptions
 from simhost.observers import (
     BodiesTrack,
@@ -57,13 +60,19 @@ def observers_for(
 ) -> list[Observer]:
     """What simhost keeps of a run: the metrics, the progress, the trace (beside the metrics
     file), the recording."""
-    bodies = BodiesTrack(world.scenario.formation)
+    scenario = world.scenario
+    planned = None
+    if scenario.turns:
+        planned = planned_formation(scenario, scenario.task_actions(from_datetime(SIM_EPOCH)))
+    bodies = BodiesTrack(scenario.formation, planned)
     physics = world.physics_track()
     observers: list[Observer] = [
         bodies,
         PaperMetrics(bodies, timeline),
         ProgressReport(bodies, timeline),
     ]
+    ends = {role: planned_end(scenario.gait_of(role), world.pose(role)) for role in ROLES}
+    observers.append(GoalMetrics(ends))
     if physics is not None:
         observers.append(physics)
     if metrics_out is not None:

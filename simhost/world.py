@@ -66,6 +66,7 @@ class RobotSnapshot:
 
     com_m: Array  # (2,) its true CoM
     feet_m: Array | None = None  # (2, 2) the left and right ankles' (x, y)
+    feet_yaw_rad: Array | None = None  # (2,) the left and right feet's yaw
     torso_z_axis: Array | None = None  # (3,) the torso's up axis
     tilt_rad: float = 0.0  # the torso's lean from the true vertical
     fell: bool = False

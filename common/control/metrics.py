@@ -102,17 +102,27 @@ def states_from_positions(positions_m: Array, ts_s: float) -> Array:
 
 
 def pair_errors(
-    leader_com_world: Array, follower_com_world: Array, formation: FormationMatrix
+    leader_com_world: Array,
+    follower_com_world: Array,
+    formation: FormationMatrix,
+    planned: Array | None = None,
 ) -> PairErrors:
-    """Coordination errors from (n, 3, 2) CoM states [x, ẋ, ẍ] of both robots, leader frame."""
+    """Coordination errors from (n, 3, 2) CoM states [x, ẋ, ẍ] of both robots, leader frame;
+    `planned` (n, 3, 2), the states of the follower's planned CoM less the leader's, stands
+    for the formation when the pair turns (the offset then turns with it)."""
     leader = np.asarray(leader_com_world)
     follower = np.asarray(follower_com_world)
     if leader.shape != follower.shape or leader.ndim != 3 or leader.shape[1:] != (3, 2):
         raise ControlError(
             f"CoM states must both be (n, 3, 2), got {leader.shape}, {follower.shape}"
         )
-    _, _, dv, da = formation.delta
     diff = follower - leader
+    if planned is not None:
+        planned = np.asarray(planned)[: len(diff)]
+        return PairErrors(
+            diff[:, 0] - planned[:, 0], diff[:, 1] - planned[:, 1], diff[:, 2] - planned[:, 2]
+        )
+    _, _, dv, da = formation.delta
     return PairErrors(  # Δv and Δa of Eq. 19 are longitudinal: they act on x only
         displacement_m=diff[:, 0] - formation.position_offset_m,
         velocity_mps=diff[:, 1] - np.array([dv, 0.0]),

@@ -80,12 +80,18 @@ def _candidates(s_from: float) -> list[float]:
 
 
 def _step_ok(
-    foot: Foot, feet: dict[Foot, Pose2], target: Pose2, limits: StepLimits, swing: bool
+    foot: Foot,
+    feet: dict[Foot, Pose2],
+    target: Pose2,
+    limits: StepLimits,
+    swing: bool,
+    reach_m: float,
 ) -> bool:
-    """Whether `foot` may go to `target` (the limits; with `swing`, its swing clears too)."""
+    """Whether `foot` may go to `target` (the limits and the legs' lateral reach; with
+    `swing`, its swing clears too)."""
     support = feet[foot.other]
     step = step_between(foot, support, target)
-    if step_problems(foot, step, limits):
+    if step.y_m > reach_m or step_problems(foot, step, limits):
         return False
     return not swing or swing_clears(foot, step_between(foot, support, feet[foot]), step, limits)
 
@@ -95,6 +101,7 @@ def _lockstep(
     firsts: Sequence[Foot],
     separation_m: float,
     limits: StepLimits,
+    reach_m: float,
 ) -> list[list[tuple[Foot, Pose2]]] | None:
     """The steps of every robot (foot, ankle pose, shared frame) along its routes one leg
     after another (legs[j][i]: robot i's route of leg j), led by `firsts`; None when a step
@@ -114,10 +121,10 @@ def _lockstep(
                     for r, f in zip(routes, nexts, strict=True)
                 ]
                 ok = all(
-                    _step_ok(f, ft, t, limits, swing=False)
+                    _step_ok(f, ft, t, limits, False, reach_m)
                     for f, ft, t in zip(nexts, feet, targets, strict=True)
                 ) and all(
-                    _step_ok(f, ft, t, limits, swing=True)
+                    _step_ok(f, ft, t, limits, True, reach_m)
                     for f, ft, t in zip(nexts, feet, targets, strict=True)
                 )
                 if ok:
@@ -141,18 +148,21 @@ def lockstep_walks(
     stance_width_m: float,
     zmp_inset_m: float = 0.0,
     limits: StepLimits | None = None,
+    reach_m: float | None = None,
 ) -> list[list[Footstep]]:
     """Every robot's footsteps along its routes (module docstring; legs[j][i] is robot i's
     route of leg j, each leg starting where the one before ends), each list in that robot's
     own frame, all of one length; build each walk with GaitPlan(its start ZMP, steps, timing,
-    stance_width_m, zmp_inset_m, close=True). Raises ControlError naming the goals when no
-    lockstep walk is found."""
+    stance_width_m, zmp_inset_m, close=True). `reach_m` caps the ankles' separation below the
+    limits' own (what the legs reach at the walking height). Raises ControlError naming the
+    goals when no lockstep walk is found."""
     limits = limits or StepLimits()
+    reach = limits.max_separation_m if reach_m is None else reach_m
     separation = stance_width_m + 2 * zmp_inset_m
     first_leg = legs[0]
     best: list[list[tuple[Foot, Pose2]]] | None = None
     for firsts in itertools.product(*map(_leading_feet, first_leg)):
-        steps = _lockstep(legs, firsts, separation, limits)
+        steps = _lockstep(legs, firsts, separation, limits, reach)
         if steps is not None and (best is None or len(steps[0]) < len(best[0])):
             best = steps
     if best is None:

@@ -15,13 +15,13 @@ import numpy as np
 from common.clock import SIM_EPOCH, from_datetime
 from common.control.controller import LawOptions, TickController
 from common.control.gains import ControllerKind, PreviewGains, gains_for
-from common.control.leader import LeaderController
 from common.control.lipm import Array, rest_state
-from common.control.preview import LoopMode, ReferenceTrack
+from common.control.preview import ReferenceTrack
 from common.protocol.messages import PlanAction
 from common.robot.body_control import BodyControl
+from common.robot.com_plan import com_plan
 from common.robot.motion import Motion
-from common.robot.multibody import multibody_zmp_offset, planned_com
+from common.robot.multibody import multibody_zmp_offset
 from common.robot.stabiliser import StabiliserConfig
 from common.robot.task import task_end_ns, walk_of
 from common.scenario import Scenario
@@ -71,9 +71,7 @@ def build_body(
     if config is not None:
         offset = None
         if config.multibody_feedforward > 0:
-            own_track = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
-            dry = LeaderController(model, gains, own_track, LoopMode.OPEN, rest_state(start))
-            plan = planned_com(dry, len(ticks))
+            plan = com_plan(scenario, own, len(ticks), kind)
             offset = config.multibody_feedforward * multibody_zmp_offset(
                 model, own, plan, delay_s=config.multibody_feedforward_delay_s
             )

@@ -291,9 +291,12 @@ class SensorError(TandemError):
     """Sensor readings that cannot give a measurement (e.g. nobody on the ground)."""
 
 
-def fsr_sites_world(side: Side, ankle_xy: Array) -> Array:
-    """(4, 2) FSR positions of a flat, unrotated foot in the world."""
-    return np.asarray(fsr_positions(side)) + np.asarray(ankle_xy)[:2]
+def fsr_sites_world(side: Side, ankle_xy: Array, yaw_rad: float = 0.0) -> Array:
+    """(4, 2) FSR positions of a flat foot in the world, turned `yaw_rad` about its ankle."""
+    sites = np.asarray(fsr_positions(side))
+    if yaw_rad:
+        sites = sites @ rot_z(yaw_rad)[:2, :2].T
+    return sites + np.asarray(ankle_xy)[:2]
 
 
 def centre_of_pressure(forces: dict[Side, Sequence[float]], ankles: dict[Side, Array]) -> Array:
@@ -310,9 +313,13 @@ def centre_of_pressure(forces: dict[Side, Sequence[float]], ankles: dict[Side, A
 
 
 def distribute_weight(
-    zmp_m: Array, contacts: dict[Side, Array], weight_n: float
+    zmp_m: Array,
+    contacts: dict[Side, Array],
+    weight_n: float,
+    yaws: dict[Side, float] | None = None,
 ) -> tuple[dict[Side, Array], bool]:
-    """FSR forces (N, ≥ 0) whose centre of pressure is the ZMP, and whether it was reachable.
+    """FSR forces (N, ≥ 0) whose centre of pressure is the ZMP, and whether it was reachable;
+    `yaws` turn the feet (rad) about their ankles.
 
     Non-negative least squares on [sites; 1]·f = [zmp; 1]·W over the feet in contact; a ZMP
     outside the support polygon gets the closest achievable one (and False).
@@ -320,7 +327,10 @@ def distribute_weight(
     sides = list(contacts)
     if not sides:
         return {side: np.zeros(4) for side in Side}, False
-    sites = np.vstack([fsr_sites_world(side, contacts[side]) for side in sides])
+    turned = yaws or {}
+    sites = np.vstack(
+        [fsr_sites_world(side, contacts[side], turned.get(side, 0.0)) for side in sides]
+    )
     weights, reachable = _shares(_site_matrix(sites), zmp_m)
     forces: dict[Side, Array] = {side: np.zeros(4) for side in Side}
     for i, side in enumerate(sides):

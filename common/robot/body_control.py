@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.control.controller import ControlOutput, LawOptions, LeaderSample, TickController
+from common.control.gait import lateral_offset_m
 from common.control.leader import LeaderController
 from common.control.lipm import Array, CartTableModel, rest_state
 from common.control.preview import LoopMode, Measurement, ReferenceTrack
@@ -41,6 +42,14 @@ FSR_SITES = {  # each sole's four FSR sites (x, y) in its ankle frame, as plain 
     side: tuple((float(x), float(y)) for x, y in fsr_sites_world(side, np.zeros(2)))
     for side in SIDES
 }
+
+
+def _sites(side: Side, yaw_rad: float) -> tuple[tuple[float, float], ...]:
+    """A sole's four FSR sites (x, y) about its ankle, turned with the foot."""
+    if not yaw_rad:
+        return FSR_SITES[side]
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return tuple((c * x - s * y, s * x + c * y) for x, y in FSR_SITES[side])
 
 
 @dataclass
@@ -95,6 +104,7 @@ class BodyControl:
         self._com_in_torso: tuple[float, float, float] | None = None  # the last IK's offset
         self._offsets: list[tuple[float, float, float]] = []  # the IK's last three offsets
         self._newton = whole_body.OffsetNewton()
+        self.torso_yaw = whole_body.TorsoYaw()  # the yawed IK's warm start
         odometry = stabiliser is not None and stabiliser.leg_odometry > 0
         self.odometry = FootOdometry() if odometry else None  # None: the plan's feet
         self._feet: dict[float, dict[Side, Array]] = {}  # feet(t) until the odometry moves
@@ -158,11 +168,13 @@ class BodyControl:
     def _centre_of_pressure(self, sensors: Sensors) -> Array | None:
         """The ZMP the soles measure: Σ fᵢ·rᵢ / Σ fᵢ over every FSR, each sole's sensors where
         its foot stood at the FSRs' tick; None when the soles carry less than AIRBORNE_N."""
-        feet = self.feet(sensors.fsr_tick * self.model.ts_s)
+        t_fsr = sensors.fsr_tick * self.model.ts_s
+        feet = self.feet(t_fsr)
+        yaws = self.motion.feet_yaw(t_fsr)
         total = mx = my = 0.0
         for side, forces in ((Side.LEFT, sensors.fsr_left), (Side.RIGHT, sensors.fsr_right)):
             ax, ay = float(feet[side][0]), float(feet[side][1])
-            for (sx, sy), force in zip(FSR_SITES[side], forces, strict=True):
+            for (sx, sy), force in zip(_sites(side, yaws[side]), forces, strict=True):
                 f = force if force > 0.0 else 0.0
                 total += f
                 mx += f * (sx + ax)
@@ -216,6 +228,7 @@ class BodyControl:
             side: max(load, 0.0) if load >= LOADED_N else 0.0 for side, load in loads.items()
         }
         total = weights[Side.LEFT] + weights[Side.RIGHT]
+        yaws = self.motion.feet_yaw(t_s)
         cx, cy, cz = com_in_torso.tolist()
         x = y = 0.0
         for side, weight in weights.items():
@@ -223,10 +236,15 @@ class BodyControl:
                 rotation, origin = self.measured.sole(side)
                 (r00, r01, _), (r10, r11, _), (r20, r21, _) = rotation.tolist()
                 dx, dy, dz = cx - origin[0], cy - origin[1], cz - origin[2]
-                # the torso placed from the flat sole: CoM = foot + Rᵀ·(c − p)
+                # the torso placed from the flat sole: CoM = foot + Rz(ψ)·Rᵀ·(c − p), the sole
+                # turned ψ in the robot frame
+                lx, ly = r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz
+                if yaws[side]:
+                    c, s = math.cos(yaws[side]), math.sin(yaws[side])
+                    lx, ly = c * lx - s * ly, s * lx + c * ly
                 share = weight / total
-                x += share * (float(feet[side][0]) + (r00 * dx + r10 * dy + r20 * dz))
-                y += share * (float(feet[side][1]) + (r01 * dx + r11 * dy + r21 * dz))
+                x += share * (float(feet[side][0]) + lx)
+                y += share * (float(feet[side][1]) + ly)
         return np.array([x, y])
 
     # --- control ------------------------------------------------------------------------
@@ -248,6 +266,8 @@ class BodyControl:
                 start_offset=self._predicted_offset(),
                 swing=swing,
                 newton=self._newton,
+                yaws=self.motion.feet_yaw(t_next),
+                torso_yaw=self.torso_yaw,
             )
             self._com_in_torso = offset
             self._offsets = [*self._offsets[-2:], offset]
@@ -353,6 +373,7 @@ class BodyControl:
             return None
         t = k * self.model.ts_s
         feet = self.feet(t)
+        yaws = self.motion.feet_yaw(t)
         inset = self.motion.gait.zmp_inset_m
         sx, sy = self._load_shift.tolist()  # the stabiliser works on the soles' ZMP
         ankles: dict[Side, tuple[float, float]] = {}
@@ -360,7 +381,11 @@ class BodyControl:
         for side in SIDES:
             x, y, _ = feet[side].tolist()
             ankles[side] = (x, y)
-            feet_zmp[side] = (x + sx, y - side.sign * inset + sy)
+            if yaws[side]:  # the ZMP point inset along the foot's own lateral axis
+                ix, iy = lateral_offset_m(yaws[side], side.sign * inset).tolist()
+                feet_zmp[side] = (x - ix + sx, y - iy + sy)
+            else:
+                feet_zmp[side] = (x + sx, y - side.sign * inset + sy)
         (px, py), _, (ax, ay) = planned.tolist()
         tilt = -self.model.com_height_m / self.model.gravity_mps2  # p = x − (zc/g)·ẍ
         sensors = self._sensors
@@ -372,6 +397,7 @@ class BodyControl:
             feet_zmp,
             {Side.LEFT: sensors.fsr_left, Side.RIGHT: sensors.fsr_right},
             sensors.gyro,
+            yaws,
         )
 
     def step(self, k: int, sensors: Sensors, leader: LeaderSample | None) -> TickResult:

@@ -22,6 +22,7 @@ scenario's `[stabiliser]` table (docs/scenarios.md).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -176,16 +177,24 @@ def foot_cop(side: Side, ankle_xy: Array, forces: Sequence[float]) -> tuple[Arra
 
 
 def _foot_cop(
-    side: Side, ax: float, ay: float, forces: Sequence[float]
+    side: Side, ax: float, ay: float, forces: Sequence[float], yaw_rad: float = 0.0
 ) -> tuple[tuple[float, float], float]:
     f = [v if v > 0.0 else 0.0 for v in forces]
     total = f[0] + f[1] + f[2] + f[3]
     if total < LOADED_N:
         return (ax, ay), total
     sites = FSR_XY[side]
+    if yaw_rad:  # the sites turned with the foot about its ankle
+        sites = tuple(_turned(sx, sy, yaw_rad) for sx, sy in sites)
     x = sum(fi * (sx + ax) for fi, (sx, _) in zip(f, sites, strict=True)) / total
     y = sum(fi * (sy + ay) for fi, (_, sy) in zip(f, sites, strict=True)) / total
     return (x, y), total
+
+
+def _turned(x: float, y: float, yaw_rad: float) -> tuple[float, float]:
+    """(x, y) turned by yaw_rad about z."""
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return c * x - s * y, s * x + c * y
 
 
 def clip_to_foot(side: Side, ankle_xy: Array, point: Array, margin_m: float) -> Array:
@@ -196,8 +205,13 @@ def clip_to_foot(side: Side, ankle_xy: Array, point: Array, margin_m: float) -> 
 
 
 def _clip_to_foot(
-    side: Side, ax: float, ay: float, point: Sequence[float], margin_m: float
+    side: Side, ax: float, ay: float, point: Sequence[float], margin_m: float, yaw_rad: float = 0.0
 ) -> tuple[float, float]:
+    if yaw_rad:  # in the foot's own axes, about its ankle
+        px, py = _turned(float(point[0]) - ax, float(point[1]) - ay, -yaw_rad)
+        x, y = _clip_to_foot(side, 0.0, 0.0, (px, py), margin_m)
+        x, y = _turned(x, y, yaw_rad)
+        return x + ax, y + ay
     x0, y0, x1, y1 = FSR_BOX[side]
     low_x, low_y = x0 + ax + margin_m, y0 + ay + margin_m
     high_x, high_y = x1 + ax - margin_m, y1 + ay - margin_m
@@ -264,8 +278,11 @@ class Stabiliser:
         feet_zmp: Mapping[Side, Sequence[float]],
         forces: dict[Side, Sequence[float]],
         gyro_rps: Sequence[float] = (0.0, 0.0, 0.0),
+        yaws: Mapping[Side, float] | None = None,
     ) -> Corrections:
-        """Update the corrections from this tick's desired and measured ZMP and FSR forces."""
+        """Update the corrections from this tick's desired and measured ZMP and FSR forces;
+        `yaws` turn the feet (rad, robot frame): each foot's centre of pressure is kept and
+        corrected in its own axes."""
         c, ts = self.config, self.ts_s
         dx, dy = float(zmp_desired[0]), float(zmp_desired[1])
         # CoM–ZMP feedback
@@ -282,15 +299,19 @@ class Stabiliser:
         limit = c.ankle_limit_rad
         for side in SIDES:
             ax, ay = float(ankles[side][0]), float(ankles[side][1])
-            (cx, cy), load = _foot_cop(side, ax, ay, forces[side])
+            yaw = 0.0 if yaws is None else float(yaws[side])
+            (cx, cy), load = _foot_cop(side, ax, ay, forces[side], yaw)
             loads[side] = load
             drive = [0.0, 0.0]
             if load >= LOADED_N and share[side] > 0.05:
-                tx, ty = _clip_to_foot(side, ax, ay, cop_d[side], c.foot_margin_m)
+                tx, ty = _clip_to_foot(side, ax, ay, cop_d[side], c.foot_margin_m, yaw)
                 weight = min(1.0, load / max(sum(loads.values()), LOADED_N))
+                ex, ey = tx - cx, ty - cy
+                if yaw:
+                    ex, ey = _turned(ex, ey, -yaw)  # in the foot's axes
                 # pitch (about +y) presses the toes down: CoP forward; roll (about +x) lifts
                 # the +y edge: CoP towards −y
-                drive = [gains[0] * weight * (tx - cx), gains[1] * weight * (ty - cy)]
+                drive = [gains[0] * weight * ex, gains[1] * weight * ey]
             held = self._integrated[side]
             for i in range(2):
                 held[i] = _clip(held[i] + ts * (drive[i] - held[i] / c.ankle_leak_s), -limit, limit)

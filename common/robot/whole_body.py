@@ -13,6 +13,7 @@ one MuJoCo kinematics pass — tens of microseconds.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
@@ -23,7 +24,9 @@ from common.robot.leg_ik import (
     SWING_REACH_CLAMP_M,
     LegAngles,
     Mat3,
+    SoleTarget,
     solve_leg,
+    solve_leg_pair,
 )
 from common.robot.model import BodyPose
 from common.robot.nao import SIDES, Side
@@ -46,6 +49,15 @@ def joined(
         *legs[Side.RIGHT],
         *arms[Side.RIGHT],
     ]
+
+
+class TorsoYaw:
+    """The torso's yaw of the last yawed solve (rad, robot frame) and its offset from the
+    soles' mean yaw: the next tick's warm start (solve_leg_pair)."""
+
+    def __init__(self) -> None:
+        self.yaw_rad = 0.0
+        self.offset_rad = 0.0
 
 
 class OffsetNewton:
@@ -82,13 +94,37 @@ def solve(
     iterations: int = ITERATIONS,
     tolerance_m: float = TOLERANCE_M,
     newton: OffsetNewton | None = None,
+    yaws: Mapping[Side, float] | None = None,
+    torso_yaw: TorsoYaw | None = None,
 ) -> tuple[dict[Side, LegAngles], tuple[float, float, float]]:
     """Both legs' angles and the CoM's offset in the torso frame they converged to (see the
     module docstring); `pose` is left at the solution. `feet` are the soles' (x, y, z) in the
     robot frame; `sole_rotations` turn a sole in the torso frame (a swing sole levelled
     against the floor); the `swing` leg may fall short of its sole by SWING_REACH_CLAMP_M.
     With `newton` the guess is corrected by Newton's step (see the module docstring), else it
-    takes the offset the legs gave (a plain fixed-point round)."""
+    takes the offset the legs gave (a plain fixed-point round).
+
+    `yaws` turn the soles about z (rad, robot frame): both legs are then solved together
+    (solve_leg_pair), one HipYawPitch for both, the torso yawed as that needs, and the torso
+    placed so that the CoM's offset, turned with it, puts the CoM on target; `torso_yaw`
+    carries that yaw from one tick to the next."""
+    if yaws is not None and (yaws[Side.LEFT] != 0.0 or yaws[Side.RIGHT] != 0.0):
+        return _solve_yawed(
+            pose,
+            (float(com_m[0]), float(com_m[1]), com_height_m),
+            feet,
+            arms,
+            yaws,
+            sole_rotations,
+            start_offset,
+            swing,
+            iterations,
+            tolerance_m,
+            newton,
+            torso_yaw or TorsoYaw(),
+        )
+    if torso_yaw is not None:
+        torso_yaw.yaw_rad = torso_yaw.offset_rad = 0.0
     ox, oy, oz = COM_IN_TORSO if start_offset is None else start_offset
     tx, ty, tz = float(com_m[0]), float(com_m[1]), com_height_m
     left_arm, right_arm = list(arms[Side.LEFT]), list(arms[Side.RIGHT])
@@ -119,6 +155,64 @@ def solve(
             here = np.array([ox, oy, oz])
             gain = newton.correction(lambda o: _offset_of(pose, o, tx, ty, tz, feet, arms), here)
             ox, oy, oz = (here + gain @ np.array([mx - ox, my - oy, mz - oz])).tolist()
+        if converged:
+            break
+    return legs, (ox, oy, oz)
+
+
+def _solve_yawed(
+    pose: BodyPose,
+    target: tuple[float, float, float],
+    feet: Mapping[Side, Sequence[float]],
+    arms: Mapping[Side, Sequence[float]],
+    yaws: Mapping[Side, float],
+    sole_rotations: dict[Side, Mat3] | None,
+    start_offset: Sequence[float] | None,
+    swing: Side | None,
+    iterations: int,
+    tolerance_m: float,
+    newton: OffsetNewton | None,
+    torso_yaw: TorsoYaw,
+) -> tuple[dict[Side, LegAngles], tuple[float, float, float]]:
+    """solve() for turned soles: the torso at target − Rz(τ)·offset, both legs by
+    solve_leg_pair (which sets τ), the offset corrected as in solve()."""
+    ox, oy, oz = COM_IN_TORSO if start_offset is None else start_offset
+    tx, ty, tz = target
+    left_arm, right_arm = list(arms[Side.LEFT]), list(arms[Side.RIGHT])
+    tilts = sole_rotations or {}
+    targets = {
+        side: SoleTarget(
+            (float(feet[side][0]), float(feet[side][1]), float(feet[side][2])),
+            float(yaws[side]),
+            tilts.get(side),
+        )
+        for side in SIDES
+    }
+    reach = tuple(SWING_REACH_CLAMP_M if side is swing else REACH_CLAMP_M for side in SIDES)
+    yaw = torso_yaw.yaw_rad
+    legs: dict[Side, LegAngles] = {}
+    for _ in range(iterations):
+        c, s = math.cos(yaw), math.sin(yaw)
+        torso = (tx - (c * ox - s * oy), ty - (s * ox + c * oy), tz - oz)
+        pair = solve_leg_pair(
+            torso,
+            targets[Side.LEFT],
+            targets[Side.RIGHT],
+            torso_yaw.offset_rad,
+            CLAMP_RAD,
+            (reach[0], reach[1]),
+        )
+        yaw = pair.torso_yaw_rad
+        torso_yaw.yaw_rad, torso_yaw.offset_rad = yaw, pair.yaw_offset_rad
+        legs = {Side.LEFT: pair.left, Side.RIGHT: pair.right}
+        pose.set([*pair.left, *left_arm, *pair.right, *right_arm])
+        mx, my, mz = pose.com().tolist()
+        converged = max(abs(mx - ox), abs(my - oy), abs(mz - oz)) < tolerance_m
+        if converged or newton is None or newton.gain is None:
+            ox, oy, oz = mx, my, mz
+        else:
+            here = np.array([ox, oy, oz])
+            ox, oy, oz = (here + newton.gain @ np.array([mx - ox, my - oy, mz - oz])).tolist()
         if converged:
             break
     return legs, (ox, oy, oz)

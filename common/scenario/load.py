@@ -133,7 +133,6 @@ class Scenario:
         return self.links.get(name, ImpairmentConfig())
 
 
-
 def _footsteps(gait: schema.GaitSettings, problems: list[str]) -> list[Footstep]:
     """Alternate feet from the first; each must land on its own side of the support point,
     along the support foot's lateral axis; a third number is the foot's heading (deg)."""
@@ -177,7 +176,7 @@ def _walks(
     g = settings.gait
     start = np.array(g.start_zmp_m, dtype=float)
 
-    def walk(origin: Array, steps: list[Footstep]) -> GaitPlan:
+    def walk(origin: np.ndarray, steps: list[Footstep]) -> GaitPlan:
         return GaitPlan(origin, steps, timing, g.stance_width_m, g.zmp_inset_m, g.close)
 
     if g.goal is None:
@@ -214,9 +213,13 @@ def _walks(
             for role in ("leader", "follower")
         ]
         legs.append(routes)
-        here = {role: route.goal for role, route in zip(("leader", "follower"), routes)}
+        here = dict(zip(("leader", "follower"), (r.goal for r in routes), strict=True))
     leader_steps, follower_steps = lockstep_walks(
-        legs, stance_width_m=g.stance_width_m, zmp_inset_m=g.zmp_inset_m, limits=limits
+        legs,
+        stance_width_m=g.stance_width_m,
+        zmp_inset_m=g.zmp_inset_m,
+        limits=limits,
+        reach_m=g.max_separation_m,
     )
     return walk(start, leader_steps), walk(follower_start, follower_steps)
 

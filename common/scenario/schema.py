@@ -68,6 +68,7 @@ class GaitSettings(Table, frozen=True):
     goal: tuple[float, float, float] | None = None  # x m, y m, heading deg: walk there instead
     waypoints: list[tuple[float, float, float]] = []  # poses the walk to the goal passes first
     pivot: Literal["pair", "self"] = "pair"  # what the pair's walk turns about
+    max_separation_m: Positive = 0.11  # a planned step's widest ankle separation (NAO: 0.16)
     start_zmp_m: Vec2 = (0.0, 0.0)
     first_foot: Literal["left", "right"] = "left"
     stance_width_m: Positive = 0.06

@@ -310,6 +310,7 @@ class MujocoWorld:
             robots[role] = RobotSnapshot(
                 com_m=d.subtree_com[body.torso, :2].copy(),
                 feet_m=d.xpos[body.feet_ids, :2].copy(),
+                feet_yaw_rad=np.arctan2(d.xmat[body.feet_ids, 3], d.xmat[body.feet_ids, 0]),
                 torso_z_axis=z_axis,
                 tilt_rad=tilt,
                 fell=body.fell_at_tick is not None,
