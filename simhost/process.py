@@ -8,8 +8,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
-
 from common.clock import SIM_EPOCH, from_datetime
 from common.protocol.keys import RunKeys
 from common.robot.com_plan import planned_formation
@@ -28,6 +26,7 @@ from simhost.observers import (
     RerunLog,
     Trace,
 )
+from simhost.walk_view import log_walks
 from simhost.world import ROLES, Timeline, World
 
 log = logging.getLogger("tandem.world")
@@ -93,14 +92,7 @@ def log_scene(world: World, recorder: RunRecorder) -> None:
     scene = getattr(world, "log_scene", None)
     if scene is not None:
         scene(recorder)
-    for role in ROLES:
-        gait = world.scenario.gait_of(role)
-        pose = world.pose(role)
-        points = np.array([pose.to_world(step.point) for step in gait.footsteps])
-        recorder.static(
-            f"world/{role}/footsteps",
-            rr.Points3D(np.column_stack([points, np.zeros(len(points))]), radii=0.01),
-        )
+    log_walks(recorder, {role: (world.scenario.gait_of(role), world.pose(role)) for role in ROLES})
 
 
 def run_world(

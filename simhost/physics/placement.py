@@ -20,6 +20,7 @@ from common.robot.body_mjcf import RobotPlacement
 from common.robot.nao import JOINT_ORDER, Side
 from common.scenario import Scenario
 from simhost.floor import gravity_in_floor
+from simhost.goal import planned_end
 from simhost.physics.model import StretcherSpec, WorldSpec, world_xml
 from simhost.stance import standing_joints, standing_torso_offset
 from simhost.world import ROLES
@@ -108,6 +109,11 @@ def world_spec(scenario: Scenario, friction: float | None = None) -> WorldSpec:
     center = np.array([(near_x + far_x) / 2, 0.0])
     gait = scenario.leader_gait  # the leader's frame is the world's
     walked = np.mean(list(gait.final_feet_zmp.values()), axis=0) - np.asarray(gait.start_zmp_m)
+    if scenario.turns:  # the pair's centre moves as the two robots' stances' midpoint does
+        starts = [robot_pose(scenario, r).to_world(scenario.gait_of(r).start_zmp_m) for r in ROLES]
+        walked = np.mean(
+            [planned_end(scenario.gait_of(r), robot_pose(scenario, r))[0] for r in ROLES], axis=0
+        ) - np.mean(starts, axis=0)
     stretcher = StretcherSpec(
         length_m=length,
         mass_kg=scenario.world.stretcher_mass_kg,

@@ -161,6 +161,9 @@ class MujocoWorld:
         """The ticks at which the hands close on the handles (the grasp's end) and open."""
         epoch_ns = from_datetime(SIM_EPOCH)
         by_command = {a.command: a for a in self.scenario.task_actions(epoch_ns)}
+        if "grasp" not in by_command:  # walking alone: the hands never close
+            self.grasp = False
+            return -1, -1
         grasp = by_command["grasp"]
         end_ns = from_datetime(grasp.execute_at) + grasp.params.get("duration_s", 0.0) * 1e9
         release_ns = from_datetime(by_command["release"].execute_at)

@@ -1,0 +1,199 @@
+"""Turning: the yawed whole-body IK (one HipYawPitch, the CoM on target, the soles on their
+yawed targets by the FK), the lockstep pair planner within NAO's step limits to its goals,
+scenarios with headings and goals, the plan carrying both walks, and the follower's turning
+reference against Eq. 17."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from common.clock import SIM_EPOCH, from_datetime
+from common.control.formation import FormationMatrix, Pose2
+from common.control.gains import gains_for
+from common.control.gait import Foot, GaitPlan, GaitTiming
+from common.control.lipm import rest_state
+from common.control.pair_walk import Route, lockstep_walks
+from common.control.preview import LoopMode, ReferenceTrack
+from common.control.step_limits import StepLimits, walk_problems
+from common.errors import ScenarioError
+from common.robot import whole_body
+from common.robot.arm import REST, mirrored
+from common.robot.model import BodyPose
+from common.robot.nao import Side
+from common.robot.task import walk_disagreements, walk_of
+from common.scenario import Scenario, load_scenario
+from follower.controller import FollowerController
+from tests.conftest import ROOT
+
+STANCE_M, INSET_M = 0.07, 0.01
+LEADER, FOLLOWER = Pose2(0.0, 0.0, 0.0), Pose2(1.0, 0.0, math.pi)
+ARMS = {side: list(mirrored(REST, side)) for side in Side}
+
+
+def _write(tmp_path, text: str):  # type: ignore[no-untyped-def]
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("yaws", [(0.3, 0.1), (-0.2, 0.15), (0.45, 0.45), (0.0, -0.25)])
+def test_the_yawed_whole_body_ik_puts_com_and_soles_where_asked(
+    yaws: tuple[float, float],
+) -> None:
+    """Soles turned (rad) in double support: by the legs' FK (MuJoCo's body model), the
+    torso turned by the solve's yaw and placed on the left sole, the right sole stands at its
+    target to 1e-9 m, each sole is flat and turned by its yaw to 1e-9 rad, and the
+    whole-body CoM is on its target to 2 µm (the solve's 1 µm tolerance); both legs carry one
+    HipYawPitch."""
+    feet = {Side.LEFT: [0.01, 0.045, 0.0], Side.RIGHT: [-0.01, -0.045, 0.0]}
+    target = np.array([0.004, 0.002])
+    pose = BodyPose()
+    turned = whole_body.TorsoYaw()
+    yaw = dict(zip((Side.LEFT, Side.RIGHT), yaws, strict=True))
+    legs, _ = whole_body.solve(
+        pose, target, 0.26, feet, ARMS, yaws=yaw, torso_yaw=turned, iterations=20
+    )
+    assert legs[Side.LEFT][0] == legs[Side.RIGHT][0]
+    pose.set(whole_body.joined(legs, ARMS))
+    tau = turned.yaw_rad
+    c, s = math.cos(tau), math.sin(tau)
+    turn = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    com_world = np.array([*target, 0.26])
+    torso = np.asarray(feet[Side.LEFT]) - turn @ pose.sole(Side.LEFT)[1]  # the torso placed
+    assert np.allclose(turn @ pose.com() + torso, com_world, atol=2e-6)
+    for side in (Side.LEFT, Side.RIGHT):
+        rotation, origin = pose.sole(side)
+        world = turn @ origin + torso
+        assert np.allclose(world, feet[side], atol=1e-9)
+        sole = turn @ rotation
+        assert abs(math.atan2(sole[1, 0], sole[0, 0]) - yaw[side]) < 1e-9
+        assert abs(sole[2, 2] - 1.0) < 1e-12  # flat
+
+
+def _pair_routes(goal: tuple[float, float, float]) -> list[Route]:
+    centre = (0.5, 0.0)
+    return [Route(b, centre, goal[:2], goal[2], b) for b in (LEADER, FOLLOWER)]
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    goal=st.tuples(
+        st.floats(0.3, 0.7), st.floats(-0.15, 0.15), st.floats(-math.pi / 4, math.pi / 4)
+    ),
+    alone=st.booleans(),
+)
+def test_lockstep_walks_keep_every_limit_and_end_at_both_goals(
+    goal: tuple[float, float, float], alone: bool
+) -> None:
+    """Random goals for the pair's centre (within 0.2 m, ±45°) or for each robot alone
+    (turning about itself): both walks have the same number of steps, every step and the
+    closing step within NAO's limits (and the 0.11 m lateral reach), and each robot ends
+    within 5 mm and 1° of the goal its route gives it; hypothesis prints a failing goal."""
+    if alone:
+        moved = np.array(goal[:2]) - (0.5, 0.0)
+        routes = [
+            Route(b, tuple(b.origin), tuple(b.origin + moved), goal[2], b)  # type: ignore[arg-type]
+            for b in (LEADER, FOLLOWER)
+        ]
+    else:
+        routes = _pair_routes(goal)
+    walks = lockstep_walks([routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11)
+    assert len(walks[0]) == len(walks[1])
+    for route, steps in zip(routes, walks, strict=True):
+        gait = GaitPlan(np.zeros(2), steps, GaitTiming(), STANCE_M, INSET_M)
+        assert walk_problems(gait, StepLimits()) == []
+        assert all(s.foot is not t.foot for s, t in zip(steps, steps[1:], strict=False))
+        feet = gait.final_feet_zmp
+        end = route.frame.to_world((feet[Foot.LEFT] + feet[Foot.RIGHT]) / 2)
+        assert np.linalg.norm(end - route.goal.origin) <= 0.005
+        yaw = route.frame.theta_rad + gait.final_feet_yaw[Foot.LEFT]
+        assert abs(math.remainder(yaw - route.goal.theta_rad, 2 * math.pi)) <= math.radians(1)
+
+
+def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """[x, y, heading_deg] footsteps turn the feet; the two-number form is heading 0; a goal
+    plans both walks; footsteps and a goal together, a foot on the wrong side, and a turning
+    walk beyond the step limits are refused naming the field."""
+    text = "[gait]\nstance_width_m = 0.07\nfootsteps_m = [[0.02, 0.045, 10.0], [0.03, -0.04]]\n"
+    scenario = load_scenario(_write(tmp_path, text))
+    headings = [s.heading_rad for s in scenario.leader_gait.given_footsteps]
+    assert headings == [math.radians(10.0), 0.0]
+    goal = load_scenario(_write(tmp_path, "[gait]\nstance_width_m = 0.07\ngoal = [0.6, 0, 30]\n"))
+    assert len(goal.leader_gait.footsteps) == len(goal.follower_gait.footsteps)
+    for bad, match in (
+        ("footsteps_m = [[0.06, 0.03]]\ngoal = [0.6, 0, 0]", "not both"),
+        ("footsteps_m = [[0.06, -0.03, 5.0]]", r"footsteps_m\[0\]: the left foot"),
+        ("footsteps_m = [[0.06, 0.05, 60.0]]", "breaks NAO's step limits"),
+        ("waypoints = [[0.5, 0, 0]]", "waypoints"),
+    ):
+        with pytest.raises(ScenarioError, match=match):
+            load_scenario(_write(tmp_path, f"[gait]\nstance_width_m = 0.07\n{bad}\n"))
+
+
+def test_the_plan_carries_both_walks_and_the_follower_checks_them() -> None:
+    """The walk action carries both robots' footsteps; built back they are the scenario's
+    walks; a plan whose follower footstep differs is refused naming the step."""
+    scenario = load_scenario(ROOT / "scenarios" / "carry-turn-45.toml")
+    actions = scenario.task_actions(from_datetime(SIM_EPOCH))
+    walks = {"leader": scenario.leader_gait, "follower": scenario.follower_gait}
+    assert walk_disagreements(actions, walks) == []
+    for role, gait in walks.items():
+        rebuilt = walk_of(actions, role, gait)
+        assert rebuilt.footsteps == gait.footsteps
+    walk = next(a for a in actions if a.command == "walk")
+    steps = list(walk.walks["follower"])
+    steps[3] = type(steps[3])(steps[3].foot, steps[3].x_m + 0.01, steps[3].y_m, 0.0)
+    moved = type(walk)(
+        command="walk",
+        execute_at=walk.execute_at,
+        params=walk.params,
+        walks={"leader": walk.walks["leader"], "follower": steps},
+    )
+    problems = walk_disagreements([moved], walks)
+    assert len(problems) == 1 and "follower's footstep 3" in problems[0]
+
+
+def test_the_turning_reference_is_eq_17_for_a_straight_mirror(paper: Scenario) -> None:
+    """Given its own plan as the straight mirror of the leader's (Eq. 17 on the plan) and a
+    heading of 0, the turning follower's reference and preview equal Eq. 17 on the leader's
+    actual ZMP to 1e-12 m, filters on (an independent derivation of the same law)."""
+    model = paper.model
+    n = paper.controller.preview_steps(model.ts_s)
+    gains = gains_for("improved", model, paper.controller.weights, n)
+    times = np.arange(1200) * model.ts_s
+    leader = paper.leader_gait.zmp_reference(times)
+    formation = FormationMatrix(1.0, 0.0)
+    own = paper.follower_pose.to_local(leader + formation.position_offset_m)
+
+    def make(turning: bool) -> FollowerController:
+        return FollowerController(
+            model,
+            gains,
+            ReferenceTrack(leader, n),
+            paper.follower_pose,
+            formation,
+            LoopMode.OPEN,
+            rest_state(own[0]),
+            0.5,
+            1.0,
+            3.0,
+            own_plan=ReferenceTrack(own, n) if turning else None,
+            leader_heading_rad=np.zeros(len(times)) if turning else None,
+        )
+
+    straight, turning = make(False), make(True)
+    rng = np.random.default_rng(3)
+    from common.control.controller import LeaderSample
+
+    for k in range(0, 1100, 7):
+        sample = LeaderSample(k, leader[k] + rng.normal(0, 0.005, 2))
+        assert np.allclose(
+            straight.reference_now(k, sample), turning.reference_now(k, sample), atol=1e-12
+        )
+        a, b = straight.step(k, sample), turning.step(k, sample)
+        assert np.allclose(a.jerk, b.jerk, atol=1e-9)
