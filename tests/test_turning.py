@@ -5,6 +5,7 @@ reference against Eq. 17."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -107,7 +108,7 @@ def test_lockstep_walks_keep_every_limit_and_end_at_both_goals(
     for route, steps in zip(routes, walks, strict=True):
         gait = GaitPlan(np.zeros(2), steps, GaitTiming(), STANCE_M, INSET_M)
         assert walk_problems(gait, StepLimits()) == []
-        assert all(s.foot is not t.foot for s, t in zip(steps, steps[1:], strict=False))
+        assert all(s.foot is not t.foot for s, t in itertools.pairwise(steps))
         feet = gait.final_feet_zmp
         end = route.frame.to_world((feet[Foot.LEFT] + feet[Foot.RIGHT]) / 2)
         assert np.linalg.norm(end - route.goal.origin) <= 0.005
@@ -119,10 +120,13 @@ def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no
     """[x, y, heading_deg] footsteps turn the feet; the two-number form is heading 0; a goal
     plans both walks; footsteps and a goal together, a foot on the wrong side, and a turning
     walk beyond the step limits are refused naming the field."""
-    text = "[gait]\nstance_width_m = 0.07\nfootsteps_m = [[0.02, 0.045, 10.0], [0.03, -0.04]]\n"
+    text = (
+        '[gait]\nstance_width_m = 0.07\npivot = "self"\n'
+        "footsteps_m = [[0.02, 0.045, 5.0], [0.02, -0.045, 5.0], [0.02, 0.045]]\n"
+    )
     scenario = load_scenario(_write(tmp_path, text))
     headings = [s.heading_rad for s in scenario.leader_gait.given_footsteps]
-    assert headings == [math.radians(10.0), 0.0]
+    assert headings == [math.radians(5.0), math.radians(5.0), 0.0]
     goal = load_scenario(_write(tmp_path, "[gait]\nstance_width_m = 0.07\ngoal = [0.6, 0, 30]\n"))
     assert len(goal.leader_gait.footsteps) == len(goal.follower_gait.footsteps)
     for bad, match in (
@@ -197,3 +201,20 @@ def test_the_turning_reference_is_eq_17_for_a_straight_mirror(paper: Scenario) -
         )
         a, b = straight.step(k, sample), turning.step(k, sample)
         assert np.allclose(a.jerk, b.jerk, atol=1e-9)
+
+
+def test_the_lipm_world_turns_in_place_to_its_goal() -> None:
+    """turn-90 in the LIPM world (world and robots as threads): no stop, each robot within
+    2 cm and 3° of its walk's end by the world's truth, the pair within 2 mm of the two
+    plans' formation."""
+    from deploy.inprocess import run_in_process
+    from simhost.process import WorldOptions
+
+    scenario = load_scenario(ROOT / "scenarios" / "turn-90.toml")
+    result = run_in_process(scenario, world=WorldOptions("lipm", grasp=False))
+    metrics = result.metrics
+    for role in ("leader", "follower"):
+        goal = metrics["goal"][role]
+        assert goal["position_error_m"] <= 0.02 and abs(goal["heading_error_deg"]) <= 3.0
+    pair = metrics["pair"]["displacement_error_max_m"]
+    assert max(pair["x"], pair["y"]) <= 0.002
