@@ -153,8 +153,8 @@ class FollowerController(PreviewController):
         plan to tick k, forward or back)."""
         if self.own_plan is not None:
             along = self._along_leader(self._deviation(leader), leader.tick)
-            deviation = self._turn(k) @ self._reference_filter.update(leader.tick, along)
-            return self.own_plan.at(k) + deviation @ self.pose.rotation
+            turned = self._turn(k) @ self._reference_filter.update(leader.tick, along)
+            return np.asarray(self.own_plan.at(k) + turned @ self.pose.rotation)
         deviation = self._reference_filter.update(leader.tick, self._deviation(leader))
         actual = self.reference.at(k) + deviation
         return follower_reference(actual, self.pose, self.formation)

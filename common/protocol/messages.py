@@ -65,7 +65,7 @@ class PlanAction(msgspec.Struct, kw_only=True, frozen=True, forbid_unknown_field
     command: Annotated[str, msgspec.Meta(max_length=32)]  # validated against the known commands
     execute_at: UtcDatetime
     params: Annotated[dict[Name, Parameter], msgspec.Meta(max_length=16)] = {}
-    walks: Annotated[dict[Literal["leader", "follower"], Walk], msgspec.Meta(max_length=2)] = {}
+    walks: Annotated[dict[Name, Walk], msgspec.Meta(max_length=2)] = {}  # by role
 
 
 class Plan(Message, frozen=True):

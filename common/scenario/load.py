@@ -195,6 +195,7 @@ def _walks(
     frames = {"leader": shared, "follower": pose}
     legs, here = [], dict(starts)
     for gx, gy, heading_deg in [*g.waypoints, g.goal]:
+        pivots: dict[str, tuple[np.ndarray, np.ndarray]]
         if g.pivot == "pair":
             centre = 0.5 * (here["leader"].origin + here["follower"].origin)
             pivots = {role: (centre, np.array([gx, gy])) for role in here}
