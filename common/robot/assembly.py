@@ -15,15 +15,15 @@ import numpy as np
 from common.clock import SIM_EPOCH, from_datetime
 from common.control.controller import LawOptions, TickController
 from common.control.gains import ControllerKind, PreviewGains, gains_for
-from common.control.leader import LeaderController
 from common.control.lipm import Array, rest_state
-from common.control.preview import LoopMode, ReferenceTrack
+from common.control.preview import ReferenceTrack
 from common.protocol.messages import PlanAction
 from common.robot.body_control import BodyControl
+from common.robot.com_plan import com_plan
 from common.robot.motion import Motion
-from common.robot.multibody import multibody_zmp_offset, planned_com
+from common.robot.multibody import multibody_zmp_offset
 from common.robot.stabiliser import StabiliserConfig
-from common.robot.task import task_end_ns
+from common.robot.task import task_end_ns, walk_of
 from common.scenario import Scenario
 
 
@@ -37,6 +37,8 @@ class ControllerInputs:
     initial_state: Array  # (3, 2) the robot standing at its start
     options: LawOptions
     physical: bool  # the stabiliser on: the body is a physical one (docs/scenarios.md)
+    own_plan: ReferenceTrack | None = None  # a turning walk: the robot's own ZMP plan …
+    leader_heading_rad: Array | None = None  # … and the leader's planned heading per tick
 
 
 class ControllerFactory(Protocol):
@@ -58,10 +60,10 @@ def build_body(
     n_preview = scenario.controller.preview_steps(model.ts_s)
     gains = gains_for(kind, model, scenario.controller.weights, n_preview)
     ticks = np.arange((task_end_ns(actions) - epoch_ns) // ts_ns + 1)
-    leader_motion = Motion(scenario.leader_gait, epoch_ns)
+    leader_motion = Motion(walk_of(actions, "leader", scenario.leader_gait), epoch_ns)
     leader_motion.schedule(actions)
     leader_plan = ReferenceTrack(leader_motion.zmp_reference(ticks, model.ts_s), n_preview)
-    own = Motion(scenario.gait_of(role), epoch_ns)
+    own = Motion(walk_of(actions, role, scenario.gait_of(role)), epoch_ns)
     own.schedule(actions)
     start = own.gait.start_zmp_m
     config = StabiliserConfig.from_settings(scenario.settings) if physical else None
@@ -69,15 +71,19 @@ def build_body(
     if config is not None:
         offset = None
         if config.multibody_feedforward > 0:
-            own_track = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
-            dry = LeaderController(model, gains, own_track, LoopMode.OPEN, rest_state(start))
-            plan = planned_com(dry, len(ticks))
+            plan = com_plan(scenario, own, len(ticks), kind)
             offset = config.multibody_feedforward * multibody_zmp_offset(
                 model, own, plan, delay_s=config.multibody_feedforward_delay_s
             )
         options = LawOptions((1.0, config.cumulative_error_y_share), offset)
+    own_plan = heading = None
+    if scenario.turns:
+        own_plan = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
+        heading = leader_motion.headings(ticks, model.ts_s)
     controller = make_controller(
-        ControllerInputs(scenario, gains, leader_plan, rest_state(start), options, physical)
+        ControllerInputs(
+            scenario, gains, leader_plan, rest_state(start), options, physical, own_plan, heading
+        )
     )
     if config is None:
         return BodyControl(model, own, controller, start)

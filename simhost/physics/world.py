@@ -161,6 +161,9 @@ class MujocoWorld:
         """The ticks at which the hands close on the handles (the grasp's end) and open."""
         epoch_ns = from_datetime(SIM_EPOCH)
         by_command = {a.command: a for a in self.scenario.task_actions(epoch_ns)}
+        if "grasp" not in by_command:  # walking alone: the hands never close
+            self.grasp = False
+            return -1, -1
         grasp = by_command["grasp"]
         end_ns = from_datetime(grasp.execute_at) + grasp.params.get("duration_s", 0.0) * 1e9
         release_ns = from_datetime(by_command["release"].execute_at)
@@ -310,6 +313,7 @@ class MujocoWorld:
             robots[role] = RobotSnapshot(
                 com_m=d.subtree_com[body.torso, :2].copy(),
                 feet_m=d.xpos[body.feet_ids, :2].copy(),
+                feet_yaw_rad=np.arctan2(d.xmat[body.feet_ids, 3], d.xmat[body.feet_ids, 0]),
                 torso_z_axis=z_axis,
                 tilt_rad=tilt,
                 fell=body.fell_at_tick is not None,

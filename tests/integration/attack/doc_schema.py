@@ -74,11 +74,16 @@ class Schema:
         self.scalars = dict(_scalar(row) for row in tables["Types"])
         self.structs: dict[str, Any] = {}
         header = [row for row in tables["header"] if row[0] != "`type`"]
+        self.structs["PlannedStep"] = self._struct(
+            "PlannedStep", tables["PlannedStep"], tagged=False, array_like=True
+        )
         self.structs["PlanAction"] = self._struct("PlanAction", tables["PlanAction"], tagged=False)
         for name in ("Plan", "PlanAck", "PlanNack", "RobotState", "JointCommand", "Sensors"):
             self.structs[name] = self._struct(name, header + tables[name], tagged=True)
 
-    def _struct(self, name: str, rows: list[list[str]], tagged: bool) -> Any:
+    def _struct(
+        self, name: str, rows: list[list[str]], tagged: bool, array_like: bool = False
+    ) -> Any:
         fields = []
         for row in rows:
             field, kind, default = row[0].strip("`"), self.type_of(row[1].strip("`")), row[2]
@@ -87,7 +92,8 @@ class Schema:
             else:
                 fields.append((field, kind, self._default(default)))
         fields.sort(key=lambda f: len(f) == 3)  # required fields first
-        options: dict[str, Any] = {"kw_only": True, "forbid_unknown_fields": True}
+        options: dict[str, Any] = {"forbid_unknown_fields": True}
+        options |= {"array_like": True} if array_like else {"kw_only": True}
         if tagged:
             options |= {"tag_field": "type", "tag": name}
         return msgspec.defstruct(name, fields, **options)
@@ -113,7 +119,7 @@ class Schema:
             return Literal[int(text)]
         if text.startswith("[") and text.endswith("]"):
             return tuple[tuple(self.type_of(p) for p in text[1:-1].split(","))]  # type: ignore[misc]
-        if (m := re.fullmatch(r"\{(\w+): (\w+)\}\[≤(\d+)\]", text)) is not None:
+        if (m := re.fullmatch(r"\{(\w+): ([^}]+)\}\[≤(\d+)\]", text)) is not None:
             key, value = self.type_of(m.group(1)), self.type_of(m.group(2))
             return Annotated[dict[key, value], msgspec.Meta(max_length=int(m.group(3)))]  # type: ignore[valid-type]
         if (m := re.fullmatch(r"(.+)\[(≤)?(\d+)(?:–(\d+))?\]", text)) is not None:
