@@ -3,28 +3,24 @@
 A grid file (docs/experiments.md) names the impairments of the leader → follower link (one-way
 delay, uniform jitter, loss, burst length), the follower designs, the controllers and the seeds;
 every combination is one run of the world, the leader and the follower as separate processes
-over Zenoh (`deploy/demo.py`), `jobs` of them at a time. Each finished run is one row of
-`results.csv`, written as it ends: a killed sweep resumes from the rows it has.
+over Zenoh (`deploy/demo.py`), `jobs` of them at a time, as a batch (deploy/batch.py): each
+finished run is one row of `results.csv`, written as it ends; a killed sweep resumes from the
+rows it has.
 """
 
 from __future__ import annotations
 
-import asyncio
-import csv
-import io
 import itertools
 import os
-import shutil
 import sys
-import time
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from common.errors import TandemError
-from deploy.demo import DemoOptions, RunOutcome, run_once
-from deploy.progress import ProgressView
+from deploy.batch import BatchError, BatchRun, Row, read_rows, run_batch
+from deploy.demo import DemoOptions, RunOutcome
 from deploy.reports.sweep_report import write_sweep_report
 
 COLUMNS = (
@@ -215,41 +211,10 @@ def row_of(
 
 def read_results(path: Path) -> dict[str, dict[str, str]]:
     """The rows a sweep already has, by cell (an interrupted last line is dropped)."""
-    if not path.exists():
-        return {}
-    text = path.read_text()
-    if not text.endswith("\n"):
-        text = text[: text.rfind("\n") + 1]  # the line being written when it was killed
-    reader = csv.DictReader(io.StringIO(text))
-    if reader.fieldnames is not None and tuple(reader.fieldnames) != COLUMNS:
-        raise SweepError(f"{path} is not a results file of this version: its columns differ")
-    return {row["cell"]: row for row in reader if row.get("status") in ("ok", "stopped")}
-
-
-@dataclass
-class SweepProgress:
-    """`done/total`, the last cell, and an ETA from the mean cell time."""
-
-    total: int
-    done: int = 0
-    started: float = field(default_factory=time.monotonic)
-    ran: int = 0
-    stream: Any = sys.stderr
-
-    def cell_done(self, row: dict[str, Any]) -> None:
-        self.done += 1
-        self.ran += 1
-        elapsed = time.monotonic() - self.started
-        eta = elapsed / self.ran * (self.total - self.done)
-        pair = row.get("pair_max_m")
-        shown = f"{1e3 * pair:6.2f} mm" if isinstance(pair, float) else row["status"]
-        filled = round(24 * self.done / self.total) if self.total else 24
-        print(
-            f"[{'#' * filled}{'-' * (24 - filled)}] {self.done}/{self.total}  ETA "
-            f"{eta / 60:4.1f} min  {row['cell']}: pair {shown}",
-            file=self.stream,
-            flush=True,
-        )
+    try:
+        return read_rows(path, COLUMNS)
+    except BatchError as exc:
+        raise SweepError(str(exc)) from exc
 
 
 @dataclass(frozen=True)
@@ -260,68 +225,36 @@ class SweepOptions:
     timeout_s: float = 600.0
 
 
-class Quiet(ProgressView):
-    """A cell's own progress is not shown (the sweep's line is)."""
-
-    def __init__(self) -> None:
-        super().__init__(io.StringIO(), interactive=False)
-
-
 async def run_sweep(options: SweepOptions) -> int:
     """Run every cell not yet in results.csv; 0 when every run finished its task."""
     grid = load_grid(options.grid)
-    cells = grid.cells()
+    cells = {cell.key: cell for cell in grid.cells()}
+    runs = [
+        BatchRun(
+            cell.key,
+            DemoOptions(
+                scenario=grid.scenario,
+                world=grid.world,
+                kind=cell.kind,
+                follower=cell.follower,
+                link_args=cell.link_args(),
+                rerun="off",
+                timeout_s=options.timeout_s,
+                command=f"tandem sweep {options.grid} (cell {cell.key})",
+                figures=False,
+            ),
+        )
+        for cell in cells.values()
+    ]
+    read_results(options.out / "results.csv")  # another version's file: refused before any run
     options.out.mkdir(parents=True, exist_ok=True)
-    results_path = options.out / "results.csv"
-    have = read_results(results_path)
-    todo = [c for c in cells if c.key not in have]
-    print(
-        f"tandem sweep: {len(cells)} runs, {len(cells) - len(todo)} already in {results_path}, "
-        f"{options.jobs} at a time ({grid.world} world)",
-        file=sys.stderr,
-    )
     (options.out / "grid.toml").write_text(options.grid.read_text())
-    rows = list(have.values())
-    fresh = not results_path.exists() or not have
-    with results_path.open("w" if fresh else "a", newline="") as out:
-        writer = csv.DictWriter(out, COLUMNS)
-        if fresh:
-            writer.writeheader()
-            out.flush()
-        progress = SweepProgress(len(cells), done=len(cells) - len(todo))
-        slots = asyncio.Semaphore(options.jobs)
 
-        async def run_cell(cell: Cell) -> None:
-            async with slots:
-                started = time.monotonic()
-                demo = DemoOptions(
-                    scenario=grid.scenario,
-                    world=grid.world,
-                    kind=cell.kind,
-                    follower=cell.follower,
-                    link_args=cell.link_args(),
-                    rerun="off",
-                    run=cell.key,
-                    runs_dir=options.out / "runs",
-                    timeout_s=options.timeout_s,
-                    command=f"tandem sweep {options.grid} (cell {cell.key})",
-                    figures=False,
-                )
-                run_dir = demo.runs_dir / cell.key
-                if run_dir.exists():  # a cell that was running when the sweep was killed
-                    shutil.rmtree(run_dir)
-                try:
-                    outcome: RunOutcome | None = await run_once(demo, Quiet())
-                    error = ""
-                except TandemError as exc:
-                    outcome, error = None, str(exc)
-                row = row_of(cell, outcome, time.monotonic() - started, error)
-                writer.writerow(row)
-                out.flush()
-                rows.append(row)
-                progress.cell_done(row)
+    def row(run: BatchRun, outcome: RunOutcome | None, wall_s: float, error: str) -> Row:
+        return row_of(cells[run.key], outcome, wall_s, error)
 
-        await asyncio.gather(*(run_cell(c) for c in todo))
+    label = f"tandem sweep ({grid.world} world)"
+    rows = await run_batch(runs, options.out, COLUMNS, row, options.jobs, label)
     report = write_sweep_report(rows, grid.scenario, grid.world, grid.seeds, options.out)
-    print(f"results: {results_path}\nreport:  {report}", file=sys.stderr)
+    print(f"results: {options.out / 'results.csv'}\nreport:  {report}", file=sys.stderr)
     return 0 if all(r["status"] == "ok" for r in rows) else 1
