@@ -2,7 +2,9 @@
 
 The plant moves its CoM by the commanded jerk (a position-controlled robot follows its CoM
 target) and reports the ZMP its own physics gives: true CoM height, an unmodelled ZMP offset
-(e.g. a load held at the hands), a sloped floor, pushes, and FSR noise.
+(e.g. a load held at the hands), a sloped floor, pushes, and FSR noise (on its one contact's
+centre of pressure: a cart-table has one sole), under standard gravity whatever the
+controllers' model says.
 """
 
 from __future__ import annotations
@@ -12,12 +14,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from common.control.formation import Pose2
-from common.control.lipm import Array, CartTableModel
+from common.control.lipm import STANDARD_GRAVITY_MPS2, Array, CartTableModel
 from common.control.preview import Measurement
 from common.scenario.schema import BodySettings, WorldSettings
 
 NAO_MASS_KG = 5.305
 """Total mass of a NAO V5 (URDF), for converting push impulses into velocity changes."""
+
+
+def push_tick(time_s: float, ts_s: float) -> int:
+    """The tick (from the walk's start) in which a push at `time_s` acts: the nearest (every
+    world counts a push's time so, whatever the rounding of its seconds)."""
+    return round(time_s / ts_s)
 
 
 @dataclass
@@ -29,6 +37,7 @@ class LipmPlant:
     robot: BodySettings
     world: WorldSettings
     state: Array
+    stream: int = 0  # its noise stream of the world's seed (one per robot)
     rng: np.random.Generator = field(init=False)
     _bias_m: Array = field(init=False)
     _true_height_m: float = field(init=False)
@@ -36,7 +45,7 @@ class LipmPlant:
     def __post_init__(self) -> None:
         self.state = np.array(self.state, dtype=float)
         self._true_height_m = self.robot.com_height_m or self.model.com_height_m
-        self.rng = np.random.default_rng(self.world.seed)
+        self.rng = np.random.default_rng([self.world.seed, self.stream])
         slope = np.deg2rad(np.asarray(self.world.floor_slope_deg))
         # On a floor rising towards +x the ZMP sits zc·tan(α) behind the CoM projection of the
         # flat-floor model: p = x − (zc/g)·ẍ − zc·tan α. Carried into the robot's own frame.
@@ -46,7 +55,7 @@ class LipmPlant:
 
     def true_zmp(self) -> Array:
         """The ZMP the body really has now (2,)."""
-        g = self.model.gravity_mps2
+        g = STANDARD_GRAVITY_MPS2
         return self.state[0] - self._true_height_m / g * self.state[2] + self._bias_m
 
     def measure(self) -> Measurement:
@@ -57,9 +66,11 @@ class LipmPlant:
         return Measurement(self.state.copy(), zmp)
 
     def apply(self, jerk: Array, t0_s: float, t1_s: float) -> None:
-        """Move by one tick's jerk; pushes falling in [t0, t1) change the CoM velocity."""
+        """Move by one tick's jerk (the tick from t0 to t1, walk time); a push due in it
+        (push_tick) changes the CoM velocity."""
         self.state = self.model.step(self.state, jerk)
+        ts = t1_s - t0_s
         for push in self.robot.pushes:
-            if t0_s <= push.time_s < t1_s:
+            if push_tick(push.time_s, ts) == round(t0_s / ts):
                 impulse_own = np.asarray(push.impulse_ns) @ self.pose.rotation
                 self.state[1] += impulse_own / self.robot.mass_kg

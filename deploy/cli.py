@@ -515,11 +515,18 @@ def _run_sweep(args: argparse.Namespace) -> int:
 def _run_offline(args: argparse.Namespace) -> int:
     from common.control.preview import LoopMode
     from common.scenario import load_scenario
-    from deploy.offline import offline_report, run_offline
+    from deploy.offline import offline_report, run_offline, unplayed
     from deploy.reports.report import format_table
 
     scenario = load_scenario(args.scenario)
     loop = LoopMode(args.loop) if args.loop else None
+    missing = unplayed(scenario)
+    if missing:
+        print(
+            "tandem offline: the control core on cart-table plants does not play "
+            f"{', '.join(missing)} (run it in a world: tandem demo)",
+            file=sys.stderr,
+        )
     report = offline_report(scenario, loop)
     if args.json:
         print(json.dumps(report, indent=2))

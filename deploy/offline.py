@@ -27,6 +27,7 @@ from common.control.preview import LoopMode, ReferenceTrack
 from common.plant import LipmPlant
 from common.scenario import Scenario
 from follower.controller import FollowerController
+from simhost.world import Timeline
 
 IDENTITY_POSE = Pose2(0.0, 0.0, 0.0)
 
@@ -100,10 +101,10 @@ def run_offline(
     gains = gains_for(kind, model, scenario.controller.weights, n_preview)
     leader_gait, follower_gait = scenario.leader_gait, scenario.follower_gait
     ts = model.ts_s
-    # The robots stand under their controllers for a pre-roll before the plan starts (a robot
-    # is never switched on mid-task), so each run starts from its own controller's equilibrium.
-    # The reference holds the start ZMP through it; the pre-roll is not recorded.
-    n_pre = round(scenario.world.preroll_s / ts)
+    # The robots stand under their controllers from the task's start until the walk, as in
+    # the worlds (a robot is never switched on mid-task), so each run starts from its own
+    # controller's equilibrium. The reference holds the start ZMP; the stand is not recorded.
+    n_pre = round(Timeline.of(scenario).walk_start_s / ts)
     times = np.arange(-n_pre, round(leader_gait.duration_s / ts) + 1) * ts
     leader_plan = ReferenceTrack(leader_gait.zmp_reference(times), n_preview)
 
@@ -121,10 +122,15 @@ def run_offline(
         scenario.controller.deviation_filter_s,
     )
     leader_body = LipmPlant(
-        model, IDENTITY_POSE, scenario.leader_body, scenario.world, leader_start
+        model, IDENTITY_POSE, scenario.leader_body, scenario.world, leader_start, stream=0
     )
     follower_body = LipmPlant(
-        model, scenario.follower_pose, scenario.follower_body, scenario.world, follower_start
+        model,
+        scenario.follower_pose,
+        scenario.follower_body,
+        scenario.world,
+        follower_start,
+        stream=1,
     )
 
     n = times.shape[0] - n_pre
@@ -177,12 +183,36 @@ def run_offline(
     )
 
 
+UNPLAYED = (  # what the cart-table run has no part for: (table, fields or None for all)
+    ("world", ("friction", "stretcher_mass_kg", "stretcher_length_m")),
+    ("task", ("lift_height_m", "place_s", "release_s", "final_stand_s")),
+    ("network", None),
+    ("safety", None),
+    ("stabiliser", None),
+    ("estimator", None),
+    ("feedforward", None),
+    ("follower", None),
+)
+
+
+def unplayed(scenario: Scenario) -> list[str]:
+    """The scenario's fields set away from their defaults that the offline run does not play:
+    it is the control core alone (the paper's law, as with the stabiliser off) on cart-table
+    plants, standing until the walk and walking; no floor contact, no stretcher, no network,
+    nothing after the walk's own final stand."""
+    return [field for table, fields in UNPLAYED for field in scenario.changed(table, fields)]
+
+
 def offline_report(scenario: Scenario, loop: LoopMode | None = None) -> dict[str, object]:
-    """The JSON document of `tandem offline --json`."""
-    return {
+    """The JSON document of `tandem offline --json` (`not_played`: what `unplayed` lists)."""
+    report: dict[str, object] = {
         "scenario": scenario.name,
         "results": {
             kind.value: run_offline(scenario, kind, loop).metrics(scenario)
             for kind in (ControllerKind.BASELINE, ControllerKind.IMPROVED)
         },
     }
+    missing = unplayed(scenario)
+    if missing:
+        report["not_played"] = missing
+    return report

@@ -9,11 +9,18 @@ forces per sole that produce it (with the scenario's FSR noise). The ZMP needs t
 acceleration, which it takes as the central difference around the previous tick: the FSRs
 therefore report the previous tick (`Sensors.fsr_tick`), like a sensor pipeline one cycle
 behind. While the hands hold the load (the plan's lift to its place) the soles also carry the
-load's static moment. A kinematic body cannot be pushed: a scenario with pushes is refused.
+load's static moment. The FSR noise is each sole's, as in MuJoCo: its centre of pressure read
+off by the scenario's noise, so that the soles' ZMP is off by the soles' load-weighted sum. The
+floor's friction is checked, not played: the feet cannot slide, so the world records the
+friction the walk needs (the horizontal ground force over the normal one) and the first tick
+at which it exceeds the floor's (`slipped_at_tick`). A kinematic body cannot be pushed (it
+would take the impulse in its joints and its soles at once): a scenario with pushes is
+refused. Gravity is the standard one, whatever the controllers' model says.
 """
 
 from __future__ import annotations
 
+import logging
 from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,8 +29,7 @@ import numpy as np
 
 from common.clock import SIM_EPOCH, from_datetime
 from common.control.formation import Pose2
-from common.control.lipm import Array
-from common.errors import TandemError
+from common.control.lipm import STANDARD_GRAVITY_MPS2, Array
 from common.protocol.codec import Header
 from common.protocol.messages import Sensors
 from common.robot.body import (
@@ -40,13 +46,24 @@ from common.robot.nao import Side
 from common.scenario import Scenario
 from common.scenario.schema import BodySettings
 from simhost.physics.placement import SIDE_OF, robot_pose, stance
-from simhost.world import ROLES, RobotSnapshot, TickSnapshot
+from simhost.world import ROLES, RobotSnapshot, TickSnapshot, WorldRefusalError
+
+log = logging.getLogger("tandem.world")
 
 CONTACT_M = 1e-4  # a sole this close to the ground is on it
 
+__all__ = ["LipmWorld", "WorldRefusalError", "refusals"]
 
-class WorldRefusalError(TandemError):
-    """The world cannot play a scenario as written; says which field and why."""
+
+def refusals(scenario: Scenario) -> list[str]:
+    """What the kinematic world cannot play of a scenario, each naming its field."""
+    return [
+        f"world.{role}.pushes: the LIPM world is kinematic (its bodies take their joint "
+        "targets exactly) and cannot be pushed; run it in MuJoCo (--world mujoco) or offline "
+        "(tandem offline)"
+        for role in ROLES
+        if scenario.body_of(role).pushes
+    ]
 
 
 @dataclass
@@ -102,30 +119,41 @@ class KinematicBody:
         self.feet[other] = np.array([sole[0], sole[1], max(sole[2], 0.0)])
         self.com_history.append((torso @ np.append(whole_body_com(self.joints), 1.0))[:2])
 
+    def acceleration_previous(self, ts_s: float) -> Array:
+        """The CoM's acceleration at the previous tick (central difference), own frame."""
+        older, previous, now = self.com_history
+        return (now - 2 * previous + older) / ts_s**2
+
     def true_zmp_previous(self, ts_s: float) -> Array:
         """ZMP of the previous tick from the central difference of the CoM."""
-        older, previous, now = self.com_history
-        acceleration = (now - 2 * previous + older) / ts_s**2
         height = self.mismatch.com_height_m or self.model_height_m
         offset = np.asarray(self.mismatch.zmp_offset_m)
+        acceleration = self.acceleration_previous(ts_s)
+        previous = self.com_history[1]
         return previous - height / self.gravity * acceleration + self.slope_bias_own + offset
+
+    def friction_needed(self, ts_s: float) -> float:
+        """The friction coefficient the soles needed at the previous tick: |horizontal ground
+        force| / normal force = |ẍ/g + tan α| (α the floor's slope along each axis, own frame;
+        the ground holds the body against the slope and accelerates its CoM)."""
+        height = self.mismatch.com_height_m or self.model_height_m
+        tan_slope = -self.slope_bias_own / height
+        return float(np.hypot(*(self.acceleration_previous(ts_s) / self.gravity + tan_slope)))
 
 
 class LipmWorld:
     """The kinematic LIPM world (see the module docstring)."""
 
     def __init__(self, scenario: Scenario) -> None:
-        for role in ROLES:
-            if scenario.body_of(role).pushes:
-                raise WorldRefusalError(
-                    f"{scenario.source}: world.{role}.pushes: the LIPM world is kinematic (its "
-                    "bodies take their joint targets exactly) and cannot be pushed; run it in "
-                    "MuJoCo (--world mujoco) or offline (tandem offline)"
-                )
+        refused = refusals(scenario)
+        if refused:
+            raise WorldRefusalError(f"{scenario.source}: " + "; ".join(refused))
         self.scenario = scenario
         self.body_names: list[str] = []
         self.destination_xy: tuple[float, float] | None = None
         self.ts_s = scenario.model.ts_s
+        self.friction_max = {role: 0.0 for role in ROLES}
+        self.slipped_at_tick: dict[str, int | None] = {role: None for role in ROLES}
         self.rngs = {  # the FSRs' noise: a stream per robot, whatever order they are read in
             role: np.random.default_rng([scenario.world.seed, i]) for i, role in enumerate(ROLES)
         }
@@ -150,7 +178,7 @@ class LipmWorld:
             model_height_m=scenario.model.com_height_m,
             feet={SIDE_OF[foot]: xyz.copy() for foot, xyz in gait.feet_at(0.0).items()},
             joints=stance(scenario, role),
-            gravity=scenario.model.gravity_mps2,
+            gravity=STANDARD_GRAVITY_MPS2,
         )
 
     def pose(self, role: str) -> Pose2:
@@ -160,12 +188,17 @@ class LipmWorld:
         body = self.bodies[role]
         held = self.load_timeline.load_kg(max(k - 1, 0) * self.ts_s)
         zmp = body.true_zmp_previous(self.ts_s) + load_zmp_shift(body.joints, held)
-        noise = self.scenario.world.zmp_noise_std_m
-        if noise > 0:
-            zmp = zmp + self.rngs[role].normal(0.0, noise, 2)
         contacts = {s: body.feet[s][:2] for s in Side if body.contacts[s]}
         weight = body.mismatch.mass_kg * body.gravity
         forces, _ = distribute_weight(zmp, contacts, weight)
+        noise = self.scenario.world.zmp_noise_std_m
+        if noise > 0:  # each sole's centre of pressure read off, as in MuJoCo (sensing.py)
+            draws = {side: self.rngs[role].normal(0.0, noise, 2) for side in Side}
+            loads = {side: float(forces[side].sum()) for side in Side}
+            total = sum(loads.values())
+            if total > 0:
+                shift = sum(loads[side] / total * draws[side] for side in Side)
+                forces, _ = distribute_weight(zmp + shift, contacts, weight)
         return Sensors(
             **header,
             tick=k,
@@ -192,18 +225,45 @@ class LipmWorld:
     def snapshot(self, k: int) -> TickSnapshot:
         robots = {}
         for role, body in self.bodies.items():
+            self._check_friction(role, body, k)
             robots[role] = RobotSnapshot(
                 com_m=body.pose.to_world(np.asarray(body.com_history[-1])),
                 feet_m=np.array([body.pose.to_world(body.feet[s][:2]) for s in Side]),
             )
         return TickSnapshot(k, robots)
 
+    def _check_friction(self, role: str, body: KinematicBody, k: int) -> None:
+        """The friction the soles needed at tick k − 1, against the floor's."""
+        if k < 2:
+            return  # the central difference needs two ticks of commanded motion
+        needed = body.friction_needed(self.ts_s)
+        self.friction_max[role] = max(self.friction_max[role], needed)
+        friction = self.scenario.world.friction
+        if needed > friction and self.slipped_at_tick[role] is None:
+            self.slipped_at_tick[role] = k - 1
+            log.error(
+                "the %s's soles SLIP at tick %d: the walk needs friction %.2f, the floor has "
+                "%.2f (the kinematic world holds them)",
+                role,
+                k - 1,
+                needed,
+                friction,
+            )
+
     def physics_track(self) -> None:
         """The kinematic world has no stretcher, contacts or soles."""
         return None
 
     def report(self) -> dict[str, dict[str, Any]]:
-        return {role: {"clamped_commands": 0, "fell_at_tick": None} for role in ROLES}
+        return {
+            role: {
+                "clamped_commands": 0,
+                "fell_at_tick": None,
+                "slipped_at_tick": self.slipped_at_tick[role],
+                "friction_needed_max": self.friction_max[role],
+            }
+            for role in ROLES
+        }
 
     def log_scene(self, recorder: Any) -> None:
         """The kinematic world has no shapes of its own (the observers draw the bodies)."""

@@ -41,6 +41,18 @@ class WorldOptions:
     friction: float | None = None  # None: the scenario's
 
 
+def world_refusals(scenario: Scenario, kind: str) -> list[str]:
+    """What a world cannot play of a scenario, each naming its field (none: it plays it all);
+    build_world raises WorldRefusalError with these."""
+    if kind == "lipm":
+        from simhost.lipm_world import refusals
+
+        return refusals(scenario)
+    from simhost.physics.placement import stretcher_refusals
+
+    return stretcher_refusals(scenario)
+
+
 def build_world(scenario: Scenario, options: WorldOptions) -> World:
     """The world of a scenario (WorldRefusalError, naming the field, for what it cannot play)."""
     if options.kind == "lipm":

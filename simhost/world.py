@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from common.clock import SIM_EPOCH, from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
+from common.errors import TandemError
 from common.protocol.codec import Header
 from common.protocol.messages import Sensors
 from common.robot.task import task_end_ns
@@ -24,6 +25,10 @@ if TYPE_CHECKING:
     from simhost.physics.track import PhysicsTrack
 
 ROLES = ("leader", "follower")
+
+
+class WorldRefusalError(TandemError):
+    """The world cannot play a scenario as written; says which field and why."""
 
 
 @dataclass(frozen=True)

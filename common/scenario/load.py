@@ -104,6 +104,11 @@ class Scenario:
     def stabiliser_on(self) -> bool:
         return self.settings.stabiliser.enabled
 
+    def changed(self, table: str, fields: tuple[str, ...] | None = None) -> list[str]:
+        """`table.field = value` for each of a table's fields (all, or `fields`) the scenario
+        sets away from the schema's default (a nested table: `table.sub.field`)."""
+        return _changed(getattr(self.settings, table), table, fields)
+
     def with_settings(self, **tables: Any) -> Scenario:
         """The same scenario with some of its tables replaced (e.g. `world=WorldSettings()`)."""
         return build_scenario(msgspec.structs.replace(self.settings, **tables), self.source)
@@ -124,6 +129,20 @@ class Scenario:
     def follower_gait(self) -> GaitPlan:
         """The follower's mirror walk in its own frame (Eq. 17 with the offset)."""
         return self.leader_gait.transformed(self.follower_pose, self.formation.position_offset_m)
+
+
+def _changed(value: Any, where: str, fields: tuple[str, ...] | None = None) -> list[str]:
+    if value is None:
+        return []
+    default = type(value)()
+    out: list[str] = []
+    for name in fields or value.__struct_fields__:
+        mine, theirs = getattr(value, name), getattr(default, name)
+        if isinstance(mine, schema.Table):
+            out += _changed(mine, f"{where}.{name}") if mine != theirs else []
+        elif mine != theirs:
+            out.append(f"{where}.{name} = {mine!r}")
+    return out
 
 
 def _footsteps(gait: schema.GaitSettings, problems: list[str]) -> list[Footstep]:

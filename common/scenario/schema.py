@@ -87,11 +87,10 @@ class Push(Table, frozen=True):
 class BodySettings(Table, frozen=True):
     """`[world.leader]`, `[world.follower]`: how one body differs from its robot's model."""
 
-    com_height_m: Positive | None = None  # None: the model's
+    com_height_m: Positive | None = None  # the body's true CoM height (None: the model's)
     zmp_offset_m: Vec2 = (0.0, 0.0)
     pushes: list[Push] = []
     mass_kg: Positive = 5.305
-    com_raise_m: float = 0.0
 
 
 class WorldSettings(Table, frozen=True):
@@ -101,7 +100,6 @@ class WorldSettings(Table, frozen=True):
     zmp_noise_std_m: NonNegative = 0.0  # FSR centre-of-pressure noise, per axis
     friction: Positive = 1.0
     seed: int = 0
-    preroll_s: NonNegative = 3.0  # LIPM world: standing under control before the plan starts
     stretcher_mass_kg: Positive = 0.5
     stretcher_length_m: Positive = 1.0
     leader: BodySettings = msgspec.field(default_factory=BodySettings)

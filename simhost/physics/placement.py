@@ -22,7 +22,7 @@ from common.scenario import Scenario
 from simhost.floor import gravity_in_floor
 from simhost.physics.model import StretcherSpec, WorldSpec, world_xml
 from simhost.stance import standing_joints, standing_torso_offset
-from simhost.world import ROLES
+from simhost.world import ROLES, WorldRefusalError
 
 SIDE_OF = {Foot.LEFT: Side.LEFT, Foot.RIGHT: Side.RIGHT}
 GRIPS = (
@@ -94,14 +94,44 @@ def _hands_at_the_grasp(
     }
 
 
+def _placements(scenario: Scenario) -> tuple[RobotPlacement, ...]:
+    return tuple(torso_placement(scenario, r, stance(scenario, r)) for r in ROLES)
+
+
+def _grip_span(hands: dict[str, Array]) -> tuple[float, float]:
+    """The leader's and the follower's hands' mean x at the grasp (world frame)."""
+    near = float(np.mean([hands[f"leader_{s.value}_hand"][0] for s in Side]))
+    far = float(np.mean([hands[f"follower_{s.value}_hand"][0] for s in Side]))
+    return near, far
+
+
+def stretcher_refusals(scenario: Scenario, hands: dict[str, Array] | None = None) -> list[str]:
+    """The stretcher must reach both robots' hands: its handles sit where the hands grasp, on
+    its poles (each field at fault named)."""
+    if hands is None:
+        hands = _hands_at_the_grasp(scenario, _placements(scenario))
+    near, far = _grip_span(hands)
+    length = scenario.world.stretcher_length_m
+    if length < far - near:
+        return [
+            f"world.stretcher_length_m: {length} m is shorter than the {far - near:.3f} m "
+            "between the robots' hands at the grasp (formation.follower_pose): its handles "
+            "would lie beyond its poles"
+        ]
+    return []
+
+
 def world_spec(scenario: Scenario, friction: float | None = None) -> WorldSpec:
-    """The whole world: both robots standing at their starts, the stretcher at their hands."""
-    placements = tuple(torso_placement(scenario, r, stance(scenario, r)) for r in ROLES)
+    """The whole world: both robots standing at their starts, the stretcher at their hands
+    (WorldRefusalError for a stretcher that cannot reach them)."""
+    placements = _placements(scenario)
     hands = _hands_at_the_grasp(scenario, placements)
+    refused = stretcher_refusals(scenario, hands)
+    if refused:
+        raise WorldRefusalError(f"{scenario.source}: " + "; ".join(refused))
     leader = [hands["leader_left_hand"], hands["leader_right_hand"]]
     follower = [hands["follower_left_hand"], hands["follower_right_hand"]]
-    near_x = float(np.mean([h[0] for h in leader]))
-    far_x = float(np.mean([h[0] for h in follower]))
+    near_x, far_x = _grip_span(hands)
     width = float(np.mean([abs(a[1] - b[1]) for a, b in (leader, follower)]))
     height = float(np.mean([h[2] for h in hands.values()]))
     length = scenario.world.stretcher_length_m

@@ -22,7 +22,7 @@ import numpy as np
 from common.clock import SIM_EPOCH, from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
-from common.plant import NAO_MASS_KG
+from common.plant import NAO_MASS_KG, push_tick
 from common.protocol.codec import Header
 from common.protocol.messages import Sensors
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
@@ -169,11 +169,13 @@ class MujocoWorld:
 
     def _scale_masses(self) -> None:
         """`[world.<role>] mass_kg`: the body is that heavy (every link scaled, the CoM where
-        it was) while the robot's own model keeps NAO's mass. `com_raise_m`: the whole body's
-        CoM sits that much higher (lower, < 0) than the robot's link table puts it — the
-        torso's and the head's CoMs moved up by raise · M / (m_torso + m_head). `zmp_offset_m`
-        (x, y, the robot's frame): the whole body's CoM sits that far from where the link
-        table puts it, so that standing its ZMP does (the torso's and head's CoMs moved)."""
+        it was) while the robot's own model keeps NAO's mass. `com_height_m`: the body's true
+        CoM height when the robot puts its modelled CoM at the model's (`[model]
+        com_height_m`): the whole body's CoM sits the difference higher (lower, < 0) than the
+        robot's link table puts it — the torso's and the head's CoMs moved up by
+        raise · M / (m_torso + m_head). `zmp_offset_m` (x, y, the robot's frame): the whole
+        body's CoM sits that far from where the link table puts it, so that standing its ZMP
+        does (the torso's and head's CoMs moved)."""
         m = self.model
         for role in ROLES:
             body = self.scenario.body_of(role)
@@ -182,7 +184,9 @@ class MujocoWorld:
             if abs(scale - 1.0) > 1e-9:
                 m.body_mass[ids] *= scale
                 m.body_inertia[ids] *= scale
-            shift = np.array([*body.zmp_offset_m, body.com_raise_m])
+            height = body.com_height_m
+            raise_m = 0.0 if height is None else height - self.scenario.model.com_height_m
+            shift = np.array([*body.zmp_offset_m, raise_m])
             if np.any(shift != 0.0):
                 upper = [m.body(f"{role}_{name}").id for name in ("torso", "head")]
                 share = m.body_mass[ids].sum() / m.body_mass[upper].sum()
@@ -262,14 +266,14 @@ class MujocoWorld:
 
     def _push_forces(self, k: int) -> bool:
         """Pushes of the scenario (`[world.<role>] pushes`, time from the walk's start, impulse
-        in the leader's frame) due in tick k: each as a force on its robot's torso for one
-        physics step (F = J / dt). True when one is applied."""
-        t0 = k * self.ts_s - self.timeline.walk_start_s
-        t1 = t0 + self.ts_s
+        in the leader's frame) due in tick k (the tick nearest the walk's start plus its time,
+        common/plant.py push_tick): each as a force on its robot's torso for one physics step
+        (F = J / dt). True when one is applied."""
+        walk = self.timeline.tick(self.timeline.walk_start_s)
         pushed = False
         for role, body in self.bodies.items():
             for push in self.scenario.body_of(role).pushes:
-                if t0 <= push.time_s < t1:
+                if walk + push_tick(push.time_s, self.ts_s) == k:
                     self.data.xfrc_applied[body.torso, :3] += (
                         np.array([*push.impulse_ns, 0.0]) / TIMESTEP_S
                     )

@@ -232,11 +232,21 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
 
 
 def _with_bodies(text: str, line: str) -> str:
-    """Both bodies given a `[world.<role>]` line (mass_kg, com_raise_m: simhost's bodies
-    differ so from the robots' own model)."""
+    """Both bodies given a `[world.<role>]` line (mass_kg: simhost's bodies differ so from
+    the robots' own model)."""
     for role in ("leader", "follower"):
         text = text.replace(f"[world.{role}]\n", f"[world.{role}]\n{line}\n", 1)
     return text
+
+
+def _with_com_height(text: str, height_m: float) -> str:
+    """Both bodies' true CoM at `height_m` (the robots' model: 0.26 m)."""
+    lines = [
+        f"com_height_m = {height_m}" if line.startswith("com_height_m") else line
+        for line in text.splitlines()
+    ]
+    assert sum(line.startswith("com_height_m") for line in lines) == 2
+    return "\n".join(lines) + "\n"
 
 
 def _with_push(text: str, impulse_ns: float) -> str:
@@ -251,8 +261,8 @@ def _with_push(text: str, impulse_ns: float) -> str:
         ("friction 0.5", None, ("--friction", "0.5")),
         ("bodies 10 % heavier", partial(_with_bodies, line=f"mass_kg = {5.305 * 1.1}"), ()),
         ("bodies 10 % lighter", partial(_with_bodies, line=f"mass_kg = {5.305 * 0.9}"), ()),
-        ("CoM 10 % higher than modelled", partial(_with_bodies, line="com_raise_m = 0.026"), ()),
-        ("CoM 10 % lower than modelled", partial(_with_bodies, line="com_raise_m = -0.026"), ()),
+        ("CoM 10 % higher than modelled", partial(_with_com_height, height_m=0.286), ()),
+        ("CoM 10 % lower than modelled", partial(_with_com_height, height_m=0.234), ()),
         ("a 2 N·s lateral push on the leader mid-walk", partial(_with_push, impulse_ns=2.0), ()),
     ],
 )
