@@ -96,7 +96,8 @@ class Quiet(ProgressView):
         super().__init__(io.StringIO(), interactive=False)
 
 
-def _shown(row: Row) -> str:
+def pair_shown(row: Row) -> str:
+    """A sweep's progress: its run's worst pair error, or its status."""
     pair = row.get("pair_max_m")
     if isinstance(pair, float):
         return f"pair {1e3 * pair:6.2f} mm"
@@ -110,9 +111,11 @@ async def run_batch(
     row_of: RowOf,
     jobs: int,
     label: str,
+    shown: Callable[[Row], str] = pair_shown,
 ) -> list[Row]:
     """Every run whose key is not yet in `out/results.csv`, `jobs` at a time; every row, old
-    and new (`row_of` makes a row of a run's outcome: None when it errored, with the error)."""
+    and new (`row_of` makes a row of a run's outcome: None when it errored, with the error;
+    `shown` what the progress line says of it)."""
     out.mkdir(parents=True, exist_ok=True)
     results_path = out / "results.csv"
     have = read_rows(results_path, columns)
@@ -148,7 +151,7 @@ async def run_batch(
                 writer.writerow(row)
                 handle.flush()
                 rows.append(row)
-                progress.run_done(run.key, _shown(row))
+                progress.run_done(run.key, shown(row))
 
         await asyncio.gather(*(run_one(r) for r in todo))
     return rows

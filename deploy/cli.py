@@ -286,6 +286,28 @@ def _add_sweep(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("--timeout-s", type=float, default=600.0, help="wall-time limit per run")
 
 
+def _add_suite(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "suite",
+        help="every scenario of a folder, the improved and the baseline law side by side",
+        description="Each scenario x law is a full distributed run (world, leader, follower "
+        "over Zenoh). results.csv gets one row per run as it ends; a killed suite resumes from "
+        "it. report.md has a table per scenario with pass/fail on each threshold "
+        "(docs/experiments.md). Exit status 0 when the improved law passes every check.",
+    )
+    p.add_argument("directory", nargs="?", default="scenarios/suite", help="the scenarios' folder")
+    p.add_argument("--world", choices=["mujoco", "lipm"], default="mujoco")
+    p.add_argument(
+        "--kind", choices=["improved", "baseline", "both"], default="both", help="which laws"
+    )
+    p.add_argument("--jobs", type=int, default=1, help="runs at a time (each is three processes)")
+    p.add_argument("--out", help="the suite's folder (default runs/suite-<world>)")
+    p.add_argument("--timeout-s", type=float, default=600.0, help="wall-time limit per run")
+    p.add_argument(
+        "--figures", action="store_true", help="draw the worst runs' figures into report.md"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tandem", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -300,6 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_zenoh_config(sub)
     _add_topology(sub)
     _add_sweep(sub)
+    _add_suite(sub)
     return parser
 
 
@@ -512,6 +535,28 @@ def _run_sweep(args: argparse.Namespace) -> int:
     return run_until_signalled(lambda: run_sweep(options), "sweep", interrupted_status=130)
 
 
+def _run_suite(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from deploy.runtime import run_until_signalled
+    from deploy.suite.runner import KINDS, SuiteOptions, run_suite
+
+    _logging("suite")
+    if args.jobs < 1:
+        print("tandem suite: --jobs must be at least 1", file=sys.stderr)
+        return 2
+    options = SuiteOptions(
+        directory=Path(args.directory),
+        out=Path(args.out or f"runs/suite-{args.world}"),
+        world=args.world,
+        kinds=KINDS if args.kind == "both" else (args.kind,),
+        jobs=args.jobs,
+        timeout_s=args.timeout_s,
+        figures=args.figures,
+    )
+    return run_until_signalled(lambda: run_suite(options), "suite", interrupted_status=130)
+
+
 def _run_offline(args: argparse.Namespace) -> int:
     from common.control.preview import LoopMode
     from common.scenario import load_scenario
@@ -579,6 +624,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "zenoh-config": _run_zenoh_config,
         "topology": _run_topology,
         "sweep": _run_sweep,
+        "suite": _run_suite,
     }
     try:
         return handlers[args.command](args)

@@ -193,6 +193,12 @@ class Trace:
             series[f"{role}_com_estimate"] = np.array(
                 [(by_tick[t].com_x[0], by_tick[t].com_y[0]) for t in ticks]
             )
+            estimate = [(by_tick[t].com_x, by_tick[t].com_y) for t in ticks]  # (m, axis, 3)
+            series[f"{role}_com_estimate_state"] = (  # (m, 3, 2): x, ẋ, ẍ per axis, own frame
+                np.transpose(np.array(estimate, dtype=float), (0, 2, 1))
+                if estimate
+                else np.zeros((0, 3, 2))
+            )
         if self.physics is not None:
             p = self.physics
             rows = p.stretcher.values

@@ -149,6 +149,9 @@ def _doc_tables() -> dict[str, dict[str, str]]:
         if heading:
             current = tables.setdefault(heading.group(1), {})
             continue
+        if line.startswith("#"):  # any other heading ends the table's section
+            current = None
+            continue
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if current is not None and len(cells) >= 4 and cells[0].startswith("`"):
             for name in re.findall(r"`([a-z_0-9]+)`", cells[0]):
@@ -185,6 +188,8 @@ def test_the_docs_name_every_field_with_the_schemas_default() -> None:
     for name, kind in _schema_tables().items():
         assert name in docs, f"docs/scenarios.md has no [{name}] table"
         documented = docs[name]
+        names = {field.name for field in msgspec.structs.fields(kind)}
+        assert set(documented) <= names, f"[{name}] documents {set(documented) - names}"
         for field in msgspec.structs.fields(kind):
             if table_type(typing.get_type_hints(kind)[field.name]) is not None:
                 continue

@@ -1,0 +1,1 @@
+"""`tandem suite`: the scenario suite's runner, its thresholds and its verdict."""
