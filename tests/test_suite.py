@@ -177,18 +177,20 @@ def test_the_table_has_a_line_per_check_with_both_laws() -> None:
 def test_resuming_drops_the_rows_of_a_file_since_changed(tmp_path: Path) -> None:
     path = tmp_path / "results.csv"
     rows = [
-        {"run": "a-improved", "stamp": "s1", "status": "ok"},
-        {"run": "b-improved", "stamp": "old", "status": "ok"},
-        {"run": "c-improved", "stamp": "s3", "status": "error"},
+        {"run": "a-improved", "scenario": "a", "stamp": "s1", "status": "ok"},
+        {"run": "a-baseline", "scenario": "a", "stamp": "s1", "status": "ok"},
+        {"run": "b-improved", "scenario": "b", "stamp": "old", "status": "ok"},
+        {"run": "c-improved", "scenario": "c", "stamp": "s3", "status": "error"},
+        {"run": "d-improved", "scenario": "d", "stamp": "s4", "status": "ok"},
     ]
     with path.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, COLUMNS)
         writer.writeheader()
         writer.writerows(rows)
-    _drop_stale(path, {"a-improved": "s1", "b-improved": "new", "c-improved": "s3"})
+    _drop_stale(path, {"a": "s1", "b": "new", "c": "s3"})
     with path.open() as handle:
         kept = [row["run"] for row in csv.DictReader(handle)]
-    assert kept == ["a-improved"]  # b's file changed; c errored: both run again
+    assert kept == ["a-improved", "a-baseline"]  # b changed, c errored, d is gone
 
 
 def test_a_suite_refuses_robot_tables_and_bad_names_naming_each(tmp_path: Path) -> None:

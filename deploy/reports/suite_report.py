@@ -124,16 +124,20 @@ def _impacts_section(entries: Sequence[SuiteScenario], options: SuiteOptions) ->
 
     splits = {}
     for entry in entries:
-        trace = options.out / "runs" / f"{entry.key}-improved" / "world.trace.npz"
-        if trace.exists():
-            try:
-                splits[entry.key] = phase_split(trace, entry.scenario)
-            except (KeyError, ValueError, IndexError):
-                continue  # a run cut short before it walked
+        for kind in KINDS:
+            trace = options.out / "runs" / f"{entry.key}-{kind}" / "world.trace.npz"
+            if trace.exists():
+                try:
+                    splits[(entry.key, kind)] = phase_split(trace, entry.scenario)
+                except (KeyError, ValueError, IndexError):
+                    continue  # a run cut short before it walked
     if not splits:
         return []
     lines = [
-        "## Where the pair's velocity and acceleration errors arise (improved law)",
+        "## Where the pair's velocity and acceleration errors arise",
+        "",
+        "Both laws walk the same body through the same landings: what the laws share is the "
+        "body's, what the estimates do not see is the body's own motion.",
         "",
         f"Max |error| per phase, x / y. *landing*: within {LANDING_WINDOW_S * 1e3:.0f} ms after "
         "either robot's foot comes down; *lift-off*: as long after either robot's foot leaves "
@@ -142,39 +146,39 @@ def _impacts_section(entries: Sequence[SuiteScenario], options: SuiteOptions) ->
         "*true*: from the bodies' CoMs (the metric, unfiltered); *estimate*: from the robots' "
         "own CoM observers (what their controllers act on).",
         "",
-        "| scenario | source | "
+        "| scenario | law | source | "
         + " | ".join(f"velocity {p} mm/s" for p in PHASES)
         + " | "
         + " | ".join(f"acceleration {p} m/s²" for p in PHASES)
         + " |",
-        "|" + "---|" * (2 + 2 * len(PHASES)),
+        "|" + "---|" * (3 + 2 * len(PHASES)),
     ]
-    for key, split in splits.items():
+    for (key, kind), split in splits.items():
         for source in SOURCES:
             v = split.max[(source, "velocity")] * 1e3
             a = split.max[(source, "acceleration")]
             cells = [f"{row[0]:.1f} / {row[1]:.1f}" for row in v]
             cells += [f"{row[0]:.2f} / {row[1]:.2f}" for row in a]
-            lines.append(f"| {key} | {source} | " + " | ".join(cells) + " |")
+            lines.append(f"| {key} | {kind} | {source} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "The ticks over the paper's bound (20 / 15 mm/s, 0.6 / 0.45 m/s²) that lie in a "
         "landing, as a share of all the ticks over it (x / y; — none over); the landings' "
         "share of the task's ticks beside it:",
         "",
-        "| scenario | source | landings' share of ticks | velocity | acceleration |",
-        "|---|---|---|---|---|",
+        "| scenario | law | source | landings' share of ticks | velocity | acceleration |",
+        "|---|---|---|---|---|---|",
     ]
 
     def share(values: Any) -> str:
         return " / ".join("—" if np.isnan(v) else f"{100 * v:.0f} %" for v in values)
 
-    for key, split in splits.items():
+    for (key, kind), split in splits.items():
         for source in SOURCES:
             velocity = share(split.landing_share_over(source, "velocity"))
             acceleration = share(split.landing_share_over(source, "acceleration"))
             lines.append(
-                f"| {key} | {source} | {100 * split.landing_share:.0f} % | {velocity} | "
+                f"| {key} | {kind} | {source} | {100 * split.landing_share:.0f} % | {velocity} | "
                 f"{acceleration} |"
             )
     return [*lines, ""]

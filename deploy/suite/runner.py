@@ -220,9 +220,10 @@ def _shown(row: Row) -> str:
 
 
 def _drop_stale(path: Path, stamps: dict[str, str]) -> None:
-    """Rows of a file since changed (or of another world) are run again: rewritten out."""
+    """Rows of a file since changed (or of another world, or gone from the folder) are run
+    again: rewritten out (stamps: scenario → its stamp now)."""
     rows = read_rows(path, COLUMNS)
-    kept = [r for r in rows.values() if stamps.get(r["run"]) == r["stamp"]]
+    kept = [r for r in rows.values() if stamps.get(r["scenario"]) == r["stamp"]]
     if len(kept) != len(rows):
         rewrite_rows(path, COLUMNS, kept)
 
@@ -235,7 +236,7 @@ async def run_suite(options: SuiteOptions) -> int:
     entries = load_suite(options.directory, options.world)
     by_key = {f"{e.key}-{kind}": (e, kind) for e in entries for kind in options.kinds}
     results_path = options.out / "results.csv"
-    _drop_stale(results_path, {key: e.stamp for key, (e, _) in by_key.items()})
+    _drop_stale(results_path, {e.key: e.stamp for e in entries})
     runs = [
         BatchRun(
             key,
