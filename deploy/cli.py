@@ -72,6 +72,12 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
     p.set_defaults(default_mode=default_mode)
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
     _add_tls(p)
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="the run key every process of the run shares (tandem keygen FILE; else "
+        "$TANDEM_RUN_KEY): every message is tagged with it and checked (docs/protocol.md)",
+    )
     _add_rerun(p, "where this process logs (default: save runs/<run>/<role>.rrd)")
     p.add_argument("--rerun-dir", metavar="DIR", help="where --rerun save writes (runs/<run>)")
 
@@ -178,6 +184,12 @@ def _add_router(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     )
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
     _add_tls(p)
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="with --tls: the run key (else $TANDEM_RUN_KEY); each role logs in with a "
+        "password derived from it, so a certificate alone opens no session",
+    )
 
 
 def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -219,6 +231,17 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
 
 
+def _add_keygen(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "keygen",
+        help="write a new run key: every process of a run needs the same one (--key FILE)",
+        description="32 random bytes as 64 hex digits, readable by you only; never overwrites. "
+        "Copy it to each host of the run (or give it as $TANDEM_RUN_KEY); `tandem demo` "
+        "makes one per run by itself.",
+    )
+    p.add_argument("file", help="where to write it")
+
+
 def _add_figures(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "figures",
@@ -240,6 +263,13 @@ def _add_zenoh_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--tls", metavar="DIR", required=True, help="certificate directory")
     p.add_argument("--listen", action="append", default=[], metavar="ENDPOINT")
     p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT")
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="add the role's login derived from this run key (the router's: with "
+        "--credentials, where its user:password file is written)",
+    )
+    p.add_argument("--credentials", metavar="FILE", help="router: write its logins here")
 
 
 def _add_topology(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -319,6 +349,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_router(sub)
     _add_demo(sub)
     _add_figures(sub)
+    _add_keygen(sub)
     _add_zenoh_config(sub)
     _add_topology(sub)
     _add_sweep(sub)
@@ -334,6 +365,11 @@ def _session(args: argparse.Namespace) -> SessionConfig:
     if mode is None and args.zenoh_config:
         mode = mode_in_file(args.zenoh_config)  # the file's, unless --mode says otherwise
     mode = mode or args.default_mode
+    auth = None
+    if hasattr(args, "key"):  # a process of a run: its messages are tagged and checked
+        from common.protocol.auth import RunAuth, load_run_key
+
+        auth = RunAuth(load_run_key(args.key), args.run, role)
     return SessionConfig(
         Mode(mode),
         tuple(args.listen),
@@ -341,6 +377,7 @@ def _session(args: argparse.Namespace) -> SessionConfig:
         config_file=args.zenoh_config,
         tls_dir=args.tls,
         role=role,
+        auth=auth,
     )
 
 
@@ -446,6 +483,19 @@ def _run_router(args: argparse.Namespace) -> int:
     _logging("router")
     default = "tls/0.0.0.0:7447" if args.tls else "tcp/0.0.0.0:7447"
     listen = tuple(args.listen) or (() if args.zenoh_config else (default,))
+    auth, credentials = None, None
+    if args.tls:  # the run's roles log in: the router checks them against the run key
+        import tempfile
+        from pathlib import Path
+
+        from common.protocol.auth import RunAuth, load_run_key
+        from common.protocol.keys import ANY_RUN
+        from common.transport.security import write_credentials
+
+        run_key = load_run_key(args.key)
+        auth = RunAuth(run_key, ANY_RUN, "router")
+        directory = tempfile.TemporaryDirectory(prefix="tandem-router-")
+        credentials = write_credentials(run_key, Path(directory.name) / "logins")
     session = SessionConfig(
         Mode.ROUTER,
         listen,
@@ -453,6 +503,8 @@ def _run_router(args: argparse.Namespace) -> int:
         config_file=args.zenoh_config,
         tls_dir=args.tls,
         role="router",
+        auth=auth,
+        credentials=credentials,
     )
     return run_until_signalled(lambda: serve(session), "router", interrupted_status=0)
 
@@ -490,6 +542,16 @@ def _run_demo(args: argparse.Namespace) -> int:
     return run_until_signalled(lambda: run_demo(options), "demo", interrupted_status=130)
 
 
+def _run_keygen(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.protocol.auth import write_run_key
+
+    write_run_key(Path(args.file))
+    print(f"wrote a run key to {args.file}: give it to every process of the run (--key)")
+    return 0
+
+
 def _run_figures(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -504,9 +566,18 @@ def _run_figures(args: argparse.Namespace) -> int:
 def _run_zenoh_config(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from common.transport.security import TlsFiles, tls_config
+    from common.transport.security import TlsFiles, tls_config, write_credentials
 
     mode = "router" if args.role == "router" else "client"
+    run_key, credentials = None, None
+    if args.key is not None:
+        from common.protocol.auth import load_run_key
+
+        run_key = load_run_key(args.key)
+        if mode == "router":
+            if args.credentials is None:
+                raise TandemError("a router's logins need --credentials FILE to be written to")
+            credentials = write_credentials(run_key, Path(args.credentials))
     document = tls_config(
         args.role,
         mode,
@@ -514,6 +585,8 @@ def _run_zenoh_config(args: argparse.Namespace) -> int:
         tuple(args.connect),
         TlsFiles(Path(args.tls)),
         check_files=False,
+        run_key=run_key,
+        credentials=credentials,
     )
     print(json.dumps(document, indent=2))
     return 0
@@ -621,6 +694,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "router": _run_router,
         "demo": _run_demo,
         "figures": _run_figures,
+        "keygen": _run_keygen,
         "zenoh-config": _run_zenoh_config,
         "topology": _run_topology,
         "sweep": _run_sweep,
