@@ -290,3 +290,24 @@ def test_the_split_puts_each_error_in_its_phase_true_and_estimated(tmp_path: Pat
     assert np.nanmax(np.delete(estimated[:, 0], [1, 2])) == pytest.approx(0.0, abs=1e-12)
     assert split.landing_share_over("true", "velocity")[0] == 1.0
     assert np.isnan(split.landing_share_over("true", "velocity")[1])  # none over in y
+
+
+def test_the_docs_state_the_thresholds_of_thresholds_py() -> None:
+    """docs/experiments.md's thresholds table says each bound as deploy/suite/thresholds.py
+    has it (the numbers live there; the docs repeat them)."""
+    from deploy.suite.thresholds import BIAS_RATIO, NO_WORSE_SHARE
+
+    docs = (SUITE.parent.parent / "docs" / "experiments.md").read_text()
+    table = docs.split("## Thresholds", 1)[1].split("\n## ", 1)[0]
+    velocity, acceleration = PAIR[2:4], PAIR[4:6]
+    for text in (
+        f"| ≤ {ZMP_STEADY[0].limit * 1e3:g} mm |",
+        f"| ≤ {PAIR[0].limit * 1e3:g} mm |",
+        f"| ≤ {velocity[0].limit * 1e3:g} / {velocity[1].limit * 1e3:g} mm/s |",
+        f"| ≤ {acceleration[0].limit:g} / {acceleration[1].limit:g} m/s² |",
+        f"| ≤ {STRETCHER[0].limit:g} N |",
+        f"| ≤ {STRETCHER[1].limit:g}° |",
+        f"improved ≤ {1 + NO_WORSE_SHARE:g} × baseline + {PAIR[0].tolerance * 1e3:g} mm",
+        f"baseline ≥ {BIAS_RATIO:g} × improved",
+    ):
+        assert text in table, text
