@@ -106,4 +106,5 @@ async def test_the_suite_in_mujoco_reports_the_stretcher_and_both_laws(tmp_path:
     ]
     assert "| stretcher internal force max | ≤ 0.6 N |" in report
     assert "![pair_displacement_error](runs/slope-improved/pair_displacement_error.png)" in report
-    assert "| slope | true |" in report  # the pair's errors split by phase
+    for law in ("improved", "baseline"):  # the pair's errors split by phase
+        assert f"| slope | {law} | true |" in report and f"| slope | {law} | estimate |" in report
