@@ -150,8 +150,8 @@ class DemoRun:
         world_file = self.directory / "world.json"
         if not world_file.exists():
             raise DemoError(
-                f"the world wrote no metrics ({world_file}); its log:\n"
-                f"{self.children['simhost'].log_tail()}"
+                f"the world wrote no metrics ({world_file}):\n{_explain(codes, self)}\n"
+                f"its log:\n{self.children['simhost'].log_tail()}"
             )
         world = json.loads(world_file.read_text())
         metrics = run_metrics(

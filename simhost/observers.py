@@ -7,6 +7,7 @@ compute); everything derived — errors, margins, hulls — is computed once at 
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -24,7 +25,7 @@ from common.control.metrics import (
 from common.events import Progress, emit
 from common.protocol.messages import RobotState
 from common.robot.nao import JOINT_ORDER
-from common.viz.recorder import RunRecorder
+from common.viz.recorder import SEND_EVERY_S, RunRecorder
 from simhost.world import ROLES, TickSnapshot, Timeline
 
 if TYPE_CHECKING:
@@ -238,8 +239,8 @@ class Trace:
 class RerunLog:
     """The world's part of the run's recording: the scene once (the world draws it), every
     body's pose and the robots' CoM per tick, the bodies' tilt and the stretcher's, the pair's
-    displacement error — buffered per tick, sent as columns at the end (or per tick when the
-    viewer is live)."""
+    displacement error — buffered per tick and sent as columns every SEND_EVERY_S of wall time
+    and at the end (a world killed mid-run loses at most that much)."""
 
     def __init__(
         self,
@@ -254,6 +255,8 @@ class RerunLog:
         self.physics = physics
         self.poses = Series((len(body_names), 7)) if body_names else None
         self.ticks: list[int] = []
+        self._sent = 0  # ticks already sent
+        self._sent_at = time.monotonic()
 
     def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
         if not self.recorder.enabled:
@@ -261,42 +264,49 @@ class RerunLog:
         self.ticks.append(snapshot.tick)
         if self.poses is not None and snapshot.body_poses is not None:
             self.poses.append(snapshot.body_poses)
+        if time.monotonic() - self._sent_at >= SEND_EVERY_S:
+            self._send()
+            self.recorder.stream.flush(timeout_sec=0.0)
+            self._sent_at = time.monotonic()
 
     def finish(self, states: States) -> dict[str, Any]:
-        recorder = self.recorder
-        if not recorder.enabled or not self.ticks:
-            return {}
-        ticks = np.array(self.ticks)
-        if self.poses is not None and self.poses.count:
-            poses = self.poses.values
-            n = min(len(ticks), len(poses))
-            for i, name in enumerate(self.body_names):
-                wxyz = poses[:n, i, 3:]
-                recorder.pose_columns(
-                    f"world/bodies/{name}", ticks[:n], poses[:n, i, :3], wxyz[:, [1, 2, 3, 0]]
-                )
-        for role, series in self.bodies.com.items():
-            com = series.values
-            n = min(len(ticks), len(com))
-            xyz = np.column_stack([com[:n], np.zeros(n)])
-            unit = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
-            recorder.pose_columns(f"world/{role}/com", ticks[:n], xyz, unit)
-        if self.physics is not None:
-            self._physics_series(ticks)
-        error = self.bodies.displacement_error()
-        n = min(len(ticks), len(error))
-        for i, axis in enumerate("xy"):
-            recorder.scalar_columns(f"pair/displacement_error/{axis}", ticks[:n], error[:n, i])
+        if self.recorder.enabled and self.ticks:
+            self._send()
         return {}
 
-    def _physics_series(self, ticks: Array) -> None:
+    def _send(self) -> None:
+        """The ticks not sent yet, as columns."""
+        recorder, a = self.recorder, self._sent
+        ticks = np.array(self.ticks)
+        b = len(ticks)
+        if self.poses is not None and self.poses.count:
+            poses = self.poses.values[a:b]
+            for i, name in enumerate(self.body_names):
+                wxyz = poses[:, i, 3:]
+                recorder.pose_columns(
+                    f"world/bodies/{name}", ticks[a:b], poses[:, i, :3], wxyz[:, [1, 2, 3, 0]]
+                )
+        for role, series in self.bodies.com.items():
+            com = series.values[a:b]
+            xyz = np.column_stack([com, np.zeros(len(com))])
+            unit = np.tile([0.0, 0.0, 0.0, 1.0], (len(com), 1))
+            recorder.pose_columns(f"world/{role}/com", ticks[a : a + len(com)], xyz, unit)
+        if self.physics is not None:
+            self._physics_series(ticks, a, b)
+        error = self.bodies.displacement_error()[a:b]
+        for i, axis in enumerate("xy"):
+            recorder.scalar_columns(
+                f"pair/displacement_error/{axis}", ticks[a : a + len(error)], error[:, i]
+            )
+        self._sent = b
+
+    def _physics_series(self, ticks: Array, a: int, b: int) -> None:
         assert self.physics is not None
         p, recorder = self.physics, self.recorder
         for role in ROLES:
-            tilt = p.tilt[role].values
-            n = min(len(ticks), len(tilt))
-            recorder.scalar_columns(f"world/{role}/tilt_rad", ticks[:n], tilt[:n])
-        rows = p.stretcher.values
-        n = min(len(ticks), len(rows))
-        recorder.scalar_columns("world/stretcher/tilt_deg", ticks[:n], np.degrees(rows[:n, 1]))
-        recorder.scalar_columns("world/stretcher/internal_force_n", ticks[:n], rows[:n, 2])
+            tilt = p.tilt[role].values[a:b]
+            recorder.scalar_columns(f"world/{role}/tilt_rad", ticks[a : a + len(tilt)], tilt)
+        rows = p.stretcher.values[a:b]
+        at = ticks[a : a + len(rows)]
+        recorder.scalar_columns("world/stretcher/tilt_deg", at, np.degrees(rows[:, 1]))
+        recorder.scalar_columns("world/stretcher/internal_force_n", at, rows[:, 2])

@@ -134,6 +134,7 @@ class RobotLoop:
         self.stop_reason: StopReason | None = None
         self.stop_tick: int | None = None
         self.final_tick = 0  # the last tick the run can reach (set when the plan is agreed)
+        self._answered_at = time.monotonic()  # wall: when this robot last sent a command
         self.standing_tick: int | None = None
 
     # --- the run --------------------------------------------------------------------------
@@ -211,6 +212,7 @@ class RobotLoop:
             if reading is None:
                 return self._world_gone(last_tick, feed, body)
             missed = reading.tick - last_tick - 1  # ticks the world stepped without us
+            stalled_s = 0.0 if last_tick < 0 else time.monotonic() - self._answered_at
             k = last_tick = reading.tick
             self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
             self._offer(feed, k)
@@ -235,6 +237,7 @@ class RobotLoop:
                     body.ik_failure,
                     body.airborne_ticks,
                     missed,
+                    stalled_s,
                 )
             )
             if reason is not None:
@@ -260,6 +263,7 @@ class RobotLoop:
         self.hardware.write(
             JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
         )
+        self._answered_at = time.monotonic()
         state = body.state_message(k, self.stamper.header(), result, stopping, done)
         self.peer.publish(state)
         self.profile.mark("messaging")

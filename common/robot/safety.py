@@ -2,10 +2,10 @@
 
 Zenoh's link lease is 10 s, far too slow: the deadlines here count sim ticks. A robot stops
 when its legs cannot reach their target, when no sole carries weight (fallen), when the world
-or the peer is gone (their liveliness tokens), when the world stepped ticks without it (it was
-paused or starved), when the peer says it is stopping, when the peer's state stream falls
-silent, or when its newest state is too old. The first reason stops
-the robot; the monitor then stays quiet (one stop, one reason).
+or the peer is gone (their liveliness tokens), when it stalled past the world's command
+timeout or the world stepped ticks without it (it was paused or starved), when the peer says
+it is stopping, when the peer's state stream falls silent, or when its newest state is too
+old. The first reason stops the robot; the monitor then stays quiet (one stop, one reason).
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ class StopKind(enum.StrEnum):
     PEER_SILENT = "peer_silent"
     PEER_STALE = "peer_stale"
     MISSED_TICKS = "missed_ticks"
+    STALLED = "stalled"
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,7 @@ class Observations:
     ik_failure: str | None = None
     airborne_ticks: int = 0
     missed_ticks: int = 0  # world ticks stepped since this robot's last (paused, starved)
+    stalled_s: float = 0.0  # wall time since this robot last answered the world
 
 
 class SafetyMonitor:
@@ -81,6 +83,13 @@ class SafetyMonitor:
             )
         if not seen.world_alive:
             return StopReason(StopKind.WORLD_GONE, "the world (simhost) is gone")
+        if seen.stalled_s > s.command_timeout_s:
+            return StopReason(
+                StopKind.STALLED,
+                f"this robot did not answer the world for {seen.stalled_s:.1f} s (wall); the "
+                f"world holds a silent robot's command after {s.command_timeout_s} s (was it "
+                "paused or starved of CPU?)",
+            )
         if seen.missed_ticks > 0:
             return StopReason(
                 StopKind.MISSED_TICKS,

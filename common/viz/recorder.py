@@ -18,6 +18,7 @@ import logging
 import shutil
 import subprocess
 import sys
+import time
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -44,6 +45,9 @@ def parse_target(text: str) -> tuple[str, str | None]:
     raise RerunError(f"--rerun must be save, spawn, off or connect=URL, got {text!r}")
 
 
+SEND_EVERY_S = 1.0  # wall: buffered series go out this often (a kill loses at most this)
+
+
 class RunRecorder:
     """One process's logging into the run's recording."""
 
@@ -54,6 +58,7 @@ class RunRecorder:
         self.path = directory / f"{role}.rrd"
         self._scalars: dict[str, list[tuple[int, float]]] = defaultdict(list)
         self._poses: dict[str, list[tuple[int, Any, Any]]] = defaultdict(list)
+        self._sent_at = time.monotonic()
         self.stream: Any = None
         if self.kind == "off":
             return
@@ -89,6 +94,7 @@ class RunRecorder:
             self.stream.log(path, self._rr.Scalars(float(value)))
         else:
             self._scalars[path].append((k, float(value)))
+            self._send_now_and_then()
 
     def pose(self, k: int, path: str, translation: Any, quaternion_xyzw: Any = None) -> None:
         if not self.enabled:
@@ -98,6 +104,7 @@ class RunRecorder:
             self.stream.log(path, self._transform(translation, quaternion_xyzw))
         else:
             self._poses[path].append((k, translation, quaternion_xyzw))
+            self._send_now_and_then()
 
     def _transform(self, translation: Any, quaternion_xyzw: Any) -> Any:
         rr = self._rr
@@ -148,10 +155,24 @@ class RunRecorder:
             self._time(k)
             self.stream.log(path, self._rr.TextLog(message, level=level))
 
+    def _send_now_and_then(self) -> None:
+        """What was buffered goes out as columns every SEND_EVERY_S of wall time (and the file
+        is flushed), so a process killed mid-run loses at most that much of its recording."""
+        if time.monotonic() - self._sent_at >= SEND_EVERY_S:
+            self._send_buffered()
+            self.stream.flush(timeout_sec=0.0)
+            self._sent_at = time.monotonic()
+
     def close(self) -> None:
         """Send what was buffered (columnar) and flush."""
         if not self.enabled:
             return
+        self._send_buffered()
+        self.stream.flush()
+        if self.kind == "save":
+            log.info("%s: recording saved to %s", self.role, self.path)
+
+    def _send_buffered(self) -> None:
         rr = self._rr
         for path, samples in self._scalars.items():
             ticks = np.array([k for k, _ in samples])
@@ -177,9 +198,6 @@ class RunRecorder:
             )
         self._scalars.clear()
         self._poses.clear()
-        self.stream.flush()
-        if self.kind == "save":
-            log.info("%s: recording saved to %s", self.role, self.path)
 
     def _indexes(self, ticks: np.ndarray) -> list[Any]:
         rr = self._rr
