@@ -1,4 +1,4 @@
-"""Time for every process: a wall clock and a sim clock behind one interface (design.md, Time).
+"""Time for every process: a wall clock and a sim clock behind one interface (docs/protocol.md, Time).
 
 Both count nanoseconds since the Unix epoch, so plan datetimes mean the same on either: the sim
 clock starts at SIM_EPOCH. Process code reads time only through a Clock.

@@ -1,7 +1,7 @@
-"""`python -m simhost SCENARIO …` runs the world (today the LIPM world: `tandem plant`)."""
+"""`python -m simhost SCENARIO …` is `tandem simhost SCENARIO …`."""
 
 import sys
 
 from deploy.cli import main
 
-sys.exit(main(["plant", *sys.argv[1:]]))
+sys.exit(main(["simhost", *sys.argv[1:]]))

@@ -1,4 +1,4 @@
-"""The scenario's sloped floor (`[plant] floor_slope_deg`) in MuJoCo.
+"""The scenario's sloped floor (`[world] floor_slope_deg`) in MuJoCo.
 
 MuJoCo's world frame is the floor's: the floor is the plane z = 0 and the robots, the stands and
 the stretcher are built and placed on it as on a flat floor; gravity is tilted against it. On a

@@ -2,7 +2,7 @@
 
 A step is a double-support phase, in which the ZMP moves linearly from the old support point
 to the new one, followed by a single-support phase on that foot while the other swings. The
-walk starts and ends standing with the ZMP between the feet. As physics-notes.md warns, the
+walk starts and ends standing with the ZMP between the feet. The
 paper's ZMP list is not a footstep plan by itself: the first swing needs a support phase on the
 other foot first, and the walk needs a closing step back beside the last foot; both are added
 here.
@@ -349,7 +349,7 @@ class GaitPlan:
         In single support the swing finishes (the foot lands where planned), then the ZMP
         moves to the middle of the feet in one double-support time and the robot stands; in
         double support the ZMP heads for the middle of the feet from where it is. This is the
-        controlled stop of design.md, Safety: finish the step into double support, stand.
+        controlled stop (docs/robots.md, Safety): finish the step into double support, stand.
         """
         phase = self.phase_at(t_s)
         if phase.kind is PhaseKind.STAND and phase is self.phases[-1]:

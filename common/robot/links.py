@@ -1,4 +1,4 @@
-"""The primitive NAO's mass distribution: each link's mass (NAO V5 URDF, nao-facts.md) and its
+"""The primitive NAO's mass distribution: each link's mass (NAO V5 URDF: docs/nao.md) and its
 centre of mass in the link's frame (the centre of the primitive that carries it).
 
 One table for both sides of the hardware interface: simhost builds its MuJoCo bodies from it,

@@ -1,4 +1,4 @@
-"""Public NAO H25 facts (shared/nao-facts.md): link lengths, masses, joint limits, FSR sites.
+"""Public NAO H25 facts (docs/nao.md, with their sources): link lengths, masses, joint limits, FSR sites.
 
 Lengths in m, angles in rad, masses in kg. Left side given; the right mirrors y and the roll
 joints' limits.
@@ -31,7 +31,7 @@ PAPER_D5 = 0.10855
 TOTAL_MASS_KG = 5.305
 
 # The joints' position servos, as the hardware runs them (kp N·m/rad, kv N·m·s/rad, torque limit
-# N·m; physics-notes.md "values that worked"), and every joint's passive damping (N·m·s/rad) and
+# N·m: Tandem's choice for MuJoCo position servos, docs/nao.md), and every joint's passive damping (N·m·s/rad) and
 # armature (kg·m²). simhost builds its actuators from these; the robot reads its arms' load from
 # the servos' position errors with the same stiffness (common/robot/hand_load.py).
 LEG_SERVO = (300.0, 3.0, 15.0)

@@ -1,7 +1,7 @@
 """Logging a process's view of a run into the run's Rerun recording.
 
 Every process uses application id "tandem" and the run id as recording id, so their files (or
-streams) merge into one recording (design.md, Rerun). Targets:
+streams) merge into one recording (docs/architecture.md, Recording). Targets:
 
 - `save` (default): buffer in memory and write `<dir>/<role>.rrd` at the end with columnar
   sends — headless, no viewer needed, cheap per tick;
