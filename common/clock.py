@@ -1,4 +1,4 @@
-"""Time for every process: a wall clock and a sim clock behind one interface (docs/protocol.md, Time).
+"""Time for every process: a wall clock and a sim clock behind one interface (docs/protocol.md).
 
 Both count nanoseconds since the Unix epoch, so plan datetimes mean the same on either: the sim
 clock starts at SIM_EPOCH. Process code reads time only through a Clock.
@@ -11,7 +11,7 @@ import heapq
 import itertools
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from typing import Protocol
 
@@ -39,6 +39,35 @@ def from_datetime(moment: datetime) -> int:
         raise ClockError(f"datetime {moment.isoformat()} has no timezone")
     delta = moment - datetime(1970, 1, 1, tzinfo=UTC)
     return (delta.days * 86_400 + delta.seconds) * _NS + delta.microseconds * 1000
+
+
+@dataclass(frozen=True)
+class Timebase:
+    """A run's ticks, seconds and nanoseconds in one place: tick k begins at the epoch plus
+    k·Ts (sim time starts at SIM_EPOCH)."""
+
+    ts_s: float
+    epoch_ns: int = field(default_factory=lambda: from_datetime(SIM_EPOCH))
+
+    @property
+    def ts_ns(self) -> int:
+        return round(self.ts_s * _NS)
+
+    def ns(self, tick: int) -> int:
+        """The clock reading at which tick `tick` begins."""
+        return self.epoch_ns + tick * self.ts_ns
+
+    def tick_at(self, t_ns: int) -> int:
+        """The tick running at clock reading t_ns (the last that began by then)."""
+        return (t_ns - self.epoch_ns) // self.ts_ns
+
+    def seconds(self, t_ns: int) -> float:
+        """Sim seconds since the epoch of a clock reading."""
+        return (t_ns - self.epoch_ns) / _NS
+
+    def tick_of_seconds(self, t_s: float) -> int:
+        """The tick nearest a sim time (s since the epoch)."""
+        return round(t_s / self.ts_s)
 
 
 class Cancellable(Protocol):

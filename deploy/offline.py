@@ -91,88 +91,93 @@ def states_to_world(states: Array, pose: Pose2) -> Array:
     return world
 
 
-def run_offline(
-    scenario: Scenario, kind: ControllerKind, loop: LoopMode | None = None
-) -> OfflineRun:
-    """Run the scenario with one controller kind; the loop mode defaults to the scenario's."""
-    loop = loop or scenario.controller.loop
+@dataclass
+class _Pair:
+    """Both controllers and both cart-table bodies of one offline run."""
+
+    leader: LeaderController
+    follower: FollowerController
+    leader_body: LipmPlant
+    follower_body: LipmPlant
+
+
+def _pair(scenario: Scenario, kind: ControllerKind, loop: LoopMode, plan: ReferenceTrack) -> _Pair:
     model = scenario.model
     n_preview = scenario.controller.preview_steps(model.ts_s)
     gains = gains_for(kind, model, scenario.controller.weights, n_preview)
-    leader_gait, follower_gait = scenario.leader_gait, scenario.follower_gait
-    ts = model.ts_s
-    # The robots stand under their controllers from the task's start until the walk, as in
-    # the worlds (a robot is never switched on mid-task), so each run starts from its own
-    # controller's equilibrium. The reference holds the start ZMP; the stand is not recorded.
-    n_pre = round(Timeline.of(scenario).walk_start_s / ts)
-    times = np.arange(-n_pre, round(leader_gait.duration_s / ts) + 1) * ts
-    leader_plan = ReferenceTrack(leader_gait.zmp_reference(times), n_preview)
-
-    leader_start = rest_state(leader_gait.start_zmp_m)
-    follower_start = rest_state(follower_gait.start_zmp_m)
-    leader = LeaderController(model, gains, leader_plan, loop, leader_start)
+    leader_start = rest_state(scenario.leader_gait.start_zmp_m)
+    follower_start = rest_state(scenario.follower_gait.start_zmp_m)
     follower = FollowerController(
         model,
         gains,
-        leader_plan,
+        plan,
         scenario.follower_pose,
         scenario.formation,
         loop,
         follower_start,
         scenario.controller.deviation_filter_s,
     )
-    leader_body = LipmPlant(
-        model, IDENTITY_POSE, scenario.leader_body, scenario.world, leader_start, stream=0
-    )
-    follower_body = LipmPlant(
-        model,
-        scenario.follower_pose,
-        scenario.follower_body,
-        scenario.world,
-        follower_start,
-        stream=1,
+    return _Pair(
+        LeaderController(model, gains, plan, loop, leader_start),
+        follower,
+        LipmPlant(model, IDENTITY_POSE, scenario.leader_body, scenario.world, leader_start, 0),
+        LipmPlant(
+            model,
+            scenario.follower_pose,
+            scenario.follower_body,
+            scenario.world,
+            follower_start,
+            1,
+        ),
     )
 
+
+def _empty_trace(n: int) -> RobotTrace:
+    return RobotTrace(np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 3, 2)), np.empty((n, 2)))
+
+
+def run_offline(
+    scenario: Scenario, kind: ControllerKind, loop: LoopMode | None = None
+) -> OfflineRun:
+    """Run the scenario with one controller kind; the loop mode defaults to the scenario's.
+
+    The robots stand under their controllers from the task's start until the walk, as in the
+    worlds (a robot is never switched on mid-task), so each run starts from its own
+    controller's equilibrium. The reference holds the start ZMP; the stand is not recorded."""
+    loop = loop or scenario.controller.loop
+    ts = scenario.model.ts_s
+    leader_gait, follower_gait = scenario.leader_gait, scenario.follower_gait
+    n_pre = round(Timeline.of(scenario).walk_start_s / ts)
+    times = np.arange(-n_pre, round(leader_gait.duration_s / ts) + 1) * ts
+    plan = ReferenceTrack(leader_gait.zmp_reference(times), scenario.controller.preview_steps(ts))
+    pair = _pair(scenario, kind, loop, plan)
     n = times.shape[0] - n_pre
-    traces = {
-        role: {
-            "ref": np.empty((n, 2)),
-            "zmp": np.empty((n, 2)),
-            "com": np.empty((n, 3, 2)),
-            "jerk": np.empty((n, 2)),
-        }
-        for role in ("leader", "follower")
-    }
+    traces = {"leader": _empty_trace(n), "follower": _empty_trace(n)}
     for k in range(times.shape[0]):
-        leader_measured = leader_body.measure()
-        follower_measured = follower_body.measure()
-        lead = leader.step(k, leader_measured)
-        follow = follower.step(k, LeaderSample(k, leader_measured.zmp_m), follower_measured)
-        t0 = times[k]
-        leader_body.apply(lead.jerk, t0, t0 + ts)
-        follower_body.apply(follow.jerk, t0, t0 + ts)
+        leader_measured = pair.leader_body.measure()
+        follower_measured = pair.follower_body.measure()
+        lead = pair.leader.step(k, leader_measured)
+        sample = LeaderSample(k, leader_measured.zmp_m)
+        follow = pair.follower.step(k, sample, follower_measured)
+        pair.leader_body.apply(lead.jerk, times[k], times[k] + ts)
+        pair.follower_body.apply(follow.jerk, times[k], times[k] + ts)
         if k < n_pre:
             continue
         for role, out, measured in (
             ("leader", lead, leader_measured),
             ("follower", follow, follower_measured),
         ):
-            trace = traces[role]
-            trace["ref"][k - n_pre] = out.reference_m
-            trace["zmp"][k - n_pre] = measured.zmp_m
-            trace["com"][k - n_pre] = measured.com_state
-            trace["jerk"][k - n_pre] = out.jerk
-
-    def trace_of(role: str) -> RobotTrace:
-        t = traces[role]
-        return RobotTrace(t["ref"], t["zmp"], t["com"], t["jerk"])
-
-    follower_trace = trace_of("follower")
+            trace, i = traces[role], k - n_pre
+            trace.reference_zmp_m[i] = out.reference_m
+            trace.measured_zmp_m[i] = measured.zmp_m
+            trace.com_state[i] = measured.com_state
+            trace.jerk[i] = out.jerk
+    follower_trace = traces["follower"]
     return OfflineRun(
         kind=kind,
         loop=loop,
         times_s=times[n_pre:],
-        leader=trace_of("leader"),
+        leader=traces["leader"],
         follower=follower_trace,
         follower_com_world=states_to_world(follower_trace.com_state, scenario.follower_pose),
         steady_from_s=leader_gait.walk_end_s + scenario.metrics.settle_s,

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from common.clock import SIM_EPOCH, from_datetime
+from common.clock import Timebase
 from common.events import Ready, Summary, emit
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
@@ -103,8 +103,8 @@ class LockstepLoop:
         scenario = world.scenario
         self.keys = RunKeys(options.run)
         self.ts_s = scenario.model.ts_s
-        self.ts_ns = round(self.ts_s * 1e9)
-        self.epoch_ns = from_datetime(SIM_EPOCH)
+        self.time = Timebase(self.ts_s)
+        self.ts_ns, self.epoch_ns = self.time.ts_ns, self.time.epoch_ns
         self.timeline = Timeline.of(scenario)
         self.max_ticks = round(
             (options.max_sim_s or self.timeline.task_end_s + AFTER_TASK_S) / self.ts_s

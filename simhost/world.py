@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
-from common.clock import SIM_EPOCH, from_datetime
+from common.clock import Timebase, from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
 from common.errors import TandemError
@@ -41,24 +41,41 @@ class Timeline:
     walk_start_s: float  # a push's time counts from here
     steady_from_s: float  # the walk's last reference change plus the metrics' settling
     task_end_s: float
+    grasp_end_s: float | None = None  # the hands close on the handles (None: no grasp)
+    release_s: float | None = None  # … and open
+
+    @property
+    def grip_ticks(self) -> tuple[int, int] | None:
+        """The ticks at which the hands close on the handles and open (None: no grasp)."""
+        if self.grasp_end_s is None or self.release_s is None:
+            return None
+        return self.tick(self.grasp_end_s), self.tick(self.release_s)
 
     @classmethod
     def of(cls, scenario: Scenario) -> Timeline:
-        epoch_ns = from_datetime(SIM_EPOCH)
-        actions = scenario.task_actions(epoch_ns)
+        time = Timebase(scenario.model.ts_s)
+        actions = scenario.task_actions(time.epoch_ns)
 
         def seconds(t_ns: int) -> float:
-            return (t_ns - epoch_ns) / 1e9
+            return time.seconds(t_ns)
 
-        walk = next(a for a in actions if a.command == "walk")
-        walk_s = seconds(from_datetime(walk.execute_at))
+        by_command = {a.command: a for a in actions}
+        walk_s = seconds(from_datetime(by_command["walk"].execute_at))
         gait = scenario.leader_gait
+        grasp, release = by_command.get("grasp"), by_command.get("release")
+        grasp_end_s = release_s = None
+        if grasp is not None and release is not None:
+            grasp_end_s = seconds(from_datetime(grasp.execute_at))
+            grasp_end_s += float(grasp.params.get("duration_s", 0.0))
+            release_s = seconds(from_datetime(release.execute_at))
         return cls(
             scenario.model.ts_s,
             seconds(from_datetime(actions[0].execute_at)),
             walk_s,
             walk_s + gait.walk_end_s + scenario.metrics.settle_s,
             seconds(task_end_ns(actions)),
+            grasp_end_s,
+            release_s,
         )
 
     def tick(self, t_s: float) -> int:

@@ -79,3 +79,16 @@ def test_best_offset_keeps_the_lowest_delay_sample() -> None:
     assert best_offset(samples).offset_ns == 250.1e6
     with pytest.raises(ClockError):
         best_offset([])
+
+
+def test_the_timebase_converts_ticks_seconds_and_nanoseconds_both_ways() -> None:
+    """Tick k begins at epoch + k·Ts; a reading inside a tick is that tick; seconds since the
+    epoch round to the nearest tick (Ts = 10 ms, exact in integer nanoseconds)."""
+    from common.clock import SIM_EPOCH, Timebase, from_datetime
+
+    time = Timebase(0.01)
+    assert time.epoch_ns == from_datetime(SIM_EPOCH) and time.ts_ns == 10_000_000
+    for k in (0, 1, 999, 10**9):
+        assert time.tick_at(time.ns(k)) == k
+        assert time.tick_at(time.ns(k) + time.ts_ns - 1) == k
+        assert time.tick_of_seconds(time.seconds(time.ns(k))) == k

@@ -12,7 +12,7 @@ from typing import Protocol
 
 import numpy as np
 
-from common.clock import SIM_EPOCH, from_datetime
+from common.clock import Timebase
 from common.control.controller import LawOptions, TickController
 from common.control.gains import ControllerKind, PreviewGains, gains_for
 from common.control.lipm import Array, rest_state
@@ -55,11 +55,11 @@ def build_body(
 ) -> BodyControl:
     """The body control of one robot (`role`) for the agreed plan's actions."""
     model = scenario.model
-    epoch_ns = from_datetime(SIM_EPOCH)
-    ts_ns = round(model.ts_s * 1e9)
+    time = Timebase(model.ts_s)
+    epoch_ns = time.epoch_ns
     n_preview = scenario.controller.preview_steps(model.ts_s)
     gains = gains_for(kind, model, scenario.controller.weights, n_preview)
-    ticks = np.arange((task_end_ns(actions) - epoch_ns) // ts_ns + 1)
+    ticks = np.arange(time.tick_at(task_end_ns(actions)) + 1)
     leader_motion = Motion(walk_of(actions, "leader", scenario.leader_gait), epoch_ns)
     leader_motion.schedule(actions)
     leader_plan = ReferenceTrack(leader_motion.zmp_reference(ticks, model.ts_s), n_preview)

@@ -68,8 +68,9 @@ def _leg(robot: str, side: Side) -> str:
     limits = {j: joint_limit(side, j) for j in LEG_JOINTS}
     axis_hyp = (0.0, float(np.sqrt(0.5)), -s * float(np.sqrt(0.5)))
     # The sole box is what touches the ground (NAO's sole outline, docs/nao.md: 0.157 × 0.088 m,
-    # 3 cm ahead of the ankle). Each FSR reads the quarter of the sole around it: a touch site over that
-    # quarter catches the contact forces there, as a NAO sole's FSR bears its corner's load.
+    # 3 cm ahead of the ankle). Each FSR reads the quarter of the sole around it: a touch site
+    # over that quarter catches the contact forces there, as a NAO sole's FSR bears its
+    # corner's load.
     sole_x, sole_y = sole_extent(side)
     fsr = fsr_positions(side)
     split_x, split_y = fsr_split(side)

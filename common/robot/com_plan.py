@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from common.clock import SIM_EPOCH, from_datetime
+from common.clock import Timebase
 from common.control.gains import ControllerKind, gains_for
 from common.control.leader import LeaderController
 from common.control.lipm import Array, rest_state
@@ -37,8 +37,9 @@ def planned_formation(scenario: Scenario, actions: list[PlanAction]) -> Array:
     """(n, 2) the follower's planned CoM less the leader's, in the leader's frame, at every
     tick of the task: what the pair keeps between them when it turns (a constant Δ when it
     walks straight)."""
-    epoch_ns = from_datetime(SIM_EPOCH)
-    ticks = (task_end_ns(actions) - epoch_ns) // round(scenario.model.ts_s * 1e9) + 1
+    time = Timebase(scenario.model.ts_s)
+    epoch_ns = time.epoch_ns
+    ticks = time.tick_at(task_end_ns(actions)) + 1
     plans = {}
     for role in ("leader", "follower"):
         motion = Motion(walk_of(actions, role, scenario.gait_of(role)), epoch_ns)

@@ -22,7 +22,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from common.clock import SIM_EPOCH, SimClock, from_datetime
+from common.clock import SimClock, Timebase, from_datetime
 from common.control.gains import ControllerKind
 from common.events import ActionFired, PlanAgreed, Standing, Stopping, Summary, emit
 from common.protocol.codec import Stamper
@@ -108,8 +108,8 @@ class RobotLoop:
         self.hardware = hardware
         self.keys = RunKeys(options.run)
         self.clock = SimClock()
-        self.epoch_ns = from_datetime(SIM_EPOCH)
-        self.ts_ns = round(scenario.model.ts_s * 1e9)
+        self.time = Timebase(scenario.model.ts_s)
+        self.epoch_ns, self.ts_ns = self.time.epoch_ns, self.time.ts_ns
         self.stamper = Stamper(role.name, self.clock.now_ns)
         self.peer = PeerLink(bus, self.keys, role.name, role.peer)
         self.monitor = SafetyMonitor(scenario.safety, role.peer)
@@ -135,6 +135,7 @@ class RobotLoop:
         self.stop_tick: int | None = None
         self.final_tick = 0  # the last tick the run can reach (set when the plan is agreed)
         self._answered_at = time.monotonic()  # wall: when this robot last sent a command
+        self._peer_responsive = True  # the peer keeps up: its previous tick is waited for
         self.standing_tick: int | None = None
 
     # --- the run --------------------------------------------------------------------------
@@ -182,26 +183,17 @@ class RobotLoop:
         impaired = (
             None if config.is_clean and config.seed == 0 else ImpairedLink(config, self.epoch_ns)
         )
-        return PeerFeed(self.ts_ns, self.epoch_ns, impaired, self.scenario.safety.tick_window)
+        return PeerFeed(self.time, impaired, self.scenario.safety.tick_window)
 
     def _ticks(self, plan: Plan) -> int:
         body = self._body(plan)
         body.profile = profile = self.profile
         feed = self._feed()
         safety = self.scenario.safety
-        ts = self.scenario.model.ts_s
-
-        def on_action(action: PlanAction) -> None:
-            t_s = body.motion.seconds(from_datetime(action.execute_at))
-            body.motion.on_action(action, t_s)
-            emit(ActionFired(role=self.role.name, command=action.command, tick=round(t_s / ts)))
-
-        self.executor.on_action = on_action
+        self.executor.on_action = lambda action: self._fire(body, action)
         end_ns = task_end_ns(list(plan.actions))
         # no sample beyond this tick can be genuine: the plan's end, a stop's longest, a window
-        self.final_tick = (end_ns - self.epoch_ns) // self.ts_ns + GIVE_UP_TICKS
-        self.final_tick += safety.tick_window
-        peer_responsive = True
+        self.final_tick = self.time.tick_at(end_ns) + GIVE_UP_TICKS + safety.tick_window
         last_tick = -1
         while True:
             profile.tick()
@@ -215,31 +207,18 @@ class RobotLoop:
             stalled_s = 0.0 if last_tick < 0 else time.monotonic() - self._answered_at
             k = last_tick = reading.tick
             self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
-            self._offer(feed, k)
-            if feed.raw_latest_tick >= k - 1:
-                peer_responsive = True
-            if peer_responsive and k > 0:
-                peer_wait = safety.peer_wait_s if k > EARLY_TICKS else EARLY_PEER_WAIT_S
-                peer_responsive = self._await_peer(feed, k, peer_wait)
+            self._hear_peer(feed, k)
             profile.mark("waits")
             now = self.clock.now_ns()
             self.role.serve(now)
             self.executor.poll(now)
             peer = feed.visible(now)
             profile.mark("plan and peer")
-            reason = self.monitor.check(
-                Observations(
-                    k,
-                    peer,
-                    feed.silent_ticks(now),
-                    self.peer.alive,
-                    self.hardware.alive,
-                    body.ik_failure,
-                    body.airborne_ticks,
-                    missed,
-                    stalled_s,
-                )
-            )
+            seen = Observations(
+                k, peer, feed.silent_ticks(now), self.peer.alive, self.hardware.alive,
+                body.ik_failure, body.airborne_ticks, missed, stalled_s,
+            )  # fmt: skip
+            reason = self.monitor.check(seen)
             if reason is not None:
                 self._stop(k, reason, body)
             profile.mark("safety")
@@ -249,6 +228,22 @@ class RobotLoop:
                 emit(self._summary(status, k, feed))
                 time.sleep(0.05)  # let the last messages leave
                 return status
+
+    def _fire(self, body: BodyControl, action: PlanAction) -> None:
+        """A plan's action, due now: the body starts it."""
+        t_s = body.motion.seconds(from_datetime(action.execute_at))
+        body.motion.on_action(action, t_s)
+        tick = self.time.tick_of_seconds(t_s)
+        emit(ActionFired(role=self.role.name, command=action.command, tick=tick))
+
+    def _hear_peer(self, feed: PeerFeed, k: int) -> None:
+        """The peer's states so far, and (while the peer keeps up) its state of tick k − 1."""
+        self._offer(feed, k)
+        if feed.raw_latest_tick >= k - 1:
+            self._peer_responsive = True
+        if self._peer_responsive and k > 0:
+            wait = self.scenario.safety.peer_wait_s if k > EARLY_TICKS else EARLY_PEER_WAIT_S
+            self._peer_responsive = self._await_peer(feed, k, wait)
 
     def _answer(
         self, k: int, body: BodyControl, result: TickResult, feed: PeerFeed, due: bool

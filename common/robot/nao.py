@@ -1,4 +1,4 @@
-"""Public NAO H25 facts (docs/nao.md, with their sources): link lengths, masses, joint limits, FSR sites.
+"""Public NAO H25 facts (docs/nao.md, with their sources): lengths, masses, limits, FSR sites.
 
 Lengths in m, angles in rad, masses in kg. Left side given; the right mirrors y and the roll
 joints' limits.
@@ -30,10 +30,11 @@ PAPER_D5 = 0.10855
 
 TOTAL_MASS_KG = 5.305
 
-# The joints' position servos, as the hardware runs them (kp N·m/rad, kv N·m·s/rad, torque limit
-# N·m: Tandem's choice for MuJoCo position servos, docs/nao.md), and every joint's passive damping (N·m·s/rad) and
-# armature (kg·m²). simhost builds its actuators from these; the robot reads its arms' load from
-# the servos' position errors with the same stiffness (common/robot/hand_load.py).
+# The joints' position servos (kp N·m/rad, kv N·m·s/rad, torque limit N·m) and every joint's
+# passive damping (N·m·s/rad) and armature (kg·m²): Tandem's choice for MuJoCo position servos
+# (NAO publishes no servo model: docs/nao.md). simhost builds its actuators from these; the robot
+# reads its arms' load from the servos' position errors with the same stiffness
+# (common/robot/hand_load.py).
 LEG_SERVO = (300.0, 3.0, 15.0)
 ARM_SERVO = (30.0, 0.3, 6.0)
 HEAD_SERVO = (10.0, 0.1, 2.0)

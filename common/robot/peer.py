@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from common.clock import Timebase
 from common.protocol.messages import RobotState
 from common.transport.impairment import ImpairedLink
 
@@ -21,8 +22,7 @@ class PeerFeed:
     """Tick-stamped peer states: offered as they arrive, visible once their (impaired) arrival
     time has come."""
 
-    ts_ns: int
-    epoch_ns: int
+    time: Timebase
     link: ImpairedLink | None = None
     window_ticks: int = 1000
     raw_latest_tick: int = -1
@@ -44,7 +44,7 @@ class PeerFeed:
             self.duplicates += 1
             return
         self.raw_latest_tick = state.tick
-        sent_ns = self.epoch_ns + (state.tick + 1) * self.ts_ns
+        sent_ns = self.time.ns(state.tick + 1)
         arrivals = [sent_ns] if self.link is None else self.link.plan(sent_ns)
         for arrive_ns in arrivals:
             self._pending.append((arrive_ns, state.seq, state))
@@ -59,9 +59,7 @@ class PeerFeed:
         self._pending = [p for p in self._pending if p[0] > now_ns]
         for arrive_ns, _, state in sorted(ready, key=lambda p: p[0]):
             if self.link is not None:
-                self.link.on_delivered(
-                    state.seq, self.epoch_ns + (state.tick + 1) * self.ts_ns, arrive_ns
-                )
+                self.link.on_delivered(state.seq, self.time.ns(state.tick + 1), arrive_ns)
             if self.latest is not None and state.tick <= self.latest.tick:
                 self.stale += 1
                 continue
@@ -71,5 +69,5 @@ class PeerFeed:
 
     def silent_ticks(self, now_ns: int) -> int:
         """Ticks since a new state last arrived (since the epoch when none has yet)."""
-        since = self.epoch_ns if self.latest_arrival_ns is None else self.latest_arrival_ns
-        return (now_ns - since) // self.ts_ns
+        since = self.time.epoch_ns if self.latest_arrival_ns is None else self.latest_arrival_ns
+        return (now_ns - since) // self.time.ts_ns

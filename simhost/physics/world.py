@@ -19,15 +19,15 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from common.clock import SIM_EPOCH, from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
-from common.plant import NAO_MASS_KG, push_tick
+from common.plant import push_tick
 from common.protocol.codec import Header
 from common.protocol.messages import Sensors
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
 from common.scenario import Scenario
 from simhost.floor import floor_rotation, up_in_floor
+from simhost.physics.mismatch import apply_body_mismatch
 from simhost.physics.model import (
     HANDLE_AXES,
     TIMESTEP_S,
@@ -87,7 +87,7 @@ class MujocoWorld:
         self.up = up_in_floor(slope)  # … and the true vertical in it (simhost/floor.py)
         self.spec: WorldSpec = world_spec(scenario, friction)
         self.model = mujoco.MjModel.from_xml_string(world_xml(self.spec))
-        self._scale_masses()
+        apply_body_mismatch(self.model, scenario)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.grips = [m.equality(grip_name(hand)).id for hand, _ in self.spec.grips]
@@ -108,7 +108,9 @@ class MujocoWorld:
         self.rngs = {  # the FSRs' noise: a stream per robot, whatever order they are read in
             role: np.random.default_rng([scenario.world.seed, i]) for i, role in enumerate(ROLES)
         }
-        self.grasp_tick, self.release_tick = self._grip_ticks()
+        grip = self.timeline.grip_ticks
+        self.grasp = grasp and grip is not None  # walking alone: the hands never close
+        self.grasp_tick, self.release_tick = grip or (-1, -1)
         self.tick = 0
         self.ts_s = scenario.model.ts_s
         self.substeps = max(1, round(self.ts_s / TIMESTEP_S))
@@ -156,45 +158,6 @@ class MujocoWorld:
             accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
             orientation=int(m.sensor(f"{role}_orientation").adr[0]),
         )
-
-    def _grip_ticks(self) -> tuple[int, int]:
-        """The ticks at which the hands close on the handles (the grasp's end) and open."""
-        epoch_ns = from_datetime(SIM_EPOCH)
-        by_command = {a.command: a for a in self.scenario.task_actions(epoch_ns)}
-        if "grasp" not in by_command:  # walking alone: the hands never close
-            self.grasp = False
-            return -1, -1
-        grasp = by_command["grasp"]
-        end_ns = from_datetime(grasp.execute_at) + grasp.params.get("duration_s", 0.0) * 1e9
-        release_ns = from_datetime(by_command["release"].execute_at)
-        ts_ns = self.scenario.model.ts_s * 1e9
-        return round((end_ns - epoch_ns) / ts_ns), round((release_ns - epoch_ns) / ts_ns)
-
-    def _scale_masses(self) -> None:
-        """`[world.<role>] mass_kg`: the body is that heavy (every link scaled, the CoM where
-        it was) while the robot's own model keeps NAO's mass. `com_height_m`: the body's true
-        CoM height when the robot puts its modelled CoM at the model's (`[model]
-        com_height_m`): the whole body's CoM sits the difference higher (lower, < 0) than the
-        robot's link table puts it — the torso's and the head's CoMs moved up by
-        raise · M / (m_torso + m_head). `zmp_offset_m` (x, y, the robot's frame): the whole
-        body's CoM sits that far from where the link table puts it, so that standing its ZMP
-        does (the torso's and head's CoMs moved)."""
-        m = self.model
-        for role in ROLES:
-            body = self.scenario.body_of(role)
-            scale = body.mass_kg / NAO_MASS_KG
-            ids = [b for b in range(m.nbody) if m.body(b).name.startswith(f"{role}_")]
-            if abs(scale - 1.0) > 1e-9:
-                m.body_mass[ids] *= scale
-                m.body_inertia[ids] *= scale
-            height = body.com_height_m
-            raise_m = 0.0 if height is None else height - self.scenario.model.com_height_m
-            shift = np.array([*body.zmp_offset_m, raise_m])
-            if np.any(shift != 0.0):
-                upper = [m.body(f"{role}_{name}").id for name in ("torso", "head")]
-                share = m.body_mass[ids].sum() / m.body_mass[upper].sum()
-                m.body_ipos[upper] += shift * share
-        mujoco.mj_setConst(m, mujoco.MjData(m))
 
     # --- the hardware -------------------------------------------------------------------
     def pose(self, role: str) -> Pose2:
