@@ -18,6 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import msgspec
+
 from common.clock import Timebase
 from common.events import Ready, Summary, emit
 from common.protocol.codec import Stamper
@@ -184,7 +186,9 @@ class LockstepLoop:
         tick is the longer one)."""
         readings = {}
         for role in SENSE_ORDER:
-            readings[role] = self.world.sensors(role, k, self.stamper.header(), self.sim_ns)
+            reading = self.world.sensors(role, k, self.stamper.header(), self.sim_ns)
+            held = self.links[role].port.held
+            readings[role] = msgspec.structs.replace(reading, held_ticks=held) if held else reading
             self.profile.mark("sensing")
             self.links[role].sensors.put(readings[role])
             self.profile.mark("messaging")
@@ -203,7 +207,7 @@ class LockstepLoop:
     def _command(self, link: _RobotLink, k: int, reading: Sensors) -> None:
         """Apply the robot's command of tick k (waiting for it, re-sending the tick's sensors
         now and then), or hold its last one."""
-        port, world = link.port, self.world
+        port = link.port
         if port.gone:
             port.responsive = False
         if not port.responsive:
@@ -212,7 +216,7 @@ class LockstepLoop:
                 port.responsive = True  # it came back
                 self._apply(link, command)
             else:
-                world.hold(port.role)
+                self._hold(port)
             return
         timeout = self.command_timeout_s if k > 0 else FIRST_COMMAND_WAIT_S
         give_up = time.monotonic() + timeout
@@ -237,7 +241,13 @@ class LockstepLoop:
             port.role,
             timeout,
         )
-        world.hold(port.role)
+        self._hold(port)
+
+    def _hold(self, port: RobotPort) -> None:
+        """The robot's last command stays (the servos keep their targets); its next samples
+        say how many ticks were stepped so (it stops on reading it)."""
+        port.held += 1
+        self.world.hold(port.role)
 
     def _take(self, link: _RobotLink, k: int) -> JointCommand | None:
         """The robot's command of tick k among those already here."""

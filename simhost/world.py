@@ -127,6 +127,7 @@ class RobotPort:
     responsive: bool = True
     gone: bool = False  # its liveliness token went: not waited for
     missed: int = 0  # ticks its command did not come in time
+    held: int = 0  # ticks stepped on its held command (told to it in its samples)
     malformed: int = 0  # commands of the right tick with the wrong number of joints
     late: int = 0  # commands for a tick already stepped
     refused: int = 0  # states of a tick outside the world's window

@@ -50,7 +50,7 @@ def test_all_well_is_no_stop() -> None:
         ({"airborne_ticks": AIRBORNE_TICKS + 1}, StopKind.FALLEN),
         ({"world_alive": False}, StopKind.WORLD_GONE),
         ({"peer_alive": False}, StopKind.PEER_GONE),
-        ({"stalled_s": SETTINGS.command_timeout_s + 0.1}, StopKind.STALLED),
+        ({"held_ticks": 1}, StopKind.STALLED),
         ({"missed_ticks": 1}, StopKind.MISSED_TICKS),
         ({"peer": _state(99, stopping=True)}, StopKind.PEER_STOPPING),
         ({"silent_ticks": SETTINGS.deadline_ticks + 1}, StopKind.PEER_SILENT),
@@ -67,7 +67,6 @@ def test_each_reason_fires_on_its_observation(change: dict[str, object], kind: S
     "change",
     [
         {"airborne_ticks": AIRBORNE_TICKS},
-        {"stalled_s": SETTINGS.command_timeout_s},
         {"silent_ticks": SETTINGS.deadline_ticks},
         {"peer": None, "silent_ticks": SETTINGS.max_age_ticks},  # before the first state
         {"peer": _state(100 - SETTINGS.max_age_ticks)},

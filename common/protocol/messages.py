@@ -128,6 +128,7 @@ class Sensors(Message, frozen=True):
     torso_angle: tuple[Radians, Radians]  # roll, pitch
     sim_ns: Nanoseconds = 0  # the world's time of this sample (lockstep runs)
     fsr_tick: Tick = 0  # the tick the FSR forces belong to (a sensor pipeline may lag)
+    held_ticks: Tick = 0  # ticks the world has stepped on this robot's held command so far
 
 
 ALL_MESSAGES: tuple[type[Message], ...] = (

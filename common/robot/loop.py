@@ -134,7 +134,6 @@ class RobotLoop:
         self.stop_reason: StopReason | None = None
         self.stop_tick: int | None = None
         self.final_tick = 0  # the last tick the run can reach (set when the plan is agreed)
-        self._answered_at = time.monotonic()  # wall: when this robot last sent a command
         self._peer_responsive = True  # the peer keeps up: its previous tick is waited for
         self.standing_tick: int | None = None
 
@@ -204,7 +203,6 @@ class RobotLoop:
             if reading is None:
                 return self._world_gone(last_tick, feed, body)
             missed = reading.tick - last_tick - 1  # ticks the world stepped without us
-            stalled_s = 0.0 if last_tick < 0 else time.monotonic() - self._answered_at
             k = last_tick = reading.tick
             self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
             self._hear_peer(feed, k)
@@ -216,7 +214,7 @@ class RobotLoop:
             profile.mark("plan and peer")
             seen = Observations(
                 k, peer, feed.silent_ticks(now), self.peer.alive, self.hardware.alive,
-                body.ik_failure, body.airborne_ticks, missed, stalled_s,
+                body.ik_failure, body.airborne_ticks, missed, reading.held_ticks,
             )  # fmt: skip
             reason = self.monitor.check(seen)
             if reason is not None:
@@ -258,7 +256,6 @@ class RobotLoop:
         self.hardware.write(
             JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
         )
-        self._answered_at = time.monotonic()
         state = body.state_message(k, self.stamper.header(), result, stopping, done)
         self.peer.publish(state)
         self.profile.mark("messaging")

@@ -53,7 +53,7 @@ class Observations:
     ik_failure: str | None = None
     airborne_ticks: int = 0
     missed_ticks: int = 0  # world ticks stepped since this robot's last (paused, starved)
-    stalled_s: float = 0.0  # wall time since this robot last answered the world
+    held_ticks: int = 0  # ticks the world stepped on this robot's held command (its count)
 
 
 class SafetyMonitor:
@@ -83,12 +83,12 @@ class SafetyMonitor:
             )
         if not seen.world_alive:
             return StopReason(StopKind.WORLD_GONE, "the world (simhost) is gone")
-        if seen.stalled_s > s.command_timeout_s:
+        if seen.held_ticks > 0:
             return StopReason(
                 StopKind.STALLED,
-                f"this robot did not answer the world for {seen.stalled_s:.1f} s (wall); the "
-                f"world holds a silent robot's command after {s.command_timeout_s} s (was it "
-                "paused or starved of CPU?)",
+                f"the world stepped {seen.held_ticks} ticks on this robot's held command: it "
+                f"did not answer within {s.command_timeout_s} s (wall) (was it paused or starved "
+                f"of CPU?); now at tick {seen.tick}",
             )
         if seen.missed_ticks > 0:
             return StopReason(

@@ -104,6 +104,7 @@ async def test_a_robot_paused_3s_and_its_partner_both_stop_safely(
         assert metrics["safety"][role]["stop_reason"], role
     survivor = "follower" if victim == "leader" else "leader"
     _stopped_standing(metrics, survivor)
+    assert "held command" in metrics["safety"][victim]["stop_reason"]  # the world told it
     assert not metrics["safety"]["falls"]
     assert metrics["stretcher"]["held_ticks"] > 0
     assert metrics["stretcher"]["final_height_m"] > 0.5 * metrics["stretcher"]["lift_max_m"]
