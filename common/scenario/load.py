@@ -206,14 +206,31 @@ def _walks(
         if leader.turns:
             _check_limits({"leader": leader, "follower": follower}, g)
         return leader, follower
-    limits = StepLimits()
-    shared = Pose2(0.0, 0.0, 0.0)
-    starts = {"leader": body_start(start, shared)}
     follower_start = pose.to_local(start + formation.position_offset_m)
-    starts["follower"] = body_start(follower_start, pose)
+    leader_steps, follower_steps = lockstep_walks(
+        _goal_legs(g, [*g.waypoints, g.goal], start, follower_start, pose),
+        stance_width_m=g.stance_width_m,
+        zmp_inset_m=g.zmp_inset_m,
+        limits=StepLimits(),
+        reach_m=g.max_separation_m,
+    )
+    return walk(start, leader_steps), walk(follower_start, follower_steps)
+
+
+def _goal_legs(
+    g: schema.GaitSettings,
+    targets: list[tuple[float, float, float]],
+    start: np.ndarray,
+    follower_start: np.ndarray,
+    pose: Pose2,
+) -> list[list[Route]]:
+    """The pair's routes through the targets (x, y, heading°), one leg per target: about the
+    pair's centre (`pivot = "pair"`) or each robot moved as the leader is."""
+    shared = Pose2(0.0, 0.0, 0.0)
+    starts = {"leader": body_start(start, shared), "follower": body_start(follower_start, pose)}
     frames = {"leader": shared, "follower": pose}
     legs, here = [], dict(starts)
-    for gx, gy, heading_deg in [*g.waypoints, g.goal]:
+    for gx, gy, heading_deg in targets:
         pivots: dict[str, tuple[np.ndarray, np.ndarray]]
         if g.pivot == "pair":
             centre = 0.5 * (here["leader"].origin + here["follower"].origin)
@@ -234,14 +251,7 @@ def _walks(
         ]
         legs.append(routes)
         here = dict(zip(("leader", "follower"), (r.goal for r in routes), strict=True))
-    leader_steps, follower_steps = lockstep_walks(
-        legs,
-        stance_width_m=g.stance_width_m,
-        zmp_inset_m=g.zmp_inset_m,
-        limits=limits,
-        reach_m=g.max_separation_m,
-    )
-    return walk(start, leader_steps), walk(follower_start, follower_steps)
+    return legs
 
 
 def _check_limits(walks: dict[str, GaitPlan], gait: schema.GaitSettings) -> None:

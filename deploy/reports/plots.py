@@ -46,15 +46,28 @@ def _zmp_time(run: OfflineRun, trace: RobotTrace, title: str, path: Path, out: l
 
 def _zmp_plane(trace: RobotTrace, title: str, path: Path, out: list[Path]) -> None:
     """Figs. 12, 14, 17, 19: the same in the XY plane."""
+    zmp_plane_figure(
+        trace.reference_zmp_m, trace.measured_zmp_m, trace.com_state[:, 0, :], "CoM", title,
+        path, out,
+    )  # fmt: skip
+
+
+def zmp_plane_figure(
+    reference: Array,
+    measured: Array,
+    com: Array,
+    com_label: str,
+    title: str,
+    path: Path,
+    out: list[Path],
+) -> None:
+    """The reference ZMP (black), the measured ZMP (green) and the CoM (red) in the XY
+    plane, each an (n, 2) path."""
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(
-        trace.reference_zmp_m[:, 0], trace.reference_zmp_m[:, 1], "k", lw=1.2, label="reference"
-    )
-    ax.plot(trace.measured_zmp_m[:, 0], trace.measured_zmp_m[:, 1], "g", lw=1.0, label="ZMP")
-    ax.plot(trace.com_state[:, 0, 0], trace.com_state[:, 0, 1], "r", lw=1.0, label="CoM")
-    ax.set_xlabel("X [m]")
-    ax.set_ylabel("Y [m]")
-    ax.set_title(title)
+    ax.plot(reference[:, 0], reference[:, 1], "k", lw=1.2, label="reference")
+    ax.plot(measured[:, 0], measured[:, 1], "g", lw=0.8, label="measured ZMP")
+    ax.plot(com[:, 0], com[:, 1], "r", lw=1.0, label=com_label)
+    ax.set(xlabel="X [m]", ylabel="Y [m]", title=title)
     ax.axis("equal")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
@@ -77,6 +90,9 @@ def series_figure(
     save_figure(fig, path, out)
 
 
+PAIR_QUANTITIES = (("displacement", "[m]"), ("velocity", "[m/s]"), ("acceleration", "[m/s²]"))
+
+
 def write_paper_figures(
     scenario: Scenario, runs: dict[ControllerKind, OfflineRun], directory: str | Path
 ) -> list[Path]:
@@ -84,38 +100,12 @@ def write_paper_figures(
     root = Path(directory)
     root.mkdir(parents=True, exist_ok=True)
     out: list[Path] = []
-    base, improved = runs[ControllerKind.BASELINE], runs[ControllerKind.IMPROVED]
-    for kind, (time_fig, plane_fig, ftime_fig, fplane_fig) in (
+    for kind, numbers in (
         (ControllerKind.BASELINE, (11, 12, 16, 17)),
         (ControllerKind.IMPROVED, (13, 14, 18, 19)),
     ):
-        run = runs[kind]
-        _zmp_time(
-            run,
-            run.leader,
-            f"Fig. {time_fig}: leader ZMP tracking, {LABEL[kind]}",
-            root / f"fig{time_fig}_leader_zmp_time_{kind}.png",
-            out,
-        )
-        _zmp_plane(
-            run.leader,
-            f"Fig. {plane_fig}: leader ZMP in XY, {LABEL[kind]}",
-            root / f"fig{plane_fig}_leader_zmp_xy_{kind}.png",
-            out,
-        )
-        _zmp_time(
-            run,
-            run.follower,
-            f"Fig. {ftime_fig}: follower ZMP tracking (own frame), {LABEL[kind]}",
-            root / f"fig{ftime_fig}_follower_zmp_time_{kind}.png",
-            out,
-        )
-        _zmp_plane(
-            run.follower,
-            f"Fig. {fplane_fig}: follower ZMP in XY (own frame), {LABEL[kind]}",
-            root / f"fig{fplane_fig}_follower_zmp_xy_{kind}.png",
-            out,
-        )
+        _tracking_figures(runs[kind], kind, numbers, root, out)
+    base, improved = runs[ControllerKind.BASELINE], runs[ControllerKind.IMPROVED]
     series_figure(
         base.times_s,
         {
@@ -128,32 +118,67 @@ def write_paper_figures(
         out,
     )
     for kind, first in ((ControllerKind.BASELINE, 20), (ControllerKind.IMPROVED, 26)):
-        run = runs[kind]
-        pair = run.pair(scenario)
-        offset = scenario.formation.position_offset_m
-        for j, (name, unit) in enumerate(
-            (("displacement", "[m]"), ("velocity", "[m/s]"), ("acceleration", "[m/s²]"))
-        ):
-            follower = run.follower_com_world[:, j] - (offset if j == 0 else 0.0)
-            series_figure(
-                run.times_s,
-                {"leader": run.leader.com_state[:, j], "follower (− formation offset)": follower},
-                unit,
-                f"Fig. {first + j}: pair CoM {name}, {LABEL[kind]}",
-                root / f"fig{first + j}_pair_com_{name}_{kind}.png",
-                out,
-            )
-        errors = (pair.displacement_m, pair.velocity_mps, pair.acceleration_mps2)
-        for j, (name, unit) in enumerate(
-            (("displacement", "[m]"), ("velocity", "[m/s]"), ("acceleration", "[m/s²]"))
-        ):
-            number = first + 3 + j
-            series_figure(
-                run.times_s,
-                {"follower − leader − Δ": errors[j]},
-                unit,
-                f"Fig. {number}: pair CoM {name} error, {LABEL[kind]}",
-                root / f"fig{number}_pair_{name}_error_{kind}.png",
-                out,
-            )
+        _pair_figures(scenario, runs[kind], kind, first, root, out)
     return out
+
+
+def _tracking_figures(
+    run: OfflineRun,
+    kind: ControllerKind,
+    numbers: tuple[int, int, int, int],
+    root: Path,
+    out: list[Path],
+) -> None:
+    """Figs. 11-14 and 16-19: each robot's ZMP tracking against time and in the plane."""
+    for trace, role, (time_fig, plane_fig), frame in (
+        (run.leader, "leader", numbers[:2], ""),
+        (run.follower, "follower", numbers[2:], " (own frame)"),
+    ):
+        _zmp_time(
+            run,
+            trace,
+            f"Fig. {time_fig}: {role} ZMP tracking{frame}, {LABEL[kind]}",
+            root / f"fig{time_fig}_{role}_zmp_time_{kind}.png",
+            out,
+        )
+        _zmp_plane(
+            trace,
+            f"Fig. {plane_fig}: {role} ZMP in XY{frame}, {LABEL[kind]}",
+            root / f"fig{plane_fig}_{role}_zmp_xy_{kind}.png",
+            out,
+        )
+
+
+def _pair_figures(
+    scenario: Scenario,
+    run: OfflineRun,
+    kind: ControllerKind,
+    first: int,
+    root: Path,
+    out: list[Path],
+) -> None:
+    """Figs. 20-25 and 26-31: the pair's CoM displacement, velocity and acceleration, then
+    their errors (follower − leader − formation offset)."""
+    pair = run.pair(scenario)
+    offset = scenario.formation.position_offset_m
+    for j, (name, unit) in enumerate(PAIR_QUANTITIES):
+        follower = run.follower_com_world[:, j] - (offset if j == 0 else 0.0)
+        series_figure(
+            run.times_s,
+            {"leader": run.leader.com_state[:, j], "follower (− formation offset)": follower},
+            unit,
+            f"Fig. {first + j}: pair CoM {name}, {LABEL[kind]}",
+            root / f"fig{first + j}_pair_com_{name}_{kind}.png",
+            out,
+        )
+    errors = (pair.displacement_m, pair.velocity_mps, pair.acceleration_mps2)
+    for j, (name, unit) in enumerate(PAIR_QUANTITIES):
+        number = first + 3 + j
+        series_figure(
+            run.times_s,
+            {"follower − leader − Δ": errors[j]},
+            unit,
+            f"Fig. {number}: pair CoM {name} error, {LABEL[kind]}",
+            root / f"fig{number}_pair_{name}_error_{kind}.png",
+            out,
+        )

@@ -16,7 +16,7 @@ import numpy as np
 from common.control.formation import FormationMatrix
 from common.control.lipm import Array
 from common.control.metrics import pair_errors, states_from_positions
-from deploy.reports.plots import save_figure, series_figure
+from deploy.reports.plots import PAIR_QUANTITIES, save_figure, series_figure, zmp_plane_figure
 
 ROBOTS = ("leader", "follower")
 
@@ -41,54 +41,59 @@ def write_run_figures(
         if f"{role}_tick" not in trace or len(trace[f"{role}_tick"]) < 2:
             continue
         times = trace[f"{role}_tick"] * ts_s
-        reference, measured = trace[f"{role}_zmp_reference"], trace[f"{role}_zmp_measured"]
-        estimate = trace[f"{role}_com_estimate"]
-        time_fig, plane_fig = PAPER_FIGURES[role]
-        series_figure(
-            times,
-            {"reference ZMP": reference, "measured ZMP": measured, "CoM (estimate)": estimate},
-            "[m]",
-            f"Fig. {time_fig} (this run): {role} ZMP tracking, own frame",
-            out / f"{role}_zmp.png",
-            written,
-        )
-        fig, ax = plt.subplots(figsize=(7, 4))
-        ax.plot(reference[:, 0], reference[:, 1], "k", lw=1.2, label="reference")
-        ax.plot(measured[:, 0], measured[:, 1], "g", lw=0.8, label="measured ZMP")
-        ax.plot(estimate[:, 0], estimate[:, 1], "r", lw=1.0, label="CoM (estimate)")
-        ax.set(xlabel="X [m]", ylabel="Y [m]", title=f"Fig. {plane_fig} (this run): {role} XY")
-        ax.axis("equal")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        save_figure(fig, out / f"{role}_zmp_xy.png", written)
-        errors[role] = measured - reference
+        errors[role] = _tracking_figures(trace, role, times, out, written)
     if len(errors) == len(ROBOTS) and len({len(e) for e in errors.values()}) == 1:
         series_figure(
             times, errors, "error [m]", "Fig. 15 (this run): ZMP error", out / "zmp_error.png",
             written,
         )  # fmt: skip
+    _pair_error_figures(trace, ts_s, formation, out, written)
+    return written
+
+
+def _tracking_figures(trace: Any, role: str, times: Array, out: Path, written: list[Path]) -> Array:
+    """A robot's ZMP tracking against time and in XY, in its own frame; its ZMP error."""
+    reference, measured = trace[f"{role}_zmp_reference"], trace[f"{role}_zmp_measured"]
+    estimate = trace[f"{role}_com_estimate"]
+    time_fig, plane_fig = PAPER_FIGURES[role]
+    series_figure(
+        times,
+        {"reference ZMP": reference, "measured ZMP": measured, "CoM (estimate)": estimate},
+        "[m]",
+        f"Fig. {time_fig} (this run): {role} ZMP tracking, own frame",
+        out / f"{role}_zmp.png",
+        written,
+    )
+    zmp_plane_figure(
+        reference, measured, estimate, "CoM (estimate)",
+        f"Fig. {plane_fig} (this run): {role} XY", out / f"{role}_zmp_xy.png", written,
+    )  # fmt: skip
+    return np.asarray(measured - reference)
+
+
+def _pair_error_figures(
+    trace: Any, ts_s: float, formation: FormationMatrix, out: Path, written: list[Path]
+) -> None:
+    """Figs. 29-31 (this run): the pair's errors from the bodies' true CoMs."""
     leader, follower = trace["leader_com_world"], trace["follower_com_world"]
     n = min(len(leader), len(follower))
-    if n >= 3:
-        pair = pair_errors(
-            states_from_positions(leader[:n], ts_s),
-            states_from_positions(follower[:n], ts_s),
-            formation,
+    if n < 3:
+        return
+    pair = pair_errors(
+        states_from_positions(leader[:n], ts_s),
+        states_from_positions(follower[:n], ts_s),
+        formation,
+    )
+    values = (pair.displacement_m, pair.velocity_mps, pair.acceleration_mps2)
+    for number, (name, unit), series in zip((29, 30, 31), PAIR_QUANTITIES, values, strict=True):
+        series_figure(
+            np.arange(n) * ts_s,
+            {"follower − leader − Δ (true CoM)": series},
+            unit,
+            f"Fig. {number} (this run): pair CoM {name} error",
+            out / f"pair_{name}_error.png",
+            written,
         )
-        for number, name, unit, values in (
-            (29, "displacement", "[m]", pair.displacement_m),
-            (30, "velocity", "[m/s]", pair.velocity_mps),
-            (31, "acceleration", "[m/s²]", pair.acceleration_mps2),
-        ):
-            series_figure(
-                np.arange(n) * ts_s,
-                {"follower − leader − Δ (true CoM)": values},
-                unit,
-                f"Fig. {number} (this run): pair CoM {name} error",
-                out / f"pair_{name}_error.png",
-                written,
-            )
-    return written
 
 
 def write_latency_figure(link: dict[str, Any] | None, title: str, path: Path) -> Path | None:

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from deploy.reports.impacts import LANDING_WINDOW_S, PHASES, SOURCES, PhaseSplit, phase_split
 from deploy.reports.run_report import versions
 from deploy.suite.thresholds import BIAS_RATIO, BOUNDS, NO_WORSE_SHARE, PAIR, ZMP_STEADY, bias_axes
 from deploy.suite.verdict import KINDS, Check, RunResult, scenario_checks, scenario_passes
@@ -120,8 +121,16 @@ def _worst_section(rows: Sequence[Row], options: SuiteOptions, stamps: dict[str,
 
 def _impacts_section(entries: Sequence[SuiteScenario], options: SuiteOptions) -> list[str]:
     """The pair's velocity and acceleration errors by phase, true CoMs against estimates."""
-    from deploy.reports.impacts import LANDING_WINDOW_S, PHASES, SOURCES, phase_split
+    splits = _phase_splits(entries, options)
+    if not splits:
+        return []
+    return [*_phase_maxima_table(splits), *_landing_share_table(splits), ""]
 
+
+def _phase_splits(
+    entries: Sequence[SuiteScenario], options: SuiteOptions
+) -> dict[tuple[str, str], PhaseSplit]:
+    """Each run's errors split by walking phase (runs cut short before walking left out)."""
     splits = {}
     for entry in entries:
         for kind in KINDS:
@@ -131,8 +140,10 @@ def _impacts_section(entries: Sequence[SuiteScenario], options: SuiteOptions) ->
                     splits[(entry.key, kind)] = phase_split(trace, entry.scenario)
                 except (KeyError, ValueError, IndexError):
                     continue  # a run cut short before it walked
-    if not splits:
-        return []
+    return splits
+
+
+def _phase_maxima_table(splits: dict[tuple[str, str], PhaseSplit]) -> list[str]:
     lines = [
         "## Where the pair's velocity and acceleration errors arise",
         "",
@@ -160,7 +171,11 @@ def _impacts_section(entries: Sequence[SuiteScenario], options: SuiteOptions) ->
             cells = [f"{row[0]:.1f} / {row[1]:.1f}" for row in v]
             cells += [f"{row[0]:.2f} / {row[1]:.2f}" for row in a]
             lines.append(f"| {key} | {kind} | {source} | " + " | ".join(cells) + " |")
-    lines += [
+    return lines
+
+
+def _landing_share_table(splits: dict[tuple[str, str], PhaseSplit]) -> list[str]:
+    lines = [
         "",
         "The ticks over the paper's bound (20 / 15 mm/s, 0.6 / 0.45 m/s²) that lie in a "
         "landing, as a share of all the ticks over it (x / y; — none over); the landings' "
@@ -181,7 +196,7 @@ def _impacts_section(entries: Sequence[SuiteScenario], options: SuiteOptions) ->
                 f"| {key} | {kind} | {source} | {100 * split.landing_share:.0f} % | {velocity} | "
                 f"{acceleration} |"
             )
-    return [*lines, ""]
+    return lines
 
 
 def _thresholds_section() -> list[str]:

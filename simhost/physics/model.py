@@ -8,21 +8,14 @@ is degrees).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
 
-import numpy as np
-
-from common.control.lipm import Array
 from common.robot.body_mjcf import (
     ROBOT_BITS,
     RobotPlacement,
     actuators_and_sensors,
     fmt,
-    fsr_split,
     robot_xml,
-    sole_extent,
 )
-from common.robot.nao import Side, fsr_positions
 from simhost.floor import MUJOCO_GRAVITY_MPS2
 
 TIMESTEP_S = 0.001
@@ -73,19 +66,6 @@ class WorldSpec:
 
 def grip_name(hand: str) -> str:
     return f"grip_{hand}"
-
-
-@lru_cache(maxsize=2)
-def sole_corners(side: Side) -> Array:
-    """(4, 2) the sole box's bottom corner in each FSR's quarter (FSR_ORDER), ankle frame:
-    where MuJoCo's box–plane contact puts that quarter's force (read-only: it is shared)."""
-    (x0, x1), (y0, y1) = sole_extent(side)
-    split_x, split_y = fsr_split(side)
-    corners = np.array(
-        [(x1 if x > split_x else x0, y1 if y > split_y else y0) for x, y in fsr_positions(side)]
-    )
-    corners.flags.writeable = False
-    return corners
 
 
 HANDLE_AXES = ("x", "y", "z")
