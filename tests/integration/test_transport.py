@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import signal
+import socket
 import uuid
 from collections.abc import AsyncIterator
 from pathlib import Path
@@ -139,7 +140,8 @@ async def test_session_from_a_zenoh_json5_file(tmp_path: Path) -> None:
         "  scouting: { multicast: { enabled: false } } }"
     )
     config = SessionConfig(mode=Mode.PEER, config_file=str(path))
-    async with ZenohNode(config, WallClock()) as node:
-        assert node.raw.zid() is not None
+    async with ZenohNode(config, WallClock()):
+        with socket.create_connection(("127.0.0.1", port), timeout=2.0):
+            pass  # the file's listen endpoint is open
     with pytest.raises(TransportError, match="does not exist"):
         SessionConfig(config_file=str(tmp_path / "missing.json5")).to_zenoh()
