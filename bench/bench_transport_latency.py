@@ -3,7 +3,7 @@
 Run by hand: `python bench/bench_transport_latency.py [--messages N]`. Two OS processes on
 loopback: this one publishes, in turn, a RobotState through `ZenohNode` (encode, publish;
 receiver: strict decode on the zenoh thread, then the event loop), the same through a session
-with the run's authentication (the HMAC tag in the attachment, checked before decoding:
+with the run's authentication (the keyed BLAKE2b tag in the attachment, checked before decoding:
 common/protocol/auth.py), and the same bytes through a raw zenoh publisher (receiver:
 zenoh-python's default callback). All read one host clock, so one-way latency is receive time
 − the send time carried in the message. Prints p50/p99 of raw, of ours when the message is

@@ -1,5 +1,5 @@
 """Message authentication (common/protocol/auth.py): each message bound to its sender's role
-and its run by an HMAC tag, checked before decoding; the run key's files."""
+and its run by a keyed tag, checked before decoding; the run key's files."""
 
 from __future__ import annotations
 
@@ -36,14 +36,14 @@ def _kind(auth: RunAuth, key: str, payload: bytes, attachment: bytes | None) -> 
     return caught.value.kind
 
 
-def test_the_tag_is_the_documented_hmac() -> None:
-    """attachment = 1 ‖ role code ‖ HMAC-SHA256(K_role, key ‖ 0 ‖ payload)[:16], with
+def test_the_tag_is_the_documented_mac() -> None:
+    """attachment = 2 ‖ role code ‖ BLAKE2b(key = K_role, digest size 16)(key ‖ 0 ‖ payload), with
     K_role = HMAC-SHA256(run key, "tandem/role-key/<role>") (docs/protocol.md), computed here
     from hashlib alone."""
     key = KEYS.cmd("leader")
     role_key = hmac.new(KEY, b"tandem/role-key/leader", hashlib.sha256).digest()
-    tag = hmac.new(role_key, key.encode() + b"\x00" + PAYLOAD, hashlib.sha256).digest()[:16]
-    assert RunAuth(KEY, RUN, "leader").attach(key, PAYLOAD) == bytes((1, 1)) + tag
+    tag = hashlib.blake2b(key.encode() + b"\x00" + PAYLOAD, key=role_key, digest_size=16).digest()
+    assert RunAuth(KEY, RUN, "leader").attach(key, PAYLOAD) == bytes((2, 1)) + tag
 
 
 def test_a_genuine_message_verifies_and_every_forgery_is_refused_with_its_reason() -> None:

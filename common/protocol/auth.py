@@ -5,8 +5,11 @@ the run holds and nobody else does. Each role's signing key is derived from it,
 K_role = HMAC-SHA256(run key, "tandem/role-key/" + role), and every payload travels with a
 tag in its Zenoh attachment:
 
-    attachment = version (1 byte, 1) ‖ sender's role code (1 byte) ‖ tag (16 bytes)
-    tag        = HMAC-SHA256(K_sender, key expression ‖ 0x00 ‖ payload)[:16]
+    attachment = version (1 byte, 2) ‖ sender's role code (1 byte) ‖ tag (16 bytes)
+    tag        = BLAKE2b(key = K_sender, digest size 16)(key expression ‖ 0x00 ‖ payload)
+
+(keyed BLAKE2b is a MAC by design, RFC 7693; one C call of Python's own hashlib, where an
+HMAC through OpenSSL costs a receiver's zenoh thread 2–3× as long per message).
 
 The key expression names the run (`tandem/<run>/…`), so a message of another run, or moved to
 another key, does not verify. A receiver knows from the key who may publish on it
@@ -33,7 +36,7 @@ from common.errors import TandemError
 from common.protocol.codec import ProtocolError
 from common.protocol.keys import ROLES, RunKeys
 
-TAG_VERSION = 1
+TAG_VERSION = 2  # 2: the keyed BLAKE2b tag
 TAG_BYTES = 16
 ATTACHMENT_BYTES = 2 + TAG_BYTES
 RUN_KEY_BYTES = 32
@@ -103,13 +106,15 @@ class RunAuth:
             for r in ROLES
         }
         self._prefixes: dict[str, bytes] = {}  # key → its UTF-8 and the 0 byte
+        self._owners: dict[str, str | None] = {}  # key → the role that publishes on it
 
     def _tag(self, role: str, key: str, payload: bytes) -> bytes:
-        """One C call (hmac.digest), as it runs on a receiver's zenoh thread per message."""
+        """One C call, as it runs on a receiver's zenoh thread per message."""
         prefix = self._prefixes.get(key)
         if prefix is None:
             prefix = self._prefixes[key] = key.encode() + b"\x00"
-        return hmac.digest(self._signing[role], prefix + payload, "sha256")[:TAG_BYTES]
+        mac = hashlib.blake2b(prefix + payload, key=self._signing[role], digest_size=TAG_BYTES)
+        return mac.digest()
 
     def attach(self, key: str, payload: bytes) -> bytes:
         """The attachment that goes with `payload` on `key`, signed as this process's role."""
@@ -123,7 +128,9 @@ class RunAuth:
         if len(attachment) != ATTACHMENT_BYTES or attachment[0] != TAG_VERSION:
             raise ProtocolError(key, "malformed tag", kind="malformed tag")
         sender = ROLE_OF_CODE.get(attachment[1])
-        owner = self.keys.publisher_of(key)
+        if key not in self._owners:  # the keys a process subscribes to: a few
+            self._owners[key] = self.keys.publisher_of(key)
+        owner = self._owners[key]
         if sender is None or sender != owner:
             raise ProtocolError(
                 key, f"tagged by {sender or 'nobody'}, but only the {owner} publishes here",

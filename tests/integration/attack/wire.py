@@ -20,11 +20,12 @@ ROLE_CODES = {"leader": 1, "follower": 2, "simhost": 3, "router": 4, "tool": 5}
 
 
 def tag(run_key: bytes, role: str, key: str, payload: bytes) -> bytes:
-    """The attachment docs/protocol.md describes: 1 ‖ role code ‖ HMAC-SHA256(K_role, key ‖ 0 ‖
-    payload)[:16], K_role = HMAC-SHA256(run key, "tandem/role-key/" + role)."""
+    """The attachment docs/protocol.md describes: 2 ‖ role code ‖ BLAKE2b(key = K_role, digest
+    size 16)(key ‖ 0 ‖ payload), K_role = HMAC-SHA256(run key, "tandem/role-key/" + role)."""
     role_key = hmac.new(run_key, f"tandem/role-key/{role}".encode(), hashlib.sha256).digest()
-    mac = hmac.new(role_key, key.encode() + b"\x00" + payload, hashlib.sha256).digest()[:16]
-    return bytes((1, ROLE_CODES[role])) + mac
+    message = key.encode() + b"\x00" + payload
+    mac = hashlib.blake2b(message, key=role_key, digest_size=16).digest()
+    return bytes((2, ROLE_CODES[role])) + mac
 
 
 def keys_of(run: str) -> dict[str, str]:
