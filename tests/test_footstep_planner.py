@@ -41,6 +41,7 @@ def end_pose(gait: GaitPlan) -> tuple[np.ndarray, dict[Foot, float]]:
     return (feet[Foot.LEFT] + feet[Foot.RIGHT]) / 2, gait.final_feet_yaw
 
 
+@pytest.mark.slow  # over 5 s: outside the fast set
 @settings(max_examples=60, deadline=None)
 @given(goal=goals, stance_m=st.floats(0.068, 0.12))
 @example(goal=(0.0, 0.0, math.pi), stance_m=0.068)
@@ -66,6 +67,7 @@ def test_every_step_is_within_the_limits_and_the_walk_ends_at_the_goal(
     assert yaws[Foot.LEFT] == yaws[Foot.RIGHT]
 
 
+@pytest.mark.slow  # over 5 s: outside the fast set
 def test_zmp_reference_stays_in_the_support_polygon(rng: np.random.Generator) -> None:
     """Twelve random goals (seed printed): every 20 ms the ZMP reference lies inside the
     soles on the ground, at least 5 mm in (the ZMP points are 1 cm inside the ankles and

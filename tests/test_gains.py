@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+import scipy.linalg
 
 from common.control.gains import (
     ControllerKind,
@@ -116,13 +117,14 @@ def _stack_predictions(
 
 
 def _batch_optimum(free: np.ndarray, gamma: np.ndarray, q_sqrt: np.ndarray, r: float) -> np.ndarray:
-    """argmin_v Σ‖q_sqrt·x(i)‖² + r·‖v‖² by least squares, no Riccati involved."""
+    """argmin_v Σ‖q_sqrt·x(i)‖² + r·‖v‖² by least squares (complete orthogonal factorisation,
+    LAPACK gelsy), no Riccati involved."""
     horizon = gamma.shape[0]
     rows = np.einsum("ij,mjk->mik", q_sqrt, gamma).reshape(-1, horizon)
     rhs = -np.einsum("ij,mj->mi", q_sqrt, free).reshape(-1)
     lhs = np.vstack([rows, np.sqrt(r) * np.eye(horizon)])
     rhs = np.concatenate([rhs, np.zeros(horizon)])
-    return np.linalg.lstsq(lhs, rhs, rcond=None)[0]
+    return scipy.linalg.lstsq(lhs, rhs, lapack_driver="gelsy")[0]
 
 
 def test_improved_law_equals_the_batch_optimum_of_eq12(
@@ -165,7 +167,7 @@ def test_baseline_law_equals_the_batch_optimum_without_error_history(
     out_gamma = np.einsum("j,mjk->mk", C[0], gamma)
     lhs = np.vstack([np.sqrt(weights.qe) * out_gamma, np.sqrt(weights.r) * np.eye(horizon)])
     rhs = np.concatenate([-np.sqrt(weights.qe) * out_free, np.zeros(horizon)])
-    batch = np.linalg.lstsq(lhs, rhs, rcond=None)[0]
+    batch = scipy.linalg.lstsq(lhs, rhs, lapack_driver="gelsy")[0]
     law = -gains.gx @ x0 - gains.gp @ ref[1 : n_preview + 1]
     assert law == pytest.approx(batch[0], rel=1e-6)
 

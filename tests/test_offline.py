@@ -91,6 +91,7 @@ def test_same_scenario_gives_identical_traces(paper: Scenario) -> None:
     np.testing.assert_array_equal(a.follower.measured_zmp_m, b.follower.measured_zmp_m)
 
 
+@pytest.mark.slow  # over 5 s: outside the fast set
 def test_plots_reproduce_the_paper_figure_set(tmp_path: Path) -> None:
     """--plots writes one PNG per paper figure 11-31 (21 files), each a real image."""
     out = subprocess.run(

@@ -17,6 +17,7 @@ from simhost.world import ROLES, TickSnapshot
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow  # over 5 s: outside the fast set
 def test_the_servo_targets_of_a_trace_replay_the_run_bit_for_bit(tmp_path: Path) -> None:
     """Through the grasp and the lift (6 s): the trace's targets, stepped by a fresh world
     with no robots, give every tick's true CoM equal to the run's (exactly: the physics is

@@ -81,6 +81,7 @@ def _pair_routes(goal: tuple[float, float, float]) -> list[Route]:
     return [Route(b, centre, goal[:2], goal[2], b) for b in (LEADER, FOLLOWER)]
 
 
+@pytest.mark.slow  # over 5 s: outside the fast set
 @settings(max_examples=12, deadline=None)
 @given(
     goal=st.tuples(
@@ -203,6 +204,7 @@ def test_the_turning_reference_is_eq_17_for_a_straight_mirror(paper: Scenario) -
         assert np.allclose(a.jerk, b.jerk, atol=1e-9)
 
 
+@pytest.mark.slow  # over 5 s: outside the fast set
 def test_the_lipm_world_turns_in_place_to_its_goal() -> None:
     """turn-90 in the LIPM world (world and robots as threads): no stop, each robot within
     2 cm and 3° of its walk's end by the world's truth, the pair within 2 mm of the two
