@@ -12,6 +12,7 @@ tick k), and its metrics only from the first state each robot sent for a tick.
 
 from __future__ import annotations
 
+import faulthandler
 import logging
 import time
 from dataclasses import dataclass
@@ -34,6 +35,7 @@ from simhost.world import ROLES, RobotPort, Timeline, World
 log = logging.getLogger("tandem.world")
 
 RESEND_S = 0.2  # wall: re-send a tick's sensors while waiting for a robot's command
+STALL_MARGIN_S = 0.5  # wall: a tick this much past the command timeout dumps the stacks
 STATE_WAIT_S = 0.05  # wall: how long a tick waits for a robot's state after its command
 FIRST_COMMAND_WAIT_S = 30.0  # wall: the first tick waits for the robots to agree a plan
 AFTER_TASK_S = 15.0  # sim: a run that has not ended this long after the task's end is stopped
@@ -142,13 +144,23 @@ class LockstepLoop:
 
     # --- the run --------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
-        """Tick until both robots are done (or gone), then the run's metrics."""
+        """Tick until both robots are done (or gone), then the run's metrics. A tick longer
+        than the command timeout and a margin (the world stuck, not waiting for a robot) writes
+        every thread's stack to stderr (the process's log), to say where."""
+        try:
+            return self._run()
+        finally:
+            faulthandler.cancel_dump_traceback_later()
+
+    def _run(self) -> dict[str, Any]:
         emit(Ready(role="simhost"))
         wall_start = timed_from = time.monotonic()
         stepped = 0
         profile = self.profile
         for k in range(self.max_ticks):
             profile.tick()
+            first_wait = FIRST_COMMAND_WAIT_S if k == 0 else self.command_timeout_s
+            faulthandler.dump_traceback_later(first_wait + STALL_MARGIN_S)
             if k > 0:
                 self._await_states(k - 1)
                 profile.mark("waits")
@@ -175,6 +187,7 @@ class LockstepLoop:
             if stepped:
                 self._await_states(stepped - 1)
                 self._book(stepped - 1)
+        faulthandler.cancel_dump_traceback_later()
         loop_wall_s = time.monotonic() - timed_from
         time.sleep(0.1)
         for link in self.links.values():
