@@ -8,6 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+# The cameras render offscreen: MuJoCo takes its OpenGL platform when first imported, and a
+# test module may import it before simhost does (simhost/__init__.py)
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 from common.control.gains import PreviewWeights
 from common.control.lipm import CartTableModel
 from common.scenario import Scenario, load_scenario

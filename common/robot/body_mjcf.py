@@ -5,8 +5,9 @@ Primitives (capsules, boxes, spheres) with NAO's joints, limits and masses (comm
 each geom at its link's CoM, so MuJoCo's CoM is the link table's); position actuators with the
 gains and torque limits of nao.LEG_SERVO / ARM_SERVO; a box sole over NAO's sole outline with a
 touch site over each quarter around NAO's FSR positions; a torso IMU site; a hand site at each
-grip point. Angles are radians throughout (the MJCF document must say `<compiler
-angle="radian"/>`: MJCF's default is degrees).
+grip point; the bottom camera on the head (common/robot/camera.py). Angles are radians
+throughout (the MJCF document must say `<compiler angle="radian"/>`: MJCF's default is
+degrees).
 """
 
 from __future__ import annotations
@@ -16,12 +17,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.robot import nao
+from common.robot.camera import BOTTOM_CAMERA
 from common.robot.links import HEAD, NECK, SOLE_BOX_HALF_Z, TORSO, arm_links, leg_links
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, LEG_JOINTS, Side, fsr_positions, joint_limit
 
 SOLE_Z = -nao.FOOT_HEIGHT  # sole plane in the foot (ankle) frame
-HEAD_LIMITS = {"HeadYaw": (-2.0857, 2.0857), "HeadPitch": (-0.672, 0.515)}
 ROBOT_BITS = 1  # the robots' collision group (simhost adds the stretcher's and the stands')
+MUJOCO_CAMERA_IN_CAMERA = np.array([[0.0, 0.0, -1.0], [-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+"""MuJoCo's camera axes (columns: right, up, backward; it looks along its −z) in NAO's camera
+frame (x along the optical axis, y left, z up)."""
 
 
 @dataclass(frozen=True)
@@ -177,6 +181,23 @@ def _arm(robot: str, side: Side) -> str:
 </body>"""
 
 
+def camera_name(robot: str) -> str:
+    return f"{robot}_bottom_camera"
+
+
+def _camera(robot: str) -> str:
+    """The bottom camera on the head chain's end (common/robot/camera.py) as a MuJoCo camera;
+    its fovy is the vertical field of view (MuJoCo's is always in degrees)."""
+    mount = BOTTOM_CAMERA.mount.camera_in_head()
+    axes = mount[:3, :3] @ MUJOCO_CAMERA_IN_CAMERA
+    xyaxes = " ".join(f"{v:.17g}" for v in (*axes[:, 0], *axes[:, 1]))
+    position = " ".join(f"{v:.17g}" for v in mount[:3, 3])
+    return (
+        f'<camera name="{camera_name(robot)}" pos="{position}" xyaxes="{xyaxes}"'
+        f' fovy="{np.degrees(BOTTOM_CAMERA.vfov_rad):.17g}"/>'
+    )
+
+
 def robot_xml(placement: RobotPlacement, free: bool = True) -> str:
     """The robot's body tree (torso at the placement, on a free joint unless `free` is False:
     then the torso frame is the model's world)."""
@@ -193,12 +214,13 @@ def robot_xml(placement: RobotPlacement, free: bool = True) -> str:
         mass="{TORSO.mass_kg}" contype="{ROBOT_BITS}" conaffinity="0"/>
   <site name="{name}_imu" pos="0 0 0" size="0.01"/>
   <body name="{name}_neck" pos="0 0 {nao.NECK_OFFSET_Z:.6g}">
-    {_joint(head_yaw, (0.0, 0.0, 1.0), *HEAD_LIMITS["HeadYaw"])}
+    {_joint(head_yaw, (0.0, 0.0, 1.0), *nao.HEAD_LIMITS["HeadYaw"])}
     <geom type="sphere" size="0.01" mass="{NECK.mass_kg}" contype="0" conaffinity="0"/>
     <body name="{name}_head">
-      {_joint(head_pitch, (0.0, 1.0, 0.0), *HEAD_LIMITS["HeadPitch"])}
+      {_joint(head_pitch, (0.0, 1.0, 0.0), *nao.HEAD_LIMITS["HeadPitch"])}
       <geom name="{name}_head" type="sphere" size="0.055" pos="{fmt(HEAD.com_m)}"
             mass="{HEAD.mass_kg}" contype="0" conaffinity="0"/>
+      {_camera(name)}
     </body>
   </body>
   {limbs}

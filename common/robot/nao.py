@@ -51,6 +51,9 @@ FSR_LEFT = {  # sensor positions in the ankle frame (x, y), z = −0.04511
 }
 FSR_ORDER = ("FL", "FR", "RL", "RR")
 
+HEAD_JOINTS = ("HeadYaw", "HeadPitch")
+HEAD_LIMITS = {"HeadYaw": (-2.0857, 2.0857), "HeadPitch": (-0.672, 0.515)}  # positive pitch: down
+
 
 class Side(enum.StrEnum):
     LEFT = "left"

@@ -13,6 +13,7 @@ from functools import lru_cache
 import numpy as np
 
 from common.control.lipm import Array
+from common.perception.grip import GRIP_HALF_LENGTH_M, GRIP_RADIUS_M, GRIP_RGB, POLE_RADIUS_M
 from common.robot.body_mjcf import (
     ROBOT_BITS,
     RobotPlacement,
@@ -22,15 +23,17 @@ from common.robot.body_mjcf import (
     robot_xml,
     sole_extent,
 )
+from common.robot.camera import BOTTOM_CAMERA
 from common.robot.nao import Side, fsr_positions
 from simhost.floor import MUJOCO_GRAVITY_MPS2
 
 TIMESTEP_S = 0.001
+OFFSCREEN_SIZE_PX = BOTTOM_CAMERA.native_size_px  # the largest image a camera renders
 
 # collision groups: robots 1 (body_mjcf.ROBOT_BITS), stretcher 2, stands 4; the floor meets all
 STRETCHER_BITS, STAND_BITS = 2, 4
 
-__all__ = ["RobotPlacement", "StretcherSpec", "WorldSpec", "world_xml"]
+__all__ = ["RobotPlacement", "StretcherSpec", "WorldSpec", "grip_geom_name", "world_xml"]
 
 
 @dataclass(frozen=True)
@@ -95,8 +98,14 @@ def handle_joint_name(handle: str, axis: str) -> str:
     return f"{handle}_{axis}"
 
 
+def grip_geom_name(handle: str) -> str:
+    return f"{handle}_grip"
+
+
 def _handle(name: str, x: float, y: float, grip: GripCompliance) -> str:
-    """A handle: a small body on three sprung slide joints, with the grip's site at its centre."""
+    """A handle: a small body on three sprung slide joints, with the grip's site at its centre
+    and a grip sleeve around the pole for the cameras to see (common/perception/grip.py):
+    massless and touching nothing, it changes no physics."""
     joints = "".join(
         f'<joint name="{handle_joint_name(name, axis)}" type="slide" axis="{direction}"'
         f' stiffness="{k:.6g}" damping="{grip.damping_ns_per_m:.6g}"'
@@ -108,7 +117,11 @@ def _handle(name: str, x: float, y: float, grip: GripCompliance) -> str:
     return (
         f'<body name="{name}" pos="{x:.6g} {y:.6g} 0">{joints}'
         f'<geom type="sphere" size="0.014" mass="{grip.handle_mass_kg:.6g}" contype="0"'
-        f' conaffinity="0" rgba="0.2 0.2 0.2 1"/><site name="{name}" size="0.01"/></body>'
+        f' conaffinity="0" rgba="0.2 0.2 0.2 1"/>'
+        f'<geom name="{grip_geom_name(name)}" type="capsule" size="{GRIP_RADIUS_M:.6g}"'
+        f' fromto="{-GRIP_HALF_LENGTH_M:.6g} 0 0 {GRIP_HALF_LENGTH_M:.6g} 0 0" mass="0"'
+        f' contype="0" conaffinity="0" rgba="{fmt(GRIP_RGB)} 1"/>'
+        f'<site name="{name}" size="0.01"/></body>'
     )
 
 
@@ -117,7 +130,7 @@ def _stretcher(spec: StretcherSpec) -> str:
     half_l, half_w = spec.length_m / 2, spec.width_m / 2
     frame_kg = spec.mass_kg - 4 * spec.grip.handle_mass_kg  # the handles' mass is in the total
     poles = "".join(
-        f'<geom name="stretcher_pole_{i}" type="capsule" size="0.012" '
+        f'<geom name="stretcher_pole_{i}" type="capsule" size="{POLE_RADIUS_M:.6g}" '
         f'fromto="{-half_l:.6g} {y:.6g} 0 {half_l:.6g} {y:.6g} 0" mass="{frame_kg * 0.35:.6g}"'
         f' contype="{STRETCHER_BITS}" conaffinity="{STAND_BITS}"/>'
         for i, y in enumerate((-half_w, half_w))
@@ -159,6 +172,7 @@ def world_xml(spec: WorldSpec) -> str:
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{TIMESTEP_S}" gravity="{fmt(spec.gravity_mps2)}" integrator="implicitfast"
           cone="elliptic"/>
+  <visual><global offwidth="{OFFSCREEN_SIZE_PX[0]}" offheight="{OFFSCREEN_SIZE_PX[1]}"/></visual>
   <default><geom friction="{spec.friction} 0.005 0.0001" solref="0.004 1"/></default>
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1"/>

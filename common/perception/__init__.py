@@ -1,0 +1,1 @@
+"""Seeing the stretcher: handle detectors behind one interface and monocular ranging."""
