@@ -143,6 +143,12 @@ class RunRecorder:
         if self.enabled:
             self.stream.send_blueprint(blueprint)
 
+    def log(self, k: int, path: str, archetype: Any) -> None:
+        """Any archetype at tick k, sent as it comes (a camera frame, its detections)."""
+        if self.enabled:
+            self._time(k)
+            self.stream.log(path, archetype)
+
     def text(self, k: int, path: str, message: str, level: str = "INFO") -> None:
         if self.enabled:
             self._time(k)

@@ -1,0 +1,1 @@
+"""What the cameras see, posed without physics: scenes with their truth, and data sets of them."""
