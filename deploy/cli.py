@@ -338,6 +338,21 @@ def _add_suite(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
 
 
+def _add_dataset(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "dataset",
+        help="render randomised camera scenes of the stretcher as a YOLO data set",
+        description="The leader's bottom camera in the MuJoCo world, posed about its handles "
+        "with random lighting, head aim and distractor boxes: images/, labels/ (class cx cy w "
+        "h, normalised), data.yaml, scenes.jsonl (docs/perception.md).",
+    )
+    p.add_argument("out", help="a new folder for the data set")
+    p.add_argument("--count", type=int, default=500, help="images to render")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scenes")
+    p.add_argument("--size", default="320x240", metavar="WxH", help="image size in pixels")
+    p.add_argument("--scenario", default="scenarios/paper.toml", help="scenario TOML file")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tandem", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -354,6 +369,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_topology(sub)
     _add_sweep(sub)
     _add_suite(sub)
+    _add_dataset(sub)
     return parser
 
 
@@ -630,6 +646,31 @@ def _run_suite(args: argparse.Namespace) -> int:
     return run_until_signalled(lambda: run_suite(options), "suite", interrupted_status=130)
 
 
+def _image_size(text: str) -> tuple[int, int]:
+    width, sep, height = text.lower().partition("x")
+    if not sep or not width.isdigit() or not height.isdigit() or "0" in (width, height):
+        raise TandemError(f"--size must be WIDTHxHEIGHT in pixels, e.g. 320x240, got {text!r}")
+    return int(width), int(height)
+
+
+def _run_dataset(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.scenario import load_scenario
+    from simhost.perception.dataset import write_dataset
+
+    size = _image_size(args.size)
+    summary = write_dataset(
+        Path(args.out), load_scenario(args.scenario), args.count, args.seed, size
+    )
+    print(
+        f"wrote {summary.images} images with {summary.labels} handles "
+        f"({summary.empty_images} with none) to {args.out}",
+        file=sys.stderr,
+    )
+    return 0
+
+
 def _run_offline(args: argparse.Namespace) -> int:
     from common.control.preview import LoopMode
     from common.scenario import load_scenario
@@ -699,6 +740,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "topology": _run_topology,
         "sweep": _run_sweep,
         "suite": _run_suite,
+        "dataset": _run_dataset,
     }
     try:
         return handlers[args.command](args)
