@@ -189,7 +189,7 @@ def run_offline(
 
 
 UNPLAYED = (  # what the cart-table run has no part for: (table, fields or None for all)
-    ("world", ("friction", "stretcher_mass_kg", "stretcher_length_m")),
+    ("world", ("friction", "stretcher_mass_kg", "stretcher_length_m", "camera_hz")),
     ("task", ("lift_height_m", "place_s", "release_s", "final_stand_s")),
     ("network", None),
     ("safety", None),

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import logging
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -46,7 +47,7 @@ from common.robot.nao import Side
 from common.scenario import Scenario
 from common.scenario.schema import BodySettings
 from simhost.physics.placement import SIDE_OF, robot_pose, stance
-from simhost.world import ROLES, RobotSnapshot, TickSnapshot, WorldRefusalError
+from simhost.world import ROLES, RobotSnapshot, Shot, TickSnapshot, WorldRefusalError
 
 log = logging.getLogger("tandem.world")
 
@@ -57,13 +58,19 @@ __all__ = ["LipmWorld", "WorldRefusalError", "refusals"]
 
 def refusals(scenario: Scenario) -> list[str]:
     """What the kinematic world cannot play of a scenario, each naming its field."""
-    return [
+    refused = [
         f"world.{role}.pushes: the LIPM world is kinematic (its bodies take their joint "
         "targets exactly) and cannot be pushed; run it in MuJoCo (--world mujoco) or offline "
         "(tandem offline)"
         for role in ROLES
         if scenario.body_of(role).pushes
     ]
+    if scenario.world.camera_hz > 0:
+        refused.append(
+            "world.camera_hz: the LIPM world renders nothing (it has no shapes to see); run "
+            "the cameras in MuJoCo (--world mujoco)"
+        )
+    return refused
 
 
 @dataclass
@@ -224,6 +231,10 @@ class LipmWorld:
 
     def apply(self, role: str, positions: list[float]) -> None:
         self.bodies[role].apply(positions)
+
+    def camera_shots(self, k: int, stamp: Callable[[], Header]) -> dict[str, Shot]:
+        """The kinematic world has no cameras (it refuses `[world] camera_hz`)."""
+        return {}
 
     def hold(self, role: str) -> None:
         body = self.bodies[role]

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,7 +30,7 @@ from common.robot.nao import JOINT_ORDER
 from common.timing import TickProfile
 from common.transport.session import Bus, Inbox, Publisher
 from simhost.observers import Observer
-from simhost.world import ROLES, RobotPort, Timeline, World
+from simhost.world import ROLES, RobotPort, Shot, Timeline, World
 
 log = logging.getLogger("tandem.world")
 
@@ -62,6 +63,7 @@ class _RobotLink:
     ) -> None:
         self.port = RobotPort(role)
         self.sensors: Publisher = bus.publisher(keys.sensors(role))
+        self.camera: Publisher = bus.publisher(keys.camera(role))
         self.commands: Inbox[JointCommand] = bus.inbox(keys.cmd(role), JointCommand, 64)
         self.states: Inbox[RobotState] = bus.inbox(keys.state(role), RobotState, 100_000)
         self.by_tick: dict[int, RobotState] = {}
@@ -119,6 +121,7 @@ class LockstepLoop:
         self.bus = bus
         self._seen: set[str] = set()
         self.profile = TickProfile("simhost")
+        self.frame_sinks: list[Callable[[str, Shot], None]] = []  # each camera frame, too
         bus.on_liveliness(self.keys.alive_all, self._on_token)
 
     def _sim_ns(self) -> int:
@@ -192,7 +195,20 @@ class LockstepLoop:
             self.profile.mark("sensing")
             self.links[role].sensors.put(readings[role])
             self.profile.mark("messaging")
+        self._shoot(k)
         return readings
+
+    def _shoot(self, k: int) -> None:
+        """The cameras' frames of tick k when due, after its sensors (the robots compute
+        meanwhile; nothing moves until the world steps)."""
+        shots = self.world.camera_shots(k, self.stamper.header)
+        if not shots:
+            return
+        for role, shot in shots.items():
+            self.links[role].camera.put(shot.frame)
+            for sink in self.frame_sinks:
+                sink(role, shot)
+        self.profile.mark("camera")
 
     def _book(self, k: int) -> None:
         """What tick k's physics left, for every observer (nothing moves until the next

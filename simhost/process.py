@@ -16,6 +16,7 @@ from common.transport.config import SessionConfig
 from common.transport.session import Bus, ZenohSession
 from common.viz.blueprint import run_blueprint
 from common.viz.recorder import RunRecorder
+from simhost.camera_log import CameraLog
 from simhost.goal import GoalMetrics, planned_end
 from simhost.lockstep import LockstepLoop, LockstepOptions
 from simhost.observers import (
@@ -99,7 +100,7 @@ def log_scene(world: World, recorder: RunRecorder) -> None:
         return
     import rerun as rr
 
-    recorder.blueprint(run_blueprint())
+    recorder.blueprint(run_blueprint(cameras=world.scenario.world.camera_hz > 0))
     recorder.static("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
     scene = getattr(world, "log_scene", None)
     if scene is not None:
@@ -116,6 +117,8 @@ def run_world(
     """The world's whole run on a bus; the run's metrics."""
     loop = LockstepLoop(world, bus, options, [])
     loop.observers = observers_for(world, recorder, options.metrics_out, loop.timeline)
+    if world.scenario.world.camera_hz > 0:
+        loop.frame_sinks.append(CameraLog(recorder))
     log_scene(world, recorder)
     try:
         return loop.run()

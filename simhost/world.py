@@ -8,6 +8,7 @@ project, and the kinematic LIPM world (simhost/lipm_world.py), a fast stand-in.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
@@ -16,7 +17,7 @@ from common.control.formation import Pose2
 from common.control.lipm import Array
 from common.errors import TandemError
 from common.protocol.codec import Header
-from common.protocol.messages import Sensors
+from common.protocol.messages import CameraFrame, Sensors
 from common.robot.task import task_end_ns
 from common.scenario import Scenario
 
@@ -135,6 +136,14 @@ class RobotPort:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
+@dataclass(frozen=True)
+class Shot:
+    """One robot's camera frame: the message and the image it carries (height, width, 3)."""
+
+    frame: CameraFrame
+    image: Array
+
+
 class World(Protocol):
     """Both robots' hardware and the physics between ticks."""
 
@@ -148,6 +157,11 @@ class World(Protocol):
 
     def sensors(self, role: str, k: int, header: Header, sim_ns: int) -> Sensors:
         """What the robot's hardware reports at tick k."""
+        ...
+
+    def camera_shots(self, k: int, stamp: Callable[[], Header]) -> dict[str, Shot]:
+        """Each robot's camera frame of tick k's state when one is due (`[world]
+        camera_hz`), `stamp` giving each message its header; {} when none is (or no camera)."""
         ...
 
     def apply(self, role: str, positions: list[float]) -> None:

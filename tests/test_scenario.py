@@ -56,6 +56,7 @@ def _write(tmp_path: Path, text: str, name: str = "bad.toml") -> Path:
         ("[formation]\nfollower_pose = [1.0, 0.0]\n", "formation.follower_pose"),
         ("[world.leader]\ncom_height_m = nan\n", "world.leader.com_height_m"),
         ("[world]\nseed = 1.5\n", "world.seed: expected int, got float"),
+        ("[world]\ncamera_hz = 31.0\n", "world.camera_hz: expected float <= 30.0"),
         ("[metric]\n", "metric: unknown field"),
         ("[stabiliser]\nenabled = 0\n", "stabiliser.enabled: expected bool, got int"),
         ("[stabiliser]\ncom_leak_s = 0.0\n", "stabiliser.com_leak_s: expected float > 0.0"),

@@ -21,6 +21,7 @@ _ROBOT_LEAVES: dict[str, str | None] = {
     "state": None,
     "cmd": None,
     "sensors": WORLD,
+    "camera": WORLD,
 }
 
 
@@ -31,7 +32,7 @@ class KeyExprError(TandemError):
 @dataclass(frozen=True)
 class RunKeys:
     """tandem/<run>/leader/plan, tandem/<run>/follower/ack, tandem/<run>/<robot>/{state,cmd,
-    sensors}, tandem/<run>/alive/<role>."""
+    sensors,camera}, tandem/<run>/alive/<role>."""
 
     run: str
 
@@ -63,6 +64,9 @@ class RunKeys:
     def sensors(self, robot: str) -> str:
         return self._robot(robot, "sensors")
 
+    def camera(self, robot: str) -> str:
+        return self._robot(robot, "camera")
+
     def alive(self, role: str) -> str:
         if role not in ROLES:
             raise KeyExprError(f"unknown role {role!r}: expected one of {', '.join(ROLES)}")
@@ -76,7 +80,7 @@ class RunKeys:
         """Every key a message is published on in this run."""
         keys = [self.plan("leader"), self.ack("follower")]
         for robot in ROBOTS:
-            keys += [self.state(robot), self.cmd(robot), self.sensors(robot)]
+            keys += [self.state(robot), self.cmd(robot), self.sensors(robot), self.camera(robot)]
         return keys
 
     def publisher_of(self, key: str) -> str | None:

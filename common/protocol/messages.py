@@ -131,6 +131,20 @@ class Sensors(Message, frozen=True):
     held_ticks: Tick = 0  # ticks the world has stepped on this robot's held command so far
 
 
+MAX_IMAGE_BYTES = 640 * 480 * 3  # NAO's bottom camera at its native size, RGB
+
+
+class CameraFrame(Message, frozen=True):
+    """One image of a robot's bottom camera, taken at the state of tick `tick`'s sensors:
+    `height` rows of `width` pixels from the top-left, each R, G, B (8 bits)."""
+
+    tick: Tick
+    width: Annotated[int, msgspec.Meta(ge=1, le=640)]
+    height: Annotated[int, msgspec.Meta(ge=1, le=480)]
+    pixels: Annotated[bytes, msgspec.Meta(max_length=MAX_IMAGE_BYTES)]
+    encoding: Literal["rgb8"] = "rgb8"
+
+
 ALL_MESSAGES: tuple[type[Message], ...] = (
     Plan,
     PlanAck,
@@ -138,4 +152,5 @@ ALL_MESSAGES: tuple[type[Message], ...] = (
     RobotState,
     JointCommand,
     Sensors,
+    CameraFrame,
 )

@@ -106,6 +106,7 @@ class WorldSettings(Table, frozen=True):
     seed: int = 0
     stretcher_mass_kg: Positive = 0.5
     stretcher_length_m: Positive = 1.0
+    camera_hz: Annotated[float, msgspec.Meta(ge=0.0, le=30.0)] = 0.0  # 0: no camera frames
     leader: BodySettings = msgspec.field(default_factory=BodySettings)
     follower: BodySettings = msgspec.field(default_factory=BodySettings)
 

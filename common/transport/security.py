@@ -39,16 +39,26 @@ def role_grants(keys: RunKeys | None = None) -> dict[str, Grants]:
     return {
         "leader": Grants(
             publishes=(k.plan("leader"), k.state("leader"), k.cmd("leader")),
-            subscribes=(k.ack("follower"), k.state("follower"), k.sensors("leader")),
+            subscribes=(
+                k.ack("follower"),
+                k.state("follower"),
+                k.sensors("leader"),
+                k.camera("leader"),
+            ),
             token=k.alive("leader"),
         ),
         "follower": Grants(
             publishes=(k.ack("follower"), k.state("follower"), k.cmd("follower")),
-            subscribes=(k.plan("leader"), k.state("leader"), k.sensors("follower")),
+            subscribes=(
+                k.plan("leader"),
+                k.state("leader"),
+                k.sensors("follower"),
+                k.camera("follower"),
+            ),
             token=k.alive("follower"),
         ),
         "simhost": Grants(
-            publishes=tuple(k.sensors(r) for r in ROBOTS),
+            publishes=(*(k.sensors(r) for r in ROBOTS), *(k.camera(r) for r in ROBOTS)),
             subscribes=(*(k.cmd(r) for r in ROBOTS), *(k.state(r) for r in ROBOTS)),
             token=k.alive("simhost"),
         ),

@@ -8,9 +8,10 @@ from typing import Any
 ROBOTS = ("leader", "follower")
 
 
-def run_blueprint() -> Any:
+def run_blueprint(cameras: bool = False) -> Any:
     """The blueprint the world sends into the run's recording (a viewer opening any part of
-    the run gets it; the processes' entity paths are in docs/physics.md, Rerun)."""
+    the run gets it; the processes' entity paths are in docs/physics.md, Rerun); with
+    `cameras`, each robot's camera (`/camera/<robot>`) under the 3D world."""
     import rerun.blueprint as rrb
 
     def zmp(axis: str) -> Any:
@@ -21,9 +22,13 @@ def run_blueprint() -> Any:
             ],
         )
 
+    world: Any = rrb.Spatial3DView(name="world", origin="/world")
+    if cameras:
+        views = [rrb.Spatial2DView(name=f"{r} camera", origin=f"/camera/{r}") for r in ROBOTS]
+        world = rrb.Vertical(world, rrb.Horizontal(*views), row_shares=[2, 1])
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(name="world", origin="/world"),
+            world,
             rrb.Vertical(
                 zmp("x"),
                 zmp("y"),

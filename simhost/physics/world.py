@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,6 +28,7 @@ from common.protocol.messages import Sensors
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
 from common.scenario import Scenario
 from simhost.floor import floor_rotation, up_in_floor
+from simhost.physics.cameras import Cameras
 from simhost.physics.mismatch import apply_body_mismatch
 from simhost.physics.model import (
     HANDLE_AXES,
@@ -39,7 +41,14 @@ from simhost.physics.model import (
 from simhost.physics.placement import lower_onto_floor, robot_pose, stance, world_spec
 from simhost.physics.sensing import ContactReader, fsr_readings, imu_roll_pitch
 from simhost.physics.track import PhysicsTrack
-from simhost.world import ROLES, RobotSnapshot, StretcherSnapshot, TickSnapshot, Timeline
+from simhost.world import (
+    ROLES,
+    RobotSnapshot,
+    Shot,
+    StretcherSnapshot,
+    TickSnapshot,
+    Timeline,
+)
 
 log = logging.getLogger("tandem.world")
 
@@ -116,6 +125,8 @@ class MujocoWorld:
         self.substeps = max(1, round(self.ts_s / TIMESTEP_S))
         self._fractions = (np.arange(self.substeps) + 1.0) / self.substeps
         self.bodies = {role: self._body(role) for role in ROLES}
+        hz = scenario.world.camera_hz
+        self.cameras = Cameras(m, ROLES, hz, self.ts_s) if hz > 0 else None
         self.body_names = [m.body(b).name for b in range(1, m.nbody)]
         self.contacts = ContactReader(
             m,
@@ -203,6 +214,11 @@ class MujocoWorld:
             body.clamped += 1
         start = self.data.ctrl[body.actuators]
         body.steps = start + np.outer(self._fractions, clipped - start)
+
+    def camera_shots(self, k: int, stamp: Callable[[], Header]) -> dict[str, Shot]:
+        if self.cameras is None:
+            return {}
+        return self.cameras.shots(k, stamp, self.data)
 
     def hold(self, role: str) -> None:
         """The servos keep their last targets."""

@@ -51,6 +51,8 @@ def _scalar(row: list[str]) -> Any:
         return name, Annotated[base, msgspec.Meta(ge=limits[0], le=limits[1])]
     if wire == "bool":
         return name, bool
+    if wire == "bin" and (m := re.match(r"at most (\d+) bytes", bounds)) is not None:
+        return name, Annotated[bytes, msgspec.Meta(max_length=int(m.group(1)))]
     if name == "datetime":
         return name, Annotated[datetime, msgspec.Meta(tz=True)]
     if (m := re.match(r"(\d+)–(\d+) characters of `([^`]*)`", bounds)) is not None:
@@ -78,7 +80,15 @@ class Schema:
             "PlannedStep", tables["PlannedStep"], tagged=False, array_like=True
         )
         self.structs["PlanAction"] = self._struct("PlanAction", tables["PlanAction"], tagged=False)
-        for name in ("Plan", "PlanAck", "PlanNack", "RobotState", "JointCommand", "Sensors"):
+        for name in (
+            "Plan",
+            "PlanAck",
+            "PlanNack",
+            "RobotState",
+            "JointCommand",
+            "Sensors",
+            "CameraFrame",
+        ):
             self.structs[name] = self._struct(name, header + tables[name], tagged=True)
 
     def _struct(
