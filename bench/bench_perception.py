@@ -9,7 +9,8 @@ docs/perception.md. Run by hand:
 - the ranging error against MuJoCo's handle sites over distances 0.3-1.5 m (the target: 2 cm
   up to 1 m) × bearings ±30° (the observer on the stretcher's axis, head pitched onto the
   midpoint, turned only as far as needed to keep both handles in the image), at both sizes,
-  with and without the grips' silhouette model.
+  with and without the grips' silhouette model, and posed then stood 1 s in physics (the soles
+  sunk into the floor's contact, the joints sagged) and ranged from the encoders.
 """
 
 from __future__ import annotations
@@ -145,8 +146,9 @@ def _inside(box: tuple[float, float, float, float], w: PerceptionWorld) -> bool:
     return x0 >= 1 and y0 >= 1 and x1 <= width - 1 and y1 <= height - 1
 
 
-def ranging_grid(size: tuple[int, int], shape: bool = True) -> np.ndarray:
-    """(distances, bearings) midpoint errors in mm (NaN: no target)."""
+def ranging_grid(size: tuple[int, int], shape: bool = True, settle_s: float = 0.0) -> np.ndarray:
+    """(distances, bearings) midpoint errors in mm (NaN: no target); with `settle_s`, each
+    scene stood in physics that long first and ranged from the observer's encoders."""
     w = world(size)
     detector = ColourDetector()
     errors = np.full((len(DISTANCES_M), len(BEARINGS_DEG)), np.nan)
@@ -155,10 +157,14 @@ def ranging_grid(size: tuple[int, int], shape: bool = True) -> np.ndarray:
             bearing = math.radians(bearing_deg)
             yaw, pitch = lazy_head(w, distance, bearing)
             w.place(Scene(ScenePose(distance, bearing, 0.0, yaw, pitch)))
+            torso = w.torso
+            if settle_s > 0:
+                w.settle(settle_s)
+                torso, yaw, pitch = w.sensed()
             view = View(
                 detector.detect(w.render()),
                 w.camera.intrinsics,
-                optical_in_stance(w.torso, yaw, pitch),
+                optical_in_stance(torso, yaw, pitch),
             )
             target = stretcher_target(
                 [view],
@@ -178,6 +184,7 @@ def ranging(figure: Path | None) -> None:
         "320×240": ranging_grid((320, 240)),
         "320×240, no silhouette model": ranging_grid((320, 240), shape=False),
         "640×480": ranging_grid((640, 480)),
+        "320×240, stood 1 s in physics": ranging_grid((320, 240), settle_s=1.0),
     }
     print("## Ranging: midpoint error (mm), max | mean over bearings −30…+30°\n")
     print("| distance m | " + " | ".join(grids) + " |")
@@ -200,7 +207,7 @@ def ranging(figure: Path | None) -> None:
         import matplotlib.pyplot as plt
 
         fig, ax = plt.subplots(figsize=(6.4, 3.8), dpi=100)
-        for (name, grid), style in zip(grids.items(), ("-o", ":s", "-^"), strict=True):
+        for (name, grid), style in zip(grids.items(), ("-o", ":s", "-^", "--d"), strict=True):
             ax.plot(DISTANCES_M, np.nanmax(grid, axis=1), style, label=f"{name}: max")
         ax.fill_between(
             DISTANCES_M,

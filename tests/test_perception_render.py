@@ -126,3 +126,25 @@ def test_paper_world_is_what_the_scenes_use(world: PerceptionWorld, paper: Scena
     assert world.handle_spacing_m == pytest.approx(0.225, abs=1e-3)
     assert world.handle_height_m == pytest.approx(0.359, abs=1e-3)
     assert paper.task.lift_height_m > 0
+
+
+def test_ranging_after_standing_in_physics_uses_what_the_encoders_read(
+    world: PerceptionWorld,
+) -> None:
+    """Posed at 0.7 m, 0.25 rad, then stood 1 s in physics: the head sags (its pitch
+    encoder reads > 5 mrad off the command), the soles stay on the floor (1 mm), and the
+    ranging from the encoders is still within 2 cm of the world's truth."""
+    scene = _aim(world, 0.7, 0.25)
+    world.place(scene)
+    world.settle(1.0)
+    torso, yaw, pitch = world.sensed()
+    assert abs(pitch - scene.pose.head_pitch_rad) > 0.005
+    assert abs(world.stance_in_world()[2, 3]) < 1e-3
+    view = View(
+        ColourDetector().detect(world.render()),
+        world.camera.intrinsics,
+        optical_in_stance(torso, yaw, pitch),
+    )
+    target = stretcher_target([view], world.handle_height_m, world.handle_spacing_m)
+    assert target is not None
+    assert np.linalg.norm(np.array(target.midpoint_xy_m) - world.midpoint_m()) < 0.02

@@ -18,7 +18,7 @@ import numpy as np
 
 from common.control.lipm import Array
 from common.perception.viewpoint import pose_on_floor, torso_in_stance
-from common.robot.nao import JOINT_ORDER, Side
+from common.robot.nao import HEAD_JOINTS, JOINT_ORDER, Side
 from common.scenario import Scenario
 from simhost.physics.camera import CameraRenderer, RenderOptions
 from simhost.physics.model import StretcherSpec, grip_geom_name, world_xml
@@ -113,11 +113,20 @@ class PerceptionWorld:
             for name, value in zip(JOINT_ORDER, self.joints[placement.name], strict=True):
                 self.data.qpos[self.model.joint(f"{placement.name}_{name}").qposadr[0]] = value
         self.root = self.model.joint(f"{observer}_root").qposadr[0]
-        self.head = [
-            self.model.joint(f"{observer}_{name}").qposadr[0] for name in ("HeadYaw", "HeadPitch")
+        self.head = [self.model.joint(f"{observer}_{name}").qposadr[0] for name in HEAD_JOINTS]
+        self.observer_joints = [
+            self.model.joint(f"{observer}_{name}").qposadr[0] for name in JOINT_ORDER
         ]
         self.soles = [self.model.site(f"{observer}_{s.value}_sole_frame").id for s in Side]
         lower_onto_floor(self.model, self.data, [p.name for p in spec.robots])
+        self.rest_qpos = self.data.qpos.copy()  # every scene starts from the stances
+        self.servos = {  # each robot's actuators and their targets: its stance, head level
+            p.name: (
+                [self.model.actuator(f"{p.name}_{j}").id for j in (*JOINT_ORDER, *HEAD_JOINTS)],
+                [*self.joints[p.name], 0.0, 0.0],
+            )
+            for p in spec.robots
+        }
         self.handle_names = handles_of(observer)
         self.handle_sites = {h: self.model.site(h).id for h in self.handle_names}
         self.grip_geoms = {
@@ -142,6 +151,8 @@ class PerceptionWorld:
         """Pose the observer, set the lights, the floor and the distractors, and run the
         kinematics (and the cameras' and lights' poses)."""
         m, d = self.model, self.data
+        d.qpos[:] = self.rest_qpos
+        d.qvel[:] = 0.0
         pose = scene.pose
         toward = self.axis_rad + math.pi + pose.around_rad  # from the midpoint to the observer
         wanted = self.midpoint_xy_m + pose.distance_m * np.array(
@@ -177,6 +188,27 @@ class PerceptionWorld:
         mujoco.mj_kinematics(m, d)
         mujoco.mj_camlight(m, d)  # the cameras' and lights' poses
         self.camera.options = RenderOptions(self.camera.options.size_px, light.shadows)
+
+    def settle(self, seconds: float) -> None:
+        """Physics for `seconds` from the placed scene: every robot's servos hold its stance
+        (the observer's head at the scene's angles), the soles sink into the floor's contact
+        and the joints sag under their load, as a standing robot's do."""
+        m, d = self.model, self.data
+        for actuators, targets in self.servos.values():
+            d.ctrl[actuators] = targets
+        d.ctrl[self.servos[self.observer][0][-2:]] = d.qpos[self.head]
+        mujoco.mj_forward(m, d)
+        for _ in range(round(seconds / m.opt.timestep)):
+            mujoco.mj_step(m, d)
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_camlight(m, d)
+
+    def sensed(self) -> tuple[Array, float, float]:
+        """What the observer's encoders give: its torso's pose in its stance frame from its
+        legs' joint angles, and its head's yaw and pitch."""
+        joints = self.data.qpos[self.observer_joints].tolist()
+        yaw, pitch = (float(v) for v in self.data.qpos[self.head])
+        return torso_in_stance(joints), yaw, pitch
 
     def stance_in_world(self) -> Array:
         """4×4 pose of the observer's stance frame in the world: midway between its sole
