@@ -27,9 +27,11 @@ import numpy as np
 
 from common.perception.colour import ColourDetector
 from common.perception.detection import Detector, box_iou
+from common.perception.grasp_goal import grasp_goal
 from common.perception.ranging import View, stretcher_target
 from common.perception.viewpoint import gaze_angles, optical_in_stance
 from common.robot.camera import BOTTOM_CAMERA
+from common.robot.grasp_geometry import grasp_geometry
 from common.scenario import load_scenario
 from simhost.perception.dataset import random_scene
 from simhost.perception.scene import PerceptionWorld, Scene, ScenePose
@@ -227,6 +229,55 @@ def ranging(figure: Path | None) -> None:
         print(f"figure: {figure}")
 
 
+GOAL_DISTANCES_M = (0.4, 0.6, 0.8, 1.0)
+GOAL_AROUND_DEG = (-20, 0, 20)
+GOAL_BEARINGS_DEG = (-30, -15, 0, 15, 30)
+
+
+def goal_error(w: PerceptionWorld, scene: Scene, grasp_in_world: np.ndarray) -> tuple[float, float]:
+    """One look's grasp pose against the truth: position error (mm) and heading error (deg),
+    NaN when no target; the robot's own facts (its grasp geometry) only."""
+    geometry = grasp_geometry(w.scenario, w.observer)
+    w.place(scene)
+    w.settle(1.0)
+    target = w.look(ColourDetector(), geometry.height_m, geometry.spacing_m)
+    if target is None:
+        return math.nan, math.nan
+    goal = grasp_goal(target, geometry)
+    truth = np.linalg.inv(w.stance_in_world()) @ grasp_in_world
+    heading = math.atan2(truth[1, 0], truth[0, 0])
+    turn = (goal.theta_rad - heading + math.pi) % (2 * math.pi) - math.pi
+    return 1000 * math.hypot(goal.x_m - truth[0, 3], goal.y_m - truth[1, 3]), math.degrees(
+        abs(turn)
+    )
+
+
+def grasp_goals() -> None:
+    """The grasp pose from one look, stood 1 s in physics, the head gazing at the midpoint."""
+    w = world((320, 240))
+    grasp_in_world = w.stance_in_world()  # built standing at its grasp pose
+    geometry = grasp_geometry(w.scenario, w.observer)
+    print("## Grasp pose from one look (320×240, stood 1 s in physics)\n")
+    print("max over bearings −30…+30°: position error mm \\| heading error °\n")
+    print("| distance m | " + " | ".join(f"around {a:+d}°" for a in GOAL_AROUND_DEG) + " |")
+    print("|---|" + "---|" * len(GOAL_AROUND_DEG))
+    for distance in GOAL_DISTANCES_M:
+        cells = []
+        for around in GOAL_AROUND_DEG:
+            errors = []
+            for bearing_deg in GOAL_BEARINGS_DEG:
+                bearing = math.radians(bearing_deg)
+                point = [distance * math.cos(bearing), distance * math.sin(bearing)]
+                yaw, pitch = gaze_angles([*point, geometry.height_m], w.torso)
+                pose = ScenePose(distance, bearing, math.radians(around), yaw, pitch)
+                errors.append(goal_error(w, Scene(pose), grasp_in_world))
+            e = np.array(errors)
+            cells.append(f"{np.nanmax(e[:, 0]):.1f} \\| {np.nanmax(e[:, 1]):.2f}")
+        print(f"| {distance:.1f} | " + " | ".join(cells) + " |")
+    print()
+    w.close()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--figure", type=Path, help="write the ranging figure here (PNG)")
@@ -242,6 +293,7 @@ def main() -> None:
 
         precision_recall(args.count, YoloOnnxDetector(args.onnx))
     ranging(args.figure)
+    grasp_goals()
 
 
 if __name__ == "__main__":

@@ -137,14 +137,9 @@ def test_ranging_after_standing_in_physics_uses_what_the_encoders_read(
     scene = _aim(world, 0.7, 0.25)
     world.place(scene)
     world.settle(1.0)
-    torso, yaw, pitch = world.sensed()
+    pitch = world.sensed()[2]
     assert abs(pitch - scene.pose.head_pitch_rad) > 0.005
     assert abs(world.stance_in_world()[2, 3]) < 1e-3
-    view = View(
-        ColourDetector().detect(world.render()),
-        world.camera.intrinsics,
-        optical_in_stance(torso, yaw, pitch),
-    )
-    target = stretcher_target([view], world.handle_height_m, world.handle_spacing_m)
+    target = world.look(ColourDetector(), world.handle_height_m, world.handle_spacing_m)
     assert target is not None
     assert np.linalg.norm(np.array(target.midpoint_xy_m) - world.midpoint_m()) < 0.02

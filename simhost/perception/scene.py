@@ -17,7 +17,9 @@ import mujoco
 import numpy as np
 
 from common.control.lipm import Array
-from common.perception.viewpoint import pose_on_floor, torso_in_stance
+from common.perception.detection import Detector
+from common.perception.ranging import StretcherTarget, View, stretcher_target
+from common.perception.viewpoint import optical_in_stance, pose_on_floor, torso_in_stance
 from common.robot.nao import HEAD_JOINTS, JOINT_ORDER, Side
 from common.scenario import Scenario
 from simhost.physics.camera import CameraRenderer, RenderOptions
@@ -86,6 +88,7 @@ class PerceptionWorld:
         distractor_slots: int = 6,
         options: RenderOptions | None = None,
     ) -> None:
+        self.scenario = scenario
         spec = world_spec(scenario)
         assert spec.stretcher is not None
         self.stretcher: StretcherSpec = spec.stretcher
@@ -209,6 +212,14 @@ class PerceptionWorld:
         joints = self.data.qpos[self.observer_joints].tolist()
         yaw, pitch = (float(v) for v in self.data.qpos[self.head])
         return torso_in_stance(joints), yaw, pitch
+
+    def look(self, detector: Detector, height_m: float, spacing_m: float) -> StretcherTarget | None:
+        """The observer's handles in what its camera sees now, ranged from its encoders on
+        the plane `height_m` high, a pair `spacing_m` apart (common/perception/ranging.py)."""
+        torso, yaw, pitch = self.sensed()
+        optical = optical_in_stance(torso, yaw, pitch)
+        view = View(detector.detect(self.render()), self.camera.intrinsics, optical)
+        return stretcher_target([view], height_m, spacing_m)
 
     def stance_in_world(self) -> Array:
         """4×4 pose of the observer's stance frame in the world: midway between its sole
