@@ -229,7 +229,10 @@ class LipmWorld:
             fsr_tick=max(k - 1, 0),
         )
 
-    def apply(self, role: str, positions: list[float]) -> None:
+    def apply(
+        self, role: str, positions: list[float], head: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
+        """The joints' targets (the kinematic world has no head)."""
         self.bodies[role].apply(positions)
 
     def camera_shots(self, k: int, stamp: Callable[[], Header]) -> dict[str, Shot]:

@@ -306,7 +306,7 @@ class LockstepLoop:
         return True
 
     def _apply(self, link: _RobotLink, command: JointCommand) -> None:
-        self.world.apply(link.port.role, command.positions)
+        self.world.apply(link.port.role, command.positions, command.head)
         link.port.last_command_tick = command.tick
 
     def _await_states(self, k: int) -> None:

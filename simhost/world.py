@@ -164,8 +164,11 @@ class World(Protocol):
         camera_hz`), `stamp` giving each message its header; {} when none is (or no camera)."""
         ...
 
-    def apply(self, role: str, positions: list[float]) -> None:
-        """This tick's joint targets (22, JOINT_ORDER; checked by the protocol)."""
+    def apply(
+        self, role: str, positions: list[float], head: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
+        """This tick's joint targets (22, JOINT_ORDER; checked by the protocol) and the head's
+        (HeadYaw, HeadPitch)."""
         ...
 
     def hold(self, role: str) -> None:

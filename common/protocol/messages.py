@@ -114,6 +114,7 @@ class JointCommand(Message, frozen=True):
 
     tick: Tick
     positions: Annotated[list[Radians], msgspec.Meta(max_length=32)]
+    head: tuple[Radians, Radians] = (0.0, 0.0)  # HeadYaw, HeadPitch targets
 
 
 class Sensors(Message, frozen=True):
@@ -129,6 +130,7 @@ class Sensors(Message, frozen=True):
     sim_ns: Nanoseconds = 0  # the world's time of this sample (lockstep runs)
     fsr_tick: Tick = 0  # the tick the FSR forces belong to (a sensor pipeline may lag)
     held_ticks: Tick = 0  # ticks the world has stepped on this robot's held command so far
+    head_angles: tuple[Radians, Radians] = (0.0, 0.0)  # HeadYaw, HeadPitch encoders
 
 
 MAX_IMAGE_BYTES = 640 * 480 * 3  # NAO's bottom camera at its native size, RGB

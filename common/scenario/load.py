@@ -91,6 +91,10 @@ class Scenario:
         return self.settings.task
 
     @property
+    def approach(self) -> schema.ApproachSettings:
+        return self.settings.approach
+
+    @property
     def load_share_kg(self) -> float:
         """What each robot's hands carry once the stretcher is lifted: half its mass."""
         return self.settings.world.stretcher_mass_kg / 2
@@ -120,6 +124,8 @@ class Scenario:
         """The task's consensus plan rows from start_ns (common/robot/task.py), the walk
         carrying both robots' footsteps."""
         walks = {"leader": self.leader_gait, "follower": self.follower_gait}
+        if self.approach.enabled:  # the approach's time first (docs/perception.md)
+            start_ns += round(self.approach.budget_s * 1e9)
         return task_actions(start_ns, self.task, self.leader_gait, self.load_share_kg, walks)
 
     def gait_of(self, role: str) -> GaitPlan:

@@ -215,6 +215,22 @@ class FollowerSettings(Table, frozen=True):
     lateral_filter_s: NonNegative = 3.0  # the same in y, reference and preview
 
 
+class ApproachSettings(Table, frozen=True):
+    """`[approach]`: each robot starts away from its grasp pose, finds the stretcher with its
+    bottom camera and walks there (docs/perception.md, The approach)."""
+
+    enabled: bool = False
+    seed: int = 0  # the start poses' draw (a stream per robot)
+    distance_m: tuple[Positive, Positive] = (0.4, 1.0)  # the start's distance from the grasp pose
+    bearing_deg: Annotated[float, msgspec.Meta(ge=0.0, le=60.0)] = 30.0  # its direction, ± off
+    heading_deg: Annotated[float, msgspec.Meta(ge=0.0, le=60.0)] = 30.0  # its heading, ± off
+    budget_s: Positive = 24.0  # the task's first action this long after the approach's
+    tolerance_m: Positive = 0.01  # a look that finds the grasp pose nearer: no correction walk
+    tolerance_deg: Positive = 3.0
+    corrections: Annotated[int, msgspec.Meta(ge=0, le=5)] = 2
+    look_pitch_deg: Annotated[float, msgspec.Meta(ge=-38.5, le=29.5)] = -26.0  # up: negative
+
+
 class ScenarioFile(Table, frozen=True):
     """A whole scenario file."""
 
@@ -232,3 +248,4 @@ class ScenarioFile(Table, frozen=True):
     estimator: EstimatorSettings = msgspec.field(default_factory=EstimatorSettings)
     feedforward: FeedforwardSettings = msgspec.field(default_factory=FeedforwardSettings)
     follower: FollowerSettings = msgspec.field(default_factory=FollowerSettings)
+    approach: ApproachSettings = msgspec.field(default_factory=ApproachSettings)

@@ -19,6 +19,7 @@ from common.robot.arm import REST, grasp_pose, mirrored
 from common.robot.body_mjcf import RobotPlacement
 from common.robot.nao import JOINT_ORDER, Side
 from common.scenario import Scenario
+from simhost.approach import start_pose
 from simhost.floor import gravity_in_floor
 from simhost.goal import planned_end
 from simhost.physics.model import StretcherSpec, WorldSpec, world_xml
@@ -49,10 +50,12 @@ def stance(scenario: Scenario, role: str, arms_pose: tuple[float, ...] = REST) -
     return standing_joints(gait.start_zmp_m, scenario.model.com_height_m, ankles, arms)
 
 
-def torso_placement(scenario: Scenario, role: str, joints: list[float]) -> RobotPlacement:
+def torso_placement(
+    scenario: Scenario, role: str, joints: list[float], pose: Pose2 | None = None
+) -> RobotPlacement:
     """Where a robot's torso stands so that its whole-body CoM (not the torso) is over the
-    start ZMP."""
-    pose = robot_pose(scenario, role)
+    start ZMP of its frame `pose` (its grasp pose's frame unless said)."""
+    pose = robot_pose(scenario, role) if pose is None else pose
     own = np.asarray(scenario.gait_of(role).start_zmp_m) - standing_torso_offset(joints)[:2]
     x, y = pose.to_world(own)
     return RobotPlacement(role, float(x), float(y), pose.theta_rad)
@@ -97,6 +100,19 @@ def _hands_at_the_grasp(
 
 def _placements(scenario: Scenario) -> tuple[RobotPlacement, ...]:
     return tuple(torso_placement(scenario, r, stance(scenario, r)) for r in ROLES)
+
+
+def _starts(scenario: Scenario) -> tuple[RobotPlacement, ...]:
+    """Where the robots stand at tick 0: at their grasp poses, or (`[approach]`) away from
+    them (simhost/approach.py)."""
+    if not scenario.approach.enabled:
+        return _placements(scenario)
+    return tuple(
+        torso_placement(
+            scenario, r, stance(scenario, r), start_pose(robot_pose(scenario, r), scenario, r)
+        )
+        for r in ROLES
+    )
 
 
 def _grip_span(hands: dict[str, Array]) -> tuple[float, float]:
@@ -154,7 +170,7 @@ def world_spec(scenario: Scenario, friction: float | None = None) -> WorldSpec:
         destination_xy=(float(center[0] + walked[0]), float(center[1] + walked[1])),
     )
     return WorldSpec(
-        placements,
+        _starts(scenario),
         stretcher,
         friction=scenario.world.friction if friction is None else friction,
         grips=GRIPS,

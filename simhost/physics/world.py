@@ -25,8 +25,9 @@ from common.control.lipm import Array
 from common.plant import push_tick
 from common.protocol.codec import Header
 from common.protocol.messages import Sensors
-from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
+from common.robot.nao import FSR_ORDER, HEAD_JOINTS, HEAD_LIMITS, JOINT_ORDER, Side
 from common.scenario import Scenario
+from simhost.approach import stance_error
 from simhost.floor import floor_rotation, up_in_floor
 from simhost.physics.cameras import Cameras
 from simhost.physics.mismatch import apply_body_mismatch
@@ -76,8 +77,11 @@ class Body:
     gyro: int
     accelerometer: int
     orientation: int
+    head_actuators: Array = field(default_factory=lambda: np.zeros(0, dtype=int))
+    head_qpos: Array = field(default_factory=lambda: np.zeros(0, dtype=int))
     clamped: int = 0
     fell_at_tick: int | None = None
+    approach_error: tuple[float, float] | None = None  # m, rad from the grasp pose at the grasp
     ramp_from: Array | None = None  # the servos' targets at the tick's start …
     ramp_to: Array | None = None  # … and at its end
     steps: Array | None = field(default=None, repr=False)  # (substeps, 22) the ramp
@@ -168,6 +172,8 @@ class MujocoWorld:
             gyro=int(m.sensor(f"{role}_gyro").adr[0]),
             accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
             orientation=int(m.sensor(f"{role}_orientation").adr[0]),
+            head_actuators=np.array([m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS]),
+            head_qpos=np.array([m.joint(f"{role}_{j}").qposadr[0] for j in HEAD_JOINTS]),
         )
 
     # --- the hardware -------------------------------------------------------------------
@@ -202,12 +208,19 @@ class MujocoWorld:
             torso_angle=(roll, pitch),
             sim_ns=sim_ns,
             fsr_tick=k,
+            head_angles=(float(d.qpos[body.head_qpos[0]]), float(d.qpos[body.head_qpos[1]])),
         )
 
-    def apply(self, role: str, positions: list[float]) -> None:
+    def apply(
+        self, role: str, positions: list[float], head: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
         """This tick's targets, clamped to the joints' limits: the servos move to them over the
-        tick, from where the last tick left them."""
+        tick, from where the last tick left them (the head's servos: to its targets)."""
         body = self.bodies[role]
+        self.data.ctrl[body.head_actuators] = [
+            min(max(angle, HEAD_LIMITS[joint][0]), HEAD_LIMITS[joint][1])
+            for joint, angle in zip(HEAD_JOINTS, head, strict=True)
+        ]
         target = np.asarray(positions, dtype=float)
         clipped = np.minimum(np.maximum(target, body.low), body.high)
         if float(np.abs(clipped - target).max()) > 1e-9:
@@ -231,6 +244,7 @@ class MujocoWorld:
         if self.grasp and self.tick in (self.grasp_tick, self.release_tick):
             held = self.tick == self.grasp_tick
             if held:
+                self._approach_errors()
                 self._stretcher_to_the_hands()
             self.data.eq_active[self.grips] = 1 if held else 0
             log.info("tick %d: stretcher %s", self.tick, "grasped" if held else "released")
@@ -262,6 +276,22 @@ class MujocoWorld:
                     pushed = True
                     log.info("tick %d: push of %s N·s on the %s's torso", k, push.impulse_ns, role)
         return pushed
+
+    def _approach_errors(self) -> None:
+        """Where each robot stands as the hands close, against its grasp pose (the world's
+        truth of `[approach]`; without one, the start it was put at)."""
+        d = self.data
+        for role, body in self.bodies.items():
+            gait = self.scenario.gait_of(role)
+            ankles = np.mean([xyz[:2] for xyz in gait.feet_at(0.0).values()], axis=0)
+            yaws = np.arctan2(d.xmat[body.feet_ids, 3], d.xmat[body.feet_ids, 0])
+            body.approach_error = stance_error(
+                d.xpos[body.feet_ids, :2], yaws, body.pose.to_world(ankles), body.pose.theta_rad
+            )
+            log.info(
+                "the %s stands %.1f mm and %.2f° from its grasp pose as the hands close",
+                role, 1e3 * body.approach_error[0], np.degrees(body.approach_error[1]),
+            )  # fmt: skip
 
     def _stretcher_to_the_hands(self) -> None:
         """The hands close on the handles where the hands are: the stretcher (resting on its
@@ -352,7 +382,18 @@ class MujocoWorld:
 
     def report(self) -> dict[str, dict[str, Any]]:
         return {
-            role: {"clamped_commands": b.clamped, "fell_at_tick": b.fell_at_tick}
+            role: {
+                "clamped_commands": b.clamped,
+                "fell_at_tick": b.fell_at_tick,
+                **(
+                    {}
+                    if b.approach_error is None
+                    else {
+                        "grasp_pose_error_m": b.approach_error[0],
+                        "grasp_pose_error_deg": float(np.degrees(b.approach_error[1])),
+                    }
+                ),
+            }
             for role, b in self.bodies.items()
         }
 
