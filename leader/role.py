@@ -4,10 +4,9 @@ sends it until the follower acks it, and tracks the plan's ZMP reference with Eq
 from __future__ import annotations
 
 from common.control.controller import LeaderSample, TickController
-from common.control.leader import LeaderController
 from common.protocol.messages import Plan, PlanAck, PlanNack, RobotState
 from common.protocol.plan import build_plan
-from common.robot.assembly import ControllerInputs
+from common.robot.assembly import ControllerInputs, own_walk_controller
 from common.robot.role import RoleContext
 from common.transport.plan_exchange import agree_plan
 
@@ -40,11 +39,4 @@ class LeaderRole:
 
     def make_controller(self, inputs: ControllerInputs) -> TickController:
         """Eq. 13 on the plan's ZMP reference."""
-        return LeaderController(
-            inputs.scenario.model,
-            inputs.gains,
-            inputs.leader_plan,
-            inputs.scenario.controller.loop,
-            inputs.initial_state,
-            inputs.options,
-        )
+        return own_walk_controller(inputs)

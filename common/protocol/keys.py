@@ -18,6 +18,7 @@ WORLD = "simhost"
 _ROBOT_LEAVES: dict[str, str | None] = {
     "plan": "leader",  # only under leader/
     "ack": "follower",  # only under follower/
+    "ready": "follower",  # only under follower/
     "state": None,
     "cmd": None,
     "sensors": WORLD,
@@ -31,8 +32,8 @@ class KeyExprError(TandemError):
 
 @dataclass(frozen=True)
 class RunKeys:
-    """tandem/<run>/leader/plan, tandem/<run>/follower/ack, tandem/<run>/<robot>/{state,cmd,
-    sensors,camera}, tandem/<run>/alive/<role>."""
+    """tandem/<run>/leader/plan, tandem/<run>/follower/{ack,ready}, tandem/<run>/<robot>/{state,
+    cmd,sensors,camera}, tandem/<run>/alive/<role>."""
 
     run: str
 
@@ -54,6 +55,9 @@ class RunKeys:
 
     def ack(self, robot: str = "follower") -> str:
         return self._robot(robot, "ack")
+
+    def ready(self, robot: str = "follower") -> str:
+        return self._robot(robot, "ready")
 
     def state(self, robot: str) -> str:
         return self._robot(robot, "state")
@@ -78,7 +82,7 @@ class RunKeys:
 
     def data_keys(self) -> list[str]:
         """Every key a message is published on in this run."""
-        keys = [self.plan("leader"), self.ack("follower")]
+        keys = [self.plan("leader"), self.ack("follower"), self.ready("follower")]
         for robot in ROBOTS:
             keys += [self.state(robot), self.cmd(robot), self.sensors(robot), self.camera(robot)]
         return keys
@@ -93,6 +97,6 @@ class RunKeys:
             return None
         robot, leaf = parts
         owner = _ROBOT_LEAVES[leaf]
-        if leaf in ("plan", "ack"):
+        if leaf in ("plan", "ack", "ready"):
             return owner if robot == owner else None
         return robot if owner is None else owner

@@ -147,6 +147,16 @@ class CameraFrame(Message, frozen=True):
     encoding: Literal["rgb8"] = "rgb8"
 
 
+class ApproachReady(Message, frozen=True):
+    """The follower stands at its grasp pose (its last look's residual, own frame): the
+    leader's grasp waits for this."""
+
+    tick: Tick
+    residual_m: Meters  # how far the last look put the grasp pose from where it stands
+    residual_rad: Radians
+    walks: Annotated[int, msgspec.Meta(ge=0, le=16)]  # the walks it took, the correction included
+
+
 ALL_MESSAGES: tuple[type[Message], ...] = (
     Plan,
     PlanAck,
@@ -155,4 +165,5 @@ ALL_MESSAGES: tuple[type[Message], ...] = (
     JointCommand,
     Sensors,
     CameraFrame,
+    ApproachReady,
 )

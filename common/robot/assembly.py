@@ -15,6 +15,7 @@ import numpy as np
 from common.clock import Timebase
 from common.control.controller import LawOptions, TickController
 from common.control.gains import ControllerKind, PreviewGains, gains_for
+from common.control.leader import LeaderController
 from common.control.lipm import Array, rest_state
 from common.control.preview import ReferenceTrack
 from common.protocol.messages import PlanAction
@@ -45,6 +46,18 @@ class ControllerFactory(Protocol):
     def __call__(self, inputs: ControllerInputs) -> TickController: ...
 
 
+def own_walk_controller(inputs: ControllerInputs) -> TickController:
+    """Eq. 13 on the robot's own ZMP reference: the leader's law, for any robot walking alone."""
+    return LeaderController(
+        inputs.scenario.model,
+        inputs.gains,
+        inputs.leader_plan,
+        inputs.scenario.controller.loop,
+        inputs.initial_state,
+        inputs.options,
+    )
+
+
 def build_body(
     scenario: Scenario,
     role: str,
@@ -52,14 +65,16 @@ def build_body(
     kind: ControllerKind,
     physical: bool,
     make_controller: ControllerFactory,
+    first_tick: int = 0,
 ) -> BodyControl:
-    """The body control of one robot (`role`) for the agreed plan's actions."""
+    """The body control of one robot (`role`) for the agreed plan's actions, on a clock whose
+    tick 0 is the run's `first_tick` (common/robot/segment.py: a body built mid-run)."""
     model = scenario.model
     time = Timebase(model.ts_s)
-    epoch_ns = time.epoch_ns
+    epoch_ns = time.epoch_ns + first_tick * time.ts_ns
     n_preview = scenario.controller.preview_steps(model.ts_s)
     gains = gains_for(kind, model, scenario.controller.weights, n_preview)
-    ticks = np.arange(time.tick_at(task_end_ns(actions)) + 1)
+    ticks = np.arange(time.tick_at(task_end_ns(actions)) - first_tick + 1)
     leader_motion = Motion(walk_of(actions, "leader", scenario.leader_gait), epoch_ns)
     leader_motion.schedule(actions)
     leader_plan = ReferenceTrack(leader_motion.zmp_reference(ticks, model.ts_s), n_preview)

@@ -414,6 +414,17 @@ class BodyControl:
         )
 
     # --- stopping and reporting ---------------------------------------------------------
+    def take_over(self, before: BodyControl) -> None:
+        """Carry on from another body control of the same robot that stood where this one
+        starts (common/robot/segment.py): what it has learnt that does not depend on its
+        frame — the stabiliser's corrections, the servos' sag, the floor's tilt, the IK's warm
+        starts, the hands' load, the last targets and angles."""
+        self.stabiliser, self._sag, self.floor = before.stabiliser, before._sag, before.floor
+        self._held_kg, self._com_in_torso = before._held_kg, before._com_in_torso
+        self._offsets, self._newton = list(before._offsets), before._newton
+        self.torso_yaw, self.last_targets = before.torso_yaw, before.last_targets
+        self._previous_angles, self.sent = before._previous_angles, before.sent
+
     def stop(self, k: int) -> None:
         """A safety stop at tick k: the walk brought to a stand as soon as it safely can, the
         arms held (the load), this robot's own stopped walk tracked from now."""

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from typing import Protocol
 
 from common.protocol.keys import RunKeys
-from common.protocol.messages import JointCommand, Sensors
+from common.protocol.messages import CameraFrame, JointCommand, Sensors
 from common.transport.session import Bus
 
 WORLD_ROLE = "simhost"
@@ -37,9 +37,15 @@ class Hardware(Protocol):
 
     def write(self, command: JointCommand) -> None: ...
 
+    def frame(self, tick: int, timeout_s: float) -> CameraFrame | None:
+        """The bottom camera's frame of `tick`, waiting up to timeout_s (wall); None when it
+        did not come."""
+        ...
+
 
 class LockstepHardware:
-    """A world's sensors and commands on `<robot>/sensors` and `<robot>/cmd`; the world's
+    """A world's sensors, camera frames and commands on `<robot>/sensors`, `<robot>/camera`
+    and `<robot>/cmd`; the world's
     liveliness token says whether it is there. A robot late behind the world (paused, starved
     of CPU) takes the newest sample waiting and answers that tick: the world waits for no other."""
 
@@ -52,6 +58,7 @@ class LockstepHardware:
         self.keys = keys
         self._sensors = bus.inbox(keys.sensors(robot), Sensors, maxsize=64)
         self._commands = bus.publisher(keys.cmd(robot))
+        self._frames = bus.inbox(keys.camera(robot), CameraFrame, maxsize=4)
         self._alive = True
         self.skipped = 0  # samples passed over for a newer one
         self.refused = 0  # samples of a tick the run cannot reach
@@ -91,6 +98,22 @@ class LockstepHardware:
     def write(self, command: JointCommand) -> None:
         self._commands.put(command)
 
+    def frame(self, tick: int, timeout_s: float) -> CameraFrame | None:
+        give_up = time.monotonic() + timeout_s
+        while True:
+            for frame in self._frames.take_all():
+                if frame.tick == tick:
+                    return frame
+            remaining = give_up - time.monotonic()
+            if remaining <= 0:
+                return None
+            try:
+                frame = self._frames.get(remaining)
+            except TimeoutError:
+                return None
+            if frame.tick == tick:
+                return frame
+
 
 class DirectHardware:
     """A world in the same thread: `read` asks it for a tick's sample, `write` hands it the
@@ -112,3 +135,7 @@ class DirectHardware:
 
     def write(self, command: JointCommand) -> None:
         self._command(command)
+
+    def frame(self, tick: int, timeout_s: float) -> CameraFrame | None:
+        """A world in the same thread sends no frames."""
+        return None

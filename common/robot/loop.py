@@ -10,6 +10,9 @@ JointCommand and RobotState for that tick. Both robots first wait (briefly, wall
 peer's state of the previous tick, so that what each sees of the other is the same whatever
 the race between the processes: runs are deterministic.
 
+With `[approach]` the robot first walks to its grasp pose by its camera
+(common/robot/approach_stage.py): until the task's start another body control steps.
+
 On a stop (common/robot/safety.py) the robot finishes its step, moves the ZMP between its feet,
 holds its arms (the load) and stands; its state says `stopping`, so the peer stops too. Exit
 status: 0 when the plan ran to its end, 3 after a safety stop or a refused plan.
@@ -29,12 +32,15 @@ from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
 from common.protocol.messages import JointCommand, Plan, PlanAction, RobotState, Sensors
 from common.protocol.plan import PlanError, PlanExecutor
+from common.robot.approach import ApproachDriver
+from common.robot.approach_stage import ApproachStage
 from common.robot.assembly import build_body
-from common.robot.body_control import BodyControl, TickResult
+from common.robot.body_control import TickResult
 from common.robot.hardware import Hardware
 from common.robot.peer import PeerFeed
 from common.robot.role import Role, RoleContext
 from common.robot.safety import Observations, SafetyMonitor, StopKind, StopReason
+from common.robot.segment import Segment, walk_segment
 from common.robot.task import task_end_ns
 from common.scenario import Scenario
 from common.timing import TickProfile
@@ -162,20 +168,36 @@ class RobotLoop:
             self.recorder.close()
             self.profile.write()
 
-    def _body(self, plan: Plan) -> BodyControl:
-        on = (
-            self.scenario.stabiliser_on
-            if self.options.stabiliser is None
-            else self.options.stabiliser
-        )
-        return build_body(
+    @property
+    def _physical(self) -> bool:
+        if self.options.stabiliser is None:
+            return self.scenario.stabiliser_on
+        return self.options.stabiliser
+
+    def _body(self, plan: Plan, first_tick: int = 0) -> Segment:
+        body = build_body(
             self.scenario,
             self.role.name,
             list(plan.actions),
             self.options.kind,
-            on,
+            self._physical,
             self.role.make_controller,
+            first_tick,
         )
+        body.profile = self.profile
+        return Segment(body, first_tick)
+
+    def _approach(self, plan: Plan) -> ApproachStage | None:
+        """The approach's stage when the scenario has one (common/robot/approach_stage.py)."""
+        if not self.scenario.approach.enabled:
+            return None
+        kind, physical = self.options.kind, self._physical
+        stand = walk_segment(self.scenario, self.role.name, 0, [], kind, physical)
+        driver = ApproachDriver(self.scenario, self.role.name, stand, kind, physical)
+        return ApproachStage(
+            self.scenario, self.role.name, self.bus, self.keys, self.stamper, self.hardware,
+            driver, lambda first: self._body(plan, first),
+        )  # fmt: skip
 
     def _feed(self) -> PeerFeed:
         config = self.scenario.link(self.role.received_link)
@@ -185,8 +207,9 @@ class RobotLoop:
         return PeerFeed(self.time, impaired, self.scenario.safety.tick_window)
 
     def _ticks(self, plan: Plan) -> int:
-        body = self._body(plan)
-        body.profile = profile = self.profile
+        body = task = self._body(plan)
+        approach = self._approach(plan)
+        profile = self.profile
         feed = self._feed()
         safety = self.scenario.safety
         self.executor.on_action = lambda action: self._fire(body, action)
@@ -212,26 +235,34 @@ class RobotLoop:
             self.executor.poll(now)
             peer = feed.visible(now)
             profile.mark("plan and peer")
+            early = None
+            if approach is not None:
+                early = approach.tick(k, reading)
+                body = approach.body()
+                profile.mark("approach")
             seen = Observations(
                 k, peer, feed.silent_ticks(now), self.peer.alive, self.hardware.alive,
                 body.ik_failure, body.airborne_ticks, missed, reading.held_ticks,
             )  # fmt: skip
-            reason = self.monitor.check(seen)
-            if reason is not None:
+            reason = self.monitor.check(seen) or early
+            if reason is not None and self.stop_reason is None:
                 self._stop(k, reason, body)
             profile.mark("safety")
-            result = body.step(k, reading, self.role.leader_sample(k, peer))
-            status = self._answer(k, body, result, feed, now >= end_ns)
+            tasked = approach is None or approach.handed_over or body is task  # the role's law
+            result = body.step(k, reading, self.role.leader_sample(k, peer) if tasked else None)
+            head = (0.0, 0.0) if approach is None else approach.head
+            status = self._answer(k, body, result, feed, now >= end_ns, head)
             if status is not None:
                 emit(self._summary(status, k, feed))
                 time.sleep(0.05)  # let the last messages leave
                 return status
 
-    def _fire(self, body: BodyControl, action: PlanAction) -> None:
+    def _fire(self, body: Segment, action: PlanAction) -> None:
         """A plan's action, due now: the body starts it."""
-        t_s = body.motion.seconds(from_datetime(action.execute_at))
-        body.motion.on_action(action, t_s)
-        tick = self.time.tick_of_seconds(t_s)
+        motion = body.body.motion
+        t_s = motion.seconds(from_datetime(action.execute_at))
+        motion.on_action(action, t_s)
+        tick = self.time.tick_of_seconds(t_s) + body.first_tick
         emit(ActionFired(role=self.role.name, command=action.command, tick=tick))
 
     def _hear_peer(self, feed: PeerFeed, k: int) -> None:
@@ -244,17 +275,23 @@ class RobotLoop:
             self._peer_responsive = self._await_peer(feed, k, wait)
 
     def _answer(
-        self, k: int, body: BodyControl, result: TickResult, feed: PeerFeed, due: bool
+        self,
+        k: int,
+        body: Segment,
+        result: TickResult,
+        feed: PeerFeed,
+        due: bool,
+        head: tuple[float, float] = (0.0, 0.0),
     ) -> int | None:
         """Send this tick's command (first: the world steps when both are in) and state; the
         exit status when the run is over, else None."""
         stopping = self.stop_reason is not None
-        if stopping and self.standing_tick is None and body.motion.standing(k * body.model.ts_s):
+        if stopping and self.standing_tick is None and body.standing(k):
             self.standing_tick = k
             emit(Standing(role=self.role.name, tick=k, reason=str(self.stop_reason)))
         done = (not stopping) and due and self.executor.finished
         self.hardware.write(
-            JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
+            JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets, head=head)
         )
         state = body.state_message(k, self.stamper.header(), result, stopping, done)
         self.peer.publish(state)
@@ -321,7 +358,7 @@ class RobotLoop:
         return True
 
     # --- stopping --------------------------------------------------------------------------
-    def _stop(self, k: int, reason: StopReason, body: BodyControl) -> None:
+    def _stop(self, k: int, reason: StopReason, body: Segment) -> None:
         """A safety stop: land the swing, stand, hold the load; say so once."""
         self.stop_reason, self.stop_tick = reason, k
         log.error("%s STOPPING at tick %d: %s", self.role.name, k, reason)
@@ -329,7 +366,7 @@ class RobotLoop:
         self.executor.clear_pending()
         body.stop(k)
 
-    def _world_gone(self, last_tick: int, feed: PeerFeed, body: BodyControl) -> int:
+    def _world_gone(self, last_tick: int, feed: PeerFeed, body: Segment) -> int:
         """No world: nothing to stand on or to command. Said as a stop, then the run ends."""
         if self.stop_reason is None:
             reason = StopReason(StopKind.WORLD_GONE, "the world (simhost) is gone")

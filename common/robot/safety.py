@@ -30,6 +30,8 @@ class StopKind(enum.StrEnum):
     PEER_STALE = "peer_stale"
     MISSED_TICKS = "missed_ticks"
     STALLED = "stalled"
+    NOT_SEEN = "not_seen"  # the approach: no stretcher in the camera's frames
+    NOT_READY = "not_ready"  # the approach: a robot not at its grasp pose by the task's start
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,7 @@ def role_grants(keys: RunKeys | None = None) -> dict[str, Grants]:
             publishes=(k.plan("leader"), k.state("leader"), k.cmd("leader")),
             subscribes=(
                 k.ack("follower"),
+                k.ready("follower"),
                 k.state("follower"),
                 k.sensors("leader"),
                 k.camera("leader"),
@@ -48,7 +49,12 @@ def role_grants(keys: RunKeys | None = None) -> dict[str, Grants]:
             token=k.alive("leader"),
         ),
         "follower": Grants(
-            publishes=(k.ack("follower"), k.state("follower"), k.cmd("follower")),
+            publishes=(
+                k.ack("follower"),
+                k.ready("follower"),
+                k.state("follower"),
+                k.cmd("follower"),
+            ),
             subscribes=(
                 k.plan("leader"),
                 k.state("leader"),

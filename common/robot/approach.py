@@ -1,0 +1,203 @@
+"""A robot's approach to its grasp pose (section 4, Figs. 8-10; docs/perception.md, The
+approach): standing where it was put, it looks for its two handles with its bottom camera
+(the head turned to up to three yaws), ranges them by its own kinematics
+(common/perception/ranging.py) into its grasp pose (common/perception/grasp_goal.py), walks
+there (walk_to, NAO's step limits), looks again with the head on each handle where that pose
+puts it, and walks the residual when it is off by more than the tolerances (up to
+`[approach] corrections` times). No pair of handles in any of a look's frames is a stop
+(StopKind.NOT_SEEN), never a search without end.
+
+The loop (common/robot/loop.py) gives the driver each tick's sample and, on the ticks it asks
+for one, that tick's camera frame; the driver answers with the body to step (a Segment: one
+per walk) and the head's targets.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import math
+from typing import cast
+
+import numpy as np
+
+from common.control.footstep_planner import StepLimits, walk_to
+from common.control.formation import Pose2
+from common.control.gains import ControllerKind
+from common.control.lipm import Array
+from common.perception.colour import ColourDetector
+from common.perception.detection import Detector
+from common.perception.grasp_goal import grasp_goal
+from common.perception.ranging import StretcherTarget, View, stretcher_target
+from common.perception.viewpoint import gaze_angles, optical_in_stance, torso_in_stance
+from common.protocol.messages import CameraFrame, Sensors
+from common.robot.camera import bottom_camera_intrinsics
+from common.robot.grasp_geometry import grasp_geometry
+from common.robot.safety import StopKind, StopReason
+from common.robot.segment import Segment, walk_segment
+from common.scenario import Scenario
+
+log = logging.getLogger("tandem.approach")
+
+SEARCH_YAWS_RAD = (0.0, 0.55, -0.55)  # the head's yaws of a search, in turn
+HEAD_RATE_RADPS = 0.5  # the head turns no faster
+HEAD_SETTLE_S = 0.5  # after the head has come to its gaze, this long before a frame counts
+STAND_SETTLE_S = 0.5  # after a walk's last step, this long before a look
+
+
+class Phase(enum.StrEnum):
+    SEARCHING = "searching"
+    WALKING = "walking"
+    CHECKING = "checking"
+    DONE = "done"
+    FAILED = "failed"
+
+
+class ApproachDriver:
+    """One robot's approach (see the module docstring)."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        role: str,
+        first: Segment,
+        kind: ControllerKind,
+        physical: bool,
+        detector: Detector | None = None,
+    ) -> None:
+        self.scenario, self.role, self.kind, self.physical = scenario, role, kind, physical
+        self.settings = scenario.approach
+        self.detector = detector or ColourDetector()
+        self.geometry = grasp_geometry(scenario, role)
+        self.ts_s = scenario.model.ts_s
+        self.segment = first
+        self.phase = Phase.SEARCHING
+        self.gazes: list[tuple[float, float]] = self._search_gazes()
+        self.views: list[View] = []
+        self.aimed_tick = 0
+        self._head: tuple[float, float] = (0.0, 0.0)
+        self._target = self.gazes[0]
+        self.walks = 0
+        self.residual: Pose2 | None = None  # the last look's grasp pose in the stance frame
+        self.stop_reason: StopReason | None = None
+        gait = scenario.settings.gait
+        self.limits = StepLimits(
+            min_separation_m=min(
+                StepLimits().min_separation_m, gait.stance_width_m + 2 * gait.zmp_inset_m
+            ),
+            max_separation_m=gait.max_separation_m,
+        )
+
+    @property
+    def head(self) -> tuple[float, float]:
+        """The head's targets this tick: on their way to the current gaze at HEAD_RATE_RADPS
+        (a quick swing of the head rocks the standing robot), held while walking."""
+        return self._head
+
+    def _turn_head(self, k: int) -> None:
+        if self.phase in (Phase.SEARCHING, Phase.CHECKING) and self.gazes:
+            self._target = self.gazes[0]
+        step = HEAD_RATE_RADPS * self.ts_s
+        moved = tuple(
+            now + min(max(goal - now, -step), step)
+            for now, goal in zip(self._head, self._target, strict=True)
+        )
+        self._head = (moved[0], moved[1])
+        if self._head != self._target:
+            self.aimed_tick = k  # still turning: the settling counts from its arrival
+
+    @property
+    def active(self) -> bool:
+        return self.phase not in (Phase.DONE, Phase.FAILED)
+
+    def wants_frame(self, k: int) -> bool:
+        """Whether tick k's camera frame is to be looked at (the head still, standing)."""
+        if self.phase not in (Phase.SEARCHING, Phase.CHECKING):
+            return False
+        return (k - self.aimed_tick) * self.ts_s >= HEAD_SETTLE_S
+
+    def tick(self, k: int, sensors: Sensors, frame: CameraFrame | None) -> None:
+        """Tick k's sample and, when it was asked for, its camera frame."""
+        self._turn_head(k)
+        if self.phase is Phase.WALKING:
+            if self.segment.walked(k, STAND_SETTLE_S):
+                self._check(k, torso_in_stance(sensors.joint_angles))
+            return
+        if frame is not None and self.active:
+            self._look(k, sensors, frame)
+
+    # --- looking ------------------------------------------------------------------------
+    def _search_gazes(self) -> list[tuple[float, float]]:
+        pitch = math.radians(self.settings.look_pitch_deg)
+        return [(yaw, pitch) for yaw in SEARCH_YAWS_RAD]
+
+    def _aim(self, k: int, gazes: list[tuple[float, float]]) -> None:
+        self.gazes, self.views, self.aimed_tick = gazes, [], k
+
+    def _look(self, k: int, sensors: Sensors, frame: CameraFrame) -> None:
+        pixels = np.frombuffer(frame.pixels, np.uint8).reshape(frame.height, frame.width, 3)
+        image = cast(Array, pixels)  # uint8 RGB, as detectors take it
+        torso = torso_in_stance(sensors.joint_angles)
+        yaw, pitch = sensors.head_angles
+        optical = optical_in_stance(torso, yaw, pitch)
+        intrinsics = bottom_camera_intrinsics(frame.width, frame.height)
+        self.views.append(View(self.detector.detect(image), intrinsics, optical))
+        g = self.geometry
+        target = stretcher_target(self.views, g.height_m, g.spacing_m)
+        self.gazes, self.aimed_tick = self.gazes[1:], k
+        if target is not None and (self.phase is Phase.SEARCHING or not self.gazes):
+            self._seen(k, target)
+        elif not self.gazes:
+            if self.phase is Phase.CHECKING:  # not where it should be: search again
+                self.phase = Phase.SEARCHING
+                self._aim(k, self._search_gazes())
+                return
+            self._fail(k, StopKind.NOT_SEEN, "no stretcher in its camera's frames (3 yaws)")
+
+    def _seen(self, k: int, target: StretcherTarget) -> None:
+        goal = grasp_goal(target, self.geometry)
+        self.residual = goal
+        a = self.settings
+        near = math.hypot(goal.x_m, goal.y_m) <= a.tolerance_m
+        if self.walks > 0 and near and abs(goal.theta_rad) <= math.radians(a.tolerance_deg):
+            self.phase = Phase.DONE
+            log.info("%s at its grasp pose (%s) after %d walks", self.role, _said(goal), self.walks)
+            return
+        if self.walks > a.corrections:
+            self.phase = Phase.DONE
+            log.warning("%s: no corrections left, %s from its grasp pose", self.role, _said(goal))
+            return
+        self._walk(k, goal)
+
+    def _walk(self, k: int, goal: Pose2) -> None:
+        gait = self.scenario.gait_of(self.role)
+        start = np.asarray(gait.start_zmp_m, dtype=float)
+        steps = walk_to(
+            float(start[0] + goal.x_m),
+            float(start[1] + goal.y_m),
+            goal.theta_rad,
+            stance_width_m=gait.stance_width_m,
+            zmp_inset_m=gait.zmp_inset_m,
+            start_zmp_m=start,
+            limits=self.limits,
+        )
+        self.walks += 1
+        log.info("%s: walk %d to %s, %d steps", self.role, self.walks, _said(goal), len(steps))
+        before = self.segment
+        self.segment = walk_segment(self.scenario, self.role, k, steps, self.kind, self.physical)
+        self.segment.carry_on_from(before)
+        self.phase = Phase.WALKING
+
+    def _check(self, k: int, torso: np.ndarray) -> None:
+        """After a walk: the head on each handle where the grasp pose puts them."""
+        self.phase = Phase.CHECKING
+        handles = [np.asarray(xyz) for xyz in self.geometry.handles_m()]
+        self._aim(k, [gaze_angles(xyz, torso) for xyz in handles])
+
+    def _fail(self, k: int, kind: StopKind, text: str) -> None:
+        self.phase = Phase.FAILED
+        self.stop_reason = StopReason(kind, f"{self.role} at tick {k}: {text}")
+
+
+def _said(goal: Pose2) -> str:
+    return f"({1e3 * goal.x_m:.1f}, {1e3 * goal.y_m:.1f}) mm, {math.degrees(goal.theta_rad):.2f}°"
