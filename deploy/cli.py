@@ -223,6 +223,13 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         action="store_true",
         help="draw report.md's figures after the summary (else later: tandem figures RUN_DIR)",
     )
+    p.add_argument(
+        "--approach",
+        action="store_true",
+        help="each robot starts away from its grasp pose and walks there by its camera first "
+        "([approach], seed 0; MuJoCo)",
+    )
+    p.add_argument("--approach-seed", type=int, help="--approach with this seed of the starts")
     p.add_argument("--run", help="run id (default demo-<UTC time>-<random>)")
     p.add_argument("--runs-dir", default="runs", help="where runs/<id>/ goes")
     p.add_argument("--router", action="store_true", help="route through a separate router")
@@ -553,6 +560,7 @@ def _run_demo(args: argparse.Namespace) -> int:
         timeout_s=args.timeout_s,
         stabiliser=args.stabiliser,
         figures=args.figures,
+        approach_seed=0 if args.approach and args.approach_seed is None else args.approach_seed,
         command=shlex.join(["tandem", *sys.argv[1:]]),
     )
     return run_until_signalled(lambda: run_demo(options), "demo", interrupted_status=130)

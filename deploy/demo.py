@@ -16,7 +16,7 @@ import shlex
 import signal
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -57,6 +57,7 @@ class DemoOptions:
     command: str = "tandem demo"
     figures: bool = False  # draw report.md's PNGs after the summary (`tandem figures` later)
     stabiliser: str | None = None  # on | off; None: on in MuJoCo, off in the LIPM world
+    approach_seed: int | None = None  # start away from the grasp poses ([approach], this seed)
 
 
 @dataclass
@@ -209,6 +210,9 @@ async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     if directory.exists():
         raise DemoError(f"{directory} exists already: give another --run")
     directory.mkdir(parents=True)
+    if options.approach_seed is not None:
+        options = replace(options, scenario=_with_approach(options, directory, scenario))
+        scenario = load_scenario(options.scenario)
     write_run_key(directory / "run.key")  # this run's own: its processes tag every message
     run = DemoRun(options, scenario, run_id, directory, view)
     try:
@@ -227,6 +231,18 @@ async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     merged = run.merge()
     metrics = run.results(codes)
     return RunOutcome(run_id, directory, codes, metrics, merged, _explain(codes, run))
+
+
+def _with_approach(options: DemoOptions, directory: Path, scenario: Scenario) -> Path:
+    """The run's scenario file: the one given with `[approach]` on at the seed asked for (and
+    the cameras at 4 Hz unless it says otherwise), written into the run's directory."""
+    path = directory / "scenario.toml"
+    camera = "" if scenario.world.camera_hz > 0 else "\n[world]\ncamera_hz = 4.0\n"
+    path.write_text(
+        f"[scenario]\nextends = {json.dumps(str(options.scenario.resolve()))}\n"
+        f"{camera}\n[approach]\nenabled = true\nseed = {options.approach_seed}\n"
+    )
+    return path
 
 
 async def run_demo(options: DemoOptions) -> int:

@@ -4,6 +4,7 @@ poses put it, and measures how far a robot stands from its grasp pose (simhost/a
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -75,3 +76,14 @@ def test_the_world_puts_each_robot_at_its_start_away_from_its_grasp_pose() -> No
         )
         assert distance == pytest.approx(math.hypot(offset.x_m, offset.y_m), abs=0.005)
         assert turn == pytest.approx(abs(offset.theta_rad), abs=math.radians(0.5))
+
+
+def test_the_demo_writes_the_runs_scenario_with_the_approach_on(tmp_path: Path) -> None:
+    from deploy.demo import DemoOptions, _with_approach
+
+    options = DemoOptions(scenario=Path(PAPER), world="mujoco", approach_seed=7)
+    path = _with_approach(options, tmp_path, load_scenario(PAPER))
+    scenario = load_scenario(path)
+    assert scenario.approach.enabled and scenario.approach.seed == 7
+    assert scenario.world.camera_hz == 4.0
+    assert scenario.leader_gait.footsteps == load_scenario(PAPER).leader_gait.footsteps

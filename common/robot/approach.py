@@ -17,6 +17,7 @@ from __future__ import annotations
 import enum
 import logging
 import math
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import cast
 
 import numpy as np
@@ -40,6 +41,7 @@ from common.scenario import Scenario
 log = logging.getLogger("tandem.approach")
 
 SEARCH_YAWS_RAD = (0.0, 0.55, -0.55)  # the head's yaws of a search, in turn
+BUILD_S = 1.5  # a walk starts this long after it is planned: its body is built meanwhile
 HEAD_RATE_RADPS = 0.5  # the head turns no faster
 HEAD_SETTLE_S = 0.5  # after the head has come to its gaze, this long before a frame counts
 STAND_SETTLE_S = 0.5  # after a walk's last step, this long before a look
@@ -47,6 +49,7 @@ STAND_SETTLE_S = 0.5  # after a walk's last step, this long before a look
 
 class Phase(enum.StrEnum):
     SEARCHING = "searching"
+    PLANNED = "planned"  # a walk's body being built (a thread), the robot standing
     WALKING = "walking"
     CHECKING = "checking"
     DONE = "done"
@@ -80,6 +83,8 @@ class ApproachDriver:
         self.walks = 0
         self.residual: Pose2 | None = None  # the last look's grasp pose in the stance frame
         self.stop_reason: StopReason | None = None
+        self._builder = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"{role}-walk")
+        self._next: tuple[int, Future[Segment]] | None = None  # the walk's start, its body
         gait = scenario.settings.gait
         self.limits = StepLimits(
             min_separation_m=min(
@@ -119,6 +124,9 @@ class ApproachDriver:
     def tick(self, k: int, sensors: Sensors, frame: CameraFrame | None) -> None:
         """Tick k's sample and, when it was asked for, its camera frame."""
         self._turn_head(k)
+        if self.phase is Phase.PLANNED:
+            self._start_walk(k)
+            return
         if self.phase is Phase.WALKING:
             if self.segment.walked(k, STAND_SETTLE_S):
                 self._check(k, torso_in_stance(sensors.joint_angles))
@@ -183,16 +191,33 @@ class ApproachDriver:
         )
         self.walks += 1
         log.info("%s: walk %d to %s, %d steps", self.role, self.walks, _said(goal), len(steps))
-        before = self.segment
-        self.segment = walk_segment(self.scenario, self.role, k, steps, self.kind, self.physical)
-        self.segment.carry_on_from(before)
-        self.phase = Phase.WALKING
+        first = k + round(BUILD_S / self.ts_s)
+        build = self._builder.submit(
+            walk_segment, self.scenario, self.role, first, steps, self.kind, self.physical
+        )
+        self._next = (first, build)
+        self.phase = Phase.PLANNED
+
+    def _start_walk(self, k: int) -> None:
+        """At the planned walk's first tick: its body (waiting for its build if need be)
+        takes over from the one standing."""
+        assert self._next is not None
+        first, build = self._next
+        if k < first:
+            return
+        segment = build.result()
+        segment.carry_on_from(self.segment)
+        self.segment, self._next, self.phase = segment, None, Phase.WALKING
 
     def _check(self, k: int, torso: np.ndarray) -> None:
         """After a walk: the head on each handle where the grasp pose puts them."""
         self.phase = Phase.CHECKING
         handles = [np.asarray(xyz) for xyz in self.geometry.handles_m()]
         self._aim(k, [gaze_angles(xyz, torso) for xyz in handles])
+
+    def close(self) -> None:
+        """The builder's thread ends (a build under way is waited for)."""
+        self._builder.shutdown(wait=True)
 
     def _fail(self, k: int, kind: StopKind, text: str) -> None:
         self.phase = Phase.FAILED

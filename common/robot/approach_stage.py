@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
@@ -51,7 +52,8 @@ class ApproachStage:
         # the follower a tick later: its law's first leader state is the leader's task body's
         self.handover_tick = round(scenario.approach.budget_s / ts) + (role == "follower")
         self.every = max(1, round(1.0 / (scenario.world.camera_hz * ts)))
-        self.task: Segment | None = None  # built once the approach is done
+        self.task: Future[Segment] | None = None  # built (a thread) once the approach is done
+        self._builder = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"{role}-task")
         self.handed_over = False
         self._ready_out = bus.publisher(keys.ready("follower")) if role == "follower" else None
         self._ready_in = (
@@ -66,7 +68,7 @@ class ApproachStage:
     def body(self) -> Segment:
         """The body control that steps this tick."""
         if self.handed_over and self.task is not None:
-            return self.task
+            return self.task.result()
         return self.driver.segment
 
     def tick(self, k: int, sensors: Sensors) -> StopReason | None:
@@ -88,7 +90,7 @@ class ApproachStage:
         if driver.stop_reason is not None:
             return driver.stop_reason
         if driver.phase is Phase.DONE and self.task is None:
-            self.task = self.build_task(self.handover_tick)
+            self.task = self._builder.submit(self.build_task, self.handover_tick)
             self._say_ready(k)
         return None
 
@@ -119,6 +121,12 @@ class ApproachStage:
                 StopKind.NOT_READY,
                 f"the follower has not said it stands at its grasp pose by tick {k}",
             )
+        self.task.result()  # built by now, else waited for: the hand-over tick is the plan's
         self.handed_over = True
         log.info("%s hands over to the task at tick %d", self.role, k)
         return None
+
+    def close(self) -> None:
+        """The builders' threads end."""
+        self._builder.shutdown(wait=True)
+        self.driver.close()

@@ -142,6 +142,7 @@ class RobotLoop:
         self.final_tick = 0  # the last tick the run can reach (set when the plan is agreed)
         self._peer_responsive = True  # the peer keeps up: its previous tick is waited for
         self.standing_tick: int | None = None
+        self._stage: ApproachStage | None = None  # the approach's, with [approach]
 
     # --- the run --------------------------------------------------------------------------
     def run(self) -> int:
@@ -165,6 +166,8 @@ class RobotLoop:
             )
             return self._ticks(plan)
         finally:
+            if self._stage is not None:
+                self._stage.close()
             self.recorder.close()
             self.profile.write()
 
@@ -207,8 +210,8 @@ class RobotLoop:
         return PeerFeed(self.time, impaired, self.scenario.safety.tick_window)
 
     def _ticks(self, plan: Plan) -> int:
-        body = task = self._body(plan)
-        approach = self._approach(plan)
+        approach = self._stage = self._approach(plan)
+        body = self._body(plan) if approach is None else approach.body()
         profile = self.profile
         feed = self._feed()
         safety = self.scenario.safety
@@ -248,7 +251,7 @@ class RobotLoop:
             if reason is not None and self.stop_reason is None:
                 self._stop(k, reason, body)
             profile.mark("safety")
-            tasked = approach is None or approach.handed_over or body is task  # the role's law
+            tasked = approach is None or approach.handed_over  # the role's law takes the peer
             result = body.step(k, reading, self.role.leader_sample(k, peer) if tasked else None)
             head = (0.0, 0.0) if approach is None else approach.head
             status = self._answer(k, body, result, feed, now >= end_ns, head)
