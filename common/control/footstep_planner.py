@@ -62,10 +62,14 @@ def _walk_route(
     per step, ending with a foot exactly where the last pose wants it; None past MAX_STEPS."""
     feet = {f: foot_pose(start, f, separation_m) for f in Foot}
     steps: list[tuple[Foot, Pose2]] = []
-    foot, index = first, 0
+    foot, index, still = first, 0, 0
     while len(steps) < MAX_STEPS:
         target = foot_pose(route[index], foot, separation_m)
-        feet[foot], reached = _take_step(foot, feet[foot.other], feet[foot], target, limits)
+        lifted = feet[foot]
+        feet[foot], reached = _take_step(foot, feet[foot.other], lifted, target, limits)
+        still = still + 1 if not reached and _same_pose(feet[foot], lifted) else 0
+        if still == 2:  # neither foot could move: the greedy walk would repeat to MAX_STEPS
+            return None
         steps.append((foot, feet[foot]))
         if reached:
             if index == len(route) - 1:
@@ -73,6 +77,10 @@ def _walk_route(
             index += 1
         foot = foot.other
     return None
+
+
+def _same_pose(a: Pose2, b: Pose2) -> bool:
+    return max(abs(a.x_m - b.x_m), abs(a.y_m - b.y_m), abs(a.theta_rad - b.theta_rad)) < 1e-12
 
 
 def _take_step(

@@ -26,6 +26,7 @@ from common.control.footstep_planner import StepLimits, walk_to
 from common.control.formation import Pose2
 from common.control.gains import ControllerKind
 from common.control.lipm import Array
+from common.errors import ControlError
 from common.perception.colour import ColourDetector
 from common.perception.detection import Detector
 from common.perception.grasp_goal import grasp_goal
@@ -41,7 +42,7 @@ from common.scenario import Scenario
 log = logging.getLogger("tandem.approach")
 
 SEARCH_YAWS_RAD = (0.0, 0.55, -0.55)  # the head's yaws of a search, in turn
-BUILD_S = 1.5  # a walk starts this long after it is planned: its body is built meanwhile
+BUILD_S = 1.0  # a walk starts this long after it is planned, or once its body is built
 HEAD_RATE_RADPS = 0.5  # the head turns no faster
 HEAD_SETTLE_S = 0.5  # after the head has come to its gaze, this long before a frame counts
 STAND_SETTLE_S = 0.5  # after a walk's last step, this long before a look
@@ -178,6 +179,13 @@ class ApproachDriver:
         self._walk(k, goal)
 
     def _walk(self, k: int, goal: Pose2) -> None:
+        """Plan and build the walk to `goal` in a thread (the planner takes up to seconds)."""
+        self.walks += 1
+        self._next = (k + round(BUILD_S / self.ts_s), self._builder.submit(self._walk_body, goal))
+        self.phase = Phase.PLANNED
+
+    def _walk_body(self, goal: Pose2) -> Segment:
+        """The body of the walk to `goal` (from where the robot stands), on its own clock."""
         gait = self.scenario.gait_of(self.role)
         start = np.asarray(gait.start_zmp_m, dtype=float)
         steps = walk_to(
@@ -189,25 +197,25 @@ class ApproachDriver:
             start_zmp_m=start,
             limits=self.limits,
         )
-        self.walks += 1
         log.info("%s: walk %d to %s, %d steps", self.role, self.walks, _said(goal), len(steps))
-        first = k + round(BUILD_S / self.ts_s)
-        build = self._builder.submit(
-            walk_segment, self.scenario, self.role, first, steps, self.kind, self.physical
-        )
-        self._next = (first, build)
-        self.phase = Phase.PLANNED
+        return walk_segment(self.scenario, self.role, 0, steps, self.kind, self.physical)
 
     def _start_walk(self, k: int) -> None:
-        """At the planned walk's first tick: its body (waiting for its build if need be)
-        takes over from the one standing."""
+        """The planned walk starts at the first tick, BUILD_S after it was planned, at which
+        its body is ready (a tick never waits for it), taking over from the one standing."""
         assert self._next is not None
-        first, build = self._next
-        if k < first:
+        earliest, build = self._next
+        if k < earliest or not build.done():
             return
-        segment = build.result()
+        self._next = None
+        try:
+            segment = build.result()
+        except ControlError as exc:
+            self._fail(k, StopKind.NOT_READY, f"no walk to its grasp pose: {exc}")
+            return
+        segment.first_tick = k
         segment.carry_on_from(self.segment)
-        self.segment, self._next, self.phase = segment, None, Phase.WALKING
+        self.segment, self.phase = segment, Phase.WALKING
 
     def _check(self, k: int, torso: np.ndarray) -> None:
         """After a walk: the head on each handle where the grasp pose puts them."""

@@ -225,8 +225,8 @@ class ApproachSettings(Table, frozen=True):
     bearing_deg: Annotated[float, msgspec.Meta(ge=0.0, le=60.0)] = 30.0  # its direction, ± off
     heading_deg: Annotated[float, msgspec.Meta(ge=0.0, le=60.0)] = 30.0  # its heading, ± off
     budget_s: Positive = 40.0  # the task's first action this long after the approach's
-    tolerance_m: Positive = 0.01  # a look that finds the grasp pose nearer: no correction walk
-    tolerance_deg: Positive = 3.0
+    tolerance_m: Positive = 0.005  # a look that finds the grasp pose nearer: no correction walk
+    tolerance_deg: Positive = 1.5
     corrections: Annotated[int, msgspec.Meta(ge=0, le=5)] = 2
     look_pitch_deg: Annotated[float, msgspec.Meta(ge=-38.5, le=29.5)] = -14.0  # up: negative
 
