@@ -6,9 +6,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import msgspec
 import numpy as np
 import pytest
 
+from common.errors import ScenarioError
 from common.scenario import Scenario, load_scenario, schema
 from simhost.approach import stance_error, start_offset
 
@@ -17,7 +19,20 @@ PAPER = "scenarios/paper.toml"
 
 def _with_approach(seed: int) -> Scenario:
     scenario = load_scenario(PAPER)
-    return scenario.with_settings(approach=schema.ApproachSettings(enabled=True, seed=seed))
+    return scenario.with_settings(
+        world=msgspec.structs.replace(scenario.world, camera_hz=4.0),
+        approach=schema.ApproachSettings(enabled=True, seed=seed),
+    )
+
+
+def test_an_approach_without_cameras_or_with_a_reversed_range_is_refused() -> None:
+    scenario = load_scenario(PAPER)
+    with pytest.raises(ScenarioError) as caught:
+        scenario.with_settings(
+            approach=schema.ApproachSettings(enabled=True, distance_m=(1.0, 0.4))
+        )
+    assert "world.camera_hz" in str(caught.value)
+    assert "approach.distance_m" in str(caught.value)
 
 
 @pytest.mark.parametrize("seed", range(20))

@@ -320,12 +320,24 @@ def _check_safety(safety: schema.SafetySettings, problems: list[str]) -> None:
         )
 
 
+def _check_approach(settings: schema.ScenarioFile, problems: list[str]) -> None:
+    """An approach looks with the camera and fits its distances' range."""
+    a = settings.approach
+    if not a.enabled:
+        return
+    if settings.world.camera_hz <= 0:
+        problems.append("approach.enabled: the robots look with their cameras: set world.camera_hz")
+    if a.distance_m[0] > a.distance_m[1]:
+        problems.append(f"approach.distance_m: {list(a.distance_m)} is not [min, max]")
+
+
 def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
     """The domain objects of validated settings (ScenarioError for what only they can tell)."""
     problems: list[str] = []
     footsteps = _footsteps(settings.gait, problems)
     links = _links(settings.network, problems)
     _check_safety(settings.safety, problems)
+    _check_approach(settings, problems)
     if problems:
         raise ScenarioError(source, problems)
     m, c, f, g = settings.model, settings.controller, settings.formation, settings.gait
