@@ -97,12 +97,16 @@ class ApproachDriver:
     @property
     def head(self) -> tuple[float, float]:
         """The head's targets this tick: on their way to the current gaze at HEAD_RATE_RADPS
-        (a quick swing of the head rocks the standing robot), held while walking."""
+        (a quick swing of the head rocks the standing robot), held while walking, back to
+        rest once the approach is over."""
         return self._head
 
-    def _turn_head(self, k: int) -> None:
+    def turn_head(self, k: int) -> None:
+        """The head's targets one tick on (called every tick, the task's too)."""
         if self.phase in (Phase.SEARCHING, Phase.CHECKING) and self.gazes:
             self._target = self.gazes[0]
+        elif self.phase in (Phase.DONE, Phase.FAILED):
+            self._target = (0.0, 0.0)
         step = HEAD_RATE_RADPS * self.ts_s
         moved = tuple(
             now + min(max(goal - now, -step), step)
@@ -124,7 +128,7 @@ class ApproachDriver:
 
     def tick(self, k: int, sensors: Sensors, frame: CameraFrame | None) -> None:
         """Tick k's sample and, when it was asked for, its camera frame."""
-        self._turn_head(k)
+        self.turn_head(k)
         if self.phase is Phase.PLANNED:
             self._start_walk(k)
             return

@@ -63,7 +63,7 @@ class ApproachStage:
 
     @property
     def head(self) -> tuple[float, float]:
-        return (0.0, 0.0) if self.handed_over else self.driver.head
+        return self.driver.head
 
     def body(self) -> Segment:
         """The body control that steps this tick."""
@@ -74,6 +74,7 @@ class ApproachStage:
     def tick(self, k: int, sensors: Sensors) -> StopReason | None:
         """Tick k's sample: look, walk, say ready, hand over; a reason to stop, or None."""
         if self.handed_over:
+            self.driver.turn_head(k)
             return None
         if self._ready_in is not None:
             for message in self._ready_in.take_all():
@@ -121,7 +122,8 @@ class ApproachStage:
                 StopKind.NOT_READY,
                 f"the follower has not said it stands at its grasp pose by tick {k}",
             )
-        self.task.result()  # built by now, else waited for: the hand-over tick is the plan's
+        task = self.task.result()  # built by now, else waited for: the hand-over is the plan's
+        task.carry_on_from(self.driver.segment)
         self.handed_over = True
         log.info("%s hands over to the task at tick %d", self.role, k)
         return None

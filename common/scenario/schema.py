@@ -224,7 +224,7 @@ class ApproachSettings(Table, frozen=True):
     distance_m: tuple[Positive, Positive] = (0.4, 1.0)  # the start's distance from the grasp pose
     bearing_deg: Annotated[float, msgspec.Meta(ge=0.0, le=60.0)] = 30.0  # its direction, ± off
     heading_deg: Annotated[float, msgspec.Meta(ge=0.0, le=60.0)] = 30.0  # its heading, ± off
-    budget_s: Positive = 40.0  # the task's first action this long after the approach's
+    budget_s: Positive = 50.0  # the task's first action this long after the approach's
     tolerance_m: Positive = 0.005  # a look that finds the grasp pose nearer: no correction walk
     tolerance_deg: Positive = 1.5
     corrections: Annotated[int, msgspec.Meta(ge=0, le=5)] = 2
