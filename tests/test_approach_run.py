@@ -31,7 +31,7 @@ def test_from_a_seeded_start_both_reach_their_grasp_poses_and_do_the_task(tmp_pa
 
     out = tmp_path / "world.json"
     result = run_in_process(
-        _approach(seed=3, budget_s=22.0), world=WorldOptions(kind="mujoco"), metrics_out=out
+        _approach(seed=3, budget_s=26.0), world=WorldOptions(kind="mujoco"), metrics_out=out
     )
     assert result.status == {"leader": 0, "follower": 0}
     metrics = json.loads(out.read_text())

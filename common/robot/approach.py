@@ -1,6 +1,7 @@
 """A robot's approach to its grasp pose (section 4, Figs. 8-10; docs/perception.md, The
 approach): standing where it was put, it looks for its two handles with its bottom camera
-(the head turned to up to three yaws), ranges them by its own kinematics
+(the head turned to three yaws: the nearest pair in the three frames is its own, the far one
+the peer's), ranges them by its own kinematics
 (common/perception/ranging.py) into its grasp pose (common/perception/grasp_goal.py), walks
 there (walk_to, NAO's step limits), looks again with the head on each handle where that pose
 puts it, and walks the residual when it is off by more than the tolerances (up to
@@ -155,12 +156,14 @@ class ApproachDriver:
         optical = optical_in_stance(torso, yaw, pitch)
         intrinsics = bottom_camera_intrinsics(frame.width, frame.height)
         self.views.append(View(self.detector.detect(image), intrinsics, optical))
+        self.gazes, self.aimed_tick = self.gazes[1:], k
+        if self.gazes:  # every frame of a look first: the nearest pair in them is its own
+            return
         g = self.geometry
         target = stretcher_target(self.views, g.height_m, g.spacing_m)
-        self.gazes, self.aimed_tick = self.gazes[1:], k
-        if target is not None and (self.phase is Phase.SEARCHING or not self.gazes):
+        if target is not None:
             self._seen(k, target)
-        elif not self.gazes:
+        else:
             if self.phase is Phase.CHECKING:  # not where it should be: search again
                 self.phase = Phase.SEARCHING
                 self._aim(k, self._search_gazes())
