@@ -50,7 +50,7 @@ def test_a_robot_that_cannot_see_the_stretcher_stops_after_its_looks(
     robot stops after its three looks (StopKind.NOT_SEEN), standing, long before the task."""
     from deploy.inprocess import WorldOptions, run_in_process
 
-    scenario = _approach(seed=3, look_pitch_deg=29.5, distance_m=(0.9, 1.0))
+    scenario = _approach(seed=3, look_pitch_deg=25.0, distance_m=(0.9, 1.0))
     result = run_in_process(scenario, world=WorldOptions(kind="mujoco"), max_sim_s=12.0)
     assert result.status == {"leader": 3, "follower": 3}
     events = [json.loads(line) for line in capfd.readouterr().out.splitlines() if line[:1] == "{"]

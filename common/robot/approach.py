@@ -36,6 +36,7 @@ from common.perception.viewpoint import gaze_angles, optical_in_stance, torso_in
 from common.protocol.messages import CameraFrame, Sensors
 from common.robot.camera import bottom_camera_intrinsics
 from common.robot.grasp_geometry import grasp_geometry
+from common.robot.nao import HEAD_JOINTS, HEAD_LIMITS
 from common.robot.safety import StopKind, StopReason
 from common.robot.segment import Segment, walk_segment
 from common.scenario import Scenario
@@ -152,7 +153,10 @@ class ApproachDriver:
         pixels = np.frombuffer(frame.pixels, np.uint8).reshape(frame.height, frame.width, 3)
         image = cast(Array, pixels)  # uint8 RGB, as detectors take it
         torso = torso_in_stance(sensors.joint_angles)
-        yaw, pitch = sensors.head_angles
+        yaw, pitch = (  # an encoder may read its servo a hair past the stop
+            min(max(angle, HEAD_LIMITS[joint][0]), HEAD_LIMITS[joint][1])
+            for joint, angle in zip(HEAD_JOINTS, sensors.head_angles, strict=True)
+        )
         optical = optical_in_stance(torso, yaw, pitch)
         intrinsics = bottom_camera_intrinsics(frame.width, frame.height)
         self.views.append(View(self.detector.detect(image), intrinsics, optical))
