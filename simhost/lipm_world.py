@@ -280,6 +280,9 @@ class LipmWorld:
         """The kinematic world has no stretcher, contacts or soles."""
         return None
 
+    def close(self) -> None:
+        """The kinematic world holds nothing."""
+
     def report(self) -> dict[str, dict[str, Any]]:
         return {
             role: {

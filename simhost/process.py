@@ -123,6 +123,7 @@ def run_world(
     try:
         return loop.run()
     finally:
+        world.close()
         recorder.close()
 
 

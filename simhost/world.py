@@ -191,3 +191,7 @@ class World(Protocol):
         """Per robot, what the world's hardware saw beyond the protocol (clamped targets,
         a fall)."""
         ...
+
+    def close(self) -> None:
+        """What the run held (the cameras' renderers), let go in the thread that ran it."""
+        ...

@@ -380,6 +380,12 @@ class MujocoWorld:
             {role: b.pose for role, b in self.bodies.items()}, self.destination_xy, self.contacts
         )
 
+    def close(self) -> None:
+        """The cameras' renderers (an OpenGL context is its thread's: closed here, in the
+        thread that rendered, not by the collector in another)."""
+        if self.cameras is not None:
+            self.cameras.close()
+
     def report(self) -> dict[str, dict[str, Any]]:
         return {
             role: {
