@@ -10,8 +10,8 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from common.control.footstep_planner import walk_to
-from common.control.gait import Foot, GaitPlan, GaitTiming
+from common.control.footstep_planner import clear_footsteps, walk_to
+from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming
 from common.control.step_limits import StepLimits, walk_problems
 from common.control.support import soles_down_at, support_polygon, zmp_in_support
 from common.errors import ControlError
@@ -145,3 +145,34 @@ def test_a_stance_narrower_than_the_minimum_separation_is_refused() -> None:
     narrow = StepLimits(min_separation_m=0.08)
     steps = walk_to(0.5, 0.0, 0.0, stance_width_m=0.06, zmp_inset_m=0.01, limits=narrow)
     assert walk_problems(GaitPlan(np.zeros(2), steps, GaitTiming(), 0.06, 0.01), narrow) == []
+
+
+def _drifting(drift_m: float) -> list[Footstep]:
+    """The paper's six steps (8 cm, ZMP ±3 cm), each landing `drift_m` further left."""
+    return [
+        Footstep(foot, 0.08 * (i + 1), (0.03 if foot is Foot.LEFT else -0.03) + drift_m * (i + 1))
+        for i, foot in enumerate(itertools.islice(itertools.cycle(Foot), 6))
+    ]
+
+
+def test_given_footsteps_that_make_the_soles_collide_are_moved_out_until_they_clear() -> None:
+    # 1.5 cm of drift a step: every right step lands 6.5 cm from the left ankle, on its sole
+    # (the soles' inner edges are 3.8 cm from their ankles)
+    given_steps = _drifting(0.015)
+    before = GaitPlan(np.zeros(2), given_steps, GaitTiming(), 0.06, INSET_M, close=False)
+    assert any("support sole" in p for p in walk_problems(before))
+    cleared = clear_footsteps(np.zeros(2), given_steps, 0.06, INSET_M)
+    after = GaitPlan(np.zeros(2), cleared, GaitTiming(), 0.06, INSET_M, close=False)
+    assert not [p for p in walk_problems(after) if "support sole" in p]
+    support_y = -0.03  # the right foot's ZMP before the first step
+    for was, now in zip(given_steps, cleared, strict=True):
+        assert now.foot is was.foot and now.x_m == pytest.approx(was.x_m, abs=1e-12)
+        assert (now.y_m - was.y_m) * now.foot.outward >= 0  # only outwards …
+        # … and the ankles no further apart than NAO's widest step (0.16 m)
+        assert abs(now.y_m - support_y) + 2 * INSET_M <= StepLimits().max_separation_m + 1e-9
+        support_y = now.y_m
+
+
+def test_given_footsteps_that_clear_are_kept_as_given() -> None:
+    given_steps = _drifting(0.0)
+    assert clear_footsteps(np.zeros(2), given_steps, 0.06, INSET_M) == given_steps

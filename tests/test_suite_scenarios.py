@@ -118,9 +118,14 @@ def test_the_formation_is_0_9_m_and_the_stretcher_still_1_m() -> None:
 
 
 def test_the_drift_is_1_5_cm_sideways_per_step() -> None:
-    steps = _load("drift-15mm").leader_gait.footsteps[:6]
-    drift = np.array([s.y_m for s in steps]) - PAPER_Y[:6]
-    np.testing.assert_allclose(drift, 0.015 * np.arange(1, 7), atol=1e-12)
+    """The file's footsteps drift 1.5 cm a step; the walk keeps the left (leading) foot's, and
+    moves each right landing out until its sole clears the left one (clear_footsteps)."""
+    scenario = _load("drift-15mm")
+    given = np.array([y for _, y in scenario.settings.gait.footsteps_m]) - PAPER_Y[:6]
+    np.testing.assert_allclose(given, 0.015 * np.arange(1, 7), atol=1e-12)
+    walked = np.array([s.y_m for s in scenario.leader_gait.footsteps[:6]]) - PAPER_Y[:6]
+    np.testing.assert_allclose(walked[::2], given[::2], atol=1e-12)
+    assert np.all(walked[1::2] < given[1::2])
 
 
 def test_the_push_is_1_ns_lateral_mid_single_support_on_the_left_foot() -> None:

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from common.control.formation import Pose2
-from common.control.gait import Foot, Footstep, lateral_offset_m
+from common.control.gait import Foot, Footstep, ankle_xy_m, lateral_offset_m
 from common.control.lipm import Array
 from common.control.step_limits import (
     Step,
@@ -38,7 +38,7 @@ from common.control.step_limits import (
 )
 from common.errors import ControlError
 
-__all__ = ["StepLimits", "foot_pose", "footstep_at", "walk_to", "wrap_angle"]
+__all__ = ["StepLimits", "clear_footsteps", "foot_pose", "footstep_at", "walk_to", "wrap_angle"]
 
 MAX_STEPS = 400
 """A route that has not reached its goal after this many steps is given up."""
@@ -89,19 +89,69 @@ def _take_step(
     return landing(foot, support, step), False
 
 
-def _clear_swing(foot: Foot, lift_off: Step, step: Step, limits: StepLimits) -> Step:
+def _clear_swing(
+    foot: Foot, lift_off: Step, step: Step, limits: StepLimits, clip: bool = True
+) -> Step:
     """`step`, or the first of it widened towards the maximum separation (WIDENINGS, each
-    clipped) whose swing clears the support sole; failing that, the same with less of its turn
-    (the rest is turned on later steps), then the foot set down where it lifted off. A step
-    whose swing would pass over the support sole is never returned."""
+    clipped unless `clip` is False) whose swing clears the support sole; failing that, the
+    same with less of its turn (the rest is turned on later steps), then the foot set down
+    where it lifted off. A step whose swing would pass over the support sole is never
+    returned."""
     for share in TURN_SHARES:
         turned = Step(step.x_m, step.y_m, step.turn_rad * share)
         for k in range(WIDENINGS + 1):
             y = turned.y_m + k / WIDENINGS * (limits.max_separation_m - turned.y_m)
-            candidate = clip_step(foot, Step(turned.x_m, y, turned.turn_rad), limits)
+            candidate = Step(turned.x_m, y, turned.turn_rad)
+            if clip:
+                candidate = clip_step(foot, candidate, limits)
             if swing_clears(foot, lift_off, candidate, limits):
                 return candidate
     return lift_off
+
+
+def clear_footsteps(
+    start_zmp_m: Array,
+    footsteps: list[Footstep],
+    stance_width_m: float,
+    zmp_inset_m: float,
+    limits: StepLimits | None = None,
+) -> list[Footstep]:
+    """Given footsteps (ZMP targets) with each one whose swing would pass over or land on the
+    support sole moved out sideways until it clears (as NAOqi's walk clips a footstep that
+    would make the feet collide; step lengths are kept as given). The robot stands on both
+    feet `stance_width_m` apart about `start_zmp_m` before the first."""
+    limits = limits or StepLimits()
+    start = np.asarray(start_zmp_m, dtype=float)
+    feet = {
+        f: Pose2(
+            *ankle_xy_m(
+                f, start + np.array([0.0, f.outward * stance_width_m / 2]), 0.0, zmp_inset_m
+            ),
+            0.0,
+        )
+        for f in Foot
+    }
+    out = []
+    for footstep in footsteps:
+        foot = footstep.foot
+        ankle = ankle_xy_m(foot, footstep.point, footstep.heading_rad, zmp_inset_m)
+        swing = Pose2(float(ankle[0]), float(ankle[1]), footstep.heading_rad)
+        support = feet[foot.other]
+        step = step_between(foot, support, swing)
+        lift_off = step_between(foot, support, feet[foot])
+        if not swing_clears(foot, lift_off, step, limits):
+            cleared = _clear_swing(foot, lift_off, step, limits, clip=False)
+            swing = landing(foot, support, cleared)
+            moved = swing.origin - ankle
+            footstep = Footstep(
+                foot,
+                footstep.x_m + float(moved[0]),
+                footstep.y_m + float(moved[1]),
+                swing.theta_rad,
+            )
+        out.append(footstep)
+        feet[foot] = swing
+    return out
 
 
 def wrap_angle(angle_rad: float) -> float:

@@ -35,7 +35,8 @@ COM_IN_TORSO = (0.0, 0.0, -0.0355)  # NAO's CoM with straight legs: the cold sta
 ITERATIONS = 6  # the CoM moves ≪ 1 µm after this many
 TOLERANCE_M = 1e-6  # stop once the CoM in the torso moves less than 1 µm
 CLAMP_RAD = 0.03  # joint targets this close beyond a limit are clamped, not refused
-YAW_TOLERANCE = 1e-2  # a levelled swing sole may miss this much yaw (sin, ≈ 0.6°)
+YAW_TOLERANCE = 1e-2  # a loaded sole may miss this much yaw (sin, ≈ 0.6°)
+SWING_YAW_TOLERANCE = 0.05  # a levelled swing sole this much (sin, ≈ 3°): it lands flat
 LEVEL: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
@@ -136,15 +137,15 @@ def solve(
             rotation = LEVEL
             if sole_rotations is not None and side in sole_rotations:
                 rotation = sole_rotations[side]
-            reach = SWING_REACH_CLAMP_M if side is swing else REACH_CLAMP_M
+            swinging = side is swing
             legs[side] = solve_leg(
                 side,
                 rotation,
                 (fx - px, fy - py, fz - pz),
                 0.0,
                 CLAMP_RAD,
-                YAW_TOLERANCE,
-                reach,
+                SWING_YAW_TOLERANCE if swinging else YAW_TOLERANCE,
+                SWING_REACH_CLAMP_M if swinging else REACH_CLAMP_M,
             )
         pose.set([*legs[Side.LEFT], *left_arm, *legs[Side.RIGHT], *right_arm])
         mx, my, mz = pose.com().tolist()

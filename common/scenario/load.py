@@ -17,6 +17,7 @@ from typing import Any
 import msgspec
 import numpy as np
 
+from common.control.footstep_planner import clear_footsteps
 from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import PreviewWeights, preview_steps
 from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming, lateral_offset_m
@@ -199,7 +200,8 @@ def _walks(
         return GaitPlan(origin, steps, timing, g.stance_width_m, g.zmp_inset_m, g.close)
 
     if g.goal is None:
-        leader = walk(start, footsteps)
+        cleared = clear_footsteps(start, footsteps, g.stance_width_m, g.zmp_inset_m)
+        leader = walk(start, cleared)
         follower = leader.transformed(
             pose, formation.position_offset_m, offset_turns=g.pivot == "pair"
         )
