@@ -122,15 +122,12 @@ def clear_footsteps(
     feet `stance_width_m` apart about `start_zmp_m` before the first."""
     limits = limits or StepLimits()
     start = np.asarray(start_zmp_m, dtype=float)
-    feet = {
-        f: Pose2(
-            *ankle_xy_m(
-                f, start + np.array([0.0, f.outward * stance_width_m / 2]), 0.0, zmp_inset_m
-            ),
-            0.0,
+    feet = {}
+    for f in Foot:
+        ankle = ankle_xy_m(
+            f, start + np.array([0.0, f.outward * stance_width_m / 2]), 0.0, zmp_inset_m
         )
-        for f in Foot
-    }
+        feet[f] = Pose2(float(ankle[0]), float(ankle[1]), 0.0)
     out = []
     for footstep in footsteps:
         foot = footstep.foot

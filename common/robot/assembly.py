@@ -75,7 +75,7 @@ def build_body(
             offset = config.multibody_feedforward * multibody_zmp_offset(
                 model, own, plan, delay_s=config.multibody_feedforward_delay_s
             )
-        options = LawOptions((1.0, config.cumulative_error_y_share), offset)
+        options = LawOptions(offset)
     own_plan = heading = None
     if scenario.turns:
         own_plan = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)

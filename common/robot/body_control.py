@@ -30,6 +30,7 @@ from common.robot.motion import Motion
 from common.robot.nao import SIDES, Side
 from common.robot.odometry import FootOdometry
 from common.robot.stabiliser import Corrections, Stabiliser, StabiliserConfig
+from common.robot.zmp_estimate import ZmpEstimate
 from common.timing import TickProfile
 
 LOADED_N = 1.0  # a sole carrying less than this does not locate the body
@@ -86,6 +87,9 @@ class BodyControl:
         self.controller = controller
         self.observer = CoMObserver(model, rest_state(start_com_m), observer_pole)
         self.stabiliser = None if stabiliser is None else Stabiliser(stabiliser, model.ts_s)
+        self.zmp_estimate = (  # what Eq. 13 sums on a physical body (None: the soles' ZMP)
+            None if stabiliser is None else ZmpEstimate(model, stabiliser.zmp_bias_filter_s)
+        )
         self.measured = BodyPose()  # the sensed angles, this tick
         self.working = BodyPose()  # the IK's rounds
         self.sent = BodyPose()  # the targets sent last
@@ -128,7 +132,8 @@ class BodyControl:
         """CoM state from the joint angles (the whole-body CoM placed from each loaded sole,
         flat, weighted by the sole's load; observer); the body's ZMP: the FSRs' less what the
         held load adds (load_zmp_shift), so that the DMPC keeps the body's CoM on its plan and
-        the soles carry the load's moment."""
+        the soles carry the load's moment; on a physical body the law gets its slow part only
+        (ZmpEstimate)."""
         ts = self.model.ts_s
         t = k * ts
         self.measured.set(sensors.joint_angles)
@@ -163,7 +168,11 @@ class BodyControl:
         if self.stabiliser is not None and self.stabiliser.config.swing_level > 0:
             self.floor.update(sensors.torso_angle, self.measured, loads)  # for _level
         self._load_shift = self._load_zmp_shift(self._held_load_kg(t), com_in_torso)
-        return Measurement(state.copy(), zmp - self._load_shift, sensors.fsr_tick)
+        body_zmp: Array = zmp - self._load_shift
+        if self.zmp_estimate is not None:
+            links = self.controller.offset_at(sensors.fsr_tick)
+            body_zmp = self.zmp_estimate.update(state, body_zmp, links)
+        return Measurement(state.copy(), body_zmp, sensors.fsr_tick)
 
     def _centre_of_pressure(self, sensors: Sensors) -> Array | None:
         """The ZMP the soles measure: Σ fᵢ·rᵢ / Σ fᵢ over every FSR, each sole's sensors where
@@ -454,10 +463,9 @@ class BodyControl:
             self.controller.reference.replace_from(k, samples)
             return
         own = ReferenceTrack(samples, law.gains.preview_steps, first_tick=k)
-        # the same error share; no multibody offset: it was planned for the walk that stopped
-        share = getattr(self.controller, "options", LawOptions()).error_share
+        # no multibody offset: it was planned for the walk that stopped
         replacement = LeaderController(
-            self.model, law.gains, own, LoopMode.CLOSED, self.observer.state, LawOptions(share)
+            self.model, law.gains, own, LoopMode.CLOSED, self.observer.state, LawOptions()
         )
         replacement.law = law  # the cumulative sum carries on (bumpless)
         self.controller = replacement

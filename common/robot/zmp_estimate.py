@@ -1,0 +1,39 @@
+"""The ZMP a physical robot's law of Eq. 13 sums: the cart-table's ZMP of its CoM estimate
+(Eq. 10's output, with the links' own planned ZMP) plus the soles' slow deviation from it.
+
+The soles' ZMP of a walking body carries what the cart-table does not have: landing impacts,
+the swing leg, the stance sole ringing, each a few millimetres for tens of milliseconds. The
+cumulative error of Eq. 13 sums all of it, and every such transient then moves the CoM (the
+law integrates it). What the sum exists for is the persistent part — a slope, a CoM off its
+model — so the soles' deviation from the model is low-passed (time constant `filter_s`) and
+the model supplies the fast part: a complementary estimate of p(k) (docs/decisions/0008).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from common.control.lipm import Array, CartTableModel
+from common.errors import ControlError
+
+
+class ZmpEstimate:
+    """p̂(k) = C·X̂(k) + p_links(k) + LP_τ(p_soles(k) − C·X̂(k) − p_links(k)), per axis."""
+
+    def __init__(self, model: CartTableModel, filter_s: float) -> None:
+        if filter_s <= 0:
+            raise ControlError(f"zmp_bias_filter_s must be > 0 s, got {filter_s}")
+        self.model = model
+        self.alpha = model.ts_s / (model.ts_s + filter_s)
+        self.deviation: Array | None = None  # the soles' low-passed deviation from the model
+
+    def update(self, com_state: Array, soles_zmp: Array, links_zmp: Array) -> Array:
+        """This tick's estimate (2,) from the CoM state (3, 2), the soles' ZMP (2,) and the
+        links' own ZMP (2,) the preview planned for this tick."""
+        expected = self.model.zmp(com_state) + links_zmp
+        deviation = np.asarray(soles_zmp) - expected
+        if self.deviation is None:
+            self.deviation = deviation
+        else:
+            self.deviation = self.deviation + self.alpha * (deviation - self.deviation)
+        return np.asarray(expected + self.deviation)
