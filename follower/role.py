@@ -14,6 +14,7 @@ from common.protocol.plan import PlanRejectedError
 from common.robot.assembly import ControllerInputs
 from common.robot.role import RoleContext
 from common.robot.task import walk_disagreements
+from common.robot.zmp_estimate import LeaderZmp
 from common.transport.plan_exchange import PlanServer
 from common.transport.session import Inbox
 from follower.controller import FollowerController
@@ -33,6 +34,7 @@ class FollowerRole:
     start_zmp_m: tuple[float, float] = (0.0, 0.0)  # the leader's, before its first state
     _plans: Inbox[Plan] | None = field(default=None, repr=False)
     _server: PlanServer | None = field(default=None, repr=False)
+    _leader_zmp: LeaderZmp | None = field(default=None, repr=False)  # a physical pair's
 
     def agree(self, context: RoleContext) -> Plan:
         """Wait for the leader's plan, check it, answer; the first one accepted is the plan."""
@@ -89,6 +91,9 @@ class FollowerRole:
         if peer is None:
             return LeaderSample(0, np.asarray(self.start_zmp_m))
         zmp = np.subtract(peer.zmp_measured, peer.zmp_load_shift)
+        if self._leader_zmp is not None:  # as the leader's own law sums it (ZmpEstimate)
+            com = np.array([peer.com_x, peer.com_y]).T
+            zmp = self._leader_zmp.at(peer.zmp_tick, com, zmp)
         return LeaderSample(tick if self.naive else peer.zmp_tick, zmp)
 
     def make_controller(self, inputs: ControllerInputs) -> TickController:
@@ -96,6 +101,9 @@ class FollowerRole:
         physical body follows the leader's slow deviations only ([follower] settings)."""
         scenario = inputs.scenario
         settings = scenario.settings.follower
+        if inputs.physical:
+            filter_s = scenario.settings.estimator.zmp_bias_filter_s
+            self._leader_zmp = LeaderZmp(scenario.model, filter_s, inputs.leader_links_zmp)
         return FollowerController(
             scenario.model,
             inputs.gains,

@@ -48,6 +48,13 @@ class LawOptions:
 NO_OPTIONS = LawOptions()  # the paper's law as printed
 
 
+def links_zmp_at(offset: Array | None, k: int) -> Array:
+    """Row k (2,) of a links' ZMP table (n, 2); zero where there is none (no table, k outside)."""
+    if offset is None or not 0 <= k < len(offset):
+        return np.zeros(2)
+    return np.asarray(offset[k])
+
+
 class TickController(Protocol):
     """A robot's controller as its body runs it: one tick, the law with its cumulative sum."""
 
@@ -100,9 +107,7 @@ class PreviewController:
 
     def offset_at(self, k: int) -> Array:
         """The links' own ZMP (2,) planned for tick k (zero where none is given)."""
-        if self._offset is None or not 0 <= k < len(self._offset):
-            return np.zeros(2)
-        return np.asarray(self._offset[k])
+        return links_zmp_at(self._offset, k)
 
     def _preview(self, k: int, window: Array) -> Array:
         """The previewed reference with the links' own ZMP taken off (when given)."""

@@ -39,10 +39,24 @@ class ControllerInputs:
     physical: bool  # the stabiliser on: the body is a physical one (docs/scenarios.md)
     own_plan: ReferenceTrack | None = None  # a turning walk: the robot's own ZMP plan …
     leader_heading_rad: Array | None = None  # … and the leader's planned heading per tick
+    leader_links_zmp: Array | None = None  # the follower: the links' ZMP of the leader's plan
 
 
 class ControllerFactory(Protocol):
     def __call__(self, inputs: ControllerInputs) -> TickController: ...
+
+
+def links_zmp(
+    scenario: Scenario, motion: Motion, ticks: int, kind: ControllerKind, config: StabiliserConfig
+) -> Array | None:
+    """The links' own ZMP (ticks, 2) along a robot's planned walk, as its preview takes it off
+    (the multibody feedforward's share and delay; None when it is off)."""
+    if config.multibody_feedforward <= 0:
+        return None
+    plan = com_plan(scenario, motion, ticks, kind)
+    return config.multibody_feedforward * multibody_zmp_offset(
+        scenario.model, motion, plan, delay_s=config.multibody_feedforward_delay_s
+    )
 
 
 def build_body(
@@ -68,21 +82,26 @@ def build_body(
     start = own.gait.start_zmp_m
     config = StabiliserConfig.from_settings(scenario.settings) if physical else None
     options = LawOptions()
+    leader_links = None
     if config is not None:
-        offset = None
-        if config.multibody_feedforward > 0:
-            plan = com_plan(scenario, own, len(ticks), kind)
-            offset = config.multibody_feedforward * multibody_zmp_offset(
-                model, own, plan, delay_s=config.multibody_feedforward_delay_s
-            )
-        options = LawOptions(offset)
+        options = LawOptions(links_zmp(scenario, own, len(ticks), kind, config))
+        if role == "follower":
+            leader_links = links_zmp(scenario, leader_motion, len(ticks), kind, config)
     own_plan = heading = None
     if scenario.turns:
         own_plan = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
         heading = leader_motion.headings(ticks, model.ts_s)
     controller = make_controller(
         ControllerInputs(
-            scenario, gains, leader_plan, rest_state(start), options, physical, own_plan, heading
+            scenario,
+            gains,
+            leader_plan,
+            rest_state(start),
+            options,
+            physical,
+            own_plan,
+            heading,
+            leader_links,
         )
     )
     if config is None:

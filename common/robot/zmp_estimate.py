@@ -6,13 +6,18 @@ the swing leg, the stance sole ringing, each a few millimetres for tens of milli
 cumulative error of Eq. 13 sums all of it, and every such transient then moves the CoM (the
 law integrates it). What the sum exists for is the persistent part — a slope, a CoM off its
 model — so the soles' deviation from the model is low-passed (time constant `filter_s`) and
-the model supplies the fast part: a complementary estimate of p(k) (docs/decisions/0008).
+the model supplies the fast part: a complementary estimate of p(k) (docs/decisions/0010).
+
+The follower tracks the leader's ZMP as the leader's own law sees it (LeaderZmp): rebuilt from
+the leader's published CoM estimate and soles' ZMP and the links' ZMP of the leader's plan,
+which the shared plan gives the follower too.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from common.control.controller import links_zmp_at
 from common.control.lipm import Array, CartTableModel
 from common.errors import ControlError
 
@@ -37,3 +42,23 @@ class ZmpEstimate:
         else:
             self.deviation = self.deviation + self.alpha * (deviation - self.deviation)
         return np.asarray(expected + self.deviation)
+
+
+class LeaderZmp:
+    """The leader's ZMP as its Eq. 13 sums it (ZmpEstimate), rebuilt by the follower once per
+    new leader tick from the leader's state (its CoM estimate, its soles' ZMP less the held
+    load's share) and the links' ZMP (n, 2) the leader's plan gives (None: none)."""
+
+    def __init__(self, model: CartTableModel, filter_s: float, links_zmp: Array | None) -> None:
+        self._estimate = ZmpEstimate(model, filter_s)
+        self._links = links_zmp
+        self._tick = -1
+        self._value: Array | None = None
+
+    def at(self, tick: int, com_state: Array, soles_zmp: Array) -> Array:
+        """The estimate (2,) for the leader's sample of `tick` (a repeated tick: the same)."""
+        if self._value is None or tick > self._tick:
+            links = links_zmp_at(self._links, tick)
+            self._value = self._estimate.update(com_state, soles_zmp, links)
+            self._tick = tick
+        return self._value
