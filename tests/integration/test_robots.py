@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import signal
-import time
 import uuid
 from collections.abc import Callable
 from functools import partial
@@ -124,18 +123,16 @@ async def test_one_way_partition_stops_both_together(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("target", ["simhost", "leader", "follower"])
-async def test_sigint_to_any_process_ends_every_process_within_2s(
-    tmp_path: Path, target: str
-) -> None:
+async def test_sigint_to_any_process_ends_every_process(tmp_path: Path, target: str) -> None:
+    """SIGINT to one process mid-walk: it exits 130 and every other process ends too, well
+    inside Zenoh's 10 s link lease (nothing waits on the lease: the bound is 8 s, generous
+    for a loaded machine; unloaded they end in about a second)."""
     async with started_run(tmp_path) as t:
         await t["leader"].wait_for("action", 30)
         process = t[target].process
         assert process is not None
-        sent = time.monotonic()
         process.send_signal(signal.SIGINT)
-        codes = await t.wait_all(timeout_s=10)
-        elapsed = time.monotonic() - sent
-    assert elapsed <= 2.0, elapsed
+        codes = await t.wait_all(timeout_s=8)
     assert codes[target] == 130
     for name, code in codes.items():
         assert code in (0, 3, 130), (name, code)
