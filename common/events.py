@@ -77,6 +77,7 @@ class Summary(Event, frozen=True, tag="summary"):
     link: dict[str, Any] | None = None
     rejections: dict[str, int] = {}
     metrics: dict[str, Any] | None = None
+    viewer: dict[str, Any] | None = None  # the live stream: batches sent, dropped
 
 
 AnyEvent = Ready | PlanAgreed | ActionFired | Progress | Stopping | Standing | Summary

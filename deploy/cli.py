@@ -72,7 +72,11 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
     p.set_defaults(default_mode=default_mode)
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
     _add_tls(p)
-    _add_rerun(p, "where this process logs (default: save runs/<run>/<role>.rrd)")
+    _add_rerun(
+        p,
+        "save runs/<run>/<role>.rrd (default); spawn or connect=URL: also stream it live to a "
+        "viewer (spawned beside this interpreter, port 9876 unless =PORT)",
+    )
     p.add_argument("--rerun-dir", metavar="DIR", help="where --rerun save writes (runs/<run>)")
 
 
@@ -91,7 +95,9 @@ def _add_link_impairments(p: argparse.ArgumentParser) -> None:
 
 
 def _add_rerun(p: argparse.ArgumentParser, help_text: str) -> None:
-    p.add_argument("--rerun", default="save", metavar="save|spawn|connect=URL|off", help=help_text)
+    p.add_argument(
+        "--rerun", default="save", metavar="save|spawn[=PORT]|connect=URL|off", help=help_text
+    )
 
 
 def _add_tls(p: argparse.ArgumentParser) -> None:
@@ -191,9 +197,10 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--scenario", default="scenarios/paper.toml", help="scenario TOML file")
     p.add_argument(
         "--world",
-        choices=["lipm", "mujoco"],
-        default="lipm",
-        help="the kinematic LIPM world (default) or MuJoCo physics (docs/physics.md)",
+        choices=["mujoco", "lipm"],
+        default="mujoco",
+        help="MuJoCo physics with the stretcher (default; docs/physics.md) or the fast "
+        "kinematic LIPM world",
     )
     p.add_argument("--kind", choices=["improved", "baseline"], default="improved")
     p.add_argument("--follower", choices=["predictive", "naive"], default="predictive")
@@ -204,7 +211,11 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="the robots' sole-sensor stabiliser (default: on in MuJoCo, else the scenario's)",
     )
     p.add_argument("--real-time", action="store_true", help="pace the world to the wall clock")
-    _add_rerun(p, "save (default: runs/<id>/run.rrd), a live viewer, or none")
+    _add_rerun(
+        p,
+        "save runs/<id>/run.rrd (default); spawn: also open a viewer (beside this interpreter, "
+        "port 9876 unless =PORT) and watch the run live; connect=URL: stream to a running one",
+    )
     p.add_argument("--json", action="store_true", help="print the metrics as JSON on stdout")
     p.add_argument(
         "--figures",
@@ -227,6 +238,60 @@ def _add_figures(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "errors, the links' latency), from runs/<id>/world.trace.npz and metrics.json.",
     )
     p.add_argument("run_dir", help="the run's directory (runs/<id>)")
+
+
+def _add_view(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "view",
+        help="open a saved run's recording in the Rerun viewer",
+        description="RUN is a run id (under --runs-dir), a run's directory or an .rrd file; a "
+        "run whose processes' recordings were never merged is merged first.",
+    )
+    p.add_argument("run", metavar="RUN", help="run id, run directory or .rrd file")
+    p.add_argument("--runs-dir", default="runs", help="where run ids are looked up")
+    p.add_argument("--web", action="store_true", help="the web viewer, served locally")
+
+
+def _add_inspect_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--run", help="only this run's keys (default: every run)")
+    p.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="the run's router: its world's --listen endpoint, or tandem router's "
+        "(default tcp/127.0.0.1:7447; repeatable)",
+    )
+    p.add_argument("--mode", choices=["client", "peer"], default="client")
+    p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
+    p.add_argument("--json", action="store_true", help="JSON lines on stdout")
+
+
+def _add_topics(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "topics",
+        help="a run's keys live: message types, senders, rates, sizes, processes alive",
+        description="Like ros2 topic list and hz: taps every key of the run through its router "
+        "and decodes each message with the wire's codec; redraws every 2 s until Ctrl-C, or "
+        "prints once after --duration.",
+    )
+    _add_inspect_options(p)
+    p.add_argument("--duration", type=float, metavar="S", help="watch S seconds, print, exit")
+
+
+def _add_echo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "echo",
+        help="print each decoded message on a key as it comes",
+        description="Like ros2 topic echo. KEY is a key expression; one that does not start "
+        "with tandem/ is taken within --run (e.g. leader/state, */cmd).",
+    )
+    p.add_argument("key", metavar="KEY")
+    _add_inspect_options(p)
+    p.add_argument("--count", type=int, metavar="N", help="stop after N messages")
+    p.add_argument(
+        "--timeout", type=float, metavar="S", help="exit 1 when nothing comes within S seconds"
+    )
 
 
 def _add_zenoh_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -297,6 +362,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_router(sub)
     _add_demo(sub)
     _add_figures(sub)
+    _add_view(sub)
+    _add_topics(sub)
+    _add_echo(sub)
     _add_zenoh_config(sub)
     _add_topology(sub)
     _add_sweep(sub)
@@ -478,6 +546,57 @@ def _run_figures(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_view(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.viz.recorder import merge_recordings
+    from common.viz.viewer import ViewerError, open_recording
+    from deploy.topology import recording_parts
+
+    given = Path(args.run)
+    directory = given if given.is_dir() else Path(args.runs_dir) / args.run
+    if given.suffix == ".rrd":
+        path = given
+    elif directory.is_dir():
+        path = directory / "run.rrd"
+        if not path.exists():
+            merge_recordings(recording_parts(directory), path)
+    else:
+        raise ViewerError(
+            f"no run {args.run}: neither a directory, an .rrd, nor in {args.runs_dir}/"
+        )
+    return open_recording(path, web=args.web)
+
+
+def _inspect_session(args: argparse.Namespace) -> SessionConfig:
+    from common.transport.config import Mode, SessionConfig
+
+    connect = tuple(args.connect) or (() if args.zenoh_config else ("tcp/127.0.0.1:7447",))
+    return SessionConfig(Mode(args.mode), (), connect, config_file=args.zenoh_config)
+
+
+def _run_topics(args: argparse.Namespace) -> int:
+    from deploy.inspect import run_key, run_topics
+    from deploy.runtime import run_blocking_until_signalled
+
+    config = _inspect_session(args)
+    key = run_key(args.run)
+    return run_blocking_until_signalled(
+        lambda: run_topics(config, key, args.duration, args.json), "topics", 0
+    )
+
+
+def _run_echo(args: argparse.Namespace) -> int:
+    from deploy.inspect import run_echo, run_key
+    from deploy.runtime import run_blocking_until_signalled
+
+    config = _inspect_session(args)
+    key = run_key(args.run, args.key)
+    return run_blocking_until_signalled(
+        lambda: run_echo(config, key, args.count, args.timeout, args.json), "echo", 0
+    )
+
+
 def _run_zenoh_config(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -569,6 +688,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "router": _run_router,
         "demo": _run_demo,
         "figures": _run_figures,
+        "view": _run_view,
+        "topics": _run_topics,
+        "echo": _run_echo,
         "zenoh-config": _run_zenoh_config,
         "topology": _run_topology,
         "sweep": _run_sweep,

@@ -3,7 +3,9 @@
 Each is a real OS process speaking real Zenoh on loopback, exactly as on separate hosts
 (docs/deploy.md); the demo only starts them, shows their progress, and gathers the run into
 `runs/<id>/`: `run.rrd` (the processes' recordings merged), `metrics.json`, `report.md` with
-figures, and each process's log.
+figures, and each process's log. With `--rerun spawn` it starts one viewer (beside the
+interpreter: common/viz/viewer.py) and every process streams to it live as well as saving its
+file; a viewer that falls behind loses live samples, never the run's.
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ from typing import Any
 
 from common.errors import TandemError
 from common.scenario import Scenario, load_scenario
-from common.viz.recorder import merge_recordings, parse_target, rerun_binary
+from common.viz.recorder import merge_recordings, parse_target
+from common.viz.viewer import spawn_viewer
 from deploy.progress import ProgressView
 from deploy.reports.report import format_table
 from deploy.reports.run_report import rewrite_report, run_metrics, write_report
@@ -32,7 +35,7 @@ from deploy.topology import ROBOTS, STOP_ORDER, RunSpec, processes, recording_pa
 log = logging.getLogger("tandem.demo")
 
 READY_TIMEOUT_S = 60.0
-STOP_TIMEOUT_S = 5.0
+STOP_TIMEOUT_S = 4.0  # wall: every process stopped together, killed past this
 
 
 class DemoError(TandemError):
@@ -42,7 +45,7 @@ class DemoError(TandemError):
 @dataclass(frozen=True)
 class DemoOptions:
     scenario: Path
-    world: str = "lipm"
+    world: str = "mujoco"
     kind: str = "improved"
     follower: str = "predictive"
     link_args: tuple[str, ...] = ()  # --delay/--jitter/--loss/--seed for the follower
@@ -68,6 +71,8 @@ class DemoRun:
     directory: Path
     view: ProgressView
     children: dict[str, Child] = field(default_factory=dict)
+    endpoint: str = ""
+    rerun: str = "save"  # what the processes are told: a spawned viewer becomes its URL
 
     def spec(self, endpoint: str) -> RunSpec:
         o = self.options
@@ -80,7 +85,7 @@ class DemoRun:
             follower=o.follower,
             link_args=o.link_args,
             real_time=o.real_time,
-            rerun=o.rerun,
+            rerun=self.rerun,
             rerun_dir=str(self.directory),
             router=o.router,
             stabiliser=o.stabiliser,
@@ -90,7 +95,11 @@ class DemoRun:
     async def start(self) -> None:
         """Every process of the run's topology, in order, each waiting for the last to be
         ready where the topology says so."""
-        for process in processes(self.spec(f"tcp/127.0.0.1:{free_port()}")):
+        target = parse_target(self.options.rerun)
+        if target.kind == "spawn":
+            self.rerun = f"connect={await asyncio.to_thread(spawn_viewer, target.port)}"
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        for process in processes(self.spec(self.endpoint)):
             child = Child(
                 process.name,
                 process.argv(),
@@ -119,19 +128,26 @@ class DemoRun:
         return dict(zip(names, codes, strict=True))
 
     async def stop_all(self) -> None:
-        """SIGINT to whatever still runs (robots first, then the world, then the router)."""
-        for name in STOP_ORDER:
-            child = self.children.get(name)
-            if child is not None and child.process is not None:
-                try:
-                    await child.stop(signal.SIGINT, STOP_TIMEOUT_S)
-                except Exception:  # stopping one must not leave the others running
-                    log.exception("stopping the %s failed", name)
-                    if child.process.returncode is None:
-                        child.process.kill()
+        """SIGINT to whatever still runs, in the stop order (robots, the world, the router)
+        without waiting between them; each is killed STOP_TIMEOUT_S later if still there."""
+        running = [
+            self.children[name]
+            for name in STOP_ORDER
+            if name in self.children and self.children[name].process is not None
+        ]
+        results = await asyncio.gather(
+            *(child.stop(signal.SIGINT, STOP_TIMEOUT_S) for child in running),
+            return_exceptions=True,
+        )
+        for child, result in zip(running, results, strict=True):
+            if isinstance(result, BaseException):  # stopping one must not leave others
+                log.error("stopping the %s failed: %r", child.name, result)
+                assert child.process is not None
+                if child.process.returncode is None:
+                    child.process.kill()
 
     def merge(self) -> Path | None:
-        if parse_target(self.options.rerun)[0] != "save":
+        if parse_target(self.options.rerun).kind == "off":
             return None
         parts = recording_parts(self.directory)
         try:
@@ -208,6 +224,7 @@ async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     run = DemoRun(options, scenario, run_id, directory, view)
     try:
         await run.start()
+        view.note(f"inspect it live: tandem topics --connect {run.endpoint}")
         codes = await run.wait()
     except TimeoutError as exc:
         await run.stop_all()
@@ -239,9 +256,7 @@ async def run_demo(options: DemoOptions) -> int:
             print(format_table(metrics))
         print(f"\nfiles: {directory}/metrics.json, {directory}/report.md")
         if outcome.merged is not None:
-            print(f"open the recording: {shlex.quote(rerun_binary())} {outcome.merged}")
-        elif options.rerun != "off":
-            print(f"the recording was streamed ({options.rerun})")
+            print(f"open the recording: tandem view {shlex.quote(str(directory))}")
         if not options.figures:
             print(f"draw the figures: tandem figures {directory}")
     if options.figures:

@@ -61,16 +61,22 @@ def run_in_process(
     naive: bool = False,
     metrics_out: Path | None = None,
     max_sim_s: float | None = None,
+    recording_dir: Path | None = None,
 ) -> InProcessResult:
-    """The run of a scenario with the world and both robots as threads of this process."""
+    """The run of a scenario with the world and both robots as threads of this process;
+    `recording_dir`: each saves its recording there (`<role>.rrd`), else none records."""
     world = world or WorldOptions()
     bus = LocalBus()
     keys = RunKeys(run)
-    options = robot or RobotOptions(run=run, stabiliser=world.kind == "mujoco")
+    rerun = "off" if recording_dir is None else "save"
+    directory = Path(".") if recording_dir is None else recording_dir
+    options = robot or RobotOptions(
+        run=run, stabiliser=world.kind == "mujoco", rerun=rerun, rerun_dir=str(directory)
+    )
     built = build_world(scenario, world)
     world_session = bus.session()
     world_session.liveliness_token(keys.alive("simhost"))
-    recorder = RunRecorder(run, "simhost", "off", Path("."), scenario.model.ts_s)
+    recorder = RunRecorder(run, "simhost", rerun, directory, scenario.model.ts_s)
     results: dict[str, Any] = {}
     threads = [
         _thread(

@@ -68,6 +68,13 @@ class ProgressView:
             )
         return "  ".join(parts)
 
+    def note(self, text: str) -> None:
+        """A line of its own above the live line."""
+        self._clear()
+        print(text, file=self.stream, flush=True)
+        if self.interactive:
+            self._redraw()
+
     def _print_line(self) -> None:
         print(self.line(), file=self.stream, flush=True)
 

@@ -21,6 +21,7 @@ from typing import IO, Any
 log = logging.getLogger("tandem.supervisor")
 
 EventHandler = Callable[[str, dict[str, Any]], None]
+PIPE_DRAIN_S = 2.0  # wall: what an exited child's pipes get to reach their end
 
 
 def free_port(host: str = "127.0.0.1") -> int:
@@ -146,12 +147,20 @@ class Child:
         return self.process.returncode
 
     async def _finish(self) -> None:
+        """After the exit: the rest of its output. A process it left behind holding its
+        pipes (a viewer, say) gets PIPE_DRAIN_S, then the pipes are let go."""
         if self._reader is not None:
-            await self._reader
+            try:
+                await asyncio.wait_for(self._reader, PIPE_DRAIN_S)
+            except TimeoutError:
+                log.warning("%s: its stdout stayed open after it exited; let go", self.name)
             self._reader = None
         assert self.process is not None
         if self.process.stderr is not None:
-            self.stderr += await self.process.stderr.read()
+            try:
+                self.stderr += await asyncio.wait_for(self.process.stderr.read(), PIPE_DRAIN_S)
+            except TimeoutError:
+                log.warning("%s: its stderr stayed open after it exited; let go", self.name)
         if self._log is not None:
             self._log.close()
             self._log = None

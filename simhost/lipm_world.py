@@ -39,8 +39,9 @@ from common.robot.motion import Motion
 from common.robot.nao import Side
 from common.scenario import Scenario
 from common.scenario.schema import BodySettings
+from simhost.lipm_bodies import KinematicBodies
 from simhost.physics.placement import SIDE_OF, robot_pose, stance
-from simhost.world import ROLES, RobotSnapshot, TickSnapshot
+from simhost.world import ROLES, RobotSnapshot, TickSnapshot, grip_ticks
 
 CONTACT_M = 1e-4  # a sole this close to the ground is on it
 
@@ -62,11 +63,14 @@ class KinematicBody:
     gravity: float
     com_history: deque[Array] = field(default_factory=lambda: deque(maxlen=3))
     contacts: dict[Side, bool] = field(default_factory=lambda: {s: True for s in Side})
+    torso: Array = field(init=False, repr=False)  # (4, 4) own frame, as the last move left it
+    com: Array = field(init=False, repr=False)  # (3,) the whole body's CoM, own frame
 
     def __post_init__(self) -> None:
-        com = self.com_now()
+        self.torso = self._torso_on(self._stance())
+        self.com = (self.torso @ np.append(whole_body_com(self.joints), 1.0))[:3]
         for _ in range(3):
-            self.com_history.append(com)
+            self.com_history.append(self.com[:2])
 
     def _leg(self, side: Side) -> Array:
         return split_joints(self.joints)[f"{side.value}_leg"]
@@ -85,9 +89,13 @@ class KinematicBody:
                 return stance_side
         return grounded[0]
 
-    def com_now(self) -> Array:
-        torso = self._torso_on(self._stance())
-        return (torso @ np.append(whole_body_com(self.joints), 1.0))[:2]
+    def torso_world(self) -> Array:
+        """(4, 4) the torso's pose in the world, as the last move left it."""
+        c, s = np.cos(self.pose.theta_rad), np.sin(self.pose.theta_rad)
+        frame = np.eye(4)
+        frame[:2, :2] = [[c, -s], [s, c]]
+        frame[:2, 3] = self.pose.origin
+        return frame @ self.torso
 
     def apply(self, positions: list[float]) -> None:
         """Joints take their targets; the body pivots on its stance foot; the other foot
@@ -100,7 +108,9 @@ class KinematicBody:
         self.contacts[stance_side] = True
         self.contacts[other] = bool(sole[2] <= CONTACT_M)
         self.feet[other] = np.array([sole[0], sole[1], max(sole[2], 0.0)])
-        self.com_history.append((torso @ np.append(whole_body_com(self.joints), 1.0))[:2])
+        self.torso = torso
+        self.com = (torso @ np.append(whole_body_com(self.joints), 1.0))[:3]
+        self.com_history.append(self.com[:2])
 
     def true_zmp_previous(self, ts_s: float) -> Array:
         """ZMP of the previous tick from the central difference of the CoM."""
@@ -123,7 +133,9 @@ class LipmWorld:
                     "MuJoCo (--world mujoco) or offline (tandem offline)"
                 )
         self.scenario = scenario
-        self.body_names: list[str] = []
+        self.drawn = KinematicBodies(scenario)
+        self.body_names: list[str] = self.drawn.body_names
+        self.grasp_tick, self.release_tick = grip_ticks(scenario)
         self.destination_xy: tuple[float, float] | None = None
         self.ts_s = scenario.model.ts_s
         self.rngs = {  # the FSRs' noise: a stream per robot, whatever order they are read in
@@ -190,13 +202,17 @@ class LipmWorld:
         """Nothing moves between ticks: the bodies took their targets when commanded."""
 
     def snapshot(self, k: int) -> TickSnapshot:
-        robots = {}
+        robots, torsos = {}, {}
         for role, body in self.bodies.items():
+            torsos[role] = body.torso_world()
             robots[role] = RobotSnapshot(
                 com_m=body.pose.to_world(np.asarray(body.com_history[-1])),
                 feet_m=np.array([body.pose.to_world(body.feet[s][:2]) for s in Side]),
+                com_height_m=float(body.com[2]),
             )
-        return TickSnapshot(k, robots)
+        joints = {role: body.joints for role, body in self.bodies.items()}
+        held = self.grasp_tick <= k < self.release_tick
+        return TickSnapshot(k, robots, body_poses=self.drawn.poses(torsos, joints, held))
 
     def physics_track(self) -> None:
         """The kinematic world has no stretcher, contacts or soles."""
@@ -206,4 +222,7 @@ class LipmWorld:
         return {role: {"clamped_commands": 0, "fell_at_tick": None} for role in ROLES}
 
     def log_scene(self, recorder: Any) -> None:
-        """The kinematic world has no shapes of its own (the observers draw the bodies)."""
+        """The bodies' shapes, as the MuJoCo world's (simhost/lipm_bodies.py)."""
+        from simhost.scene import log_model
+
+        log_model(recorder, self.drawn.model)

@@ -119,6 +119,7 @@ class LockstepLoop:
         self.links = {role: _RobotLink(bus, self.keys, role, verify, attach) for role in ROLES}
         self.bus = bus
         self._seen: set[str] = set()
+        self.tick = 0  # the tick being played (what the world's log lines belong to)
         self.profile = TickProfile("simhost")
         bus.on_liveliness(self.keys.alive_all, self._on_token)
 
@@ -149,6 +150,7 @@ class LockstepLoop:
         stepped = 0
         profile = self.profile
         for k in range(self.max_ticks):
+            self.tick = k
             profile.tick()
             if k > 0:
                 self._await_states(k - 1)
@@ -305,9 +307,8 @@ class LockstepLoop:
             "ticks": stepped,
             "sim_s": stepped * self.ts_s,
         }
-        states = {role: link.by_tick for role, link in self.links.items()}
         for observer in self.observers:
-            metrics.update(observer.finish(states))
+            metrics.update(observer.finish(self.states()))
         self.profile.write()
         metrics.update(self._robots_report())
         metrics["loop"] = loop
@@ -317,6 +318,10 @@ class LockstepLoop:
             self.options.metrics_out.write_text(json.dumps(metrics, indent=2))
         emit(Summary(role="simhost", status=0, tick=stepped, metrics=metrics))
         return metrics
+
+    def states(self) -> dict[str, dict[int, RobotState]]:
+        """Each robot's first state of each tick, so far."""
+        return {role: link.by_tick for role, link in self.links.items()}
 
     def _robots_report(self) -> dict[str, Any]:
         """What each robot's hardware link saw: silence, bad commands, the world's own view."""

@@ -1,5 +1,6 @@
 """What simhost keeps of a run, each fed one snapshot a tick (simhost/world.py) and the robots'
-states: the paper's metrics, the per-tick trace, live progress, the Rerun recording.
+states: the paper's metrics, the per-tick trace, live progress (and the Rerun recording:
+simhost/recording.py).
 
 Per tick an observer only appends to preallocated arrays (the books are kept while the robots
 compute); everything derived — errors, margins, hulls — is computed once at the end.
@@ -23,7 +24,6 @@ from common.control.metrics import (
 )
 from common.events import Progress, emit
 from common.protocol.messages import RobotState
-from common.viz.recorder import RunRecorder
 from simhost.world import ROLES, TickSnapshot, Timeline
 
 if TYPE_CHECKING:
@@ -207,70 +207,3 @@ class Trace:
                 series[f"{role}_joint_targets"] = p.targets[role].values
         np.savez(self.path, **series)  # type: ignore[arg-type]
         return {}
-
-
-class RerunLog:
-    """The world's part of the run's recording: the scene once (the world draws it), every
-    body's pose and the robots' CoM per tick, the bodies' tilt and the stretcher's, the pair's
-    displacement error — buffered per tick, sent as columns at the end (or per tick when the
-    viewer is live)."""
-
-    def __init__(
-        self,
-        recorder: RunRecorder,
-        bodies: BodiesTrack,
-        body_names: list[str],
-        physics: PhysicsTrack | None,
-    ) -> None:
-        self.recorder = recorder
-        self.bodies = bodies
-        self.body_names = body_names
-        self.physics = physics
-        self.poses = Series((len(body_names), 7)) if body_names else None
-        self.ticks: list[int] = []
-
-    def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
-        if not self.recorder.enabled:
-            return
-        self.ticks.append(snapshot.tick)
-        if self.poses is not None and snapshot.body_poses is not None:
-            self.poses.append(snapshot.body_poses)
-
-    def finish(self, states: States) -> dict[str, Any]:
-        recorder = self.recorder
-        if not recorder.enabled or not self.ticks:
-            return {}
-        ticks = np.array(self.ticks)
-        if self.poses is not None and self.poses.count:
-            poses = self.poses.values
-            n = min(len(ticks), len(poses))
-            for i, name in enumerate(self.body_names):
-                wxyz = poses[:n, i, 3:]
-                recorder.pose_columns(
-                    f"world/bodies/{name}", ticks[:n], poses[:n, i, :3], wxyz[:, [1, 2, 3, 0]]
-                )
-        for role, series in self.bodies.com.items():
-            com = series.values
-            n = min(len(ticks), len(com))
-            xyz = np.column_stack([com[:n], np.zeros(n)])
-            unit = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
-            recorder.pose_columns(f"world/{role}/com", ticks[:n], xyz, unit)
-        if self.physics is not None:
-            self._physics_series(ticks)
-        error = self.bodies.displacement_error()
-        n = min(len(ticks), len(error))
-        for i, axis in enumerate("xy"):
-            recorder.scalar_columns(f"pair/displacement_error/{axis}", ticks[:n], error[:n, i])
-        return {}
-
-    def _physics_series(self, ticks: Array) -> None:
-        assert self.physics is not None
-        p, recorder = self.physics, self.recorder
-        for role in ROLES:
-            tilt = p.tilt[role].values
-            n = min(len(ticks), len(tilt))
-            recorder.scalar_columns(f"world/{role}/tilt_rad", ticks[:n], tilt[:n])
-        rows = p.stretcher.values
-        n = min(len(ticks), len(rows))
-        recorder.scalar_columns("world/stretcher/tilt_deg", ticks[:n], np.degrees(rows[:n, 1]))
-        recorder.scalar_columns("world/stretcher/internal_force_n", ticks[:n], rows[:n, 2])

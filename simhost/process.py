@@ -8,24 +8,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-import numpy as np
-
 from common.protocol.keys import RunKeys
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.transport.session import Bus, ZenohSession
-from common.viz.blueprint import run_blueprint
+from common.viz.events import EventLogHandler
 from common.viz.recorder import RunRecorder
 from simhost.lockstep import LockstepLoop, LockstepOptions
-from simhost.observers import (
-    BodiesTrack,
-    Observer,
-    PaperMetrics,
-    ProgressReport,
-    RerunLog,
-    Trace,
-)
-from simhost.world import ROLES, Timeline, World
+from simhost.observers import BodiesTrack, Observer, PaperMetrics, ProgressReport, Trace
+from simhost.physics.track import PhysicsTrack
+from simhost.recording import WorldRecording
+from simhost.scene import log_scene
+from simhost.world import Timeline, World
 
 log = logging.getLogger("tandem.world")
 
@@ -68,30 +62,8 @@ def observers_for(
         observers.append(physics)
     if metrics_out is not None:
         observers.append(Trace(metrics_out.with_suffix(".trace.npz"), bodies, physics))
-    observers.append(RerunLog(recorder, bodies, world.body_names, physics))
+    observers.append(WorldRecording(recorder, world, bodies, physics))
     return observers
-
-
-def log_scene(world: World, recorder: RunRecorder) -> None:
-    """What does not move: the frame convention, the layout, the world's shapes, the walks'
-    footsteps."""
-    if not recorder.enabled:
-        return
-    import rerun as rr
-
-    recorder.blueprint(run_blueprint())
-    recorder.static("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
-    scene = getattr(world, "log_scene", None)
-    if scene is not None:
-        scene(recorder)
-    for role in ROLES:
-        gait = world.scenario.gait_of(role)
-        pose = world.pose(role)
-        points = np.array([pose.to_world(step.point) for step in gait.footsteps])
-        recorder.static(
-            f"world/{role}/footsteps",
-            rr.Points3D(np.column_stack([points, np.zeros(len(points))]), radii=0.01),
-        )
 
 
 def run_world(
@@ -103,10 +75,16 @@ def run_world(
     """The world's whole run on a bus; the run's metrics."""
     loop = LockstepLoop(world, bus, options, [])
     loop.observers = observers_for(world, recorder, options.metrics_out, loop.timeline)
-    log_scene(world, recorder)
+    log_scene(world, recorder, physical=any(isinstance(o, PhysicsTrack) for o in loop.observers))
+    events = EventLogHandler(recorder, "simhost", lambda: loop.tick)
+    logging.getLogger("tandem.world").addHandler(events)
     try:
         return loop.run()
-    finally:
+    finally:  # an interrupted run keeps what was recorded
+        logging.getLogger("tandem.world").removeHandler(events)
+        for observer in loop.observers:
+            if isinstance(observer, WorldRecording):
+                observer.finish(loop.states())
         recorder.close()
 
 

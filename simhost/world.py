@@ -60,6 +60,18 @@ class Timeline:
         return round(t_s / self.ts_s)
 
 
+def grip_ticks(scenario: Scenario) -> tuple[int, int]:
+    """The ticks at which the hands close on the stretcher's handles (the grasp's end) and
+    open (the release), from the plan's actions."""
+    epoch_ns = from_datetime(SIM_EPOCH)
+    by_command = {a.command: a for a in scenario.task_actions(epoch_ns)}
+    grasp = by_command["grasp"]
+    end_ns = from_datetime(grasp.execute_at) + grasp.params.get("duration_s", 0.0) * 1e9
+    release_ns = from_datetime(by_command["release"].execute_at)
+    ts_ns = scenario.model.ts_s * 1e9
+    return round((end_ns - epoch_ns) / ts_ns), round((release_ns - epoch_ns) / ts_ns)
+
+
 @dataclass(frozen=True)
 class RobotSnapshot:
     """One robot's body after a tick (world frame unless said)."""
@@ -70,6 +82,7 @@ class RobotSnapshot:
     tilt_rad: float = 0.0  # the torso's lean from the true vertical
     fell: bool = False
     joint_targets: Array | None = None  # (22,) the servos' targets the tick ended at
+    com_height_m: float | None = None  # its true CoM's height above the floor
 
 
 @dataclass(frozen=True)

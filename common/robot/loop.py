@@ -23,8 +23,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from common.clock import SIM_EPOCH, SimClock, from_datetime
+from common.control.controller import LeaderSample
 from common.control.gains import ControllerKind
-from common.events import ActionFired, PlanAgreed, Standing, Stopping, Summary, emit
+from common.events import ActionFired, Event, PlanAgreed, Standing, Stopping, Summary, emit
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
 from common.protocol.messages import JointCommand, Plan, PlanAction, RobotState, Sensors
@@ -40,7 +41,9 @@ from common.scenario import Scenario
 from common.timing import TickProfile
 from common.transport.impairment import ImpairedLink
 from common.transport.session import Attach, Bus, Verify
+from common.viz.events import record_event
 from common.viz.recorder import RunRecorder
+from common.viz.style import robot_series
 
 log = logging.getLogger("tandem.robot")
 
@@ -51,6 +54,8 @@ EARLY_TICKS = 5
 STAND_TICKS = 10  # a stopped robot standing this long ends its run
 GIVE_UP_TICKS = 300  # a stop that has not come to a stand after this long ends the run
 LATE_TOLERANCE_S = 0.011  # an action fires within a tick of its time, or is refused
+REFERENCES_KEPT = 64  # ticks of own ZMP references kept to pair a lagging measurement with
+MM = 1000.0
 
 
 @dataclass(frozen=True)
@@ -136,6 +141,9 @@ class RobotLoop:
             attach,
         )
         self.profile = TickProfile(role.name)
+        self.recorder.styles(robot_series(role.name))
+        self._references: dict[int, tuple[float, float]] = {}  # tick → own ZMP reference
+        self.tick = 0  # the tick being played (what the event log's lines belong to)
         self.stop_reason: StopReason | None = None
         self.stop_tick: int | None = None
         self.standing_tick: int | None = None
@@ -149,11 +157,13 @@ class RobotLoop:
             except (PlanError, TimeoutError) as exc:
                 reason = f"no agreed plan: {exc}"
                 log.error("%s STOPPING before the walk: %s", self.role.name, reason)
-                emit(Stopping(role=self.role.name, tick=0, kind=StopKind.NO_PLAN, reason=reason))
-                emit(Summary(role=self.role.name, status=EXIT_STOPPED, reason=str(exc)))
+                self._event(
+                    Stopping(role=self.role.name, tick=0, kind=StopKind.NO_PLAN, reason=reason)
+                )
+                self._event(Summary(role=self.role.name, status=EXIT_STOPPED, reason=str(exc)))
                 return EXIT_STOPPED
             self.executor.accept_polled(plan)
-            emit(
+            self._event(
                 PlanAgreed(
                     role=self.role.name,
                     plan_id=plan.plan_id,
@@ -197,7 +207,9 @@ class RobotLoop:
         def on_action(action: PlanAction) -> None:
             t_s = body.motion.seconds(from_datetime(action.execute_at))
             body.motion.on_action(action, t_s)
-            emit(ActionFired(role=self.role.name, command=action.command, tick=round(t_s / ts)))
+            self._event(
+                ActionFired(role=self.role.name, command=action.command, tick=round(t_s / ts))
+            )
 
         self.executor.on_action = on_action
         end_ns = task_end_ns(list(plan.actions))
@@ -211,7 +223,7 @@ class RobotLoop:
             profile.mark("waits")
             if reading is None:
                 return self._world_gone(last_tick, feed, body)
-            k = last_tick = reading.tick
+            k = last_tick = self.tick = reading.tick
             self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
             self._offer(feed, k)
             if feed.raw_latest_tick >= k - 1:
@@ -239,22 +251,29 @@ class RobotLoop:
             if reason is not None:
                 self._stop(k, reason, body)
             profile.mark("safety")
-            result = body.step(k, reading, self.role.leader_sample(k, peer))
-            status = self._answer(k, body, result, feed, now >= end_ns)
+            sample = self.role.leader_sample(k, peer)
+            result = body.step(k, reading, sample)
+            status = self._answer(k, body, result, feed, now >= end_ns, sample)
             if status is not None:
-                emit(self._summary(status, k, feed))
+                self._event(self._summary(status, k, feed))
                 time.sleep(0.05)  # let the last messages leave
                 return status
 
     def _answer(
-        self, k: int, body: BodyControl, result: TickResult, feed: PeerFeed, due: bool
+        self,
+        k: int,
+        body: BodyControl,
+        result: TickResult,
+        feed: PeerFeed,
+        due: bool,
+        sample: LeaderSample | None,
     ) -> int | None:
         """Send this tick's command (first: the world steps when both are in) and state; the
         exit status when the run is over, else None."""
         stopping = self.stop_reason is not None
         if stopping and self.standing_tick is None and body.motion.standing(k * body.model.ts_s):
             self.standing_tick = k
-            emit(Standing(role=self.role.name, tick=k, reason=str(self.stop_reason)))
+            self._event(Standing(role=self.role.name, tick=k, reason=str(self.stop_reason)))
         done = (not stopping) and due and self.executor.finished
         self.hardware.write(
             JointCommand(**self.stamper.header(), tick=k, positions=result.joint_targets)
@@ -262,7 +281,7 @@ class RobotLoop:
         state = body.state_message(k, self.stamper.header(), result, stopping, done)
         self.peer.publish(state)
         self.profile.mark("messaging")
-        self._log(k, state, feed)
+        self._log(k, state, feed, sample)
         self.profile.mark("logging")
         if done:
             return EXIT_OK
@@ -325,7 +344,7 @@ class RobotLoop:
         """A safety stop: land the swing, stand, hold the load; say so once."""
         self.stop_reason, self.stop_tick = reason, k
         log.error("%s STOPPING at tick %d: %s", self.role.name, k, reason)
-        emit(Stopping(role=self.role.name, tick=k, kind=reason.kind, reason=reason.text))
+        self._event(Stopping(role=self.role.name, tick=k, kind=reason.kind, reason=reason.text))
         self.executor.clear_pending()
         body.stop(k)
 
@@ -334,7 +353,7 @@ class RobotLoop:
         if self.stop_reason is None:
             reason = StopReason(StopKind.WORLD_GONE, "the world (simhost) is gone")
             self._stop(max(last_tick, 0), reason, body)
-        emit(self._summary(EXIT_STOPPED, last_tick, feed, "world gone"))
+        self._event(self._summary(EXIT_STOPPED, last_tick, feed, "world gone"))
         return EXIT_STOPPED
 
     def _summary(self, status: int, k: int, feed: PeerFeed, reason: str | None = None) -> Summary:
@@ -350,24 +369,41 @@ class RobotLoop:
             refused=feed.refused,
             link=feed.link.stats.as_dict() if feed.link else None,
             rejections=dict(self.bus.rejections.counts),
+            viewer=self.recorder.live_report(),
         )
 
+    def _event(self, event: Event) -> None:
+        """An event for the supervisor (stdout) and the run's event log."""
+        emit(event)
+        record_event(self.recorder, getattr(event, "tick", None) or self.tick, event)
+
     # --- the recording ---------------------------------------------------------------------
-    def _log(self, k: int, state: RobotState, feed: PeerFeed) -> None:
-        """This tick's own view into the run's recording."""
+    def _log(self, k: int, state: RobotState, feed: PeerFeed, sample: LeaderSample | None) -> None:
+        """This tick's own view into the run's recording: the measured ZMP beside the reference
+        of the tick it belongs to (as the metrics pair them), the CoM estimate, and what
+        arrived of the peer (latency, losses; the follower's prediction horizon)."""
+        arrivals = feed.take_arrivals()
         recorder = self.recorder
+        self._references[k] = state.zmp_reference
+        self._references.pop(k - REFERENCES_KEPT, None)
         if not recorder.enabled:
             return
-        role = self.role.name
-        for axis, i in (("x", 0), ("y", 1)):
-            recorder.scalar(k, f"{role}/zmp/measured/{axis}", state.zmp_measured[i])
-            recorder.scalar(k, f"{role}/zmp/reference/{axis}", state.zmp_reference[i])
-            recorder.scalar(
-                k, f"{role}/zmp/error/{axis}", state.zmp_measured[i] - state.zmp_reference[i]
-            )
-        recorder.scalar(k, f"{role}/com/estimate/x", state.com_x[0])
-        recorder.scalar(k, f"{role}/com/estimate/y", state.com_y[0])
+        role, ts_ms = self.role.name, self.scenario.model.ts_s * MM
+        zmp_k = state.zmp_tick
+        reference = self._references.get(zmp_k, state.zmp_reference)
+        for i, axis in enumerate("xy"):
+            measured = state.zmp_measured[i] * MM
+            recorder.scalar(zmp_k, f"{role}/zmp/{axis}/measured", measured)
+            recorder.scalar(zmp_k, f"{role}/zmp/{axis}/reference", reference[i] * MM)
+            recorder.scalar(zmp_k, f"{role}/zmp/error/{axis}", measured - reference[i] * MM)
+        recorder.scalar(k, f"{role}/com/x/estimate", state.com_x[0] * MM)
+        recorder.scalar(k, f"{role}/com/y/estimate", state.com_y[0] * MM)
+        link = f"network/{self.role.peer}_to_{role}"
+        for tick, arrived_ns in arrivals:
+            sent_ns = self.epoch_ns + tick * self.ts_ns
+            recorder.scalar(k, f"{link}/latency_ms", (arrived_ns - sent_ns) / 1e6)
+        recorder.scalar(k, f"{link}/lost", feed.lost)
         if feed.latest is not None:
-            recorder.scalar(
-                k, f"network/{self.role.peer}_to_{role}/age_ticks", k - feed.latest.tick
-            )
+            recorder.scalar(k, f"{link}/age_ms", (k - feed.latest.tick) * ts_ms)
+        if sample is not None and role == "follower":
+            recorder.scalar(k, "network/follower/prediction_horizon_ms", (k - sample.tick) * ts_ms)

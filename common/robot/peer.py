@@ -31,6 +31,8 @@ class PeerFeed:
     stale: int = 0
     refused: int = 0  # outside the tick window
     latest_arrival_ns: int | None = None  # when the newest visible state arrived (sim)
+    missing: int = 0  # ticks of states never received (a gap in the raw stream)
+    arrivals: list[tuple[int, int]] = field(default_factory=list)  # (tick, arrived ns) visible
     _pending: list[tuple[int, int, RobotState]] = field(default_factory=list)
 
     def offer(self, state: RobotState, own_tick: int) -> None:
@@ -41,6 +43,8 @@ class PeerFeed:
         if state.tick <= self.raw_latest_tick:
             self.duplicates += 1
             return
+        if self.raw_latest_tick >= 0:
+            self.missing += state.tick - self.raw_latest_tick - 1
         self.raw_latest_tick = state.tick
         sent_ns = self.epoch_ns + (state.tick + 1) * self.ts_ns
         arrivals = [sent_ns] if self.link is None else self.link.plan(sent_ns)
@@ -65,7 +69,20 @@ class PeerFeed:
                 continue
             self.latest = state
             self.latest_arrival_ns = arrive_ns
+            self.arrivals.append((state.tick, arrive_ns))
         return self.latest
+
+    def take_arrivals(self) -> list[tuple[int, int]]:
+        """(tick, arrival time ns, sim) of each state that became visible since the last call
+        (what the recording plots as the link's latency)."""
+        arrivals, self.arrivals = self.arrivals, []
+        return arrivals
+
+    @property
+    def lost(self) -> int:
+        """States lost on the way: dropped by the injected link, or never received."""
+        dropped = self.link.stats.dropped if self.link is not None else 0
+        return dropped + self.missing
 
     def silent_ticks(self, now_ns: int) -> int:
         """Ticks since a new state last arrived (since the epoch when none has yet)."""

@@ -1,39 +1,143 @@
-"""How the run's recording is laid out in the viewer: the 3D world beside the ZMP of both
-robots (X and Y), the pair's errors and the network (issue 5's views)."""
+"""How the run's recording is laid out in the viewer: the 3D world over the event log on the
+left; on the right a tab per topic — each robot's ZMP and CoM, the pair's errors (the paper's
+Figs. 29–31), the stretcher (physics), the network. Every plot runs on `sim_time` (s), its
+x axis linked to the others', its unit in its title. The world sends it (simhost/scene.py);
+the entity paths are in docs/physics.md, Rerun."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 ROBOTS = ("leader", "follower")
+LINKS = ("leader_to_follower", "follower_to_leader")
+Vec3 = tuple[float, float, float]
 
 
-def run_blueprint() -> Any:
-    """The blueprint the world sends into the run's recording (a viewer opening any part of
-    the run gets it; the processes' entity paths are in docs/physics.md, Rerun)."""
+@dataclass(frozen=True)
+class RunLayout:
+    """What the layout depends on: the run (its name), whether the world is physical (the
+    stretcher's tab), and the 3D camera (true frame, m) that frames both robots' walks."""
+
+    run: str
+    physical: bool
+    eye_m: Vec3
+    target_m: Vec3
+
+
+def camera_for(points_xy: Any, height_m: float = 0.3) -> tuple[Vec3, Vec3]:
+    """An eye and a target that frame everything in `points_xy` (n, 2; both robots' feet over
+    the walk): looking across the walk from the right of the leader, from above."""
+    import numpy as np
+
+    points = np.asarray(points_xy, dtype=float)
+    low, high = points.min(axis=0), points.max(axis=0)
+    centre = (low + high) / 2
+    span = float(max(high[0] - low[0], high[1] - low[1], 0.5))
+    target = (float(centre[0]), float(centre[1]), height_m * 0.6)
+    eye = (float(centre[0] - 0.1 * span), float(centre[1] - 0.95 * span), 0.5 * span)
+    return eye, target
+
+
+def events_view() -> Any:
+    """The event log: sim time, level and the line (which names its process)."""
     import rerun.blueprint as rrb
+    from rerun.blueprint.encodings import TextLogColumn, TimelineColumn
 
-    def zmp(axis: str) -> Any:
+    columns = rrb.TextLogColumns(
+        timeline_columns=[TimelineColumn("sim_time"), TimelineColumn("tick", visible=False)],
+        text_log_columns=[
+            TextLogColumn("EntityPath", visible=False),
+            TextLogColumn("LogLevel"),
+            TextLogColumn("Body"),
+        ],
+    )
+    return rrb.TextLogView(name="events", origin="/events", columns=columns)
+
+
+def run_blueprint(layout: RunLayout) -> Any:
+    """The blueprint the world sends into the run's recording (a viewer opening any part of
+    the run gets it)."""
+    import rerun.blueprint as rrb
+    from rerun.blueprint.components import LinkAxis
+
+    linked = rrb.TimeAxis(link=LinkAxis.LinkToGlobal)
+
+    def plot(name: str, *contents: str) -> Any:
         return rrb.TimeSeriesView(
-            name=f"ZMP {axis.upper()} (own frames)",
-            contents=[
-                f"/{r}/zmp/{kind}/{axis}" for r in ROBOTS for kind in ("measured", "reference")
-            ],
+            name=name,
+            contents=list(contents),
+            axis_x=linked,
+            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
         )
 
+    def robot_tab(role: str) -> Any:
+        return rrb.Vertical(
+            plot(f"{role}: ZMP x, measured and reference (mm, own frame)", f"/{role}/zmp/x/**"),
+            plot(f"{role}: ZMP y, measured and reference (mm, own frame)", f"/{role}/zmp/y/**"),
+            plot(f"{role}: ZMP error, measured − reference (mm)", f"/{role}/zmp/error/**"),
+            plot(f"{role}: CoM x, estimate and true (mm, own frame)", f"/{role}/com/x/**"),
+            plot(f"{role}: CoM y, estimate and true (mm, own frame)", f"/{role}/com/y/**"),
+            name=f"ZMP {role}",
+        )
+
+    tabs = [
+        robot_tab("leader"),
+        robot_tab("follower"),
+        rrb.Vertical(
+            plot("pair: CoM displacement error (mm; Fig. 29)", "/pair/displacement_error/**"),
+            plot("pair: CoM velocity error (mm/s; Fig. 30)", "/pair/velocity_error/**"),
+            plot("pair: CoM acceleration error (m/s²; Fig. 31)", "/pair/acceleration_error/**"),
+            name="pair errors",
+        ),
+    ]
+    if layout.physical:
+        tabs.append(
+            rrb.Vertical(
+                plot(
+                    "stretcher and torsos: tilt from the vertical (deg)",
+                    "/stretcher/tilt_deg",
+                    *(f"/{r}/tilt_deg" for r in ROBOTS),
+                ),
+                plot(
+                    "stretcher: internal force along the poles (N, > 0 compression)",
+                    "/stretcher/internal_force_n",
+                ),
+                name="stretcher",
+            )
+        )
+    tabs.append(
+        rrb.Vertical(
+            plot(
+                "network: latency of each state received (ms, sim time)",
+                *(f"/network/{link}/latency_ms" for link in LINKS),
+            ),
+            plot(
+                "network: states lost, injected or never received (count)",
+                *(f"/network/{link}/lost" for link in LINKS),
+            ),
+            plot(
+                "follower: prediction horizon, its tick − the leader sample's (ms)",
+                "/network/follower/prediction_horizon_ms",
+            ),
+            name="network",
+        )
+    )
+    world = rrb.Spatial3DView(
+        name="world (blue leader, grey follower)",
+        origin="/",
+        contents=["/world/**"],
+        eye_controls=rrb.EyeControls3D(
+            position=layout.eye_m, look_target=layout.target_m, eye_up=(0.0, 0.0, 1.0)
+        ),
+    )
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(name="world", origin="/world"),
-            rrb.Vertical(
-                zmp("x"),
-                zmp("y"),
-                rrb.TimeSeriesView(
-                    name="ZMP errors", contents=[f"/{r}/zmp/error/**" for r in ROBOTS]
-                ),
-                rrb.TimeSeriesView(name="pair displacement error", origin="/pair"),
-                rrb.TimeSeriesView(name="network: age of the peer's state", origin="/network"),
-            ),
+            rrb.Vertical(world, events_view(), row_shares=[4, 1]),
+            rrb.Tabs(*tabs, name="plots"),
             column_shares=[3, 2],
+            name=f"tandem {layout.run}",
         ),
+        rrb.TimePanel(timeline="sim_time", state="collapsed"),
         collapse_panels=True,
     )

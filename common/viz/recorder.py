@@ -1,30 +1,37 @@
 """Logging a process's view of a run into the run's Rerun recording.
 
-Every process uses application id "tandem" and the run id as recording id, so their files (or
-streams) merge into one recording (design.md, Rerun). Targets:
+Every process uses application id "tandem", the run id as recording id and as the recording's
+name, so their files (or streams) merge into one recording named after the run. Targets:
 
 - `save` (default): buffer in memory and write `<dir>/<role>.rrd` at the end with columnar
   sends — headless, no viewer needed, cheap per tick;
-- `connect=URL`: stream to a running viewer (`rerun --serve`, or a desktop viewer) live;
-- `spawn`: start a local viewer and stream to it (needs a display);
+- `connect=URL`: the same file, and the run streamed live to a viewer at URL (`rerun`, or
+  `rerun --serve-web` for a browser) through a relay that never makes the process wait
+  (common/viz/relay.py);
+- `spawn` or `spawn=PORT`: the same, to a viewer on that port (9876), started if none listens
+  (common/viz/viewer.py; it needs a display);
 - `off`.
 
-Timelines: `tick` (sequence) and `sim_time` (duration, s).
+Timelines: `sim_time` (duration, s: what the views show) and `tick` (sequence).
 """
 
 from __future__ import annotations
 
 import logging
-import shutil
 import subprocess
-import sys
 from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from common.errors import TandemError
+from common.viz import columns
+from common.viz.columns import Sample
+from common.viz.relay import LiveRelay
+from common.viz.style import SeriesStyle
+from common.viz.viewer import DEFAULT_PORT, rerun_binary, spawn_viewer
 
 log = logging.getLogger("tandem.viz")
 
@@ -35,39 +42,62 @@ class RerunError(TandemError):
     """A recording target that cannot be used."""
 
 
-def parse_target(text: str) -> tuple[str, str | None]:
-    """'save' | 'spawn' | 'off' | 'connect=URL' → (kind, url)."""
+@dataclass(frozen=True)
+class Target:
+    """Where a process's recording goes: kind save | spawn | connect | off; the viewer's URL
+    (connect) or port (spawn)."""
+
+    kind: str
+    url: str | None = None
+    port: int = DEFAULT_PORT
+
+    @property
+    def live(self) -> bool:
+        return self.kind in ("connect", "spawn")
+
+
+def parse_target(text: str) -> Target:
+    """'save' | 'spawn' | 'spawn=PORT' | 'connect=URL' | 'off' → Target."""
     if text in ("save", "spawn", "off"):
-        return text, None
-    if text.startswith("connect="):
-        return "connect", text.split("=", 1)[1]
-    raise RerunError(f"--rerun must be save, spawn, off or connect=URL, got {text!r}")
+        return Target(text)
+    if text.startswith("connect=") and len(text) > len("connect="):
+        return Target("connect", url=text.split("=", 1)[1])
+    if text.startswith("spawn="):
+        port = text.split("=", 1)[1]
+        if port.isdigit() and 0 < int(port) < 65536:
+            return Target("spawn", port=int(port))
+    raise RerunError(f"--rerun must be save, spawn, spawn=PORT, connect=URL or off, got {text!r}")
 
 
 class RunRecorder:
-    """One process's logging into the run's recording."""
+    """One process's logging into the run's recording (see the module docstring)."""
 
     def __init__(self, run: str, role: str, target: str, directory: Path, ts_s: float) -> None:
-        self.kind, url = parse_target(target)
+        self.target = parse_target(target)
+        self.kind = self.target.kind
+        self.run = run
         self.role = role
         self.ts_s = ts_s
         self.path = directory / f"{role}.rrd"
         self._scalars: dict[str, list[tuple[int, float]]] = defaultdict(list)
         self._poses: dict[str, list[tuple[int, Any, Any]]] = defaultdict(list)
+        self._tick: int | None = None
+        self._batch: list[Sample] = []
         self.stream: Any = None
+        self.relay: LiveRelay | None = None
         if self.kind == "off":
             return
         import rerun as rr
 
         self._rr = rr
         self.stream = rr.RecordingStream(APPLICATION_ID, recording_id=run)
-        if self.kind == "save":
-            directory.mkdir(parents=True, exist_ok=True)
-            self.stream.save(str(self.path))
-        elif self.kind == "connect":
-            self.stream.connect_grpc(url)
-        else:
-            self.stream.spawn()
+        directory.mkdir(parents=True, exist_ok=True)
+        self.stream.save(str(self.path))
+        self.stream.send_recording_name(run)
+        if self.target.live:
+            url = self.target.url or spawn_viewer(self.target.port)
+            self.relay = LiveRelay(url, run, role, ts_s)
+            self.relay.put(("name", run))
 
     @property
     def enabled(self) -> bool:
@@ -75,129 +105,127 @@ class RunRecorder:
 
     @property
     def live(self) -> bool:
-        return self.kind in ("connect", "spawn")
+        return self.relay is not None
 
-    def _time(self, k: int) -> None:
-        self.stream.set_time("tick", sequence=k)
-        self.stream.set_time("sim_time", duration=k * self.ts_s)
-
+    # --- per tick: buffered for the file, streamed when live ---------------------------------
     def scalar(self, k: int, path: str, value: float) -> None:
         if not self.enabled:
             return
-        if self.live:
-            self._time(k)
-            self.stream.log(path, self._rr.Scalars(float(value)))
-        else:
-            self._scalars[path].append((k, float(value)))
+        self._scalars[path].append((k, float(value)))
+        if self.relay is not None:
+            self.live_sample(k, ("scalar", path, k, float(value)))
 
     def pose(self, k: int, path: str, translation: Any, quaternion_xyzw: Any = None) -> None:
         if not self.enabled:
             return
-        if self.live:
-            self._time(k)
-            self.stream.log(path, self._transform(translation, quaternion_xyzw))
-        else:
-            self._poses[path].append((k, translation, quaternion_xyzw))
+        self._poses[path].append((k, translation, quaternion_xyzw))
+        if self.relay is not None:
+            self.live_sample(k, ("pose", path, k, translation, quaternion_xyzw))
 
-    def _transform(self, translation: Any, quaternion_xyzw: Any) -> Any:
-        rr = self._rr
-        if quaternion_xyzw is None:
-            return rr.Transform3D(translation=translation)
-        return rr.Transform3D(
-            translation=translation, quaternion=rr.Quaternion(xyzw=quaternion_xyzw)
-        )
-
-    def pose_columns(
-        self, path: str, ticks: np.ndarray, translations: np.ndarray, quaternions_xyzw: np.ndarray
-    ) -> None:
-        """A whole series of an entity's poses at once (columnar)."""
-        if not self.enabled:
+    def live_sample(self, k: int, sample: Sample) -> None:
+        """A sample for the live viewer only (the file gets it as columns at the end); the
+        samples of a tick leave together when the next tick's first one comes."""
+        if self.relay is None:
             return
-        rr = self._rr
-        rr.send_columns(
-            path,
-            indexes=self._indexes(ticks),
-            columns=rr.Transform3D.columns(translation=translations, quaternion=quaternions_xyzw),
-            recording=self.stream,
-        )
+        if self._tick is not None and k != self._tick and self._batch:
+            self.relay.put(self._batch)
+            self._batch = []
+        self._tick = k
+        self._batch.append(sample)
 
-    def scalar_columns(self, path: str, ticks: np.ndarray, values: np.ndarray) -> None:
-        """A whole scalar series at once (columnar)."""
-        if not self.enabled:
-            return
-        rr = self._rr
-        rr.send_columns(
-            path,
-            indexes=self._indexes(ticks),
-            columns=rr.Scalars.columns(scalars=values),
-            recording=self.stream,
-        )
+    # --- whole series at once (the file; a live viewer had them tick by tick) ----------------
+    def scalar_columns(self, path: str, ticks: Any, values: Any) -> None:
+        if self.enabled:
+            columns.send_scalars(self.stream, path, ticks, values, self.ts_s)
 
+    def pose_columns(self, path: str, ticks: Any, translations: Any, quaternions_xyzw: Any) -> None:
+        if self.enabled:
+            columns.send_poses(self.stream, path, ticks, translations, quaternions_xyzw, self.ts_s)
+
+    def points_columns(self, path: str, ticks: Any, positions: list[Any]) -> None:
+        if self.enabled and len(positions):
+            columns.send_points(self.stream, path, ticks, positions, self.ts_s)
+
+    def strips_columns(self, path: str, ticks: Any, strips: list[list[Any]]) -> None:
+        if self.enabled and len(strips):
+            columns.send_strips(self.stream, path, ticks, strips, self.ts_s)
+
+    # --- both, at once --------------------------------------------------------------------
     def static(self, path: str, archetype: Any) -> None:
         """Something that does not change over the run (a body's shape, a footstep)."""
-        if self.enabled:
-            self.stream.log(path, archetype, static=True)
+        if not self.enabled:
+            return
+        self.stream.log(path, archetype, static=True)
+        if self.relay is not None:
+            self.relay.put([("static", path, None, archetype)])
+
+    def styles(self, styles: dict[str, SeriesStyle]) -> None:
+        """Each plotted series' legend name and colour (static, on its entity)."""
+        if not self.enabled:
+            return
+        for path, style in styles.items():
+            self.static(
+                path,
+                self._rr.SeriesLines(names=style.name, colors=[style.colour], widths=style.width),
+            )
 
     def blueprint(self, blueprint: Any) -> None:
         """The viewer layout of the run (only one process sends it)."""
-        if self.enabled:
-            self.stream.send_blueprint(blueprint)
-
-    def text(self, k: int, path: str, message: str, level: str = "INFO") -> None:
-        if self.enabled:
-            self._time(k)
-            self.stream.log(path, self._rr.TextLog(message, level=level))
-
-    def close(self) -> None:
-        """Send what was buffered (columnar) and flush."""
         if not self.enabled:
             return
-        rr = self._rr
+        self.stream.send_blueprint(blueprint)
+        if self.relay is not None:
+            self.relay.put(("blueprint", blueprint))
+
+    def text(self, k: int, path: str, message: str, level: str = "INFO") -> None:
+        """A line of the run's event log at tick k (from any thread)."""
+        if not self.enabled:
+            return
+        sample = ("text", path, k, message, level)
+        columns.send_samples(self.stream, [sample], self.ts_s)
+        if self.relay is not None:
+            self.relay.put([sample])
+
+    def close(self) -> None:
+        """Send what was buffered (columnar), flush the file, end the live stream."""
+        if not self.enabled:
+            return
+        if self.relay is not None:
+            if self._batch:
+                self.relay.put(self._batch)
+                self._batch = []
+            self.relay.close()
+            if self.relay.dropped:
+                log.warning(
+                    "%s: %d of %d batches were not streamed to the live viewer (it did not "
+                    "keep up); %s has them all",
+                    self.role,
+                    self.relay.dropped,
+                    self.relay.sent + self.relay.dropped,
+                    self.path,
+                )
         for path, samples in self._scalars.items():
             ticks = np.array([k for k, _ in samples])
-            rr.send_columns(
-                path,
-                indexes=self._indexes(ticks),
-                columns=rr.Scalars.columns(scalars=np.array([v for _, v in samples])),
-                recording=self.stream,
-            )
+            self.scalar_columns(path, ticks, np.array([v for _, v in samples]))
         for path, poses in self._poses.items():
             ticks = np.array([k for k, _, _ in poses])
-            translation = np.array([t for _, t, _ in poses], dtype=float)
             quaternions = [q for _, _, q in poses]
-            columns = (
-                rr.Transform3D.columns(translation=translation)
-                if quaternions[0] is None
-                else rr.Transform3D.columns(
-                    translation=translation, quaternion=np.array(quaternions, dtype=float)
-                )
-            )
-            rr.send_columns(
-                path, indexes=self._indexes(ticks), columns=columns, recording=self.stream
+            self.pose_columns(
+                path,
+                ticks,
+                np.array([t for _, t, _ in poses], dtype=float),
+                None if quaternions[0] is None else np.array(quaternions, dtype=float),
             )
         self._scalars.clear()
         self._poses.clear()
         self.stream.flush()
-        if self.kind == "save":
-            log.info("%s: recording saved to %s", self.role, self.path)
+        log.info("%s: recording saved to %s", self.role, self.path)
 
-    def _indexes(self, ticks: np.ndarray) -> list[Any]:
-        rr = self._rr
-        return [
-            rr.TimeColumn("tick", sequence=ticks),
-            rr.TimeColumn("sim_time", duration=ticks * self.ts_s),
-        ]
-
-
-def rerun_binary() -> str:
-    """The `rerun` command of the installed wheel (beside this interpreter, else on PATH)."""
-    beside = Path(sys.executable).parent / "rerun"
-    if beside.exists():
-        return str(beside)
-    found = shutil.which("rerun")
-    if found is None:
-        raise RerunError("the rerun binary is not on PATH: install the viz extra (rerun-sdk)")
-    return found
+    def live_report(self) -> dict[str, Any] | None:
+        """What the live stream passed on and dropped (None when there is none)."""
+        if self.relay is None:
+            return None
+        return {"url": self.relay.url, "batches": self.relay.sent, "dropped": self.relay.dropped}
 
 
 def merge_recordings(parts: list[Path], out: Path) -> Path:

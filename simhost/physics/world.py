@@ -19,7 +19,6 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from common.clock import SIM_EPOCH, from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
 from common.plant import NAO_MASS_KG
@@ -39,7 +38,14 @@ from simhost.physics.model import (
 from simhost.physics.placement import lower_onto_floor, robot_pose, stance, world_spec
 from simhost.physics.sensing import ContactReader, fsr_readings, imu_roll_pitch
 from simhost.physics.track import PhysicsTrack
-from simhost.world import ROLES, RobotSnapshot, StretcherSnapshot, TickSnapshot, Timeline
+from simhost.world import (
+    ROLES,
+    RobotSnapshot,
+    StretcherSnapshot,
+    TickSnapshot,
+    Timeline,
+    grip_ticks,
+)
 
 log = logging.getLogger("tandem.world")
 
@@ -108,7 +114,7 @@ class MujocoWorld:
         self.rngs = {  # the FSRs' noise: a stream per robot, whatever order they are read in
             role: np.random.default_rng([scenario.world.seed, i]) for i, role in enumerate(ROLES)
         }
-        self.grasp_tick, self.release_tick = self._grip_ticks()
+        self.grasp_tick, self.release_tick = grip_ticks(scenario)
         self.tick = 0
         self.ts_s = scenario.model.ts_s
         self.substeps = max(1, round(self.ts_s / TIMESTEP_S))
@@ -156,16 +162,6 @@ class MujocoWorld:
             accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
             orientation=int(m.sensor(f"{role}_orientation").adr[0]),
         )
-
-    def _grip_ticks(self) -> tuple[int, int]:
-        """The ticks at which the hands close on the handles (the grasp's end) and open."""
-        epoch_ns = from_datetime(SIM_EPOCH)
-        by_command = {a.command: a for a in self.scenario.task_actions(epoch_ns)}
-        grasp = by_command["grasp"]
-        end_ns = from_datetime(grasp.execute_at) + grasp.params.get("duration_s", 0.0) * 1e9
-        release_ns = from_datetime(by_command["release"].execute_at)
-        ts_ns = self.scenario.model.ts_s * 1e9
-        return round((end_ns - epoch_ns) / ts_ns), round((release_ns - epoch_ns) / ts_ns)
 
     def _scale_masses(self) -> None:
         """`[world.<role>] mass_kg`: the body is that heavy (every link scaled, the CoM where
@@ -307,13 +303,15 @@ class MujocoWorld:
                 log.error(
                     "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad", role, k, height, tilt
                 )
+            com = d.subtree_com[body.torso]
             robots[role] = RobotSnapshot(
-                com_m=d.subtree_com[body.torso, :2].copy(),
+                com_m=com[:2].copy(),
                 feet_m=d.xpos[body.feet_ids, :2].copy(),
                 torso_z_axis=z_axis,
                 tilt_rad=tilt,
                 fell=body.fell_at_tick is not None,
                 joint_targets=d.ctrl[body.actuators],
+                com_height_m=float(com[2]),
             )
         forces = self.grip_forces()
         held = self.grasp and self.grasp_tick <= self.tick < self.release_tick
@@ -371,34 +369,7 @@ class MujocoWorld:
 
     # --- the recording ------------------------------------------------------------------
     def log_scene(self, recorder: Any) -> None:
-        """Each geom as its primitive, fixed in its body's entity."""
-        if not recorder.enabled:
-            return
-        import rerun as rr
+        """Each geom as its primitive, fixed in its body's entity (simhost/scene.py)."""
+        from simhost.scene import log_model
 
-        m = self.model
-        for geom in range(m.ngeom):
-            body = int(m.geom_bodyid[geom])
-            if body == 0:
-                continue
-            size = m.geom_size[geom]
-            kind = m.geom_type[geom]
-            if kind == mujoco.mjtGeom.mjGEOM_BOX:
-                shape: object = rr.Boxes3D(half_sizes=[size])
-            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-                shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3])
-            elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-                shape = rr.Capsules3D(
-                    lengths=[2 * size[1]], radii=[size[0]], translations=[[0.0, 0.0, -size[1]]]
-                )
-            else:
-                continue
-            w, x, y, z = m.geom_quat[geom]
-            path = f"world/bodies/{m.body(body).name}/geom_{geom}"
-            recorder.static(
-                path,
-                rr.Transform3D(
-                    translation=m.geom_pos[geom], quaternion=rr.Quaternion(xyzw=[x, y, z, w])
-                ),
-            )
-            recorder.static(f"{path}/shape", shape)
+        log_model(recorder, self.model)
