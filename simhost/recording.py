@@ -98,33 +98,19 @@ class WorldRecording:
             self._styles()
 
     def _styles(self) -> None:
-        import rerun as rr
-
-        r = self.recorder
+        """How the per-tick things are drawn (static: the ticks carry only positions)."""
         for role, colour in ROBOT_COLOURS.items():
-            r.static(
-                f"world/{role}/com", rr.Points3D.from_fields(colors=[COM_COLOUR], radii=[0.012])
-            )
-            r.static(
-                f"world/{role}/com_line",
-                rr.LineStrips3D.from_fields(colors=[COM_COLOUR], radii=[0.001]),
-            )
-            r.static(
-                f"world/{role}/zmp/measured",
-                rr.Points3D.from_fields(colors=[lighter(colour, 0.2)], radii=[0.009]),
-            )
-            r.static(
-                f"world/{role}/zmp/reference",
-                rr.Points3D.from_fields(colors=[REFERENCE_COLOUR], radii=[0.007]),
-            )
-            r.static(
-                f"world/{role}/support",
-                rr.LineStrips3D.from_fields(colors=[lighter(colour, 0.3)], radii=[0.0025]),
-            )
-            r.static(
-                f"world/{role}/footsteps/landed",
-                rr.LineStrips3D.from_fields(colors=[colour], radii=[0.003]),
-            )
+            for path, kind, fill, radius in (
+                ("com", "Points3D", COM_COLOUR, 0.012),
+                ("com_line", "LineStrips3D", COM_COLOUR, 0.001),
+                ("zmp/measured", "Points3D", lighter(colour, 0.8), 0.008),
+                ("zmp/reference", "Points3D", REFERENCE_COLOUR, 0.007),
+                ("support", "LineStrips3D", lighter(colour, 0.3), 0.0025),
+                ("footsteps/landed", "LineStrips3D", colour, 0.003),
+            ):
+                self.recorder.static(
+                    f"world/{role}/{path}", f"{kind}.from_fields", colors=[fill], radii=[radius]
+                )
 
     # --- per tick -------------------------------------------------------------------------
     def on_tick(self, snapshot: TickSnapshot, states: States) -> None:

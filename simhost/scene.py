@@ -16,7 +16,7 @@ import numpy as np
 from common.control.gait import Foot, GaitPlan, PhaseKind
 from common.control.lipm import Array
 from common.control.support import sole_corners_m
-from common.viz.blueprint import RunLayout, camera_for, run_blueprint
+from common.viz.blueprint import RunLayout, camera_for
 from common.viz.recorder import RunRecorder
 from common.viz.style import (
     FLOOR_COLOUR,
@@ -62,11 +62,9 @@ def log_scene(world: World, recorder: RunRecorder, physical: bool) -> None:
     the stretcher's books (its plots are laid out)."""
     if not recorder.enabled:
         return
-    import rerun as rr
-
     scenario = world.scenario
-    recorder.static("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
-    recorder.static("world", rr.Transform3D(mat3x3=floor_rotation(scenario.world.floor_slope_deg)))
+    recorder.static("/", "ViewCoordinates.RIGHT_HAND_Z_UP")
+    recorder.static("world", "Transform3D", mat3x3=floor_rotation(scenario.world.floor_slope_deg))
     feet: list[Array] = []
     for role in ROLES:
         pose = world.pose(role)
@@ -78,27 +76,28 @@ def log_scene(world: World, recorder: RunRecorder, physical: bool) -> None:
         feet.extend(strip[:, :2] for strip in strips)
         recorder.static(
             f"world/{role}/footsteps/planned",
-            rr.LineStrips3D(strips, colors=[lighter(ROBOT_COLOURS[role], 0.6)], radii=0.0015),
+            "LineStrips3D",
+            strips=strips,
+            colors=[lighter(ROBOT_COLOURS[role], 0.6)],
+            radii=0.0015,
         )
         targets = pose.to_world(np.array([step.point for step in scenario.gait_of(role).footsteps]))
         recorder.static(
             f"world/{role}/footsteps/zmp_targets",
-            rr.Points3D(
-                np.column_stack([targets, np.full(len(targets), LIFT_M)]),
-                colors=[REFERENCE_COLOUR],
-                radii=0.004,
-            ),
+            "Points3D",
+            positions=np.column_stack([targets, np.full(len(targets), LIFT_M)]),
+            colors=[REFERENCE_COLOUR],
+            radii=0.004,
         )
     everything = np.concatenate(feet)
     low, high = everything.min(axis=0) - FLOOR_MARGIN_M, everything.max(axis=0) + FLOOR_MARGIN_M
     recorder.static(
         "world/floor",
-        rr.Boxes3D(
-            centers=[[*((low + high) / 2), -FLOOR_THICKNESS_M / 2]],
-            half_sizes=[[*((high - low) / 2), FLOOR_THICKNESS_M / 2]],
-            colors=[FLOOR_COLOUR],
-            fill_mode="solid",
-        ),
+        "Boxes3D",
+        centers=[[*((low + high) / 2), -FLOOR_THICKNESS_M / 2]],
+        half_sizes=[[*((high - low) / 2), FLOOR_THICKNESS_M / 2]],
+        colors=[FLOOR_COLOUR],
+        fill_mode="solid",
     )
     drawn = getattr(world, "log_scene", None)
     if drawn is not None:
@@ -106,7 +105,7 @@ def log_scene(world: World, recorder: RunRecorder, physical: bool) -> None:
     recorder.styles(world_series(physical))
     eye, target = camera_for(everything)
     layout = RunLayout(recorder.run, physical, eye, target)
-    recorder.blueprint(run_blueprint(layout))
+    recorder.blueprint(layout)
 
 
 def log_model(recorder: RunRecorder, model: mujoco.MjModel) -> None:
@@ -114,24 +113,25 @@ def log_model(recorder: RunRecorder, model: mujoco.MjModel) -> None:
     under `world/bodies/<body>` (its pose logged per tick), a fixed one's (the stands) under
     `world/fixed`; planes are left out (the floor is drawn on its own)."""
     import mujoco
-    import rerun as rr
 
     kinds = mujoco.mjtGeom
     for geom in range(model.ngeom):
         kind, size = model.geom_type[geom], model.geom_size[geom]
         body = int(model.geom_bodyid[geom])
         colour = [body_colour(model.body(body).name if body else "stand")]
+        shape: tuple[str, dict[str, Any]]
         if kind == kinds.mjGEOM_BOX:
-            shape: Any = rr.Boxes3D(half_sizes=[size], colors=colour, fill_mode="solid")
+            shape = "Boxes3D", {"half_sizes": [size]}
         elif kind == kinds.mjGEOM_SPHERE:
-            shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=colour, fill_mode="solid")
+            shape = "Ellipsoids3D", {"half_sizes": [[size[0]] * 3]}
         elif kind == kinds.mjGEOM_CAPSULE:
-            shape = rr.Capsules3D(
-                lengths=[2 * size[1]],
-                radii=[size[0]],
-                translations=[[0.0, 0.0, -size[1]]],
-                colors=colour,
-                fill_mode="solid",
+            shape = (
+                "Capsules3D",
+                {
+                    "lengths": [2 * size[1]],
+                    "radii": [size[0]],
+                    "translations": [[0.0, 0.0, -size[1]]],
+                },
             )
         else:
             continue
@@ -139,9 +139,6 @@ def log_model(recorder: RunRecorder, model: mujoco.MjModel) -> None:
         parent = f"world/bodies/{model.body(body).name}" if body else "world/fixed"
         path = f"{parent}/geom_{geom}"
         recorder.static(
-            path,
-            rr.Transform3D(
-                translation=model.geom_pos[geom], quaternion=rr.Quaternion(xyzw=[x, y, z, w])
-            ),
+            path, "Transform3D", translation=model.geom_pos[geom], quaternion=[x, y, z, w]
         )
-        recorder.static(f"{path}/shape", shape)
+        recorder.static(f"{path}/shape", shape[0], **shape[1], colors=colour, fill_mode="solid")

@@ -9,7 +9,10 @@ A sample is a tuple, its kind first:
 - ("points", path, tick, positions (n, 3))
 - ("strips", path, tick, [strip (m, 3), …])
 - ("text", path, tick, message, level): a line of the text log
-- ("static", path, None, archetype)
+- ("static", path, None, kind, fields): `build(kind, fields)`, logged static
+
+An archetype travels to another process as its kind and fields, never pickled: pickling loses
+the non-null flags of its arrow types, and the viewer then refuses it.
 """
 
 from __future__ import annotations
@@ -83,6 +86,17 @@ def send_strips(
     rr.send_columns(path, indexes=indexes(ticks, ts_s), columns=columns, recording=stream)
 
 
+def build(kind: str, fields: dict[str, Any]) -> Any:
+    """`rr.<kind>(**fields)`; a dotted kind reaches a constructor or constant beneath (e.g.
+    `Points3D.from_fields`, `ViewCoordinates.RIGHT_HAND_Z_UP`, which takes no fields)."""
+    import rerun as rr
+
+    target: Any = rr
+    for name in kind.split("."):
+        target = getattr(target, name)
+    return target(**fields) if callable(target) else target
+
+
 def send_samples(stream: Any, samples: Iterable[Sample], ts_s: float) -> None:
     """Samples of any kinds: grouped by kind and entity (each group in order), one column call
     per group; "static" samples logged one by one."""
@@ -92,7 +106,7 @@ def send_samples(stream: Any, samples: Iterable[Sample], ts_s: float) -> None:
     for sample in samples:
         kind, path = sample[0], sample[1]
         if kind == "static":
-            stream.log(path, sample[3], static=True)
+            stream.log(path, build(sample[3], sample[4]), static=True)
         else:
             groups[(kind, path)].append(sample)
     for (kind, path), group in groups.items():

@@ -28,6 +28,7 @@ import numpy as np
 
 from common.errors import TandemError
 from common.viz import columns
+from common.viz.blueprint import RunLayout, run_blueprint
 from common.viz.columns import Sample
 from common.viz.relay import LiveRelay
 from common.viz.style import SeriesStyle
@@ -96,7 +97,7 @@ class RunRecorder:
         self.stream.send_recording_name(run)
         if self.target.live:
             url = self.target.url or spawn_viewer(self.target.port)
-            self.relay = LiveRelay(url, run, role, ts_s)
+            self.relay = LiveRelay(url, run, role, ts_s, directory / f"{role}.relay.log")
             self.relay.put(("name", run))
 
     @property
@@ -151,13 +152,14 @@ class RunRecorder:
             columns.send_strips(self.stream, path, ticks, strips, self.ts_s)
 
     # --- both, at once --------------------------------------------------------------------
-    def static(self, path: str, archetype: Any) -> None:
-        """Something that does not change over the run (a body's shape, a footstep)."""
+    def static(self, path: str, kind: str, **fields: Any) -> None:
+        """Something that does not change over the run (a body's shape, a footstep): the
+        archetype `rr.<kind>(**fields)` (common/viz/columns.py build)."""
         if not self.enabled:
             return
-        self.stream.log(path, archetype, static=True)
+        self.stream.log(path, columns.build(kind, fields), static=True)
         if self.relay is not None:
-            self.relay.put([("static", path, None, archetype)])
+            self.relay.put([("static", path, None, kind, fields)])
 
     def styles(self, styles: dict[str, SeriesStyle]) -> None:
         """Each plotted series' legend name and colour (static, on its entity)."""
@@ -165,17 +167,17 @@ class RunRecorder:
             return
         for path, style in styles.items():
             self.static(
-                path,
-                self._rr.SeriesLines(names=style.name, colors=[style.colour], widths=style.width),
+                path, "SeriesLines", names=style.name, colors=[style.colour], widths=style.width
             )
 
-    def blueprint(self, blueprint: Any) -> None:
-        """The viewer layout of the run (only one process sends it)."""
+    def blueprint(self, layout: RunLayout) -> None:
+        """The viewer layout of the run (only one process sends it; a live viewer gets the
+        layout's description and builds the same: a blueprint does not survive pickling)."""
         if not self.enabled:
             return
-        self.stream.send_blueprint(blueprint)
+        self.stream.send_blueprint(run_blueprint(layout))
         if self.relay is not None:
-            self.relay.put(("blueprint", blueprint))
+            self.relay.put(("blueprint", layout))
 
     def text(self, k: int, path: str, message: str, level: str = "INFO") -> None:
         """A line of the run's event log at tick k (from any thread)."""

@@ -19,8 +19,10 @@ import multiprocessing
 import os
 import queue
 import time
+from pathlib import Path
 from typing import Any
 
+from common.viz.blueprint import run_blueprint
 from common.viz.columns import Sample, send_samples
 
 log = logging.getLogger("tandem.viz")
@@ -34,13 +36,15 @@ APPLICATION_ID = "tandem"
 class LiveRelay:
     """A child process streaming this process's samples to the viewer at `url`."""
 
-    def __init__(self, url: str, run: str, role: str, ts_s: float) -> None:
+    def __init__(
+        self, url: str, run: str, role: str, ts_s: float, log_path: Path | None = None
+    ) -> None:
         self.url = url
         context = multiprocessing.get_context("spawn")  # no fork of a process with threads
         self._queue: Any = context.Queue(QUEUE_BATCHES)
         self._process = context.Process(
             target=relay_main,
-            args=(url, run, ts_s, self._queue, os.getpid()),
+            args=(url, run, ts_s, self._queue, os.getpid(), log_path),
             name=f"{role}-viewer-relay",
             daemon=True,
         )
@@ -82,18 +86,31 @@ class LiveRelay:
         self._queue.close()
 
 
-def relay_main(url: str, run: str, ts_s: float, source: Any, parent: int) -> None:
+def relay_main(
+    url: str, run: str, ts_s: float, source: Any, parent: int, log_path: Path | None
+) -> None:
     """The child: stream every batch from `source` to the viewer until None comes (or its
     parent is gone); then flush for at most CLOSE_WAIT_S and leave without the SDK's blocking
-    disconnect. It lets go of the standard streams first: a supervisor reading its parent's
-    must see them end when the parent ends."""
-    devnull = os.open(os.devnull, os.O_RDWR)
-    for fd in (0, 1, 2):
-        os.dup2(devnull, fd)
+    disconnect. Its standard streams go to `log_path` (or nowhere), never its parent's: a
+    supervisor reading those must see them end when the parent ends."""
+    sink = os.open(str(log_path) if log_path else os.devnull, os.O_WRONLY | os.O_CREAT, 0o644)
+    for fd in (1, 2):
+        os.dup2(sink, fd)
+    os.dup2(os.open(os.devnull, os.O_RDONLY), 0)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s relay %(levelname)s %(message)s")
+    try:
+        _stream(url, run, ts_s, source, parent)
+    except Exception:
+        log.exception("the live stream to %s failed", url)
+    os._exit(0)  # the SDK's exit hook would wait for a viewer that may never read
+
+
+def _stream(url: str, run: str, ts_s: float, source: Any, parent: int) -> None:
     import rerun as rr
 
     stream = rr.RecordingStream(APPLICATION_ID, recording_id=run)
     stream.connect_grpc(url)
+    log.info("streaming %s to %s", run, url)
     pending: list[Sample] = []
     last_send = time.monotonic()
     done = False
@@ -105,7 +122,7 @@ def relay_main(url: str, run: str, ts_s: float, source: Any, parent: int) -> Non
         if item is None:
             done = True
         elif isinstance(item, tuple) and item and item[0] == "blueprint":
-            stream.send_blueprint(item[1])
+            stream.send_blueprint(run_blueprint(item[1]))
         elif isinstance(item, tuple) and item and item[0] == "name":
             stream.send_recording_name(item[1])
         else:
@@ -116,4 +133,4 @@ def relay_main(url: str, run: str, ts_s: float, source: Any, parent: int) -> Non
             last_send = time.monotonic()
     with contextlib.suppress(RuntimeError):  # what the viewer did not take is left behind
         stream.flush(timeout_sec=CLOSE_WAIT_S / 2)
-    os._exit(0)  # the SDK's exit hook would wait for a viewer that may never read
+    log.info("done")

@@ -1,0 +1,235 @@
+"""A run's merged recording read back: what makes its views — each robot in its own colour, the
+true CoM and the measured ZMP where the world's own trace puts them, the support polygon, the
+landed footsteps where the plan puts them, the event log at the plan's times, named and
+coloured series, and the layout named after the run on sim time."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from common.clock import SIM_EPOCH, from_datetime
+from common.robot import nao
+from common.scenario import Scenario, load_scenario
+from common.viz.recorder import merge_recordings
+from deploy.inprocess import run_in_process
+from simhost.process import WorldOptions
+from simhost.scene import planned_soles
+
+from .conftest import PAPER_SCENARIO
+
+RUN = "recorded"
+FLOAT32_M = 1e-6  # positions are stored as float32: ≈ 6e-8 m at 0.5 m, with margin
+
+
+class Recording:
+    """Every chunk of a recording by entity path: its static components and its temporal rows
+    (each with its tick)."""
+
+    def __init__(self, path: Path) -> None:
+        from rerun.chunk import RrdReader
+
+        reader = RrdReader(path)
+        (self.info,) = reader.recordings()
+        self.static: dict[str, dict[str, Any]] = defaultdict(dict)
+        self.rows: dict[str, list[dict[str, Any]]] = defaultdict(list)
+        for chunk in reader.stream():
+            batch = chunk.to_record_batch()
+            columns = {n: batch.column(n).to_pylist() for n in batch.schema.names if ":" in n}
+            if chunk.is_static:
+                for name, values in columns.items():
+                    self.static[chunk.entity_path][name] = values[-1]
+            else:
+                ticks = batch.column("tick").to_pylist()
+                for i, tick in enumerate(ticks):
+                    self.rows[chunk.entity_path].append(
+                        {"tick": tick, **{n: v[i] for n, v in columns.items()}}
+                    )
+        self.blueprint: dict[str, dict[str, Any]] = defaultdict(dict)
+        (blueprint,) = reader.blueprints()
+        for chunk in reader.stream(store=blueprint):
+            batch = chunk.to_record_batch()
+            for name in (n for n in batch.schema.names if ":" in n):
+                self.blueprint[chunk.entity_path][name] = batch.column(name).to_pylist()[-1]
+
+    def series(self, path: str, component: str) -> dict[int, Any]:
+        return {row["tick"]: row[component] for row in self.rows[path]}
+
+
+def rgb(packed: int) -> tuple[int, int, int]:
+    """A stored colour (0xRRGGBBAA) as (r, g, b)."""
+    return (packed >> 24) & 255, (packed >> 16) & 255, (packed >> 8) & 255
+
+
+def shoelace(points: np.ndarray) -> float:
+    """The area of a closed polygon (its last corner its first)."""
+    x, y = points[:, 0], points[:, 1]
+    return float(abs(np.dot(x[:-1], y[1:]) - np.dot(x[1:], y[:-1])) / 2)
+
+
+@pytest.fixture(scope="module")
+def scenario() -> Scenario:
+    return load_scenario(PAPER_SCENARIO)
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory: pytest.TempPathFactory, scenario: Scenario) -> tuple[Recording, Any]:
+    """The paper's run in the LIPM world, every process recording, merged as the demo does."""
+    directory = tmp_path_factory.mktemp("recording")
+    result = run_in_process(
+        scenario,
+        run=RUN,
+        world=WorldOptions("lipm"),
+        metrics_out=directory / "world.json",
+        recording_dir=directory,
+    )
+    assert result.status == {"follower": 0, "leader": 0}
+    merged = merge_recordings(
+        [directory / f"{p}.rrd" for p in ("simhost", "leader", "follower")], directory / "run.rrd"
+    )
+    return Recording(merged), np.load(directory / "world.trace.npz")
+
+
+def test_the_recording_and_its_layout_are_named_after_the_run(run: tuple[Recording, Any]) -> None:
+    """Application tandem, recording id and name the run id; the layout's root container is
+    named after the run; the time panel runs on sim_time."""
+    recording, _ = run
+    assert recording.info.application_id == "tandem" and recording.info.recording_id == RUN
+    assert recording.static["/__properties"]["RecordingInfo:name"] == [RUN]
+    names = [parts.get("ContainerBlueprint:display_name") for parts in recording.blueprint.values()]
+    assert [f"tandem {RUN}"] in names
+    panel = recording.blueprint["/time_panel"]
+    assert panel["TimePanelBlueprint:timeline"] == ["sim_time"]
+
+
+def test_each_robot_is_drawn_solid_in_its_own_colour(run: tuple[Recording, Any]) -> None:
+    """Every shape of the leader's links is blue (the paper's Fig. 10), every one of the
+    follower's grey; all solid (not wireframes); the stretcher drawn too."""
+    recording, _ = run
+    shapes = {p: parts for p, parts in recording.static.items() if p.endswith("/shape")}
+    for role in ("leader", "follower"):
+        mine = [parts for p, parts in shapes.items() if p.startswith(f"/world/bodies/{role}_")]
+        assert len(mine) >= 20, role
+        for parts in mine:
+            kind = next(k.split(":")[0] for k in parts if k.endswith(":colors"))
+            r, g, b = rgb(parts[f"{kind}:colors"][0])
+            assert parts[f"{kind}:fill_mode"] == [3], (role, kind)  # FillMode.Solid
+            if role == "leader":
+                assert b > 1.5 * r and b > g, (r, g, b)
+            else:
+                assert max(r, g, b) - min(r, g, b) < 12 and r > 100, (r, g, b)
+    assert any(p.startswith("/world/bodies/stretcher/") for p in shapes)
+
+
+def test_com_and_measured_zmp_are_where_the_world_and_the_robots_put_them(
+    run: tuple[Recording, Any], scenario: Scenario
+) -> None:
+    """Per tick, each robot's CoM point is its true CoM in the world's trace (x, y) at the
+    body's CoM height, and its measured ZMP point is its reported ZMP turned into the world
+    frame, at the tick the measurement belongs to (the last of a tick's, when two states
+    carry the same measurement: the first FSR sample lags)."""
+    recording, trace = run
+    for role, pose in (("leader", None), ("follower", scenario.follower_pose)):
+        com = recording.series(f"/world/{role}/com", "Points3D:positions")
+        truth = trace[f"{role}_com_world"]
+        assert len(com) == len(truth)
+        got = np.array([com[k][0] for k in range(len(truth))])
+        np.testing.assert_allclose(got[:, :2], truth, atol=FLOAT32_M)
+        assert np.all(np.abs(got[:, 2] - scenario.model.com_height_m) < 0.02)
+        zmp = recording.series(f"/world/{role}/zmp/measured", "Points3D:positions")
+        measured = trace[f"{role}_zmp_measured"]
+        world = measured if pose is None else pose.to_world(measured)
+        expected = dict(zip(trace[f"{role}_zmp_tick"].tolist(), world, strict=True))  # the last
+        got = np.array([zmp[t][0][:2] for t in expected])
+        np.testing.assert_allclose(got, np.array(list(expected.values())), atol=FLOAT32_M)
+
+
+def test_the_support_polygon_is_one_sole_in_single_support(
+    run: tuple[Recording, Any],
+) -> None:
+    """Each robot's support polygon is closed; in single support its area is one sole's
+    (NAO's sole outline, nao.SOLE_X × SOLE_Y_LEFT), in double support more than two soles'."""
+    recording, trace = run
+    sole = (nao.SOLE_X[1] - nao.SOLE_X[0]) * (nao.SOLE_Y_LEFT[1] - nao.SOLE_Y_LEFT[0])
+    for role in ("leader", "follower"):
+        hulls = recording.series(f"/world/{role}/support", "LineStrips3D:strips")
+        support = dict(zip(trace[f"{role}_tick"], trace[f"{role}_support"], strict=True))
+        singles = doubles = 0
+        for tick, strips in hulls.items():
+            (strip,) = strips
+            points = np.array(strip)
+            assert np.allclose(points[0], points[-1])
+            if support[tick] in ("left", "right"):
+                assert shoelace(points) == pytest.approx(sole, abs=1e-7)
+                singles += 1
+            else:
+                assert shoelace(points) > 2 * sole
+                doubles += 1
+        assert singles > 300 and doubles > 300, (singles, doubles)
+
+
+def test_landed_footsteps_are_where_the_plan_puts_them(
+    run: tuple[Recording, Any], scenario: Scenario
+) -> None:
+    """Each robot lands every step of its walk (the paper's six and the closing one), and the
+    outlines left at the end lie within 2 mm of the planned soles' (the kinematic world's
+    feet go where they are sent)."""
+    recording, _ = run
+    for role in ("leader", "follower"):
+        landed = recording.series(f"/world/{role}/footsteps/landed", "LineStrips3D:strips")
+        last = landed[max(landed)]
+        planned = recording.static[f"/world/{role}/footsteps/planned"]["LineStrips3D:strips"]
+        steps = planned_soles(scenario.gait_of(role))[2:]  # after the two standing feet
+        assert len(last) == len(steps) == 7
+        for strip, plan in zip(last, planned[2:], strict=True):
+            got, want = np.array(strip)[:4, :2], np.array(plan)[:4, :2]
+            assert np.abs(got - want).max() < 0.002
+
+
+def test_the_event_log_has_the_plan_and_each_action_at_its_time(
+    run: tuple[Recording, Any], scenario: Scenario
+) -> None:
+    """Each robot's event log says the plan was agreed (with its actions in order), and
+    every action at the tick the plan schedules it (within one tick), and how the run ended."""
+    recording, _ = run
+    epoch = from_datetime(SIM_EPOCH)
+    actions = scenario.task_actions(epoch)
+    ts_ns = scenario.model.ts_s * 1e9
+    for role in ("leader", "follower"):
+        lines = [(row["tick"], row["TextLog:text"][0]) for row in recording.rows[f"/events/{role}"]]
+        texts = [text for _, text in lines]
+        agreed = next(text for text in texts if "agreed" in text)
+        assert " → ".join(a.command for a in actions) in agreed
+        begun = [(tick, text) for tick, text in lines if text.endswith("begins")]
+        assert len(begun) == len(actions)
+        for (tick, text), action in zip(begun, actions, strict=True):
+            assert text == f"{role}: {action.command} begins"
+            assert abs(tick - (from_datetime(action.execute_at) - epoch) / ts_ns) <= 1
+        assert "finished the task" in texts[-1]
+
+
+def test_series_are_named_coloured_and_in_millimetres(
+    run: tuple[Recording, Any], scenario: Scenario
+) -> None:
+    """The ZMP plots' series carry their legend names, measured in its robot's colour and the
+    reference in another; their values are millimetres: the leader's reference x at the end
+    is the middle of its last two footsteps (from the plan)."""
+    recording, _ = run
+    measured = recording.static["/leader/zmp/x/measured"]
+    reference = recording.static["/leader/zmp/x/reference"]
+    assert measured["SeriesLines:names"] == ["measured x"]
+    assert reference["SeriesLines:names"] == ["reference x"]
+    assert measured["SeriesLines:colors"] != reference["SeriesLines:colors"]
+    r, _, b = rgb(measured["SeriesLines:colors"][0])
+    assert b > 1.5 * r
+    values = recording.series("/leader/zmp/x/reference", "Scalars:scalars")
+    gait = scenario.leader_gait
+    final = np.mean([gait.final_feet_zmp[f] for f in gait.final_feet_zmp], axis=0)
+    assert values[max(values)][0] == pytest.approx(1e3 * final[0], abs=1e-3)
+    for path in ("/pair/displacement_error/x", "/network/leader_to_follower/latency_ms"):
+        assert recording.static[path]["SeriesLines:names"], path
+        assert recording.rows[path], path
