@@ -55,6 +55,7 @@ class Child:
         self.on_event = on_event
         self.own_session = own_session  # a terminal's Ctrl-C reaches only the supervisor
         self.events: list[dict[str, Any]] = []
+        self.stdout_lines: list[str] = []  # everything it printed (the events among it)
         self.process: asyncio.subprocess.Process | None = None
         self.exit_seconds: float | None = None
         self.stderr = b""
@@ -84,6 +85,7 @@ class Child:
     async def _read(self) -> None:
         assert self.process is not None and self.process.stdout is not None
         async for line in self.process.stdout:
+            self.stdout_lines.append(line.decode(errors="replace").rstrip("\n"))
             try:
                 event = json.loads(line)
             except json.JSONDecodeError:

@@ -1,4 +1,4 @@
-"""The README's quick start stays true: its test command is what CI runs."""
+"""The README's quick start stays true: its two commands are what CI runs."""
 
 from __future__ import annotations
 
@@ -11,9 +11,10 @@ def _quick_start_commands() -> list[str]:
     return [line for line in block.splitlines() if line and not line.startswith("#")]
 
 
-def test_quick_start_is_two_commands_and_ci_runs_the_test_one() -> None:
+def test_quick_start_is_two_commands_and_ci_runs_both() -> None:
+    """The demo (MuJoCo by default: no --world) and the tests, each verbatim in CI."""
     commands = _quick_start_commands()
     assert len(commands) == 2
-    ci = (ROOT / ".ci" / "run").read_text()
-    assert commands[1] in ci
-    assert "pytest" in commands[1] and "tandem" in commands[0]
+    ci = [line.strip() for line in (ROOT / ".ci" / "run").read_text().splitlines()]
+    assert commands[0] in ci and commands[1] in ci
+    assert "pytest" in commands[1] and commands[0].endswith("tandem demo")

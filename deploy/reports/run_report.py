@@ -130,7 +130,11 @@ def write_report(metrics: dict[str, Any], figures: list[Path], command: str, pat
     for name in ("leader_to_follower", "follower_to_leader"):
         link = metrics["network"][name]
         if link is None:
-            lines.append(f"- {name}: clean (no impairment injected)")
+            lines.append(
+                f"- {name}: clean (no impairment injected): each state arrives the tick after "
+                "it leaves; no latency histogram (the recording's network tab plots each "
+                "state's latency)"
+            )
         else:
             lines.append(
                 f"- {name}: {link['sent']} sent, {link['delivered']} delivered, "

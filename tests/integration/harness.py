@@ -45,6 +45,7 @@ class RunProcesses:
 
     run: str
     metrics_path: Path
+    endpoint: str  # the run's router: the world's listening endpoint, or the router's
     processes: dict[str, PeerProcess] = field(default_factory=dict)
 
     def __getitem__(self, name: str) -> PeerProcess:
@@ -90,7 +91,7 @@ async def started_run(
         extra=extra or {},
         **spec,
     )
-    started = RunProcesses(run, metrics)
+    started = RunProcesses(run, metrics, run_spec.endpoint)
     async with AsyncExitStack() as stack:
         for process in processes(run_spec):
             peer = PeerProcess("deploy.cli", *process.args, name=process.name)

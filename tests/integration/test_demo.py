@@ -30,11 +30,14 @@ def _processes_of(run: str) -> list[str]:
 
 async def test_demo_through_a_router_with_jitter_and_loss_holds_4mm(tmp_path: Path) -> None:
     """The demo's must-show: 50 ms ± 20 ms and 5 % loss, predictive follower, improved DMPC,
-    routed through `tandem router`: exit 0, the pair within 4 mm, every file written, and the
-    metrics in the shape of `tandem offline --json` plus network and safety."""
+    routed through `tandem router`, in the LIPM world: exit 0, the pair within 4 mm, every
+    file written, and the metrics in the shape of `tandem offline --json` plus network and
+    safety."""
     demo = PeerProcess(
         "deploy.cli",
         "demo",
+        "--world",
+        "lipm",
         "--json",
         "--figures",
         "--router",

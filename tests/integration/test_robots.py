@@ -219,11 +219,14 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
         "/world/bodies/follower_torso",
         "/world/bodies/leader_left_foot",
         "/world/bodies/stretcher",
-        "/world/stretcher/tilt_deg",
+        "/stretcher/tilt_deg",
+        "/stretcher/internal_force_n",
         "/pair/displacement_error/x",
-        "/leader/zmp/measured/x",
+        "/leader/zmp/x/measured",
         "/follower/zmp/error/y",
-        "/network/leader_to_follower/age_ticks",
+        "/world/follower/support",
+        "/events/simhost",
+        "/network/leader_to_follower/latency_ms",
     ):
         assert expected in paths, expected
     (blueprint,) = reader.blueprints()  # the world's layout of the views rides along
