@@ -72,6 +72,12 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
     p.set_defaults(default_mode=default_mode)
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
     _add_tls(p)
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="the run key every process of the run shares (tandem keygen FILE; else "
+        "$TANDEM_RUN_KEY): every message is tagged with it and checked (docs/protocol.md)",
+    )
     _add_rerun(
         p,
         "save runs/<run>/<role>.rrd (default); spawn or connect=URL: also stream it live to a "
@@ -184,6 +190,12 @@ def _add_router(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     )
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
     _add_tls(p)
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="with --tls: the run key (else $TANDEM_RUN_KEY); each role logs in with a "
+        "password derived from it, so a certificate alone opens no session",
+    )
 
 
 def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -230,6 +242,17 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
 
 
+def _add_keygen(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "keygen",
+        help="write a new run key: every process of a run needs the same one (--key FILE)",
+        description="32 random bytes as 64 hex digits, readable by you only; never overwrites. "
+        "Copy it to each host of the run (or give it as $TANDEM_RUN_KEY); `tandem demo` "
+        "makes one per run by itself.",
+    )
+    p.add_argument("file", help="where to write it")
+
+
 def _add_figures(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "figures",
@@ -264,6 +287,12 @@ def _add_inspect_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--mode", choices=["client", "peer"], default="client")
     p.add_argument("--zenoh-config", metavar="FILE", help="a Zenoh JSON5 config as the base")
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="the run key (runs/<id>/run.key; else $TANDEM_RUN_KEY if set): check each "
+        "message's tag as its receivers do",
+    )
     p.add_argument("--json", action="store_true", help="JSON lines on stdout")
 
 
@@ -286,7 +315,7 @@ def _add_echo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description="Like ros2 topic echo. KEY is a key expression; one that does not start "
         "with tandem/ is taken within --run (e.g. leader/state, */cmd).",
     )
-    p.add_argument("key", metavar="KEY")
+    p.add_argument("key_expr", metavar="KEY")
     _add_inspect_options(p)
     p.add_argument("--count", type=int, metavar="N", help="stop after N messages")
     p.add_argument(
@@ -305,6 +334,13 @@ def _add_zenoh_config(sub: argparse._SubParsersAction[argparse.ArgumentParser]) 
     p.add_argument("--tls", metavar="DIR", required=True, help="certificate directory")
     p.add_argument("--listen", action="append", default=[], metavar="ENDPOINT")
     p.add_argument("--connect", action="append", default=[], metavar="ENDPOINT")
+    p.add_argument(
+        "--key",
+        metavar="FILE",
+        help="add the role's login derived from this run key (the router's: with "
+        "--credentials, where its user:password file is written)",
+    )
+    p.add_argument("--credentials", metavar="FILE", help="router: write its logins here")
 
 
 def _add_topology(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -362,6 +398,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_router(sub)
     _add_demo(sub)
     _add_figures(sub)
+    _add_keygen(sub)
     _add_view(sub)
     _add_topics(sub)
     _add_echo(sub)
@@ -379,6 +416,11 @@ def _session(args: argparse.Namespace) -> SessionConfig:
     if mode is None and args.zenoh_config:
         mode = mode_in_file(args.zenoh_config)  # the file's, unless --mode says otherwise
     mode = mode or args.default_mode
+    auth = None
+    if hasattr(args, "key"):  # a process of a run: its messages are tagged and checked
+        from common.protocol.auth import RunAuth, load_run_key
+
+        auth = RunAuth(load_run_key(args.key), args.run, role)
     return SessionConfig(
         Mode(mode),
         tuple(args.listen),
@@ -386,6 +428,7 @@ def _session(args: argparse.Namespace) -> SessionConfig:
         config_file=args.zenoh_config,
         tls_dir=args.tls,
         role=role,
+        auth=auth,
     )
 
 
@@ -491,6 +534,19 @@ def _run_router(args: argparse.Namespace) -> int:
     _logging("router")
     default = "tls/0.0.0.0:7447" if args.tls else "tcp/0.0.0.0:7447"
     listen = tuple(args.listen) or (() if args.zenoh_config else (default,))
+    auth, credentials = None, None
+    if args.tls:  # the run's roles log in: the router checks them against the run key
+        import tempfile
+        from pathlib import Path
+
+        from common.protocol.auth import RunAuth, load_run_key
+        from common.protocol.keys import ANY_RUN
+        from common.transport.security import write_credentials
+
+        run_key = load_run_key(args.key)
+        auth = RunAuth(run_key, ANY_RUN, "router")
+        directory = tempfile.TemporaryDirectory(prefix="tandem-router-")
+        credentials = write_credentials(run_key, Path(directory.name) / "logins")
     session = SessionConfig(
         Mode.ROUTER,
         listen,
@@ -498,6 +554,8 @@ def _run_router(args: argparse.Namespace) -> int:
         config_file=args.zenoh_config,
         tls_dir=args.tls,
         role="router",
+        auth=auth,
+        credentials=credentials,
     )
     return run_until_signalled(lambda: serve(session), "router", interrupted_status=0)
 
@@ -533,6 +591,16 @@ def _run_demo(args: argparse.Namespace) -> int:
         command=shlex.join(["tandem", *sys.argv[1:]]),
     )
     return run_until_signalled(lambda: run_demo(options), "demo", interrupted_status=130)
+
+
+def _run_keygen(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from common.protocol.auth import write_run_key
+
+    write_run_key(Path(args.file))
+    print(f"wrote a run key to {args.file}: give it to every process of the run (--key)")
+    return 0
 
 
 def _run_figures(args: argparse.Namespace) -> int:
@@ -575,14 +643,25 @@ def _inspect_session(args: argparse.Namespace) -> SessionConfig:
     return SessionConfig(Mode(args.mode), (), connect, config_file=args.zenoh_config)
 
 
+def _inspect_run_key(args: argparse.Namespace) -> bytes | None:
+    """The run key to check tags with: --key FILE, else $TANDEM_RUN_KEY, else none."""
+    import os
+
+    from common.protocol.auth import RUN_KEY_ENV, load_run_key
+
+    if args.key is None and RUN_KEY_ENV not in os.environ:
+        return None
+    return load_run_key(args.key)
+
+
 def _run_topics(args: argparse.Namespace) -> int:
     from deploy.inspect import run_key, run_topics
     from deploy.runtime import run_blocking_until_signalled
 
-    config = _inspect_session(args)
+    config, secret = _inspect_session(args), _inspect_run_key(args)
     key = run_key(args.run)
     return run_blocking_until_signalled(
-        lambda: run_topics(config, key, args.duration, args.json), "topics", 0
+        lambda: run_topics(config, key, args.duration, args.json, secret), "topics", 0
     )
 
 
@@ -590,19 +669,28 @@ def _run_echo(args: argparse.Namespace) -> int:
     from deploy.inspect import run_echo, run_key
     from deploy.runtime import run_blocking_until_signalled
 
-    config = _inspect_session(args)
-    key = run_key(args.run, args.key)
+    config, secret = _inspect_session(args), _inspect_run_key(args)
+    key = run_key(args.run, args.key_expr)
     return run_blocking_until_signalled(
-        lambda: run_echo(config, key, args.count, args.timeout, args.json), "echo", 0
+        lambda: run_echo(config, key, args.count, args.timeout, args.json, secret), "echo", 0
     )
 
 
 def _run_zenoh_config(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from common.transport.security import TlsFiles, tls_config
+    from common.transport.security import TlsFiles, tls_config, write_credentials
 
     mode = "router" if args.role == "router" else "client"
+    run_key, credentials = None, None
+    if args.key is not None:
+        from common.protocol.auth import load_run_key
+
+        run_key = load_run_key(args.key)
+        if mode == "router":
+            if args.credentials is None:
+                raise TandemError("a router's logins need --credentials FILE to be written to")
+            credentials = write_credentials(run_key, Path(args.credentials))
     document = tls_config(
         args.role,
         mode,
@@ -610,6 +698,8 @@ def _run_zenoh_config(args: argparse.Namespace) -> int:
         tuple(args.connect),
         TlsFiles(Path(args.tls)),
         check_files=False,
+        run_key=run_key,
+        credentials=credentials,
     )
     print(json.dumps(document, indent=2))
     return 0
@@ -688,6 +778,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "router": _run_router,
         "demo": _run_demo,
         "figures": _run_figures,
+        "keygen": _run_keygen,
         "view": _run_view,
         "topics": _run_topics,
         "echo": _run_echo,

@@ -23,12 +23,13 @@ from pathlib import Path
 from typing import Any
 
 from common.errors import TandemError
+from common.protocol.auth import write_run_key
 from common.scenario import Scenario, load_scenario
 from common.viz.recorder import merge_recordings, parse_target
 from common.viz.viewer import spawn_viewer
 from deploy.progress import ProgressView
 from deploy.reports.report import format_table
-from deploy.reports.run_report import rewrite_report, run_metrics, write_report
+from deploy.reports.run_report import exit_status, rewrite_report, run_metrics, write_report
 from deploy.supervisor import Child, ChildError, free_port
 from deploy.topology import ROBOTS, STOP_ORDER, RunSpec, processes, recording_parts
 
@@ -90,6 +91,7 @@ class DemoRun:
             router=o.router,
             stabiliser=o.stabiliser,
             metrics_out=str(self.directory / "world.json"),
+            key_file=str(self.directory / "run.key"),
         )
 
     async def start(self) -> None:
@@ -160,7 +162,7 @@ class DemoRun:
         events = self.children[name].of_kind("summary") if name in self.children else []
         return events[-1] if events else None
 
-    def results(self) -> dict[str, Any]:
+    def results(self, codes: dict[str, int]) -> dict[str, Any]:
         world_file = self.directory / "world.json"
         if not world_file.exists():
             raise DemoError(
@@ -174,6 +176,7 @@ class DemoRun:
             self.options.kind,
             world,
             {r: self.summary(r) for r in ROBOTS},
+            codes,
         )
         metrics["command"] = self.options.command
         metrics["scenario_file"] = str(self.options.scenario.resolve())
@@ -192,7 +195,8 @@ def _explain(codes: dict[str, int], run: DemoRun) -> str:
         if code != 0:
             summary = run.summary(name) or {}
             reason = summary.get("reason") or "see its log"
-            lines.append(f"{name} exited {code}: {reason} ({run.directory / (name + '.log')})")
+            status = exit_status(None, code)
+            lines.append(f"{name} exited {status}: {reason} ({run.directory / (name + '.log')})")
     return "\n".join(lines)
 
 
@@ -221,6 +225,7 @@ async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     if directory.exists():
         raise DemoError(f"{directory} exists already: give another --run")
     directory.mkdir(parents=True)
+    write_run_key(directory / "run.key")  # this run's own: its processes tag every message
     run = DemoRun(options, scenario, run_id, directory, view)
     try:
         await run.start()
@@ -237,7 +242,7 @@ async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     finally:
         await run.stop_all()
     merged = run.merge()
-    metrics = run.results()
+    metrics = run.results(codes)
     return RunOutcome(run_id, directory, codes, metrics, merged, _explain(codes, run))
 
 

@@ -6,6 +6,9 @@ each payload with the wire's own codec (common/protocol/codec.py); it publishes 
 `topics`: per key the message type, who sends it, its rate over the last RATE_WINDOW messages,
 its mean size, how many came, how many did not decode, and the processes alive (their
 liveliness tokens). `echo KEY`: each decoded message on KEY (a key expression) as it comes.
+Given the run key (`--key FILE` or $TANDEM_RUN_KEY), each message's tag is checked as its
+receivers check it (common/protocol/auth.py): `topics` counts the ones that fail by reason,
+`echo` says of each whether it verified; without it a tag is only seen to be there.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from typing import Any, TextIO
 
 import msgspec
 
+from common.protocol.auth import RunAuth
 from common.protocol.codec import Codec, ProtocolError
 from common.protocol.messages import ALL_MESSAGES, Message
 from common.transport.config import SessionConfig
@@ -51,6 +55,28 @@ def decode(sample: RawSample) -> Message | str:
         return error.reason
 
 
+class TagCheck:
+    """The receivers' check of a sample's tag, for any run (one RunAuth per run seen)."""
+
+    def __init__(self, run_key: bytes | None) -> None:
+        self.run_key = run_key
+        self._by_run: dict[str, RunAuth] = {}
+
+    def __call__(self, sample: RawSample) -> str | None:
+        """None: the tag verifies; else why not; "unchecked" without the run key."""
+        if self.run_key is None:
+            return "unchecked"
+        run = sample.key.split("/")[1]
+        auth = self._by_run.get(run)
+        if auth is None:
+            auth = self._by_run[run] = RunAuth(self.run_key, run, "tool")
+        try:
+            auth.verify(sample.key, sample.payload, sample.attachment)
+        except ProtocolError as error:
+            return error.reason
+        return None
+
+
 @dataclass
 class KeyStats:
     """What has come on one key."""
@@ -59,15 +85,18 @@ class KeyStats:
     count: int = 0
     size_bytes: int = 0
     undecoded: int = 0
-    attached: int = 0  # samples that carried an attachment (a message authentication)
+    attached: int = 0  # samples that carried an attachment (a message authentication tag)
+    refused: Counter[str] = field(default_factory=Counter)  # tags that failed, by reason
     types: Counter[str] = field(default_factory=Counter)
     senders: Counter[str] = field(default_factory=Counter)
     arrivals_ns: deque[int] = field(default_factory=lambda: deque(maxlen=RATE_WINDOW))
 
-    def add(self, sample: RawSample, message: Message | str) -> None:
+    def add(self, sample: RawSample, message: Message | str, tag: str | None) -> None:
         self.count += 1
         self.size_bytes += len(sample.payload)
         self.attached += sample.attachment is not None
+        if tag not in (None, "unchecked"):
+            self.refused[str(tag)] += 1
         self.arrivals_ns.append(sample.arrived_ns)
         if isinstance(message, str):
             self.undecoded += 1
@@ -94,24 +123,26 @@ class KeyStats:
             "mean_bytes": round(self.size_bytes / self.count, 1) if self.count else 0,
             "count": self.count,
             "undecoded": self.undecoded,
-            "with_attachment": self.attached,
+            "tagged": self.attached,
+            "tag_refused": dict(self.refused),
         }
 
 
 class TrafficWatch:
     """Every key's stats, fed on the zenoh thread."""
 
-    def __init__(self) -> None:
+    def __init__(self, check: TagCheck) -> None:
         self._lock = threading.Lock()
+        self.check = check
         self.keys: dict[str, KeyStats] = {}
 
     def on_sample(self, sample: RawSample) -> None:
-        message = decode(sample)
+        message, tag = decode(sample), self.check(sample)
         with self._lock:
             stats = self.keys.get(sample.key)
             if stats is None:
                 stats = self.keys[sample.key] = KeyStats(sample.key)
-            stats.add(sample, message)
+            stats.add(sample, message, tag)
 
     def rows(self) -> list[dict[str, Any]]:
         now = time.time_ns()
@@ -126,6 +157,14 @@ def format_topics(rows: list[dict[str, Any]], alive: list[str]) -> str:
     lines += [header, "-" * len(header)]
     for r in rows:
         bad = f"  ({r['undecoded']} undecoded)" if r["undecoded"] else ""
+        if r["tag_refused"]:
+            bad += (
+                "  (tags refused: "
+                + ", ".join(f"{n} {why}" for why, n in r["tag_refused"].items())
+                + ")"
+            )
+        elif r["tagged"] < r["count"]:
+            bad += f"  ({r['count'] - r['tagged']} untagged)"
         lines.append(
             f"{r['key']:44s} {r['type']:12s} {','.join(r['senders']):17s} {r['rate_hz']:8.1f} "
             f"{r['mean_bytes']:7.0f} {r['count']:7d}{bad}"
@@ -140,11 +179,12 @@ def run_topics(
     key_expr: str,
     duration_s: float | None,
     as_json: bool,
+    run_key: bytes | None = None,
     out: TextIO = sys.stdout,
 ) -> int:
     """Watch key_expr: with a duration, once at its end; else a table every REFRESH_S until
-    interrupted."""
-    watch = TrafficWatch()
+    interrupted (tags checked with the run key when given)."""
+    watch = TrafficWatch(TagCheck(run_key))
     alive_expr = key_expr.rsplit("/", 1)[0] + "/alive/*" if key_expr.endswith("/**") else None
     with ZenohSession(config) as session:
         tap(session, key_expr, watch.on_sample)
@@ -169,10 +209,12 @@ def run_echo(
     count: int | None,
     timeout_s: float | None,
     as_json: bool,
+    run_key: bytes | None = None,
     out: TextIO = sys.stdout,
 ) -> int:
     """Print each message on key_expr as it comes (`count` of them, or until interrupted);
     status 1 when `timeout_s` passes without one."""
+    check = TagCheck(run_key)
     arrived: queue.SimpleQueue[RawSample] = queue.SimpleQueue()
     printed = 0
     with ZenohSession(config) as session:
@@ -187,21 +229,25 @@ def run_echo(
                     )
                     return 1
                 continue
-            out.write(format_message(sample, decode(sample), as_json) + "\n")
+            out.write(format_message(sample, decode(sample), check(sample), as_json) + "\n")
             out.flush()
             printed += 1
     return 0
 
 
-def format_message(sample: RawSample, message: Message | str, as_json: bool) -> str:
-    """One message as `echo` prints it: a header line and its fields (JSON), or one JSON
-    object a line."""
+def format_message(
+    sample: RawSample, message: Message | str, tag: str | None, as_json: bool
+) -> str:
+    """One message as `echo` prints it: a header line (its tag: verified, refused and why,
+    or unchecked) and its fields (JSON), or one JSON object a line."""
     if isinstance(message, str):
         body: Any = {"undecoded": message, "bytes": len(sample.payload)}
         kind = "?"
     else:
         body = msgspec.to_builtins(message)
         kind = type(message).__name__
+    verdict = "verified" if tag is None else tag
     if as_json:
-        return json.dumps({"key": sample.key, "type": kind, "message": body})
-    return f"--- {sample.key} ({kind}, {len(sample.payload)} B)\n{json.dumps(body)}"
+        return json.dumps({"key": sample.key, "type": kind, "tag": verdict, "message": body})
+    size = len(sample.payload)
+    return f"--- {sample.key} ({kind}, {size} B, tag {verdict})\n{json.dumps(body)}"

@@ -6,10 +6,14 @@ import enum
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import zenoh
 
 from common.errors import TandemError
+
+if TYPE_CHECKING:
+    from common.protocol.auth import RunAuth
 
 
 class TransportError(TandemError):
@@ -40,7 +44,8 @@ class SessionConfig:
 
     With `config_file` the file is the base and only the fields given here override it.
     With `tls_dir` the session uses mutual TLS with the role's certificate from that directory
-    (and, in router mode, the access control of common/transport/security.py).
+    (and, in router mode, the access control of common/transport/security.py). With `auth`
+    every message is tagged and verified (common/protocol/auth.py).
     Endpoints look like `tcp/127.0.0.1:7447` (`tls/HOST:PORT` with TLS).
     """
 
@@ -51,6 +56,8 @@ class SessionConfig:
     config_file: str | None = None
     tls_dir: str | None = None
     role: str = "tool"  # whose certificate, with tls_dir
+    auth: RunAuth | None = None
+    credentials: Path | None = None  # a TLS router's user:password file (with auth)
 
     def to_zenoh(self) -> zenoh.Config:
         if self.tls_dir is not None:
@@ -79,8 +86,15 @@ class SessionConfig:
         if self.config_file is not None:
             raise TransportError("give either a TLS directory or a zenoh config file, not both")
         assert self.tls_dir is not None
+        run_key = None if self.auth is None else self.auth.run_key
         document = tls_config(
-            self.role, self.mode.value, self.listen, self.connect, TlsFiles(Path(self.tls_dir))
+            self.role,
+            self.mode.value,
+            self.listen,
+            self.connect,
+            TlsFiles(Path(self.tls_dir)),
+            run_key=run_key,
+            credentials=self.credentials,
         )
         try:
             return zenoh.Config.from_json5(json.dumps(document))

@@ -36,12 +36,13 @@ async def test_topics_lists_every_key_with_type_sender_and_rate(
 ) -> None:
     """Three seconds into a LIPM run: every robot and sensor key of the run, each decoded (no
     payload refused) as its message type and from its one sender at a rate above 10 Hz, a
-    mean size of what a message of that type encodes to, and the three processes alive."""
+    mean size of what a message of that type encodes to, every message's tag verified with
+    the run's key, and the three processes alive."""
     async with started_run(tmp_path, world="lipm", router=router) as run:
         endpoint = run.endpoint
         topics = PeerProcess(
             "deploy.cli", "topics", "--connect", endpoint, "--run", run.run,
-            "--duration", "3", "--json", name="topics",
+            "--key", str(run.key_file), "--duration", "3", "--json", name="topics",
         )  # fmt: skip
         lines = await _output(topics)
         await run.wait_all()
@@ -52,16 +53,19 @@ async def test_topics_lists_every_key_with_type_sender_and_rate(
         assert row["type"] == kind and row["senders"] == senders, row
         assert row["rate_hz"] > 10 and row["count"] > 10 and row["undecoded"] == 0, row
         assert 100 < row["mean_bytes"] < 1000, row
+        assert row["tagged"] == row["count"] and row["tag_refused"] == {}, row
     alive = {key.rsplit("/", 1)[-1] for key in report["alive"]}
     assert {"simhost", "leader", "follower"} <= alive
 
 
 async def test_echo_prints_decoded_messages_of_a_key(tmp_path: Path) -> None:
-    """`echo leader/state --count 5`: five of the leader's states, decoded, in tick order."""
+    """`echo leader/state --count 5`: five of the leader's states, decoded, their tags
+    verified, in tick order."""
     async with started_run(tmp_path, world="lipm") as run:
         echo = PeerProcess(
             "deploy.cli", "echo", "leader/state", "--run", run.run, "--connect", run.endpoint,
-            "--count", "5", "--json", "--timeout", "30", name="echo",
+            "--key", str(run.key_file), "--count", "5", "--json", "--timeout", "30",
+            name="echo",
         )  # fmt: skip
         lines = await _output(echo)
         await run.wait_all()
@@ -69,6 +73,7 @@ async def test_echo_prints_decoded_messages_of_a_key(tmp_path: Path) -> None:
     assert len(messages) == 5
     for m in messages:
         assert m["key"] == f"tandem/{run.run}/leader/state" and m["type"] == "RobotState"
+        assert m["tag"] == "verified"
         assert m["message"]["sender"] == "leader" and len(m["message"]["zmp_measured"]) == 2
     ticks = [m["message"]["tick"] for m in messages]
     assert ticks == sorted(ticks) and len(set(ticks)) == 5
