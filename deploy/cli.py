@@ -617,23 +617,10 @@ def _run_figures(args: argparse.Namespace) -> int:
 def _run_view(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from common.viz.recorder import merge_recordings
-    from common.viz.viewer import ViewerError, open_recording
-    from deploy.topology import recording_parts
+    from common.viz.viewer import open_recording
+    from deploy.demo import recording_of
 
-    given = Path(args.run)
-    directory = given if given.is_dir() else Path(args.runs_dir) / args.run
-    if given.suffix == ".rrd":
-        path = given
-    elif directory.is_dir():
-        path = directory / "run.rrd"
-        if not path.exists():
-            merge_recordings(recording_parts(directory), path)
-    else:
-        raise ViewerError(
-            f"no run {args.run}: neither a directory, an .rrd, nor in {args.runs_dir}/"
-        )
-    return open_recording(path, web=args.web)
+    return open_recording(recording_of(args.run, Path(args.runs_dir)), web=args.web)
 
 
 def _inspect_session(args: argparse.Namespace) -> SessionConfig:

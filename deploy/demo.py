@@ -73,7 +73,7 @@ class DemoRun:
     view: ProgressView
     children: dict[str, Child] = field(default_factory=dict)
     endpoint: str = ""
-    rerun: str = "save"  # what the processes are told: a spawned viewer becomes its URL
+    rerun: str | None = None  # what the processes are told (a spawned viewer: its URL)
 
     def spec(self, endpoint: str) -> RunSpec:
         o = self.options
@@ -86,7 +86,7 @@ class DemoRun:
             follower=o.follower,
             link_args=o.link_args,
             real_time=o.real_time,
-            rerun=self.rerun,
+            rerun=self.rerun or o.rerun,
             rerun_dir=str(self.directory),
             router=o.router,
             stabiliser=o.stabiliser,
@@ -229,7 +229,8 @@ async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     run = DemoRun(options, scenario, run_id, directory, view)
     try:
         await run.start()
-        view.note(f"inspect it live: tandem topics --connect {run.endpoint}")
+        key = shlex.quote(str(directory / "run.key"))
+        view.note(f"inspect it live: tandem topics --connect {run.endpoint} --key {key}")
         codes = await run.wait()
     except TimeoutError as exc:
         await run.stop_all()
@@ -271,6 +272,23 @@ async def run_demo(options: DemoOptions) -> int:
         print(f"tandem demo: the run did not finish:\n{outcome.failures}", file=sys.stderr)
         return 1
     return 0
+
+
+def recording_of(run: str, runs_dir: Path) -> Path:
+    """`tandem view RUN`: the recording of a run given as an .rrd, a run's directory or a run
+    id under runs_dir; a run whose processes' files were never merged is merged first."""
+    given = Path(run)
+    if given.suffix == ".rrd":
+        if not given.is_file():
+            raise DemoError(f"no recording {given}")
+        return given
+    directory = given if given.is_dir() else runs_dir / run
+    if not directory.is_dir():
+        raise DemoError(f"no run {run}: not an .rrd, a run's directory, nor a run in {runs_dir}/")
+    merged = directory / "run.rrd"
+    if not merged.exists():
+        merge_recordings(recording_parts(directory), merged)
+    return merged
 
 
 def draw_figures(directory: Path) -> list[Path]:

@@ -5,6 +5,7 @@ coloured series, and the layout named after the run on sim time."""
 
 from __future__ import annotations
 
+import shutil
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,7 @@ from common.clock import SIM_EPOCH, from_datetime
 from common.robot import nao
 from common.scenario import Scenario, load_scenario
 from common.viz.recorder import merge_recordings
+from deploy.demo import DemoError, recording_of
 from deploy.inprocess import run_in_process
 from simhost.process import WorldOptions
 from simhost.scene import planned_soles
@@ -34,6 +36,7 @@ class Recording:
         from rerun.chunk import RrdReader
 
         reader = RrdReader(path)
+        self.path = path
         (self.info,) = reader.recordings()
         self.static: dict[str, dict[str, Any]] = defaultdict(dict)
         self.rows: dict[str, list[dict[str, Any]]] = defaultdict(list)
@@ -92,6 +95,27 @@ def run(tmp_path_factory: pytest.TempPathFactory, scenario: Scenario) -> tuple[R
         [directory / f"{p}.rrd" for p in ("simhost", "leader", "follower")], directory / "run.rrd"
     )
     return Recording(merged), np.load(directory / "world.trace.npz")
+
+
+def test_view_finds_a_run_s_recording_and_merges_it_when_needed(
+    run: tuple[Recording, Any], tmp_path: Path
+) -> None:
+    """`tandem view` takes an .rrd, a run's directory or a run id; a run whose files were
+    never merged is merged (the same recording); anything else is refused, naming it."""
+    recording, _ = run
+    merged = Path(recording.path)
+    directory = merged.parent
+    assert recording_of(str(merged), tmp_path) == merged
+    assert recording_of(str(directory), tmp_path) == merged
+    assert recording_of(directory.name, directory.parent) == merged
+    parts = tmp_path / "unmerged"
+    parts.mkdir()
+    for name in ("simhost", "leader", "follower"):
+        shutil.copy(directory / f"{name}.rrd", parts)
+    again = recording_of(str(parts), tmp_path)
+    assert again == parts / "run.rrd" and Recording(again).info.recording_id == RUN
+    with pytest.raises(DemoError, match="no run nowhere"):
+        recording_of("nowhere", tmp_path)
 
 
 def test_the_recording_and_its_layout_are_named_after_the_run(run: tuple[Recording, Any]) -> None:

@@ -98,3 +98,19 @@ def test_a_stuck_relay_drops_and_counts_and_is_ended(tmp_path: Path) -> None:
     assert not relay._process.is_alive()
     assert time.monotonic() - started < 5.0  # the wait, the kill and the reaping: bounded
     relay.put(batch)  # after the end: ignored, not an error
+
+
+@pytest.mark.parametrize("target", ["save", "off", "connect=rerun+http://h:1/proxy"])
+def test_the_demo_tells_its_processes_the_target_it_was_given(target: str, tmp_path: Path) -> None:
+    """Every process of a demo gets its --rerun (spawn is the one the demo turns into the
+    URL of the viewer it started)."""
+    from deploy.demo import DemoOptions, DemoRun
+    from deploy.progress import ProgressView
+    from deploy.topology import processes
+
+    options = DemoOptions(scenario=Path("scenarios/paper.toml"), rerun=target)
+    run = DemoRun(options, None, "r1", tmp_path, ProgressView())  # type: ignore[arg-type]
+    for process in processes(run.spec("tcp/127.0.0.1:7447")):
+        if process.name != "router":
+            args = list(process.args)
+            assert args[args.index("--rerun") + 1] == target, process.name

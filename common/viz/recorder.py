@@ -125,13 +125,14 @@ class RunRecorder:
 
     def live_sample(self, k: int, sample: Sample) -> None:
         """A sample for the live viewer only (the file gets it as columns at the end); the
-        samples of a tick leave together when the next tick's first one comes."""
+        samples of a tick leave together when a later tick's first one comes (a sample of an
+        earlier tick, a lagging measurement's, joins the batch)."""
         if self.relay is None:
             return
-        if self._tick is not None and k != self._tick and self._batch:
+        if self._tick is not None and k > self._tick and self._batch:
             self.relay.put(self._batch)
             self._batch = []
-        self._tick = k
+        self._tick = k if self._tick is None else max(self._tick, k)
         self._batch.append(sample)
 
     # --- whole series at once (the file; a live viewer had them tick by tick) ----------------
