@@ -512,7 +512,7 @@ def _run_simhost(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     directory = Path(args.rerun_dir or f"runs/{args.run}")
     recorder = RunRecorder(args.run, "simhost", args.rerun, directory, scenario.model.ts_s)
-    world = WorldOptions(args.world, args.grasp, args.friction)
+    world = WorldOptions(args.world, args.grasp, args.friction, drawn=recorder.enabled)
     options = LockstepOptions(
         run=args.run,
         command_timeout_s=args.command_timeout_s,

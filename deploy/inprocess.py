@@ -8,6 +8,7 @@ which makes it the cheap way to run many scenarios and to profile.
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -74,7 +75,7 @@ def run_in_process(
     options = robot or RobotOptions(
         run=run, stabiliser=world.kind == "mujoco", rerun=rerun, rerun_dir=str(directory)
     )
-    built = build_world(scenario, world)
+    built = build_world(scenario, dataclasses.replace(world, drawn=recording_dir is not None))
     run_key = new_run_key()  # tagged and verified as over Zenoh
     world_session = bus.session(RunAuth(run_key, run, "simhost"))
     world_session.liveliness_token(keys.alive("simhost"))

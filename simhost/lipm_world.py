@@ -10,6 +10,8 @@ acceleration, which it takes as the central difference around the previous tick:
 therefore report the previous tick (`Sensors.fsr_tick`), like a sensor pipeline one cycle
 behind. While the hands hold the load (the plan's lift to its place) the soles also carry the
 load's static moment. A kinematic body cannot be pushed: a scenario with pushes is refused.
+For the recording its bodies are posed in the MuJoCo world's model as they stand
+(simhost/lipm_bodies.py).
 """
 
 from __future__ import annotations
@@ -124,7 +126,7 @@ class KinematicBody:
 class LipmWorld:
     """The kinematic LIPM world (see the module docstring)."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, drawn: bool = True) -> None:
         for role in ROLES:
             if scenario.body_of(role).pushes:
                 raise WorldRefusalError(
@@ -133,8 +135,8 @@ class LipmWorld:
                     "MuJoCo (--world mujoco) or offline (tandem offline)"
                 )
         self.scenario = scenario
-        self.drawn = KinematicBodies(scenario)
-        self.body_names: list[str] = self.drawn.body_names
+        self.drawn = KinematicBodies(scenario) if drawn else None  # ≈ 0.1 ms a tick
+        self.body_names: list[str] = self.drawn.body_names if self.drawn else []
         self.grasp_tick, self.release_tick = grip_ticks(scenario)
         self.destination_xy: tuple[float, float] | None = None
         self.ts_s = scenario.model.ts_s
@@ -210,6 +212,8 @@ class LipmWorld:
                 feet_m=np.array([body.pose.to_world(body.feet[s][:2]) for s in Side]),
                 com_height_m=float(body.com[2]),
             )
+        if self.drawn is None:
+            return TickSnapshot(k, robots)
         joints = {role: body.joints for role, body in self.bodies.items()}
         held = self.grasp_tick <= k < self.release_tick
         return TickSnapshot(k, robots, body_poses=self.drawn.poses(torsos, joints, held))
@@ -225,4 +229,5 @@ class LipmWorld:
         """The bodies' shapes, as the MuJoCo world's (simhost/lipm_bodies.py)."""
         from simhost.scene import log_model
 
-        log_model(recorder, self.drawn.model)
+        if self.drawn is not None:
+            log_model(recorder, self.drawn.model)

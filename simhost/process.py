@@ -33,6 +33,7 @@ class WorldOptions:
     kind: WorldKind = "mujoco"
     grasp: bool = True  # the hands hold the stretcher between grasp and release
     friction: float | None = None  # None: the scenario's
+    drawn: bool = True  # the LIPM world poses its bodies for the recording (else none)
 
 
 def build_world(scenario: Scenario, options: WorldOptions) -> World:
@@ -40,7 +41,7 @@ def build_world(scenario: Scenario, options: WorldOptions) -> World:
     if options.kind == "lipm":
         from simhost.lipm_world import LipmWorld
 
-        return LipmWorld(scenario)
+        return LipmWorld(scenario, options.drawn)
     from simhost.physics.world import MujocoWorld
 
     return MujocoWorld(scenario, options.grasp, options.friction)
@@ -77,11 +78,14 @@ def run_world(
     loop.observers = observers_for(world, recorder, options.metrics_out, loop.timeline)
     log_scene(world, recorder, physical=any(isinstance(o, PhysicsTrack) for o in loop.observers))
     events = EventLogHandler(recorder, "simhost", lambda: loop.tick)
-    logging.getLogger("tandem.world").addHandler(events)
+    world_log, level = logging.getLogger("tandem.world"), log.level
+    world_log.addHandler(events)
+    world_log.setLevel(min(world_log.getEffectiveLevel(), logging.INFO))  # its lines all go
     try:
         return loop.run()
     finally:  # an interrupted run keeps what was recorded
-        logging.getLogger("tandem.world").removeHandler(events)
+        world_log.removeHandler(events)
+        world_log.setLevel(level)
         for observer in loop.observers:
             if isinstance(observer, WorldRecording):
                 observer.finish(loop.states())

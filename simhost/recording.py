@@ -205,21 +205,26 @@ class WorldRecording:
         row = self.poses.values[i, index]
         return row[:2], foot_yaw(row[3:])
 
-    def _support(self, role: str, i: int, state: RobotState | None) -> Array | None:
-        """(m, 3) the robot's support polygon at booked tick i, closed, on the floor."""
+    def _soles_on_floor(self, role: str, ticks: slice) -> list[Array]:
+        """Per booked tick, the corners of the robot's soles touching the floor (physics)."""
+        assert self.physics is not None
+        return self.physics.reader.soles_on_floor(self.physics.contacts[ticks], role)
+
+    def _support(
+        self, role: str, i: int, state: RobotState | None, soles: Array | None = None
+    ) -> Array | None:
+        """(m, 3) the robot's support polygon at booked tick i, closed, on the floor; in
+        physics the hull of `soles` (that tick's soles on the floor, else read here)."""
         if self.physics is not None:
-            corners = self.physics.reader.soles_on_floor(self.physics.contacts[i : i + 1], role)
-            hull = convex_hull(corners[0]) if corners else np.zeros((0, 2))
+            if soles is None:
+                (soles,) = self._soles_on_floor(role, slice(i, i + 1)) or [np.zeros((0, 2))]
+            hull = convex_hull(soles)
         else:
             if state is None:
                 return None
             down = list(Foot) if state.support == "double" else [Foot(state.support)]
-            soles = []
-            for foot in down:
-                pose = self._foot(role, foot, i)
-                if pose is not None:
-                    soles.append((foot, *pose))
-            hull = support_polygon(soles)
+            placed = [(foot, self._foot(role, foot, i)) for foot in down]
+            hull = support_polygon([(foot, *pose) for foot, pose in placed if pose is not None])
         if len(hull) < 3:
             return None
         closed = np.vstack([hull, hull[:1]])
@@ -286,9 +291,10 @@ class WorldRecording:
         recorder.points_columns(f"world/{role}/zmp/reference", zmp_ticks, [r for _, r in zmp])
         support_ticks, hulls, landed_ticks, landed = [], [], [], []
         self.landed[role] = []  # (a live run's, streamed, are counted again here)
+        soles = self._soles_on_floor(role, slice(0, n)) if self.physics is not None else []
         for i, k in enumerate(ticks):
             state = by_tick.get(int(k))
-            hull = self._support(role, i, state)
+            hull = self._support(role, i, state, soles[i] if i < len(soles) else None)
             if hull is not None:
                 support_ticks.append(k)
                 hulls.append([hull])

@@ -257,3 +257,49 @@ def test_series_are_named_coloured_and_in_millimetres(
     for path in ("/pair/displacement_error/x", "/network/leader_to_follower/latency_ms"):
         assert recording.static[path]["SeriesLines:names"], path
         assert recording.rows[path], path
+
+
+@pytest.fixture(scope="module")
+def physics_run(tmp_path_factory: pytest.TempPathFactory, scenario: Scenario) -> Recording:
+    """The paper's run in MuJoCo, every process recording, merged."""
+    directory = tmp_path_factory.mktemp("physics")
+    result = run_in_process(
+        scenario, run=RUN, world=WorldOptions("mujoco"), recording_dir=directory
+    )
+    assert result.status == {"follower": 0, "leader": 0}
+    return Recording(
+        merge_recordings(
+            [directory / f"{p}.rrd" for p in ("simhost", "leader", "follower")],
+            directory / "run.rrd",
+        )
+    )
+
+
+@pytest.mark.slow
+def test_in_physics_the_support_is_the_soles_on_the_floor_and_the_world_logs_its_events(
+    physics_run: Recording, scenario: Scenario
+) -> None:
+    """In MuJoCo each robot's support polygon is the hull of the soles touching the floor:
+    in single support one sole's outline (nao.SOLE_X × SOLE_Y_LEFT, within 5 % for a sole
+    rolled on its edge); the stretcher's tilt and internal force are plotted, the tilt within
+    5°; the world's event log has the grasp and the release at the plan's ticks."""
+    recording = physics_run
+    sole = (nao.SOLE_X[1] - nao.SOLE_X[0]) * (nao.SOLE_Y_LEFT[1] - nao.SOLE_Y_LEFT[0])
+    for role in ("leader", "follower"):
+        areas = [
+            shoelace(np.array(strips[0]))
+            for strips in recording.series(f"/world/{role}/support", "LineStrips3D:strips").values()
+        ]
+        single = [a for a in areas if a < 1.5 * sole]
+        assert len(single) > 300
+        assert np.median(single) == pytest.approx(sole, rel=0.01)
+        assert min(single) > 0.95 * sole and max(single) < 1.05 * sole
+    tilt = recording.series("/stretcher/tilt_deg", "Scalars:scalars")
+    assert len(tilt) > 1700 and max(v[0] for v in tilt.values()) < 5.0
+    assert recording.rows["/stretcher/internal_force_n"]
+    from simhost.world import grip_ticks
+
+    grasp, release = grip_ticks(scenario)
+    lines = {row["TextLog:text"][0]: row["tick"] for row in recording.rows["/events/simhost"]}
+    assert lines[f"simhost: tick {grasp}: stretcher grasped"] == grasp
+    assert lines[f"simhost: tick {release}: stretcher released"] == release

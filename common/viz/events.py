@@ -42,9 +42,9 @@ LEVELS = {logging.DEBUG: "DEBUG", logging.INFO: "INFO", logging.WARNING: "WARN"}
 
 
 class EventLogHandler(logging.Handler):
-    """A logger's records (INFO and up) as lines of a process's event log, at the tick
-    `tick_now()` says (the world's: its pushes, falls and grasps are logged where they
-    happen)."""
+    """A logger's records (INFO and up) as lines of a process's event log: at the record's
+    own tick (`extra={"tick": k}`: the world's grasps, pushes and falls), else at the tick
+    `tick_now()` says."""
 
     def __init__(self, recorder: RunRecorder, role: str, tick_now: Callable[[], int]) -> None:
         super().__init__(logging.INFO)
@@ -57,6 +57,8 @@ class EventLogHandler(logging.Handler):
         try:
             level = LEVELS.get(record.levelno, "ERROR")
             message = f"{self.role}: {record.getMessage()}"
-            self.recorder.text(max(self.tick_now(), 0), self.path, message, level)
+            tick = getattr(record, "tick", None)
+            tick = self.tick_now() if tick is None else int(tick)
+            self.recorder.text(max(tick, 0), self.path, message, level)
         except Exception:  # the log must never break the run
             self.handleError(record)

@@ -243,7 +243,12 @@ class MujocoWorld:
             if held:
                 self._stretcher_to_the_hands()
             self.data.eq_active[self.grips] = 1 if held else 0
-            log.info("tick %d: stretcher %s", self.tick, "grasped" if held else "released")
+            log.info(
+                "tick %d: stretcher %s",
+                self.tick,
+                "grasped" if held else "released",
+                extra={"tick": self.tick},  # the run's event log puts it at its tick
+            )
         pushed = self._push_forces(self.tick - 1)
         ramps = [(b.actuators, b.steps) for b in self.bodies.values() if b.steps is not None]
         ctrl = self.data.ctrl
@@ -270,7 +275,13 @@ class MujocoWorld:
                         np.array([*push.impulse_ns, 0.0]) / TIMESTEP_S
                     )
                     pushed = True
-                    log.info("tick %d: push of %s N·s on the %s's torso", k, push.impulse_ns, role)
+                    log.info(
+                        "tick %d: push of %s N·s on the %s's torso",
+                        k,
+                        push.impulse_ns,
+                        role,
+                        extra={"tick": k},
+                    )
         return pushed
 
     def _stretcher_to_the_hands(self) -> None:
@@ -301,7 +312,12 @@ class MujocoWorld:
             if body.fell_at_tick is None and (height < FALL_TORSO_HEIGHT_M or tilt > FALL_TILT_RAD):
                 body.fell_at_tick = k
                 log.error(
-                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad", role, k, height, tilt
+                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
+                    role,
+                    k,
+                    height,
+                    tilt,
+                    extra={"tick": k},
                 )
             com = d.subtree_com[body.torso]
             robots[role] = RobotSnapshot(
