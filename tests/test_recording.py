@@ -303,3 +303,27 @@ def test_in_physics_the_support_is_the_soles_on_the_floor_and_the_world_logs_its
     lines = {row["TextLog:text"][0]: row["tick"] for row in recording.rows["/events/simhost"]}
     assert lines[f"simhost: tick {grasp}: stretcher grasped"] == grasp
     assert lines[f"simhost: tick {release}: stretcher released"] == release
+
+
+def test_planned_footsteps_are_drawn_with_their_headings() -> None:
+    """A walk with turned steps: each planned sole's outline is the sole turned by its step's
+    heading (its long edge along the heading), and each foot's last one where the walk
+    leaves it."""
+    import math
+
+    from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming
+    from simhost.scene import sole_strip
+
+    steps = [Footstep(Foot.LEFT, 0.08, 0.05, 0.3), Footstep(Foot.RIGHT, 0.14, -0.02, 0.6)]
+    gait = GaitPlan(np.zeros(2), steps, GaitTiming(), stance_width_m=0.1, zmp_inset_m=0.01)
+    soles = planned_soles(gait)
+    assert [round(yaw, 6) for _, _, yaw in soles] == [0.0, 0.0, 0.3, 0.6, 0.6]
+    for foot, ankle, yaw in soles:
+        strip = sole_strip(foot, ankle, yaw)
+        edge = strip[1, :2] - strip[0, :2]  # the sole's long edge, along x of the foot
+        assert math.atan2(edge[1], edge[0]) == pytest.approx(yaw, abs=1e-12)
+        assert np.allclose(strip[0], strip[-1])
+    end = gait.feet_at(gait.duration_s)  # each foot's last landing is where the walk ends
+    last = {foot: ankle for foot, ankle, _ in soles}
+    for foot in Foot:
+        assert np.allclose(last[foot], end[foot][:2], atol=1e-12)
