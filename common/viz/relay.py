@@ -29,7 +29,7 @@ log = logging.getLogger("tandem.viz")
 
 QUEUE_BATCHES = 2000  # ≈ 20 s of ticks waiting for a slow viewer
 STREAM_PERIOD_S = 0.05  # wall: the child sends what it holds this often
-CLOSE_WAIT_S = 2.0  # wall: what the child may take at the end before it is killed
+CLOSE_WAIT_S = 1.0  # wall: what the child may take at the end before it is killed
 APPLICATION_ID = "tandem"
 
 
