@@ -71,9 +71,9 @@ class DemoRun:
     run: str
     directory: Path
     view: ProgressView
+    rerun: str | None = None  # what the processes are told, if not --rerun (spawn: its URL)
     children: dict[str, Child] = field(default_factory=dict)
     endpoint: str = ""
-    rerun: str | None = None  # what the processes are told (a spawned viewer: its URL)
 
     def spec(self, endpoint: str) -> RunSpec:
         o = self.options
@@ -97,9 +97,6 @@ class DemoRun:
     async def start(self) -> None:
         """Every process of the run's topology, in order, each waiting for the last to be
         ready where the topology says so."""
-        target = parse_target(self.options.rerun)
-        if target.kind == "spawn":
-            self.rerun = f"connect={await asyncio.to_thread(spawn_viewer, target.port)}"
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
         for process in processes(self.spec(self.endpoint)):
             child = Child(
@@ -219,14 +216,17 @@ class RunOutcome:
 async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     """Start the run's processes, wait for their end, gather `runs/<id>/`."""
     scenario = load_scenario(options.scenario)  # a bad file stops here, before any process
-    parse_target(options.rerun)
+    target = parse_target(options.rerun)
     run_id = options.run or _new_run_id()
     directory = options.runs_dir / run_id
     if directory.exists():
         raise DemoError(f"{directory} exists already: give another --run")
+    viewer = None  # a viewer that does not start stops the demo here, before any file
+    if target.kind == "spawn":
+        viewer = f"connect={await asyncio.to_thread(spawn_viewer, target.port)}"
     directory.mkdir(parents=True)
     write_run_key(directory / "run.key")  # this run's own: its processes tag every message
-    run = DemoRun(options, scenario, run_id, directory, view)
+    run = DemoRun(options, scenario, run_id, directory, view, rerun=viewer)
     try:
         await run.start()
         key = shlex.quote(str(directory / "run.key"))
