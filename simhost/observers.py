@@ -24,6 +24,7 @@ from common.control.metrics import (
 )
 from common.events import Progress, emit
 from common.protocol.messages import RobotState
+from common.robot.nao import JOINT_ORDER
 from simhost.world import ROLES, TickSnapshot, Timeline
 
 if TYPE_CHECKING:
@@ -62,22 +63,40 @@ class Series:
 
 
 class BodiesTrack:
-    """The robots' true CoM in the world, tick by tick (the pair's metrics and the progress
-    read it)."""
+    """The robots' true CoM in the world and the joint targets their bodies took, tick by tick
+    (the pair's metrics and the progress read the CoM; the targets let a run be compared
+    command for command, and a MuJoCo run be replayed: simhost/physics/replay.py)."""
 
-    def __init__(self, formation: FormationMatrix) -> None:
+    def __init__(self, formation: FormationMatrix, planned: Array | None = None) -> None:
         self.formation = formation
+        self.planned = planned  # (n, 2) a turning pair's formation tick by tick (com_plan.py)
         self.com = {role: Series((2,)) for role in ROLES}
+        self.targets = {role: Series((len(JOINT_ORDER),)) for role in ROLES}
+
+    def formation_at(self, n: int) -> Array:
+        """(n, 2) or (2,): what should lie between the bodies' CoMs over the first n ticks."""
+        if self.planned is None:
+            return self.formation.position_offset_m
+        index = np.minimum(np.arange(n), len(self.planned) - 1)
+        return self.planned[index]
+
+    def planned_states(self, n: int, ts_s: float) -> Array | None:
+        """(n, 3, 2) the planned formation's states (None: the constant Δ of Eq. 19)."""
+        if self.planned is None:
+            return None
+        return states_from_positions(np.asarray(self.formation_at(n)), ts_s)
 
     def on_tick(self, snapshot: TickSnapshot, states: States) -> None:
         for role, robot in snapshot.robots.items():
             self.com[role].append(robot.com_m)
+            if robot.joint_targets is not None:
+                self.targets[role].append(robot.joint_targets)
 
     def displacement_error(self) -> Array:
         """(n, 2): follower − leader − Δ of the bodies' true CoM, tick by tick."""
         leader, follower = self.com["leader"].values, self.com["follower"].values
         n = min(len(leader), len(follower))
-        return np.asarray(follower[:n] - leader[:n] - self.formation.position_offset_m)
+        return np.asarray(follower[:n] - leader[:n] - self.formation_at(n))
 
     def finish(self, states: States) -> dict[str, Any]:
         return {}
@@ -104,6 +123,7 @@ class PaperMetrics:
             states_from_positions(positions["leader"][:n], ts),
             states_from_positions(positions["follower"][:n], ts),
             self.bodies.formation,
+            self.bodies.planned_states(n, ts),
         )
         start = min(self.timeline.tick(self.timeline.task_start_s), n - 1)  # before: standing
         out: dict[str, Any] = {
@@ -183,6 +203,7 @@ class Trace:
         series: dict[str, Array] = {}
         for role in ROLES:
             series[f"{role}_com_world"] = self.bodies.com[role].values
+            series[f"{role}_joint_targets"] = self.bodies.targets[role].values
             by_tick = states[role]
             ticks = sorted(by_tick)
             series[f"{role}_tick"] = np.array(ticks)
@@ -192,6 +213,12 @@ class Trace:
             series[f"{role}_zmp_tick"] = np.array([by_tick[t].zmp_tick for t in ticks])
             series[f"{role}_com_estimate"] = np.array(
                 [(by_tick[t].com_x[0], by_tick[t].com_y[0]) for t in ticks]
+            )
+            estimate = [(by_tick[t].com_x, by_tick[t].com_y) for t in ticks]  # (m, axis, 3)
+            series[f"{role}_com_estimate_state"] = (  # (m, 3, 2): x, ẋ, ẍ per axis, own frame
+                np.transpose(np.array(estimate, dtype=float), (0, 2, 1))
+                if estimate
+                else np.zeros((0, 3, 2))
             )
         if self.physics is not None:
             p = self.physics
@@ -204,6 +231,5 @@ class Trace:
                 series[f"{role}_feet_world"] = p.feet[role].values
                 series[f"{role}_true_cop"] = p.true_cops_own(role)
                 series[f"{role}_torso_z_axis"] = p.torso[role].values
-                series[f"{role}_joint_targets"] = p.targets[role].values
         np.savez(self.path, **series)  # type: ignore[arg-type]
         return {}

@@ -8,18 +8,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from common.clock import SIM_EPOCH, from_datetime
 from common.protocol.keys import RunKeys
+from common.robot.com_plan import planned_formation
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.transport.session import Bus, ZenohSession
 from common.viz.events import EventLogHandler
 from common.viz.recorder import RunRecorder
+from simhost.goal import GoalMetrics, planned_end
 from simhost.lockstep import LockstepLoop, LockstepOptions
 from simhost.observers import BodiesTrack, Observer, PaperMetrics, ProgressReport, Trace
 from simhost.physics.track import PhysicsTrack
 from simhost.recording import WorldRecording
 from simhost.scene import log_scene
-from simhost.world import Timeline, World
+from simhost.world import ROLES, Timeline, World
 
 log = logging.getLogger("tandem.world")
 
@@ -34,6 +37,18 @@ class WorldOptions:
     grasp: bool = True  # the hands hold the stretcher between grasp and release
     friction: float | None = None  # None: the scenario's
     drawn: bool = True  # the LIPM world poses its bodies for the recording (else none)
+
+
+def world_refusals(scenario: Scenario, kind: str) -> list[str]:
+    """What a world cannot play of a scenario, each naming its field (none: it plays it all);
+    build_world raises WorldRefusalError with these."""
+    if kind == "lipm":
+        from simhost.lipm_world import refusals
+
+        return refusals(scenario)
+    from simhost.physics.placement import stretcher_refusals
+
+    return stretcher_refusals(scenario)
 
 
 def build_world(scenario: Scenario, options: WorldOptions) -> World:
@@ -52,13 +67,19 @@ def observers_for(
 ) -> list[Observer]:
     """What simhost keeps of a run: the metrics, the progress, the trace (beside the metrics
     file), the recording."""
-    bodies = BodiesTrack(world.scenario.formation)
+    scenario = world.scenario
+    planned = None
+    if scenario.turns:
+        planned = planned_formation(scenario, scenario.task_actions(from_datetime(SIM_EPOCH)))
+    bodies = BodiesTrack(scenario.formation, planned)
     physics = world.physics_track()
     observers: list[Observer] = [
         bodies,
         PaperMetrics(bodies, timeline),
         ProgressReport(bodies, timeline),
     ]
+    ends = {role: planned_end(scenario.gait_of(role), world.pose(role)) for role in ROLES}
+    observers.append(GoalMetrics(ends))
     if physics is not None:
         observers.append(physics)
     if metrics_out is not None:

@@ -32,7 +32,7 @@ from common.viz.columns import Sample
 from common.viz.recorder import RunRecorder
 from common.viz.style import COM_COLOUR, REFERENCE_COLOUR, ROBOT_COLOURS, lighter
 from simhost.observers import BodiesTrack, Series, States
-from simhost.scene import LIFT_M, sole_strip
+from simhost.walk_view import LIFT_M, on_floor, sole_outline
 from simhost.world import ROLES, TickSnapshot, World
 
 if TYPE_CHECKING:
@@ -47,19 +47,6 @@ def foot_yaw(quaternion_wxyz: Array) -> float:
     """The yaw (rad) of a body's orientation, about the world's z."""
     w, x, y, z = (float(v) for v in quaternion_wxyz)
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-
-
-def pair_series(coms: list[Array], ts_s: float, world: World) -> list[Array]:
-    """The pair's displacement (mm), velocity (mm/s) and acceleration (m/s²) errors (n, 2)
-    from both bodies' true CoM (n, 2) each, the leader's first, by central differences
-    (Eqs. 19–20)."""
-    leader_xy, follower_xy = coms
-    pair = pair_errors(
-        states_from_positions(leader_xy, ts_s),
-        states_from_positions(follower_xy, ts_s),
-        world.scenario.formation,
-    )
-    return [pair.displacement_m * MM, pair.velocity_mps * MM, pair.acceleration_mps2]
 
 
 PAIR_PATHS = ("pair/displacement_error", "pair/velocity_error", "pair/acceleration_error")
@@ -159,9 +146,7 @@ class WorldRecording:
         if i >= PAIR_WINDOW - 1:
             window = slice(i - PAIR_WINDOW + 1, i + 1)
             centre = k - PAIR_WINDOW // 2
-            series = pair_series(
-                [self._com(r, window)[:, :2] for r in ROLES], self.ts_s, self.world
-            )
+            series = self._pair(window)
             for path, values in zip(PAIR_PATHS, series, strict=True):
                 for j, axis in enumerate("xy"):
                     out.append(
@@ -175,6 +160,20 @@ class WorldRecording:
             self.recorder.live_sample(k, sample)
 
     # --- what a tick's books say ----------------------------------------------------------
+    def _pair(self, ticks: slice) -> list[Array]:
+        """The pair's displacement (mm), velocity (mm/s) and acceleration (m/s²) errors (n, 2)
+        over a range of booked ticks, from both bodies' true CoM by central differences
+        (Eqs. 19–20), against the formation (a turning pair's as planned, tick by tick)."""
+        leader, follower = (self._com(r, ticks)[:, :2] for r in ROLES)
+        planned = self.bodies.planned_states(ticks.stop, self.ts_s)
+        pair = pair_errors(
+            states_from_positions(leader, self.ts_s),
+            states_from_positions(follower, self.ts_s),
+            self.world.scenario.formation,
+            None if planned is None else planned[ticks],
+        )
+        return [pair.displacement_m * MM, pair.velocity_mps * MM, pair.acceleration_mps2]
+
     def _com(self, role: str, ticks: slice) -> Array:
         """(n, 3) the robot's true CoM over a range of booked ticks (world frame)."""
         xy = self.bodies.com[role].values[ticks]
@@ -227,8 +226,7 @@ class WorldRecording:
             hull = support_polygon([(foot, *pose) for foot, pose in placed if pose is not None])
         if len(hull) < 3:
             return None
-        closed = np.vstack([hull, hull[:1]])
-        return np.column_stack([closed, np.full(len(closed), LIFT_M)])
+        return on_floor(np.vstack([hull, hull[:1]]))
 
     def _landing(
         self, role: str, i: int, before: RobotState | None, now: RobotState | None
@@ -239,7 +237,7 @@ class WorldRecording:
             return None
         swing = Foot(before.support).other
         pose = self._foot(role, swing, i)
-        return None if pose is None else sole_strip(swing, *pose)
+        return None if pose is None else on_floor(sole_outline(swing, *pose))
 
     # --- the end --------------------------------------------------------------------------
     def finish(self, states: States) -> dict[str, Any]:
@@ -259,11 +257,8 @@ class WorldRecording:
                 )
         for role in ROLES:
             self._robot_columns(role, ticks, states[role])
-        coms = [self._com(r, slice(0, n))[:, :2] for r in ROLES]
         if n >= 3:
-            for path, values in zip(
-                PAIR_PATHS, pair_series(coms, self.ts_s, self.world), strict=True
-            ):
+            for path, values in zip(PAIR_PATHS, self._pair(slice(0, n)), strict=True):
                 for j, axis in enumerate("xy"):
                     recorder.scalar_columns(f"{path}/{axis}", ticks, values[:, j])
         if self.physics is not None:

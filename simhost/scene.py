@@ -1,6 +1,6 @@
 """What the world's recording draws once: the frame convention, the floor tilted as the
-scenario's slope, every body's shapes in its owner's colour, both robots' planned footsteps,
-the plotted series' names and colours, and the viewer's layout.
+scenario's slope, every body's shapes in its owner's colour, both robots' planned walks
+(simhost/walk_view.py), the plotted series' names and colours, and the viewer's layout.
 
 The world's frame is the floor's (simhost/floor.py): `world` carries the floor's rotation into
 the true vertical, so the floor, the robots and everything on it lean as the slope does, and the
@@ -13,20 +13,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from common.control.gait import Foot, GaitPlan, PhaseKind
-from common.control.lipm import Array
-from common.control.support import sole_corners_m
 from common.viz.blueprint import RunLayout, camera_for
 from common.viz.recorder import RunRecorder
-from common.viz.style import (
-    FLOOR_COLOUR,
-    REFERENCE_COLOUR,
-    ROBOT_COLOURS,
-    body_colour,
-    lighter,
-    world_series,
-)
+from common.viz.style import FLOOR_COLOUR, body_colour, world_series
 from simhost.floor import floor_rotation
+from simhost.walk_view import log_walks
 from simhost.world import ROLES, World
 
 if TYPE_CHECKING:
@@ -34,27 +25,6 @@ if TYPE_CHECKING:
 
 FLOOR_MARGIN_M = 0.6  # the floor drawn this far beyond the robots' feet
 FLOOR_THICKNESS_M = 0.01
-LIFT_M = 0.001  # lines on the floor drawn this far above it
-
-
-def planned_soles(gait: GaitPlan) -> list[tuple[Foot, Array, float]]:
-    """Every place a foot stands in a walk, own frame: each foot at the start, then each
-    landing — (foot, ankle (x, y) m, yaw rad)."""
-    start = gait.feet_at(0.0)
-    yaws = gait.feet_yaw_at(0.0)
-    soles = [(foot, start[foot][:2], yaws[foot]) for foot in Foot]
-    for phase in gait.phases:
-        if phase.kind is PhaseKind.SINGLE:
-            assert phase.swing is not None and phase.swing_to is not None
-            soles.append((phase.swing, phase.swing_to, phase.swing_yaw_to_rad))
-    return soles
-
-
-def sole_strip(foot: Foot, ankle_xy: Array, yaw_rad: float) -> Array:
-    """(5, 3) a sole's outline as a closed strip on the floor (the frame of ankle_xy)."""
-    corners = sole_corners_m(foot, ankle_xy, yaw_rad)
-    closed = np.vstack([corners, corners[:1]])
-    return np.column_stack([closed, np.full(len(closed), LIFT_M)])
 
 
 def log_scene(world: World, recorder: RunRecorder, physical: bool) -> None:
@@ -65,30 +35,8 @@ def log_scene(world: World, recorder: RunRecorder, physical: bool) -> None:
     scenario = world.scenario
     recorder.static("/", "ViewCoordinates.RIGHT_HAND_Z_UP")
     recorder.static("world", "Transform3D", mat3x3=floor_rotation(scenario.world.floor_slope_deg))
-    feet: list[Array] = []
-    for role in ROLES:
-        pose = world.pose(role)
-        soles = planned_soles(scenario.gait_of(role))
-        strips = [
-            sole_strip(foot, pose.to_world(ankle), pose.theta_rad + yaw)
-            for foot, ankle, yaw in soles
-        ]
-        feet.extend(strip[:, :2] for strip in strips)
-        recorder.static(
-            f"world/{role}/footsteps/planned",
-            "LineStrips3D",
-            strips=strips,
-            colors=[lighter(ROBOT_COLOURS[role], 0.6)],
-            radii=0.0015,
-        )
-        targets = pose.to_world(np.array([step.point for step in scenario.gait_of(role).footsteps]))
-        recorder.static(
-            f"world/{role}/footsteps/zmp_targets",
-            "Points3D",
-            positions=np.column_stack([targets, np.full(len(targets), LIFT_M)]),
-            colors=[REFERENCE_COLOUR],
-            radii=0.004,
-        )
+    walks = {role: (scenario.gait_of(role), world.pose(role)) for role in ROLES}
+    feet = log_walks(recorder, walks)
     everything = np.concatenate(feet)
     low, high = everything.min(axis=0) - FLOOR_MARGIN_M, everything.max(axis=0) + FLOOR_MARGIN_M
     recorder.static(

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 from common.clock import SIM_EPOCH, from_datetime
 from common.control.formation import Pose2
 from common.control.lipm import Array
+from common.errors import TandemError
 from common.protocol.codec import Header
 from common.protocol.messages import Sensors
 from common.robot.task import task_end_ns
@@ -24,6 +25,10 @@ if TYPE_CHECKING:
     from simhost.physics.track import PhysicsTrack
 
 ROLES = ("leader", "follower")
+
+
+class WorldRefusalError(TandemError):
+    """The world cannot play a scenario as written; says which field and why."""
 
 
 @dataclass(frozen=True)
@@ -62,9 +67,12 @@ class Timeline:
 
 def grip_ticks(scenario: Scenario) -> tuple[int, int]:
     """The ticks at which the hands close on the stretcher's handles (the grasp's end) and
-    open (the release), from the plan's actions."""
+    open (the release), from the plan's actions; (-1, -1) when the plan never grasps (a robot
+    walking alone)."""
     epoch_ns = from_datetime(SIM_EPOCH)
     by_command = {a.command: a for a in scenario.task_actions(epoch_ns)}
+    if "grasp" not in by_command:
+        return -1, -1
     grasp = by_command["grasp"]
     end_ns = from_datetime(grasp.execute_at) + grasp.params.get("duration_s", 0.0) * 1e9
     release_ns = from_datetime(by_command["release"].execute_at)
@@ -78,6 +86,7 @@ class RobotSnapshot:
 
     com_m: Array  # (2,) its true CoM
     feet_m: Array | None = None  # (2, 2) the left and right ankles' (x, y)
+    feet_yaw_rad: Array | None = None  # (2,) the left and right feet's yaw
     torso_z_axis: Array | None = None  # (3,) the torso's up axis
     tilt_rad: float = 0.0  # the torso's lean from the true vertical
     fell: bool = False

@@ -19,8 +19,9 @@ from common.scenario import Scenario, load_scenario
 from common.viz.recorder import merge_recordings
 from deploy.demo import DemoError, recording_of
 from deploy.inprocess import run_in_process
+from simhost.physics.placement import robot_pose
 from simhost.process import WorldOptions
-from simhost.scene import planned_soles
+from simhost.walk_view import sole_outlines
 
 from .conftest import PAPER_SCENARIO
 
@@ -207,7 +208,7 @@ def test_landed_footsteps_are_where_the_plan_puts_them(
         landed = recording.series(f"/world/{role}/footsteps/landed", "LineStrips3D:strips")
         last = landed[max(landed)]
         planned = recording.static[f"/world/{role}/footsteps/planned"]["LineStrips3D:strips"]
-        steps = planned_soles(scenario.gait_of(role))[2:]  # after the two standing feet
+        steps = sole_outlines(scenario.gait_of(role), robot_pose(scenario, role))  # landings
         assert len(last) == len(steps) == 7
         for strip, plan in zip(last, planned[2:], strict=True):
             got, want = np.array(strip)[:4, :2], np.array(plan)[:4, :2]
@@ -306,24 +307,27 @@ def test_in_physics_the_support_is_the_soles_on_the_floor_and_the_world_logs_its
 
 
 def test_planned_footsteps_are_drawn_with_their_headings() -> None:
-    """A walk with turned steps: each planned sole's outline is the sole turned by its step's
-    heading (its long edge along the heading), and each foot's last one where the walk
-    leaves it."""
+    """A walk with turned steps, by a robot turned half round: each landing's outline is its
+    sole turned by the step's heading and the robot's (its long edge along both), closed, and
+    each foot's last one round the ankle where the walk leaves it."""
     import math
 
+    from common.control.formation import Pose2
     from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming
-    from simhost.scene import sole_strip
+    from common.control.support import margin_inside
 
     steps = [Footstep(Foot.LEFT, 0.08, 0.05, 0.3), Footstep(Foot.RIGHT, 0.14, -0.02, 0.6)]
     gait = GaitPlan(np.zeros(2), steps, GaitTiming(), stance_width_m=0.1, zmp_inset_m=0.01)
-    soles = planned_soles(gait)
-    assert [round(yaw, 6) for _, _, yaw in soles] == [0.0, 0.0, 0.3, 0.6, 0.6]
-    for foot, ankle, yaw in soles:
-        strip = sole_strip(foot, ankle, yaw)
-        edge = strip[1, :2] - strip[0, :2]  # the sole's long edge, along x of the foot
-        assert math.atan2(edge[1], edge[0]) == pytest.approx(yaw, abs=1e-12)
-        assert np.allclose(strip[0], strip[-1])
-    end = gait.feet_at(gait.duration_s)  # each foot's last landing is where the walk ends
-    last = {foot: ankle for foot, ankle, _ in soles}
+    pose = Pose2(1.0, 0.2, math.pi)
+    outlines = sole_outlines(gait, pose)
+    headings = [step.heading_rad for step in gait.footsteps]
+    assert headings == [0.3, 0.6, 0.6]  # the closing step keeps the last heading
+    for outline, heading in zip(outlines, headings, strict=True):
+        edge = outline[1] - outline[0]  # the sole's long edge, along the foot's x
+        turn = math.atan2(edge[1], edge[0]) - (heading + pose.theta_rad)
+        assert math.remainder(turn, 2 * math.pi) == pytest.approx(0.0, abs=1e-12)
+        assert np.allclose(outline[0], outline[-1])
+    end = gait.feet_at(gait.duration_s)  # each foot's last outline is round its last ankle
+    last = {step.foot: o for step, o in zip(gait.footsteps, outlines, strict=True)}
     for foot in Foot:
-        assert np.allclose(last[foot], end[foot][:2], atol=1e-12)
+        assert margin_inside(last[foot][:4], pose.to_world(end[foot][:2])) > 0.01

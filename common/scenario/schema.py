@@ -64,7 +64,11 @@ class FormationSettings(Table, frozen=True):
 class GaitSettings(Table, frozen=True):
     """`[gait]`: the leader's walk in its frame."""
 
-    footsteps_m: list[Footstep]  # ZMP target of each landing, alternately left and right
+    footsteps_m: list[Footstep] = []  # ZMP target of each landing, alternately left and right
+    goal: tuple[float, float, float] | None = None  # x m, y m, heading deg: walk there instead
+    waypoints: list[tuple[float, float, float]] = []  # poses the walk to the goal passes first
+    pivot: Literal["pair", "self"] = "pair"  # what the pair's walk turns about
+    max_separation_m: Positive = 0.11  # a planned step's widest ankle separation (NAO: 0.16)
     start_zmp_m: Vec2 = (0.0, 0.0)
     first_foot: Literal["left", "right"] = "left"
     stance_width_m: Positive = 0.06
@@ -87,11 +91,10 @@ class Push(Table, frozen=True):
 class BodySettings(Table, frozen=True):
     """`[world.leader]`, `[world.follower]`: how one body differs from its robot's model."""
 
-    com_height_m: Positive | None = None  # None: the model's
+    com_height_m: Positive | None = None  # the body's true CoM height (None: the model's)
     zmp_offset_m: Vec2 = (0.0, 0.0)
     pushes: list[Push] = []
     mass_kg: Positive = 5.305
-    com_raise_m: float = 0.0
 
 
 class WorldSettings(Table, frozen=True):
@@ -101,7 +104,6 @@ class WorldSettings(Table, frozen=True):
     zmp_noise_std_m: NonNegative = 0.0  # FSR centre-of-pressure noise, per axis
     friction: Positive = 1.0
     seed: int = 0
-    preroll_s: NonNegative = 3.0  # LIPM world: standing under control before the plan starts
     stretcher_mass_kg: Positive = 0.5
     stretcher_length_m: Positive = 1.0
     leader: BodySettings = msgspec.field(default_factory=BodySettings)
@@ -125,6 +127,7 @@ class TaskSettings(Table, frozen=True):
     place_s: NonNegative = 1.0
     release_s: NonNegative = 1.0
     final_stand_s: NonNegative = 1.0
+    carry: bool = True  # grasp, lift, and place the stretcher around the walk
 
 
 class LinkSettings(Table, frozen=True):

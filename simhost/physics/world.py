@@ -21,7 +21,7 @@ import numpy as np
 
 from common.control.formation import Pose2
 from common.control.lipm import Array
-from common.plant import NAO_MASS_KG
+from common.plant import NAO_MASS_KG, push_tick
 from common.protocol.codec import Header
 from common.protocol.messages import Sensors
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
@@ -115,6 +115,8 @@ class MujocoWorld:
             role: np.random.default_rng([scenario.world.seed, i]) for i, role in enumerate(ROLES)
         }
         self.grasp_tick, self.release_tick = grip_ticks(scenario)
+        if self.grasp_tick < 0:  # walking alone: the hands never close
+            self.grasp = False
         self.tick = 0
         self.ts_s = scenario.model.ts_s
         self.substeps = max(1, round(self.ts_s / TIMESTEP_S))
@@ -165,11 +167,13 @@ class MujocoWorld:
 
     def _scale_masses(self) -> None:
         """`[world.<role>] mass_kg`: the body is that heavy (every link scaled, the CoM where
-        it was) while the robot's own model keeps NAO's mass. `com_raise_m`: the whole body's
-        CoM sits that much higher (lower, < 0) than the robot's link table puts it — the
-        torso's and the head's CoMs moved up by raise · M / (m_torso + m_head). `zmp_offset_m`
-        (x, y, the robot's frame): the whole body's CoM sits that far from where the link
-        table puts it, so that standing its ZMP does (the torso's and head's CoMs moved)."""
+        it was) while the robot's own model keeps NAO's mass. `com_height_m`: the body's true
+        CoM height when the robot puts its modelled CoM at the model's (`[model]
+        com_height_m`): the whole body's CoM sits the difference higher (lower, < 0) than the
+        robot's link table puts it — the torso's and the head's CoMs moved up by
+        raise · M / (m_torso + m_head). `zmp_offset_m` (x, y, the robot's frame): the whole
+        body's CoM sits that far from where the link table puts it, so that standing its ZMP
+        does (the torso's and head's CoMs moved)."""
         m = self.model
         for role in ROLES:
             body = self.scenario.body_of(role)
@@ -178,7 +182,9 @@ class MujocoWorld:
             if abs(scale - 1.0) > 1e-9:
                 m.body_mass[ids] *= scale
                 m.body_inertia[ids] *= scale
-            shift = np.array([*body.zmp_offset_m, body.com_raise_m])
+            height = body.com_height_m
+            raise_m = 0.0 if height is None else height - self.scenario.model.com_height_m
+            shift = np.array([*body.zmp_offset_m, raise_m])
             if np.any(shift != 0.0):
                 upper = [m.body(f"{role}_{name}").id for name in ("torso", "head")]
                 share = m.body_mass[ids].sum() / m.body_mass[upper].sum()
@@ -263,14 +269,14 @@ class MujocoWorld:
 
     def _push_forces(self, k: int) -> bool:
         """Pushes of the scenario (`[world.<role>] pushes`, time from the walk's start, impulse
-        in the leader's frame) due in tick k: each as a force on its robot's torso for one
-        physics step (F = J / dt). True when one is applied."""
-        t0 = k * self.ts_s - self.timeline.walk_start_s
-        t1 = t0 + self.ts_s
+        in the leader's frame) due in tick k (the tick nearest the walk's start plus its time,
+        common/plant.py push_tick): each as a force on its robot's torso for one physics step
+        (F = J / dt). True when one is applied."""
+        walk = self.timeline.tick(self.timeline.walk_start_s)
         pushed = False
         for role, body in self.bodies.items():
             for push in self.scenario.body_of(role).pushes:
-                if t0 <= push.time_s < t1:
+                if walk + push_tick(push.time_s, self.ts_s) == k:
                     self.data.xfrc_applied[body.torso, :3] += (
                         np.array([*push.impulse_ns, 0.0]) / TIMESTEP_S
                     )
@@ -323,6 +329,7 @@ class MujocoWorld:
             robots[role] = RobotSnapshot(
                 com_m=com[:2].copy(),
                 feet_m=d.xpos[body.feet_ids, :2].copy(),
+                feet_yaw_rad=np.arctan2(d.xmat[body.feet_ids, 3], d.xmat[body.feet_ids, 0]),
                 torso_z_axis=z_axis,
                 tilt_rad=tilt,
                 fell=body.fell_at_tick is not None,
