@@ -48,7 +48,7 @@ from common.scenario import Scenario
 from common.scenario.schema import BodySettings
 from simhost.lipm_bodies import KinematicBodies
 from simhost.physics.placement import SIDE_OF, robot_pose, stance
-from simhost.world import ROLES, RobotSnapshot, TickSnapshot, WorldRefusalError, grip_ticks
+from simhost.world import ROLES, RobotSnapshot, TickSnapshot, Timeline, WorldRefusalError
 
 log = logging.getLogger("tandem.world")
 
@@ -172,7 +172,7 @@ class LipmWorld:
         self.scenario = scenario
         self.drawn = KinematicBodies(scenario) if drawn else None  # ≈ 0.1 ms a tick
         self.body_names: list[str] = self.drawn.body_names if self.drawn else []
-        self.grasp_tick, self.release_tick = grip_ticks(scenario)
+        self.grasp_tick, self.release_tick = Timeline.of(scenario).grip_ticks or (-1, -1)
         self.destination_xy: tuple[float, float] | None = None
         self.ts_s = scenario.model.ts_s
         self.friction_max = {role: 0.0 for role in ROLES}

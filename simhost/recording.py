@@ -10,14 +10,17 @@ The plots: each robot's true CoM in its own frame, the pair's CoM errors (the pa
 29–31, Eq. 20), and in physics the torsos' and the stretcher's tilt and the stretcher's
 internal force.
 
-Saved (`--rerun save`), a tick only appends to the books; everything is derived and sent as
-columns at the end. Live, each tick's part is derived from the same functions at once and
-handed to the recorder's live stream.
+Saved (`--rerun save`), a tick only appends to the books; the booked ticks are derived and sent
+as columns every SEND_EVERY_S of wall time (all but the last LAG_TICKS, whose robot states may
+still be on their way) and at the end, so a world killed mid-run keeps all but the last
+seconds. Live, each tick's part is also derived from the same functions at once and handed to
+the recorder's live stream.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -29,7 +32,7 @@ from common.control.support import convex_hull, support_polygon
 from common.protocol.messages import RobotState
 from common.robot.links import SOLE_BOX_HALF_Z
 from common.viz.columns import Sample
-from common.viz.recorder import RunRecorder
+from common.viz.recorder import SEND_EVERY_S, RunRecorder
 from common.viz.style import COM_COLOUR, REFERENCE_COLOUR, ROBOT_COLOURS, lighter
 from simhost.observers import BodiesTrack, Series, States
 from simhost.walk_view import LIFT_M, on_floor, sole_outline
@@ -40,6 +43,7 @@ if TYPE_CHECKING:
 
 ZMP_LIFT_M = 2 * SOLE_BOX_HALF_Z + 0.002  # the ZMP drawn on top of the soles, not under them
 PAIR_WINDOW = 5  # ticks: the central differences of a tick's acceleration reach two ticks out
+LAG_TICKS = 50  # the newest ticks wait for the next send: a robot's state may lag the world
 MM = 1000.0
 
 
@@ -79,8 +83,11 @@ class WorldRecording:
             }
             for role in ROLES
         }
-        self.landed: dict[str, list[Array]] = {role: [] for role in ROLES}
-        self.sent = False  # the columns went (once: at the end, or when interrupted)
+        self.landed: dict[str, list[Array]] = {role: [] for role in ROLES}  # (live)
+        self.landed_sent: dict[str, list[Array]] = {role: [] for role in ROLES}  # (the file)
+        self.sent = 0  # booked ticks sent as columns
+        self.finished = False  # the last columns went (once: at the end, or when interrupted)
+        self._sent_at = time.monotonic()
         if recorder.enabled:
             self._styles()
 
@@ -112,6 +119,10 @@ class WorldRecording:
             )
         if self.recorder.live:
             self._live(snapshot, states)
+        if time.monotonic() - self._sent_at >= SEND_EVERY_S:
+            self._send(states, len(self.ticks) - LAG_TICKS)
+            self.recorder.stream.flush(timeout_sec=0.0)
+            self._sent_at = time.monotonic()
 
     def _live(self, snapshot: TickSnapshot, states: States) -> None:
         """This tick's part of everything `finish` sends, to the live viewer."""
@@ -239,67 +250,81 @@ class WorldRecording:
         pose = self._foot(role, swing, i)
         return None if pose is None else on_floor(sole_outline(swing, *pose))
 
-    # --- the end --------------------------------------------------------------------------
+    # --- the columns ---------------------------------------------------------------------
     def finish(self, states: States) -> dict[str, Any]:
-        """Everything booked, as columns (once)."""
-        recorder = self.recorder
-        if not recorder.enabled or not self.ticks or self.sent:
+        """What is booked and not sent yet, as columns (once: at the end, or when
+        interrupted)."""
+        if not self.recorder.enabled or self.finished:
             return {}
-        self.sent = True
-        ticks = np.array(self.ticks)
-        n = len(ticks)
-        if self.poses is not None and self.poses.count:
-            poses = self.poses.values
-            for i, name in enumerate(self.names):
-                wxyz = poses[:n, i, 3:]
-                recorder.pose_columns(
-                    f"world/bodies/{name}", ticks[:n], poses[:n, i, :3], wxyz[:, [1, 2, 3, 0]]
-                )
-        for role in ROLES:
-            self._robot_columns(role, ticks, states[role])
-        if n >= 3:
-            for path, values in zip(PAIR_PATHS, self._pair(slice(0, n)), strict=True):
-                for j, axis in enumerate("xy"):
-                    recorder.scalar_columns(f"{path}/{axis}", ticks, values[:, j])
-        if self.physics is not None:
-            rows = self.physics.stretcher.values[:n]
-            recorder.scalar_columns(
-                "stretcher/tilt_deg", ticks[: len(rows)], np.degrees(rows[:, 1])
-            )
-            recorder.scalar_columns("stretcher/internal_force_n", ticks[: len(rows)], rows[:, 2])
-        report = recorder.live_report()
+        self.finished = True
+        self._send(states, len(self.ticks))
+        report = self.recorder.live_report()
         return {} if report is None else {"recording": {"simhost_live": report}}
 
-    def _robot_columns(self, role: str, ticks: Array, by_tick: dict[int, RobotState]) -> None:
-        """One robot's 3D series and its plotted true CoM and tilt, whole."""
-        recorder, n = self.recorder, len(ticks)
-        com = self._com(role, slice(0, n))
+    def _send(self, states: States, upto: int) -> None:
+        """Booked ticks [sent, upto) as columns."""
+        a, b = self.sent, upto
+        if b <= a:
+            return
+        recorder, ticks = self.recorder, np.array(self.ticks[a:b])
+        if self.poses is not None and self.poses.count >= b:
+            poses = self.poses.values[a:b]
+            for i, name in enumerate(self.names):
+                wxyz = poses[:, i, 3:]
+                recorder.pose_columns(
+                    f"world/bodies/{name}", ticks, poses[:, i, :3], wxyz[:, [1, 2, 3, 0]]
+                )
+        for role in ROLES:
+            self._robot_columns(role, a, ticks, states[role])
+        # central differences: a window reaching past both ends gives each tick its full value
+        start, stop = max(0, a - PAIR_WINDOW), min(len(self.ticks), b + PAIR_WINDOW)
+        if stop - start >= 3:
+            series = self._pair(slice(start, stop))
+            for path, values in zip(PAIR_PATHS, series, strict=True):
+                for j, axis in enumerate("xy"):
+                    recorder.scalar_columns(
+                        f"{path}/{axis}", ticks, values[a - start : b - start, j]
+                    )
+        if self.physics is not None:
+            rows = self.physics.stretcher.values[a:b]
+            at = ticks[: len(rows)]
+            recorder.scalar_columns("stretcher/tilt_deg", at, np.degrees(rows[:, 1]))
+            recorder.scalar_columns("stretcher/internal_force_n", at, rows[:, 2])
+        self.sent = b
+
+    def _robot_columns(
+        self, role: str, a: int, ticks: Array, by_tick: dict[int, RobotState]
+    ) -> None:
+        """One robot's 3D series and its plotted true CoM and tilt over the booked ticks from
+        a on (`ticks`)."""
+        recorder, b = self.recorder, a + len(ticks)
+        com = self._com(role, slice(a, b))
         recorder.points_columns(f"world/{role}/com", ticks, list(com[:, None, :]))
         recorder.strips_columns(f"world/{role}/com_line", ticks, [[self._drop(c)] for c in com])
         own = self.world.pose(role).to_local(com[:, :2]) * MM
         for j, axis in enumerate("xy"):
             recorder.scalar_columns(f"{role}/com/{axis}/true", ticks, own[:, j])
-        reported = sorted(by_tick)
+        reported = [t for t in sorted(by_tick) if ticks[0] <= t <= ticks[-1]]
         zmp = [self._zmp(role, by_tick, by_tick[t]) for t in reported]
         zmp_ticks = [by_tick[t].zmp_tick for t in reported]
         recorder.points_columns(f"world/{role}/zmp/measured", zmp_ticks, [m for m, _ in zmp])
         recorder.points_columns(f"world/{role}/zmp/reference", zmp_ticks, [r for _, r in zmp])
         support_ticks, hulls, landed_ticks, landed = [], [], [], []
-        self.landed[role] = []  # (a live run's, streamed, are counted again here)
-        soles = self._soles_on_floor(role, slice(0, n)) if self.physics is not None else []
-        for i, k in enumerate(ticks):
+        so_far = self.landed_sent[role]
+        soles = self._soles_on_floor(role, slice(a, b)) if self.physics is not None else []
+        for j, k in enumerate(ticks):
             state = by_tick.get(int(k))
-            hull = self._support(role, i, state, soles[i] if i < len(soles) else None)
+            hull = self._support(role, a + j, state, soles[j] if j < len(soles) else None)
             if hull is not None:
                 support_ticks.append(k)
                 hulls.append([hull])
-            landing = self._landing(role, i, by_tick.get(int(k) - 1), state)
+            landing = self._landing(role, a + j, by_tick.get(int(k) - 1), state)
             if landing is not None:
-                self.landed[role].append(landing)
+                so_far.append(landing)
                 landed_ticks.append(k)
-                landed.append(list(self.landed[role]))
+                landed.append(list(so_far))
         recorder.strips_columns(f"world/{role}/support", support_ticks, hulls)
         recorder.strips_columns(f"world/{role}/footsteps/landed", landed_ticks, landed)
         if self.physics is not None:
-            tilt = self.physics.tilt[role].values[:n]
+            tilt = self.physics.tilt[role].values[a:b]
             recorder.scalar_columns(f"{role}/tilt_deg", ticks[: len(tilt)], np.degrees(tilt))

@@ -27,6 +27,7 @@ from .conftest import PAPER_SCENARIO
 
 RUN = "recorded"
 FLOAT32_M = 1e-6  # positions are stored as float32: ≈ 6e-8 m at 0.5 m, with margin
+SEND_OFTEN_S = 0.1  # wall: the recorders' sends, far more often than the default second
 
 
 class Recording:
@@ -82,15 +83,20 @@ def scenario() -> Scenario:
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory: pytest.TempPathFactory, scenario: Scenario) -> tuple[Recording, Any]:
-    """The paper's run in the LIPM world, every process recording, merged as the demo does."""
+    """The paper's run in the LIPM world, every process recording, merged as the demo does;
+    each process sends what it buffered every 0.1 s (many sends: none may lose or repeat a
+    tick)."""
     directory = tmp_path_factory.mktemp("recording")
-    result = run_in_process(
-        scenario,
-        run=RUN,
-        world=WorldOptions("lipm"),
-        metrics_out=directory / "world.json",
-        recording_dir=directory,
-    )
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr("common.viz.recorder.SEND_EVERY_S", SEND_OFTEN_S)
+        patch.setattr("simhost.recording.SEND_EVERY_S", SEND_OFTEN_S)
+        result = run_in_process(
+            scenario,
+            run=RUN,
+            world=WorldOptions("lipm"),
+            metrics_out=directory / "world.json",
+            recording_dir=directory,
+        )
     assert result.status == {"follower": 0, "leader": 0}
     merged = merge_recordings(
         [directory / f"{p}.rrd" for p in ("simhost", "leader", "follower")], directory / "run.rrd"
@@ -171,6 +177,30 @@ def test_com_and_measured_zmp_are_where_the_world_and_the_robots_put_them(
         expected = dict(zip(trace[f"{role}_zmp_tick"].tolist(), world, strict=True))  # the last
         got = np.array([zmp[t][0][:2] for t in expected])
         np.testing.assert_allclose(got, np.array(list(expected.values())), atol=FLOAT32_M)
+
+
+def test_the_pair_s_errors_are_every_tick_s_from_the_bodies_truth(
+    run: tuple[Recording, Any], scenario: Scenario
+) -> None:
+    """The pair's displacement and velocity errors (Eqs. 19–20) have one row per tick of the
+    run, each that tick's from the world's trace of both true CoMs: follower − leader − Δ, and
+    its central difference less Δv — whatever ticks the sends fell between (mm, mm/s)."""
+    recording, trace = run
+    diff = trace["follower_com_world"] - trace["leader_com_world"]
+    _, _, dv, _ = scenario.formation.delta
+    expected = {
+        "displacement_error": 1e3 * (diff - scenario.formation.position_offset_m),
+        "velocity_error": 1e3 * (np.gradient(diff, scenario.model.ts_s, axis=0) - [dv, 0.0]),
+    }
+    for name, values in expected.items():
+        for j, axis in enumerate("xy"):
+            rows = [
+                (row["tick"], row["Scalars:scalars"][0])
+                for row in recording.rows[f"/pair/{name}/{axis}"]
+            ]
+            assert [tick for tick, _ in rows] == list(range(len(values))), name
+            got = np.array([v for _, v in rows])
+            np.testing.assert_allclose(got, values[:, j], atol=1e-6 * np.abs(values).max() + 1e-4)
 
 
 def test_the_support_polygon_is_one_sole_in_single_support(
@@ -298,9 +328,11 @@ def test_in_physics_the_support_is_the_soles_on_the_floor_and_the_world_logs_its
     tilt = recording.series("/stretcher/tilt_deg", "Scalars:scalars")
     assert len(tilt) > 1700 and max(v[0] for v in tilt.values()) < 5.0
     assert recording.rows["/stretcher/internal_force_n"]
-    from simhost.world import grip_ticks
+    from simhost.world import Timeline
 
-    grasp, release = grip_ticks(scenario)
+    grip = Timeline.of(scenario).grip_ticks
+    assert grip is not None
+    grasp, release = grip
     lines = {row["TextLog:text"][0]: row["tick"] for row in recording.rows["/events/simhost"]}
     assert lines[f"simhost: tick {grasp}: stretcher grasped"] == grasp
     assert lines[f"simhost: tick {release}: stretcher released"] == release

@@ -1,10 +1,12 @@
 """Logging a process's view of a run into the run's Rerun recording.
 
 Every process uses application id "tandem", the run id as recording id and as the recording's
-name, so their files (or streams) merge into one recording named after the run. Targets:
+name, so their files (or streams) merge into one recording named after the run
+(docs/architecture.md, Recording). Targets:
 
-- `save` (default): buffer in memory and write `<dir>/<role>.rrd` at the end with columnar
-  sends — headless, no viewer needed, cheap per tick;
+- `save` (default): buffer in memory and write `<dir>/<role>.rrd` with columnar sends every
+  SEND_EVERY_S and at the end (a process killed mid-run loses at most that) — headless, no
+  viewer needed, cheap per tick;
 - `connect=URL`: the same file, and the run streamed live to a viewer at URL (`rerun`, or
   `rerun --serve-web` for a browser) through a relay that never makes the process wait
   (common/viz/relay.py);
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import logging
 import subprocess
+import time
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,6 +73,9 @@ def parse_target(text: str) -> Target:
     raise RerunError(f"--rerun must be save, spawn, spawn=PORT, connect=URL or off, got {text!r}")
 
 
+SEND_EVERY_S = 1.0  # wall: buffered series go out this often (a kill loses at most this)
+
+
 class RunRecorder:
     """One process's logging into the run's recording (see the module docstring)."""
 
@@ -84,6 +90,7 @@ class RunRecorder:
         self._poses: dict[str, list[tuple[int, Any, Any]]] = defaultdict(list)
         self._tick: int | None = None
         self._batch: list[Sample] = []
+        self._sent_at = time.monotonic()
         self.stream: Any = None
         self.relay: LiveRelay | None = None
         if self.kind == "off":
@@ -115,6 +122,7 @@ class RunRecorder:
         self._scalars[path].append((k, float(value)))
         if self.relay is not None:
             self.live_sample(k, ("scalar", path, k, float(value)))
+        self._send_now_and_then()
 
     def pose(self, k: int, path: str, translation: Any, quaternion_xyzw: Any = None) -> None:
         if not self.enabled:
@@ -122,6 +130,7 @@ class RunRecorder:
         self._poses[path].append((k, translation, quaternion_xyzw))
         if self.relay is not None:
             self.live_sample(k, ("pose", path, k, translation, quaternion_xyzw))
+        self._send_now_and_then()
 
     def live_sample(self, k: int, sample: Sample) -> None:
         """A sample for the live viewer only (the file gets it as columns at the end); the
@@ -189,6 +198,14 @@ class RunRecorder:
         if self.relay is not None:
             self.relay.put([sample])
 
+    def _send_now_and_then(self) -> None:
+        """What was buffered goes out as columns every SEND_EVERY_S of wall time (and the file
+        is flushed), so a process killed mid-run loses at most that much of its recording."""
+        if time.monotonic() - self._sent_at >= SEND_EVERY_S:
+            self._send_buffered()
+            self.stream.flush(timeout_sec=0.0)
+            self._sent_at = time.monotonic()
+
     def close(self) -> None:
         """Send what was buffered (columnar), flush the file, end the live stream."""
         if not self.enabled:
@@ -207,6 +224,12 @@ class RunRecorder:
                     self.relay.sent + self.relay.dropped,
                     self.path,
                 )
+        self._send_buffered()
+        self.stream.flush()
+        log.info("%s: recording saved to %s", self.role, self.path)
+
+    def _send_buffered(self) -> None:
+        """The buffered series, as columns."""
         for path, samples in self._scalars.items():
             ticks = np.array([k for k, _ in samples])
             self.scalar_columns(path, ticks, np.array([v for _, v in samples]))
@@ -221,8 +244,6 @@ class RunRecorder:
             )
         self._scalars.clear()
         self._poses.clear()
-        self.stream.flush()
-        log.info("%s: recording saved to %s", self.role, self.path)
 
     def live_report(self) -> dict[str, Any] | None:
         """What the live stream passed on and dropped (None when there is none)."""
