@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import io
+from pathlib import Path
 from typing import Any
 
 from deploy.progress import ProgressView
-from deploy.reports.run_report import exit_status, run_metrics
+from deploy.reports.run_report import exit_status, run_metrics, write_report
 
 ZMP = {"zmp_max_m": {"x": 0.01, "y": 0.0}, "zmp_rms_m": {"x": 0.0, "y": 0.0}}
 WORLD: dict[str, Any] = {
@@ -32,6 +33,24 @@ def test_metrics_have_the_offline_shape_plus_network_and_safety() -> None:
     assert metrics["safety"]["leader"]["status"] is None  # it said nothing: not made up
     assert metrics["safety"]["follower"]["stop_reason"] == "peer silent"
     assert metrics["safety"]["falls"] == {"leader": 812}
+
+
+def test_a_live_run_says_what_each_stream_to_the_viewer_passed_on_and_dropped(
+    tmp_path: Path,
+) -> None:
+    """Each process's live stream (the world's in its metrics, a robot's in its summary) is
+    in metrics.json and report.md; a saved run has no such section."""
+    url = "rerun+http://127.0.0.1:9876/proxy"
+    world = {**WORLD, "recording": {"simhost_live": {"url": url, "batches": 9, "dropped": 3}}}
+    leader = {"status": 0, "viewer": {"url": url, "batches": 7, "dropped": 0}}
+    metrics = run_metrics("r", "lipm", "improved", world, {"leader": leader, "follower": None})
+    assert metrics["viewer"] == {
+        "simhost": {"url": url, "batches": 9, "dropped": 3},
+        "leader": {"url": url, "batches": 7, "dropped": 0},
+    }
+    text = write_report(metrics, [], "tandem demo", tmp_path / "report.md").read_text()
+    assert f"- simhost → {url}: 9 batches streamed, 3 dropped" in text
+    assert "viewer" not in run_metrics("r", "lipm", "improved", WORLD, {})
 
 
 def test_a_world_that_ended_before_the_run_gives_no_results_but_says_why() -> None:

@@ -72,9 +72,22 @@ def run_metrics(
             },
         },
         **{key: world[key] for key in ("stretcher", "support") if key in world},
+        **live_viewer(world, {r: summary(r) for r in ROBOTS}),
         **({"error": world["error"]} if "error" in world else {}),
         "versions": versions(),
     }
+
+
+def live_viewer(world: dict[str, Any], summaries: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """`{"viewer": {process: {url, batches, dropped}}}` of a live run (each process's stream
+    to the viewer: batches passed on, batches dropped because the viewer did not keep up);
+    {} when nothing streamed live."""
+    streams = {
+        "simhost": world.get("recording", {}).get("simhost_live"),
+        **{role: summaries[role].get("viewer") for role in ROBOTS},
+    }
+    present = {name: stream for name, stream in streams.items() if stream is not None}
+    return {"viewer": present} if present else {}
 
 
 def exit_status(reported: int | None, code: int | None) -> int | str | None:
@@ -157,6 +170,13 @@ def write_report(metrics: dict[str, Any], figures: list[Path], command: str, pat
                 f"- {name}: {link['sent']} sent, {link['delivered']} delivered, "
                 f"{link['dropped']} dropped, latency mean {link['latency_mean_ms']:.1f} ms, "
                 f"max {link['latency_max_ms']:.1f} ms"
+            )
+    if "viewer" in metrics:
+        lines += ["", "## Live viewer", ""]
+        for name, stream in metrics["viewer"].items():
+            lines.append(
+                f"- {name} → {stream['url']}: {stream['batches']} batches streamed, "
+                f"{stream['dropped']} dropped (the viewer did not keep up; the files have all)"
             )
     lines += ["", "## Figures", ""]
     if figures:

@@ -21,6 +21,7 @@ from .harness import PeerProcess, free_port
 from .test_demo import _processes_of
 
 BARE_PATH = "/usr/local/bin:/usr/bin:/bin"  # no venv: the README's install, not activated
+TS_S = 0.01  # the paper scenario's tick (the schema's default)
 
 
 class DeafViewer:
@@ -87,13 +88,20 @@ async def test_a_deaf_live_viewer_changes_nothing_of_the_run(
     tmp_path: Path, deaf_viewer: DeafViewer
 ) -> None:
     """The same run saved, and streamed live to a viewer that never reads (each process's
-    relay connects; nothing is taken): both exit 0 with the same metrics, and the live run's
-    merged recording holds the world, both robots' series and the event log."""
+    relay connects; nothing is taken): both exit 0 with the same metrics, the live run's
+    metrics count each process's batches for the viewer (a batch a tick), and its merged
+    recording holds the world, both robots' series and the event log."""
     assert await _finish(_demo(tmp_path, "saved")) == 0
     live = _demo(tmp_path, "live", "--rerun", f"spawn={deaf_viewer.port}")
     assert await _finish(live) == 0, live.stderr.decode()[-2000:]
     assert len(deaf_viewer.connections) >= 3  # the world and both robots streamed to it
     assert _results(tmp_path, "live") == _results(tmp_path, "saved")
+    metrics = json.loads((tmp_path / "live" / "metrics.json").read_text())
+    streams, ticks = metrics["viewer"], metrics["sim_s"] / TS_S
+    assert set(streams) == {"simhost", "leader", "follower"}
+    for name, stream in streams.items():  # a batch a tick, passed on (buffered) or dropped
+        assert stream["batches"] + stream["dropped"] > 0.9 * ticks, (name, stream)
+    assert "viewer" not in json.loads((tmp_path / "saved" / "metrics.json").read_text())
     paths = _entity_paths(tmp_path / "live" / "run.rrd")
     for expected in (
         "/world/bodies/leader_torso",
