@@ -137,6 +137,31 @@ def test_the_recording_and_its_layout_are_named_after_the_run(run: tuple[Recordi
     assert panel["TimePanelBlueprint:timeline"] == ["sim_time"]
 
 
+def test_every_plot_of_the_layout_draws_recorded_series(run: tuple[Recording, Any]) -> None:
+    """Each plot of each tab (the LIPM run's: no stretcher) draws series the recording has,
+    with its unit in its title; at most four plots a tab; the layout's tabs are the ones
+    sent (by name)."""
+    from common.viz.blueprint import plot_tabs
+
+    recording, _ = run
+    tabs = plot_tabs(physical=False)
+    for name, plots in tabs:
+        assert 1 <= len(plots) <= 4, name
+        for title, contents in plots:
+            assert "(" in title and ")" in title, title  # the unit
+            for entity in contents:
+                prefix = entity.removesuffix("/**")
+                assert any(p == prefix or p.startswith(prefix + "/") for p in recording.rows), (
+                    title,
+                    entity,
+                )
+    names = {
+        parts.get("ContainerBlueprint:display_name", [None])[0]
+        for parts in (recording.blueprint.values())
+    }
+    assert {name for name, _ in tabs} <= names
+
+
 def test_each_robot_is_drawn_solid_in_its_own_colour(run: tuple[Recording, Any]) -> None:
     """Every shape of the leader's links is blue (the paper's Fig. 10), every one of the
     follower's grey; all solid (not wireframes); the stretcher drawn too."""

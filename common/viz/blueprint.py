@@ -1,6 +1,6 @@
 """How the run's recording is laid out in the viewer: the 3D world over the event log on the
-left; on the right a tab per topic — each robot's ZMP and CoM, the pair's errors (the paper's
-Figs. 29–31), the stretcher (physics), the network. Every plot runs on `sim_time` (s), its
+left; on the right a tab per topic — each robot's ZMP, both robots' CoM, the pair's errors (the
+paper's Figs. 29–31), the stretcher (physics), the network. Every plot runs on `sim_time` (s), its
 x axis linked to the others', its unit in its title. The world sends it (simhost/scene.py);
 the entity paths are in docs/physics.md, Rerun."""
 
@@ -55,6 +55,61 @@ def events_view() -> Any:
     return rrb.TextLogView(name="events", origin="/events", columns=columns)
 
 
+Plot = tuple[str, list[str]]  # a plot's title (its unit in it) and the entities it draws
+
+
+def plot_tabs(physical: bool) -> list[tuple[str, list[Plot]]]:
+    """The plots' tabs, in order: each tab's name and plots (at most four a tab, tall enough
+    for their axes' labels)."""
+
+    def zmp(role: str) -> list[Plot]:
+        return [
+            (f"{role}: ZMP x, measured and reference (mm, own frame)", [f"/{role}/zmp/x/**"]),
+            (f"{role}: ZMP y, measured and reference (mm, own frame)", [f"/{role}/zmp/y/**"]),
+            (f"{role}: ZMP error, measured − reference (mm)", [f"/{role}/zmp/error/**"]),
+        ]
+
+    com = [
+        (f"{role}: CoM {axis}, estimate and true (mm, own frame)", [f"/{role}/com/{axis}/**"])
+        for role in ROBOTS
+        for axis in "xy"
+    ]
+    pair = [
+        ("pair: CoM displacement error (mm; Fig. 29)", ["/pair/displacement_error/**"]),
+        ("pair: CoM velocity error (mm/s; Fig. 30)", ["/pair/velocity_error/**"]),
+        ("pair: CoM acceleration error (m/s²; Fig. 31)", ["/pair/acceleration_error/**"]),
+    ]
+    stretcher = [
+        (
+            "stretcher and torsos: tilt from the vertical (deg)",
+            ["/stretcher/tilt_deg", *(f"/{r}/tilt_deg" for r in ROBOTS)],
+        ),
+        (
+            "stretcher: internal force along the poles (N, > 0 compression)",
+            ["/stretcher/internal_force_n"],
+        ),
+    ]
+    network = [
+        (
+            "network: latency of each state received (ms, sim time)",
+            [f"/network/{link}/latency_ms" for link in LINKS],
+        ),
+        (
+            "network: states lost, injected or never received (count)",
+            [f"/network/{link}/lost" for link in LINKS],
+        ),
+        (
+            "follower: prediction horizon, its tick − the leader sample's (ms)",
+            ["/network/follower/prediction_horizon_ms"],
+        ),
+    ]
+    tabs = [("ZMP leader", zmp("leader")), ("ZMP follower", zmp("follower")), ("CoM", com)]
+    tabs.append(("pair errors", pair))
+    if physical:
+        tabs.append(("stretcher", stretcher))
+    return [*tabs, ("network", network)]
+
+
 def run_blueprint(layout: RunLayout) -> Any:
     """The blueprint the world sends into the run's recording (a viewer opening any part of
     the run gets it)."""
@@ -62,67 +117,17 @@ def run_blueprint(layout: RunLayout) -> Any:
     from rerun.blueprint.components import LinkAxis
 
     linked = rrb.TimeAxis(link=LinkAxis.LinkToGlobal)
-
-    def plot(name: str, *contents: str) -> Any:
-        return rrb.TimeSeriesView(
-            name=name,
-            contents=list(contents),
-            axis_x=linked,
-            plot_legend=rrb.PlotLegend(corner=rrb.Corner2D.LeftTop),
-        )
-
-    def robot_tab(role: str) -> Any:
-        return rrb.Vertical(
-            plot(f"{role}: ZMP x, measured and reference (mm, own frame)", f"/{role}/zmp/x/**"),
-            plot(f"{role}: ZMP y, measured and reference (mm, own frame)", f"/{role}/zmp/y/**"),
-            plot(f"{role}: ZMP error, measured − reference (mm)", f"/{role}/zmp/error/**"),
-            plot(f"{role}: CoM x, estimate and true (mm, own frame)", f"/{role}/com/x/**"),
-            plot(f"{role}: CoM y, estimate and true (mm, own frame)", f"/{role}/com/y/**"),
-            name=f"ZMP {role}",
-        )
-
+    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
     tabs = [
-        robot_tab("leader"),
-        robot_tab("follower"),
         rrb.Vertical(
-            plot("pair: CoM displacement error (mm; Fig. 29)", "/pair/displacement_error/**"),
-            plot("pair: CoM velocity error (mm/s; Fig. 30)", "/pair/velocity_error/**"),
-            plot("pair: CoM acceleration error (m/s²; Fig. 31)", "/pair/acceleration_error/**"),
-            name="pair errors",
-        ),
+            *(
+                rrb.TimeSeriesView(name=title, contents=contents, axis_x=linked, plot_legend=legend)
+                for title, contents in plots
+            ),
+            name=name,
+        )
+        for name, plots in plot_tabs(layout.physical)
     ]
-    if layout.physical:
-        tabs.append(
-            rrb.Vertical(
-                plot(
-                    "stretcher and torsos: tilt from the vertical (deg)",
-                    "/stretcher/tilt_deg",
-                    *(f"/{r}/tilt_deg" for r in ROBOTS),
-                ),
-                plot(
-                    "stretcher: internal force along the poles (N, > 0 compression)",
-                    "/stretcher/internal_force_n",
-                ),
-                name="stretcher",
-            )
-        )
-    tabs.append(
-        rrb.Vertical(
-            plot(
-                "network: latency of each state received (ms, sim time)",
-                *(f"/network/{link}/latency_ms" for link in LINKS),
-            ),
-            plot(
-                "network: states lost, injected or never received (count)",
-                *(f"/network/{link}/lost" for link in LINKS),
-            ),
-            plot(
-                "follower: prediction horizon, its tick − the leader sample's (ms)",
-                "/network/follower/prediction_horizon_ms",
-            ),
-            name="network",
-        )
-    )
     world = rrb.Spatial3DView(
         name="world (blue leader, grey follower)",
         origin="/",
