@@ -141,3 +141,19 @@ async def test_a_killed_world_stops_both_robots(tmp_path: Path) -> None:
     for role in ("leader", "follower"):
         log = (tmp_path / "kill-world" / f"{role}.log").read_text()
         assert "the world (simhost) is gone" in log, role
+    ticks = _recorded_ticks(tmp_path / "kill-world" / "simhost.rrd", "/world/bodies/leader_torso")
+    assert ticks and ticks == list(range(len(ticks))), "the killed world's recording was lost"
+
+
+def _recorded_ticks(recording: Path, entity: str) -> list[int]:
+    """The ticks of an entity's rows in a recording cut short (no footer: rerun says so)."""
+    from rerun.chunk import RrdReader
+    from rerun.error_utils import RerunWarning
+
+    ticks: list[int] = []
+    with pytest.warns(RerunWarning, match="truncated"):
+        reader = RrdReader(recording)
+    for chunk in reader.stream():
+        if chunk.entity_path == entity and not chunk.is_static:
+            ticks += chunk.to_record_batch().column("tick").to_pylist()
+    return sorted(ticks)
