@@ -14,20 +14,15 @@ from common.robot.com_plan import planned_formation
 from common.scenario import Scenario
 from common.transport.config import SessionConfig
 from common.transport.session import Bus, ZenohSession
-from common.viz.blueprint import run_blueprint
+from common.viz.events import EventLogHandler
 from common.viz.recorder import RunRecorder
 from simhost.camera_log import CameraLog
 from simhost.goal import GoalMetrics, planned_end
 from simhost.lockstep import LockstepLoop, LockstepOptions
-from simhost.observers import (
-    BodiesTrack,
-    Observer,
-    PaperMetrics,
-    ProgressReport,
-    RerunLog,
-    Trace,
-)
-from simhost.walk_view import log_walks
+from simhost.observers import BodiesTrack, Observer, PaperMetrics, ProgressReport, Trace
+from simhost.physics.track import PhysicsTrack
+from simhost.recording import WorldRecording
+from simhost.scene import log_scene
 from simhost.world import ROLES, Timeline, World
 
 log = logging.getLogger("tandem.world")
@@ -42,6 +37,7 @@ class WorldOptions:
     kind: WorldKind = "mujoco"
     grasp: bool = True  # the hands hold the stretcher between grasp and release
     friction: float | None = None  # None: the scenario's
+    drawn: bool = True  # the LIPM world poses its bodies for the recording (else none)
 
 
 def world_refusals(scenario: Scenario, kind: str) -> list[str]:
@@ -61,7 +57,7 @@ def build_world(scenario: Scenario, options: WorldOptions) -> World:
     if options.kind == "lipm":
         from simhost.lipm_world import LipmWorld
 
-        return LipmWorld(scenario)
+        return LipmWorld(scenario, options.drawn)
     from simhost.physics.world import MujocoWorld
 
     return MujocoWorld(scenario, options.grasp, options.friction)
@@ -89,23 +85,8 @@ def observers_for(
         observers.append(physics)
     if metrics_out is not None:
         observers.append(Trace(metrics_out.with_suffix(".trace.npz"), bodies, physics))
-    observers.append(RerunLog(recorder, bodies, world.body_names, physics))
+    observers.append(WorldRecording(recorder, world, bodies, physics))
     return observers
-
-
-def log_scene(world: World, recorder: RunRecorder) -> None:
-    """What does not move: the frame convention, the layout, the world's shapes, the walks'
-    footsteps."""
-    if not recorder.enabled:
-        return
-    import rerun as rr
-
-    recorder.blueprint(run_blueprint(cameras=world.scenario.world.camera_hz > 0))
-    recorder.static("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP)
-    scene = getattr(world, "log_scene", None)
-    if scene is not None:
-        scene(recorder)
-    log_walks(recorder, {role: (world.scenario.gait_of(role), world.pose(role)) for role in ROLES})
 
 
 def run_world(
@@ -119,10 +100,19 @@ def run_world(
     loop.observers = observers_for(world, recorder, options.metrics_out, loop.timeline)
     if world.scenario.world.camera_hz > 0:
         loop.frame_sinks.append(CameraLog(recorder))
-    log_scene(world, recorder)
+    log_scene(world, recorder, physical=any(isinstance(o, PhysicsTrack) for o in loop.observers))
+    events = EventLogHandler(recorder, "simhost", lambda: loop.tick)
+    world_log, level = logging.getLogger("tandem.world"), log.level
+    world_log.addHandler(events)
+    world_log.setLevel(min(world_log.getEffectiveLevel(), logging.INFO))  # its lines all go
     try:
         return loop.run()
-    finally:
+    finally:  # an interrupted run keeps what was recorded
+        world_log.removeHandler(events)
+        world_log.setLevel(level)
+        for observer in loop.observers:
+            if isinstance(observer, WorldRecording):
+                observer.finish(loop.states())
         recorder.close()
 
 
