@@ -10,7 +10,8 @@ Vulkan (Debian: mesa-vulkan-drivers) under a virtual display (xvfb):
         --out /tmp/shots --at 9.0
 
 Without a run directory it makes one first (`tandem demo`, MuJoCo world, into a temporary
-folder). The PNGs are generated output: keep them out of the repository.
+folder). docs/images/viewer-*.png were made so (docs/physics.md); other runs' PNGs are
+generated output: keep them out of the repository.
 """
 
 from __future__ import annotations
