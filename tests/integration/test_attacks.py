@@ -19,6 +19,8 @@ import pytest
 from .attack import wire
 from .harness import ROOT, RunProcesses, started_run
 
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
+
 SCENARIO = ROOT / "scenarios" / "sweep-10s.toml"
 OTHER_KEY = bytes(range(32))  # another run's key: not this run's
 PERIOD_S = 0.005

@@ -8,7 +8,11 @@ import os
 import signal
 from pathlib import Path
 
+import pytest
+
 from .harness import ROOT, PeerProcess
+
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
 
 PAPER = ROOT / "scenarios" / "paper.toml"
 

@@ -12,6 +12,8 @@ import pytest
 
 from .harness import PeerProcess, started_run
 
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
+
 RUN_KEYS = {
     "leader/state": ("RobotState", ["leader"]),
     "follower/state": ("RobotState", ["follower"]),

@@ -20,6 +20,8 @@ import pytest
 from .harness import PeerProcess, free_port
 from .test_demo import _processes_of
 
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
+
 BARE_PATH = "/usr/local/bin:/usr/bin:/bin"  # no venv: the README's install, not activated
 TS_S = 0.01  # the paper scenario's tick (the schema's default)
 

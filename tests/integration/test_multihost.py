@@ -25,7 +25,10 @@ PAPER = ROOT / "scenarios" / "paper.toml"
 MAKE_CERTS = ROOT / "deploy" / "tls" / "make-test-certs.sh"
 ROUTER_PORT = 7447
 REASON = why_not()
-pytestmark = pytest.mark.skipif(REASON is not None, reason=f"no network namespaces: {REASON}")
+pytestmark = [
+    pytest.mark.slow,
+    pytest.mark.skipif(REASON is not None, reason=f"no network namespaces: {REASON}"),
+]
 
 
 def tandem(*args: str) -> list[str]:

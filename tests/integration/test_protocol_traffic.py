@@ -6,9 +6,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from .attack import wire
 from .attack.doc_schema import Schema
 from .harness import ROOT, started_run
+
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
 
 SCENARIO = ROOT / "scenarios" / "sweep-10s.toml"
 MESSAGES = {  # the key table: key → its messages

@@ -16,6 +16,8 @@ from common.protocol.auth import write_run_key
 
 from .harness import PAPER, PeerProcess, RunProcesses, free_port, started_run
 
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
+
 TICKS_PER_S = 100
 JITTERY = ("--delay", "0.05", "--jitter", "0.02", "--loss", "0.05", "--seed", "7")
 OK = {"simhost": 0, "leader": 0, "follower": 0}

@@ -8,6 +8,7 @@ import uuid
 from pathlib import Path
 
 import msgspec
+import pytest
 
 from common.clock import WallClock
 from common.protocol.auth import RunAuth, write_run_key
@@ -19,6 +20,8 @@ from common.transport.config import SessionConfig
 from common.transport.node import ZenohNode
 
 from .harness import ROOT, PeerProcess, free_port
+
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
 
 KNEE = JOINT_ORDER.index("LKneePitch")
 

@@ -14,6 +14,8 @@ from deploy.suite.runner import COLUMNS
 
 from .harness import ROOT, PeerProcess
 
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
+
 SUITE = ROOT / "scenarios" / "suite"
 
 

@@ -6,9 +6,13 @@ import asyncio
 import signal
 from pathlib import Path
 
+import pytest
+
 from deploy.sweep import read_results
 
 from .harness import ROOT, PeerProcess
+
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
 
 GRID = ROOT / "deploy" / "sweeps" / "smoke.toml"  # 2 delays x 2 follower designs, 10 s runs
 
