@@ -3,7 +3,9 @@
 Each is a real OS process speaking real Zenoh on loopback, exactly as on separate hosts
 (docs/deploy.md); the demo only starts them, shows their progress, and gathers the run into
 `runs/<id>/`: `run.rrd` (the processes' recordings merged), `metrics.json`, `report.md` with
-figures, and each process's log.
+figures, and each process's log. With `--rerun spawn` it starts one viewer (beside the
+interpreter: common/viz/viewer.py) and every process streams to it live as well as saving its
+file; a viewer that falls behind loses live samples, never the run's.
 """
 
 from __future__ import annotations
@@ -23,7 +25,8 @@ from typing import Any
 from common.errors import TandemError
 from common.protocol.auth import write_run_key
 from common.scenario import Scenario, load_scenario
-from common.viz.recorder import merge_recordings, parse_target, rerun_binary
+from common.viz.recorder import merge_recordings, parse_target
+from common.viz.viewer import spawn_viewer
 from deploy.progress import ProgressView
 from deploy.reports.report import format_table
 from deploy.reports.run_report import exit_status, rewrite_report, run_metrics, write_report
@@ -33,7 +36,7 @@ from deploy.topology import ROBOTS, STOP_ORDER, RunSpec, processes, recording_pa
 log = logging.getLogger("tandem.demo")
 
 READY_TIMEOUT_S = 60.0
-STOP_TIMEOUT_S = 5.0
+STOP_TIMEOUT_S = 4.0  # wall: every process stopped together, killed past this
 
 
 class DemoError(TandemError):
@@ -43,7 +46,7 @@ class DemoError(TandemError):
 @dataclass(frozen=True)
 class DemoOptions:
     scenario: Path
-    world: str = "lipm"
+    world: str = "mujoco"
     kind: str = "improved"
     follower: str = "predictive"
     link_args: tuple[str, ...] = ()  # --delay/--jitter/--loss/--seed for the follower
@@ -68,7 +71,9 @@ class DemoRun:
     run: str
     directory: Path
     view: ProgressView
+    rerun: str | None = None  # what the processes are told, if not --rerun (spawn: its URL)
     children: dict[str, Child] = field(default_factory=dict)
+    endpoint: str = ""
 
     def spec(self, endpoint: str) -> RunSpec:
         o = self.options
@@ -81,7 +86,7 @@ class DemoRun:
             follower=o.follower,
             link_args=o.link_args,
             real_time=o.real_time,
-            rerun=o.rerun,
+            rerun=self.rerun or o.rerun,
             rerun_dir=str(self.directory),
             router=o.router,
             stabiliser=o.stabiliser,
@@ -92,7 +97,8 @@ class DemoRun:
     async def start(self) -> None:
         """Every process of the run's topology, in order, each waiting for the last to be
         ready where the topology says so."""
-        for process in processes(self.spec(f"tcp/127.0.0.1:{free_port()}")):
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        for process in processes(self.spec(self.endpoint)):
             child = Child(
                 process.name,
                 process.argv(),
@@ -121,19 +127,26 @@ class DemoRun:
         return dict(zip(names, codes, strict=True))
 
     async def stop_all(self) -> None:
-        """SIGINT to whatever still runs (robots first, then the world, then the router)."""
-        for name in STOP_ORDER:
-            child = self.children.get(name)
-            if child is not None and child.process is not None:
-                try:
-                    await child.stop(signal.SIGINT, STOP_TIMEOUT_S)
-                except Exception:  # stopping one must not leave the others running
-                    log.exception("stopping the %s failed", name)
-                    if child.process.returncode is None:
-                        child.process.kill()
+        """SIGINT to whatever still runs, in the stop order (robots, the world, the router)
+        without waiting between them; each is killed STOP_TIMEOUT_S later if still there."""
+        running = [
+            self.children[name]
+            for name in STOP_ORDER
+            if name in self.children and self.children[name].process is not None
+        ]
+        results = await asyncio.gather(
+            *(child.stop(signal.SIGINT, STOP_TIMEOUT_S) for child in running),
+            return_exceptions=True,
+        )
+        for child, result in zip(running, results, strict=True):
+            if isinstance(result, BaseException):  # stopping one must not leave others
+                log.error("stopping the %s failed: %r", child.name, result)
+                assert child.process is not None
+                if child.process.returncode is None:
+                    child.process.kill()
 
     def merge(self) -> Path | None:
-        if parse_target(self.options.rerun)[0] != "save":
+        if parse_target(self.options.rerun).kind == "off":
             return None
         parts = recording_parts(self.directory)
         try:
@@ -203,16 +216,21 @@ class RunOutcome:
 async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     """Start the run's processes, wait for their end, gather `runs/<id>/`."""
     scenario = load_scenario(options.scenario)  # a bad file stops here, before any process
-    parse_target(options.rerun)
+    target = parse_target(options.rerun)
     run_id = options.run or _new_run_id()
     directory = options.runs_dir / run_id
     if directory.exists():
         raise DemoError(f"{directory} exists already: give another --run")
+    viewer = None  # a viewer that does not start stops the demo here, before any file
+    if target.kind == "spawn":
+        viewer = f"connect={await asyncio.to_thread(spawn_viewer, target.port)}"
     directory.mkdir(parents=True)
     write_run_key(directory / "run.key")  # this run's own: its processes tag every message
-    run = DemoRun(options, scenario, run_id, directory, view)
+    run = DemoRun(options, scenario, run_id, directory, view, rerun=viewer)
     try:
         await run.start()
+        key = shlex.quote(str(directory / "run.key"))
+        view.note(f"inspect it live: tandem topics --connect {run.endpoint} --key {key}")
         codes = await run.wait()
     except TimeoutError as exc:
         await run.stop_all()
@@ -244,9 +262,7 @@ async def run_demo(options: DemoOptions) -> int:
             print(format_table(metrics))
         print(f"\nfiles: {directory}/metrics.json, {directory}/report.md")
         if outcome.merged is not None:
-            print(f"open the recording: {shlex.quote(rerun_binary())} {outcome.merged}")
-        elif options.rerun != "off":
-            print(f"the recording was streamed ({options.rerun})")
+            print(f"open the recording: tandem view {shlex.quote(str(directory))}")
         if not options.figures:
             print(f"draw the figures: tandem figures {directory}")
     if options.figures:
@@ -256,6 +272,23 @@ async def run_demo(options: DemoOptions) -> int:
         print(f"tandem demo: the run did not finish:\n{outcome.failures}", file=sys.stderr)
         return 1
     return 0
+
+
+def recording_of(run: str, runs_dir: Path) -> Path:
+    """`tandem view RUN`: the recording of a run given as an .rrd, a run's directory or a run
+    id under runs_dir; a run whose processes' files were never merged is merged first."""
+    given = Path(run)
+    if given.suffix == ".rrd":
+        if not given.is_file():
+            raise DemoError(f"no recording {given}")
+        return given
+    directory = given if given.is_dir() else runs_dir / run
+    if not directory.is_dir():
+        raise DemoError(f"no run {run}: not an .rrd, a run's directory, nor a run in {runs_dir}/")
+    merged = directory / "run.rrd"
+    if not merged.exists():
+        merge_recordings(recording_parts(directory), merged)
+    return merged
 
 
 def draw_figures(directory: Path) -> list[Path]:

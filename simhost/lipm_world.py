@@ -15,13 +15,15 @@ floor's friction is checked, not played: the feet cannot slide, so the world rec
 friction the walk needs (the horizontal ground force over the normal one) and the first tick
 at which it exceeds the floor's (`slipped_at_tick`). A kinematic body cannot be pushed (it
 would take the impulse in its joints and its soles at once): a scenario with pushes is
-refused. Gravity is the standard one, whatever the controllers' model says.
+refused. Gravity is the standard one, whatever the controllers' model says. For the recording
+its bodies are posed in the MuJoCo world's model as they stand (simhost/lipm_bodies.py).
 """
 
 from __future__ import annotations
 
 import logging
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -45,8 +47,9 @@ from common.robot.motion import Motion
 from common.robot.nao import Side
 from common.scenario import Scenario
 from common.scenario.schema import BodySettings
+from simhost.lipm_bodies import KinematicBodies
 from simhost.physics.placement import SIDE_OF, robot_pose, stance
-from simhost.world import ROLES, RobotSnapshot, TickSnapshot, WorldRefusalError
+from simhost.world import ROLES, RobotSnapshot, Shot, TickSnapshot, Timeline, WorldRefusalError
 
 log = logging.getLogger("tandem.world")
 
@@ -57,13 +60,19 @@ __all__ = ["LipmWorld", "WorldRefusalError", "refusals"]
 
 def refusals(scenario: Scenario) -> list[str]:
     """What the kinematic world cannot play of a scenario, each naming its field."""
-    return [
+    refused = [
         f"world.{role}.pushes: the LIPM world is kinematic (its bodies take their joint "
         "targets exactly) and cannot be pushed; run it in MuJoCo (--world mujoco) or offline "
         "(tandem offline)"
         for role in ROLES
         if scenario.body_of(role).pushes
     ]
+    if scenario.world.camera_hz > 0:
+        refused.append(
+            "world.camera_hz: the LIPM world renders nothing (it has no shapes to see); run "
+            "the cameras in MuJoCo (--world mujoco)"
+        )
+    return refused
 
 
 @dataclass
@@ -80,11 +89,14 @@ class KinematicBody:
     com_history: deque[Array] = field(default_factory=lambda: deque(maxlen=3))
     contacts: dict[Side, bool] = field(default_factory=lambda: {s: True for s in Side})
     yaws: dict[Side, float] = field(default_factory=lambda: {s: 0.0 for s in Side})
+    torso: Array = field(init=False, repr=False)  # (4, 4) own frame, as the last move left it
+    com: Array = field(init=False, repr=False)  # (3,) the whole body's CoM, own frame
 
     def __post_init__(self) -> None:
-        com = self.com_now()
+        self.torso = self._torso_on(self._stance())
+        self.com = (self.torso @ np.append(whole_body_com(self.joints), 1.0))[:3]
         for _ in range(3):
-            self.com_history.append(com)
+            self.com_history.append(self.com[:2])
 
     def _leg(self, side: Side) -> Array:
         return split_joints(self.joints)[f"{side.value}_leg"]
@@ -110,9 +122,13 @@ class KinematicBody:
                 return stance_side
         return grounded[0]
 
-    def com_now(self) -> Array:
-        torso = self._torso_on(self._stance())
-        return (torso @ np.append(whole_body_com(self.joints), 1.0))[:2]
+    def torso_world(self) -> Array:
+        """(4, 4) the torso's pose in the world, as the last move left it."""
+        c, s = np.cos(self.pose.theta_rad), np.sin(self.pose.theta_rad)
+        frame = np.eye(4)
+        frame[:2, :2] = [[c, -s], [s, c]]
+        frame[:2, 3] = self.pose.origin
+        return frame @ self.torso
 
     def apply(self, positions: list[float]) -> None:
         """Joints take their targets; the body pivots on its stance foot; the other foot
@@ -127,7 +143,9 @@ class KinematicBody:
         self.contacts[other] = bool(sole[2] <= CONTACT_M)
         self.feet[other] = np.array([sole[0], sole[1], max(sole[2], 0.0)])
         self.yaws[other] = float(np.arctan2(frame[1, 0], frame[0, 0]))
-        self.com_history.append((torso @ np.append(whole_body_com(self.joints), 1.0))[:2])
+        self.torso = torso
+        self.com = (torso @ np.append(whole_body_com(self.joints), 1.0))[:3]
+        self.com_history.append(self.com[:2])
 
     def acceleration_previous(self, ts_s: float) -> Array:
         """The CoM's acceleration at the previous tick (central difference), own frame."""
@@ -154,12 +172,14 @@ class KinematicBody:
 class LipmWorld:
     """The kinematic LIPM world (see the module docstring)."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, drawn: bool = True) -> None:
         refused = refusals(scenario)
         if refused:
             raise WorldRefusalError(f"{scenario.source}: " + "; ".join(refused))
         self.scenario = scenario
-        self.body_names: list[str] = []
+        self.drawn = KinematicBodies(scenario) if drawn else None  # ≈ 0.1 ms a tick
+        self.body_names: list[str] = self.drawn.body_names if self.drawn else []
+        self.grasp_tick, self.release_tick = Timeline.of(scenario).grip_ticks or (-1, -1)
         self.destination_xy: tuple[float, float] | None = None
         self.ts_s = scenario.model.ts_s
         self.friction_max = {role: 0.0 for role in ROLES}
@@ -225,6 +245,10 @@ class LipmWorld:
     def apply(self, role: str, positions: list[float]) -> None:
         self.bodies[role].apply(positions)
 
+    def camera_shots(self, k: int, stamp: Callable[[], Header]) -> dict[str, Shot]:
+        """The kinematic world has no cameras (it refuses `[world] camera_hz`)."""
+        return {}
+
     def hold(self, role: str) -> None:
         body = self.bodies[role]
         body.apply(body.joints)
@@ -233,16 +257,22 @@ class LipmWorld:
         """Nothing moves between ticks: the bodies took their targets when commanded."""
 
     def snapshot(self, k: int) -> TickSnapshot:
-        robots = {}
+        robots, torsos = {}, {}
         for role, body in self.bodies.items():
             self._check_friction(role, body, k)
+            torsos[role] = body.torso_world()
             robots[role] = RobotSnapshot(
                 com_m=body.pose.to_world(np.asarray(body.com_history[-1])),
                 feet_m=np.array([body.pose.to_world(body.feet[s][:2]) for s in Side]),
                 joint_targets=np.array(body.joints),
                 feet_yaw_rad=np.array([body.pose.theta_rad + body.yaws[s] for s in Side]),
+                com_height_m=float(body.com[2]),
             )
-        return TickSnapshot(k, robots)
+        if self.drawn is None:
+            return TickSnapshot(k, robots)
+        joints = {role: body.joints for role, body in self.bodies.items()}
+        held = self.grasp_tick <= k < self.release_tick
+        return TickSnapshot(k, robots, body_poses=self.drawn.poses(torsos, joints, held))
 
     def _check_friction(self, role: str, body: KinematicBody, k: int) -> None:
         """The friction the soles needed at tick k − 1, against the floor's."""
@@ -278,4 +308,8 @@ class LipmWorld:
         }
 
     def log_scene(self, recorder: Any) -> None:
-        """The kinematic world has no shapes of its own (the observers draw the bodies)."""
+        """The bodies' shapes, as the MuJoCo world's (simhost/lipm_bodies.py)."""
+        from simhost.scene import log_model
+
+        if self.drawn is not None:
+            log_model(recorder, self.drawn.model)

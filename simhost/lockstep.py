@@ -12,8 +12,10 @@ tick k), and its metrics only from the first state each robot sent for a tick.
 
 from __future__ import annotations
 
+import faulthandler
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,11 +31,12 @@ from common.robot.nao import JOINT_ORDER
 from common.timing import TickProfile
 from common.transport.session import Bus, Inbox, Publisher
 from simhost.observers import Observer
-from simhost.world import ROLES, RobotPort, Timeline, World
+from simhost.world import ROLES, RobotPort, Shot, Timeline, World
 
 log = logging.getLogger("tandem.world")
 
 RESEND_S = 0.2  # wall: re-send a tick's sensors while waiting for a robot's command
+STALL_MARGIN_S = 0.5  # wall: a tick this much past the command timeout dumps the stacks
 STATE_WAIT_S = 0.05  # wall: how long a tick waits for a robot's state after its command
 FIRST_COMMAND_WAIT_S = 30.0  # wall: the first tick waits for the robots to agree a plan
 AFTER_TASK_S = 15.0  # sim: a run that has not ended this long after the task's end is stopped
@@ -62,6 +65,7 @@ class _RobotLink:
     ) -> None:
         self.port = RobotPort(role)
         self.sensors: Publisher = bus.publisher(keys.sensors(role))
+        self.camera: Publisher = bus.publisher(keys.camera(role))
         self.commands: Inbox[JointCommand] = bus.inbox(keys.cmd(role), JointCommand, 64)
         self.states: Inbox[RobotState] = bus.inbox(keys.state(role), RobotState, 100_000)
         self.by_tick: dict[int, RobotState] = {}
@@ -118,7 +122,9 @@ class LockstepLoop:
         self.links = {role: _RobotLink(bus, self.keys, role) for role in ROLES}
         self.bus = bus
         self._seen: set[str] = set()
+        self.tick = 0  # the tick being played (what the world's log lines belong to)
         self.profile = TickProfile("simhost")
+        self.frame_sinks: list[Callable[[str, Shot], None]] = []  # each camera frame, too
         bus.on_liveliness(self.keys.alive_all, self._on_token)
 
     def _sim_ns(self) -> int:
@@ -142,13 +148,24 @@ class LockstepLoop:
 
     # --- the run --------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
-        """Tick until both robots are done (or gone), then the run's metrics."""
+        """Tick until both robots are done (or gone), then the run's metrics. A tick longer
+        than the command timeout and a margin (the world stuck, not waiting for a robot) writes
+        every thread's stack to stderr (the process's log), to say where."""
+        try:
+            return self._run()
+        finally:
+            faulthandler.cancel_dump_traceback_later()
+
+    def _run(self) -> dict[str, Any]:
         emit(Ready(role="simhost"))
         wall_start = timed_from = time.monotonic()
         stepped = 0
         profile = self.profile
         for k in range(self.max_ticks):
+            self.tick = k
             profile.tick()
+            first_wait = FIRST_COMMAND_WAIT_S if k == 0 else self.command_timeout_s
+            faulthandler.dump_traceback_later(first_wait + STALL_MARGIN_S)
             if k > 0:
                 self._await_states(k - 1)
                 profile.mark("waits")
@@ -175,6 +192,7 @@ class LockstepLoop:
             if stepped:
                 self._await_states(stepped - 1)
                 self._book(stepped - 1)
+        faulthandler.cancel_dump_traceback_later()
         loop_wall_s = time.monotonic() - timed_from
         time.sleep(0.1)
         for link in self.links.values():
@@ -192,7 +210,20 @@ class LockstepLoop:
             self.profile.mark("sensing")
             self.links[role].sensors.put(readings[role])
             self.profile.mark("messaging")
+        self._shoot(k)
         return readings
+
+    def _shoot(self, k: int) -> None:
+        """The cameras' frames of tick k when due, after its sensors (the robots compute
+        meanwhile; nothing moves until the world steps)."""
+        shots = self.world.camera_shots(k, self.stamper.header)
+        if not shots:
+            return
+        for role, shot in shots.items():
+            self.links[role].camera.put(shot.frame)
+            for sink in self.frame_sinks:
+                sink(role, shot)
+        self.profile.mark("camera")
 
     def _book(self, k: int) -> None:
         """What tick k's physics left, for every observer (nothing moves until the next
@@ -312,9 +343,8 @@ class LockstepLoop:
             "ticks": stepped,
             "sim_s": stepped * self.ts_s,
         }
-        states = {role: link.by_tick for role, link in self.links.items()}
         for observer in self.observers:
-            metrics.update(observer.finish(states))
+            metrics.update(observer.finish(self.states()))
         self.profile.write()
         metrics.update(self._robots_report())
         metrics["loop"] = loop
@@ -324,6 +354,10 @@ class LockstepLoop:
             self.options.metrics_out.write_text(json.dumps(metrics, indent=2))
         emit(Summary(role="simhost", status=0, tick=stepped, metrics=metrics))
         return metrics
+
+    def states(self) -> dict[str, dict[int, RobotState]]:
+        """Each robot's first state of each tick, so far."""
+        return {role: link.by_tick for role, link in self.links.items()}
 
     def _robots_report(self) -> dict[str, Any]:
         """What each robot's hardware link saw: silence, bad commands, the world's own view."""

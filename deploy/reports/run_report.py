@@ -72,9 +72,22 @@ def run_metrics(
             },
         },
         **{key: world[key] for key in ("stretcher", "support") if key in world},
+        **live_viewer(world, {r: summary(r) for r in ROBOTS}),
         **({"error": world["error"]} if "error" in world else {}),
         "versions": versions(),
     }
+
+
+def live_viewer(world: dict[str, Any], summaries: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """`{"viewer": {process: {url, batches, dropped}}}` of a live run (each process's stream
+    to the viewer: batches passed on, batches dropped because the viewer did not keep up);
+    {} when nothing streamed live."""
+    streams = {
+        "simhost": world.get("recording", {}).get("simhost_live"),
+        **{role: summaries[role].get("viewer") for role in ROBOTS},
+    }
+    present = {name: stream for name, stream in streams.items() if stream is not None}
+    return {"viewer": present} if present else {}
 
 
 def exit_status(reported: int | None, code: int | None) -> int | str | None:
@@ -147,12 +160,23 @@ def write_report(metrics: dict[str, Any], figures: list[Path], command: str, pat
     for name in ("leader_to_follower", "follower_to_leader"):
         link = metrics["network"][name]
         if link is None:
-            lines.append(f"- {name}: clean (no impairment injected)")
+            lines.append(
+                f"- {name}: clean (no impairment injected): each state arrives the tick after "
+                "it leaves; no latency histogram (the recording's network tab plots each "
+                "state's latency)"
+            )
         else:
             lines.append(
                 f"- {name}: {link['sent']} sent, {link['delivered']} delivered, "
                 f"{link['dropped']} dropped, latency mean {link['latency_mean_ms']:.1f} ms, "
                 f"max {link['latency_max_ms']:.1f} ms"
+            )
+    if "viewer" in metrics:
+        lines += ["", "## Live viewer", ""]
+        for name, stream in metrics["viewer"].items():
+            lines.append(
+                f"- {name} → {stream['url']}: {stream['batches']} batches streamed, "
+                f"{stream['dropped']} dropped (the viewer did not keep up; the files have all)"
             )
     lines += ["", "## Figures", ""]
     if figures:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,6 +28,7 @@ from common.protocol.messages import Sensors
 from common.robot.nao import FSR_ORDER, JOINT_ORDER, Side
 from common.scenario import Scenario
 from simhost.floor import floor_rotation, up_in_floor
+from simhost.physics.cameras import Cameras
 from simhost.physics.mismatch import apply_body_mismatch
 from simhost.physics.model import (
     HANDLE_AXES,
@@ -39,7 +41,14 @@ from simhost.physics.model import (
 from simhost.physics.placement import lower_onto_floor, robot_pose, stance, world_spec
 from simhost.physics.sensing import ContactReader, fsr_readings, imu_roll_pitch
 from simhost.physics.track import PhysicsTrack
-from simhost.world import ROLES, RobotSnapshot, StretcherSnapshot, TickSnapshot, Timeline
+from simhost.world import (
+    ROLES,
+    RobotSnapshot,
+    Shot,
+    StretcherSnapshot,
+    TickSnapshot,
+    Timeline,
+)
 
 log = logging.getLogger("tandem.world")
 
@@ -116,6 +125,8 @@ class MujocoWorld:
         self.substeps = max(1, round(self.ts_s / TIMESTEP_S))
         self._fractions = (np.arange(self.substeps) + 1.0) / self.substeps
         self.bodies = {role: self._body(role) for role in ROLES}
+        hz = scenario.world.camera_hz
+        self.cameras = Cameras(m, ROLES, hz, self.ts_s) if hz > 0 else None
         self.body_names = [m.body(b).name for b in range(1, m.nbody)]
         self.contacts = ContactReader(
             m,
@@ -204,6 +215,11 @@ class MujocoWorld:
         start = self.data.ctrl[body.actuators]
         body.steps = start + np.outer(self._fractions, clipped - start)
 
+    def camera_shots(self, k: int, stamp: Callable[[], Header]) -> dict[str, Shot]:
+        if self.cameras is None:
+            return {}
+        return self.cameras.shots(k, stamp, self.data)
+
     def hold(self, role: str) -> None:
         """The servos keep their last targets."""
         self.bodies[role].steps = None
@@ -217,7 +233,12 @@ class MujocoWorld:
             if held:
                 self._stretcher_to_the_hands()
             self.data.eq_active[self.grips] = 1 if held else 0
-            log.info("tick %d: stretcher %s", self.tick, "grasped" if held else "released")
+            log.info(
+                "tick %d: stretcher %s",
+                self.tick,
+                "grasped" if held else "released",
+                extra={"tick": self.tick},  # the run's event log puts it at its tick
+            )
         pushed = self._push_forces(self.tick - 1)
         ramps = [(b.actuators, b.steps) for b in self.bodies.values() if b.steps is not None]
         ctrl = self.data.ctrl
@@ -244,7 +265,13 @@ class MujocoWorld:
                         np.array([*push.impulse_ns, 0.0]) / TIMESTEP_S
                     )
                     pushed = True
-                    log.info("tick %d: push of %s N·s on the %s's torso", k, push.impulse_ns, role)
+                    log.info(
+                        "tick %d: push of %s N·s on the %s's torso",
+                        k,
+                        push.impulse_ns,
+                        role,
+                        extra={"tick": k},
+                    )
         return pushed
 
     def _stretcher_to_the_hands(self) -> None:
@@ -275,16 +302,23 @@ class MujocoWorld:
             if body.fell_at_tick is None and (height < FALL_TORSO_HEIGHT_M or tilt > FALL_TILT_RAD):
                 body.fell_at_tick = k
                 log.error(
-                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad", role, k, height, tilt
+                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
+                    role,
+                    k,
+                    height,
+                    tilt,
+                    extra={"tick": k},
                 )
+            com = d.subtree_com[body.torso]
             robots[role] = RobotSnapshot(
-                com_m=d.subtree_com[body.torso, :2].copy(),
+                com_m=com[:2].copy(),
                 feet_m=d.xpos[body.feet_ids, :2].copy(),
                 feet_yaw_rad=np.arctan2(d.xmat[body.feet_ids, 3], d.xmat[body.feet_ids, 0]),
                 torso_z_axis=z_axis,
                 tilt_rad=tilt,
                 fell=body.fell_at_tick is not None,
                 joint_targets=d.ctrl[body.actuators],
+                com_height_m=float(com[2]),
             )
         forces = self.grip_forces()
         held = self.grasp and self.grasp_tick <= self.tick < self.release_tick
@@ -342,34 +376,7 @@ class MujocoWorld:
 
     # --- the recording ------------------------------------------------------------------
     def log_scene(self, recorder: Any) -> None:
-        """Each geom as its primitive, fixed in its body's entity."""
-        if not recorder.enabled:
-            return
-        import rerun as rr
+        """Each geom as its primitive, fixed in its body's entity (simhost/scene.py)."""
+        from simhost.scene import log_model
 
-        m = self.model
-        for geom in range(m.ngeom):
-            body = int(m.geom_bodyid[geom])
-            if body == 0:
-                continue
-            size = m.geom_size[geom]
-            kind = m.geom_type[geom]
-            if kind == mujoco.mjtGeom.mjGEOM_BOX:
-                shape: object = rr.Boxes3D(half_sizes=[size])
-            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-                shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3])
-            elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-                shape = rr.Capsules3D(
-                    lengths=[2 * size[1]], radii=[size[0]], translations=[[0.0, 0.0, -size[1]]]
-                )
-            else:
-                continue
-            w, x, y, z = m.geom_quat[geom]
-            path = f"world/bodies/{m.body(body).name}/geom_{geom}"
-            recorder.static(
-                path,
-                rr.Transform3D(
-                    translation=m.geom_pos[geom], quaternion=rr.Quaternion(xyzw=[x, y, z, w])
-                ),
-            )
-            recorder.static(f"{path}/shape", shape)
+        log_model(recorder, self.model)
