@@ -39,9 +39,11 @@ class LeaderSample:
 
 @dataclass(frozen=True)
 class LawOptions:
-    """How a robot's body bends the paper's law: the links' own ZMP (n, 2) taken off the
-    preview (the multibody feedforward; None: none)."""
+    """How a robot's body bends the paper's law: how much of each axis's error the cumulative
+    term sums (1, 1 is Eq. 13), and the links' own ZMP (n, 2) taken off the preview (the
+    multibody feedforward; None: none)."""
 
+    error_share: tuple[float, float] = (1.0, 1.0)
     preview_offset: Array | None = None
 
 
@@ -90,6 +92,7 @@ class PreviewController:
         self.law = PreviewLaw(gains)
         self._model_state = np.array(initial_state, dtype=float)
         self.options = options
+        self._error_share = np.asarray(options.error_share, dtype=float)
         self._offset = options.preview_offset
         self._padded_offset: Array | None = None
         if options.preview_offset is not None:  # zeros beyond its end: windows are views
@@ -128,7 +131,9 @@ class PreviewController:
         return measured.com_state, measured.zmp_m, zmp_tick
 
     def _act(self, state: Array, error: Array, reference: Array, preview: Array) -> ControlOutput:
-        """Apply the law; in open loop advance the controller's own model."""
+        """Apply the law (the error weighted per axis by the error share); in open loop advance
+        the controller's own model."""
+        error = error * self._error_share
         jerk = self.law.step(state, error, preview)
         if self.mode is LoopMode.OPEN:
             self._model_state = self.model.step(state, jerk)

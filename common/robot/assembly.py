@@ -84,7 +84,8 @@ def build_body(
     options = LawOptions()
     leader_links = None
     if config is not None:
-        options = LawOptions(links_zmp(scenario, own, len(ticks), kind, config))
+        share = (1.0, config.cumulative_error_y_share)
+        options = LawOptions(share, links_zmp(scenario, own, len(ticks), kind, config))
         if role == "follower":
             leader_links = links_zmp(scenario, leader_motion, len(ticks), kind, config)
     own_plan = heading = None

@@ -463,9 +463,10 @@ class BodyControl:
             self.controller.reference.replace_from(k, samples)
             return
         own = ReferenceTrack(samples, law.gains.preview_steps, first_tick=k)
-        # no multibody offset: it was planned for the walk that stopped
+        # the same error share; no multibody offset: it was planned for the walk that stopped
+        share = getattr(self.controller, "options", LawOptions()).error_share
         replacement = LeaderController(
-            self.model, law.gains, own, LoopMode.CLOSED, self.observer.state, LawOptions()
+            self.model, law.gains, own, LoopMode.CLOSED, self.observer.state, LawOptions(share)
         )
         replacement.law = law  # the cumulative sum carries on (bumpless)
         self.controller = replacement

@@ -59,6 +59,7 @@ class StabiliserConfig:
     load_sensing: float = 0.0  # > 0: the held load from the arms' servos (0: the plan's ramp)
     leg_odometry: float = 0.0  # > 0: the feet taken where the legs' FK measures them landing
     observer_pole: float = 0.5  # CoM observer: error poles from p per tick (CoMObserver)
+    cumulative_error_y_share: float = 1.0  # of the y ZMP error the cumulative term sums
     zmp_bias_filter_s: float = 1.0  # the soles' deviation from the model, low-passed (Eq. 13)
     follower_reference_filter_s: float = 0.0  # low-pass of the leader's deviation (Eq. 17)
     follower_lateral_filter_s: float = 0.0  # the same in y, reference and preview (0: as x)
@@ -94,6 +95,7 @@ class StabiliserConfig:
             load_sensing=float(est.load_sensing),
             leg_odometry=float(est.leg_odometry),
             observer_pole=est.observer_pole,
+            cumulative_error_y_share=est.cumulative_error_y_share,
             zmp_bias_filter_s=est.zmp_bias_filter_s,
             follower_reference_filter_s=fol.reference_filter_s,
             follower_lateral_filter_s=fol.lateral_filter_s,
@@ -129,6 +131,7 @@ class StabiliserConfig:
             "lateral_lag_feedback",
             "load_sensing",
             "leg_odometry",
+            "cumulative_error_y_share",
         ):
             if not 0 <= getattr(self, name) <= 1:
                 out.append(f"{name}: must lie in [0, 1]")

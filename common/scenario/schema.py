@@ -194,6 +194,7 @@ class EstimatorSettings(Table, frozen=True):
     observer_pole: Annotated[float, msgspec.Meta(ge=0, le=0.99)] = 0.98
     leg_odometry: bool = True  # feet taken where the legs' FK measures each landing
     load_sensing: bool = True  # the held load read from the arms' servos
+    cumulative_error_y_share: Fraction = 0.1  # of the lateral ZMP error Eq. 13's sum takes
     zmp_bias_filter_s: Positive = 1.0  # Eq. 13 sums the soles' deviation from the model this slow
 
 
