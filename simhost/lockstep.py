@@ -258,7 +258,9 @@ class LockstepLoop:
             try:
                 command = link.commands.get(min(RESEND_S, remaining))
             except TimeoutError:
-                link.sensors.put(reading)  # a robot that joined late, or a lost sample
+                # for a robot that joined late, or lost the sample: a new message of the same
+                # tick (the same one again would be dropped as a replay)
+                link.sensors.put(msgspec.structs.replace(reading, **self.stamper.header()))
                 continue
             if self._usable(link, command, k):
                 self._apply(link, command)
