@@ -285,17 +285,35 @@ class Stabiliser:
         """Update the corrections from this tick's desired and measured ZMP and FSR forces;
         `yaws` turn the feet (rad, robot frame): each foot's centre of pressure is kept and
         corrected in its own axes."""
-        c, ts = self.config, self.ts_s
         dx, dy = float(zmp_desired[0]), float(zmp_desired[1])
-        # CoM–ZMP feedback
-        com = self._com
+        self._com_feedback(dx, dy, zmp_measured)
+        feet = {side: (float(p[0]), float(p[1])) for side, p in feet_zmp.items()}
+        share, cop_d = self._distribute((dx, dy), feet, support)
+        loads = self._ankles(share, cop_d, ankles, forces, gyro_rps, yaws)
+        self._force_difference(support, share, loads)
+        return self.corrections
+
+    def _com_feedback(self, dx: float, dy: float, zmp_measured: Sequence[float]) -> None:
+        """CoM–ZMP feedback: the CoM moves against the ZMP's error (leaky, clipped)."""
+        c, ts, com = self.config, self.ts_s, self._com
         for i, error in enumerate((float(zmp_measured[0]) - dx, float(zmp_measured[1]) - dy)):
             rate = c.com_zmp_gain_per_s * error
             moved = com[i] + ts * (rate - com[i] / c.com_leak_s)
             com[i] = _clip(moved, -c.com_limit_m, c.com_limit_m)
-        feet = {side: (float(p[0]), float(p[1])) for side, p in feet_zmp.items()}
-        share, cop_d = self._distribute((dx, dy), feet, support)
-        out = self.corrections
+        self.corrections.com_m = np.array(com)
+
+    def _ankles(
+        self,
+        share: dict[Side, float],
+        cop_d: dict[Side, tuple[float, float]],
+        ankles: Mapping[Side, Sequence[float]],
+        forces: dict[Side, Sequence[float]],
+        gyro_rps: Sequence[float],
+        yaws: Mapping[Side, float] | None,
+    ) -> dict[Side, float]:
+        """Each loaded foot's ankle torque control towards its desired centre of pressure,
+        with the gyro's damping; the feet's loads (N)."""
+        c, ts, out = self.config, self.ts_s, self.corrections
         loads: dict[Side, float] = {}
         gains = (c.ankle_pitch_gain_rad_per_ms, -c.ankle_roll_gain_rad_per_ms)
         limit = c.ankle_limit_rad
@@ -328,7 +346,14 @@ class Stabiliser:
             out.ankle_rad[side] = np.array(
                 [_clip(delta[0], -limit, limit), _clip(delta[1], -limit, limit)]
             )
-        # foot force difference control
+        return loads
+
+    def _force_difference(
+        self, support: str, share: dict[Side, float], loads: dict[Side, float]
+    ) -> None:
+        """Foot force difference control: in double support the soles' heights part so that
+        each foot carries its share of the load."""
+        c, ts = self.config, self.ts_s
         total = loads[Side.LEFT] + loads[Side.RIGHT]
         drive_z = 0.0
         if support == "double" and total >= LOADED_N:
@@ -339,6 +364,4 @@ class Stabiliser:
         dz = self._dz
         dz = _clip(dz + ts * (drive_z - dz / c.force_leak_s), -c.force_limit_m, c.force_limit_m)
         self._dz = dz
-        out.com_m = np.array(com)
-        out.sole_z_m = {Side.LEFT: dz / 2, Side.RIGHT: -dz / 2}
-        return out
+        self.corrections.sole_z_m = {Side.LEFT: dz / 2, Side.RIGHT: -dz / 2}

@@ -131,22 +131,7 @@ def solve(
     left_arm, right_arm = list(arms[Side.LEFT]), list(arms[Side.RIGHT])
     legs: dict[Side, LegAngles] = {}
     for _ in range(iterations):
-        px, py, pz = tx - ox, ty - oy, tz - oz  # the torso's origin
-        for side in SIDES:
-            fx, fy, fz = feet[side]
-            rotation = LEVEL
-            if sole_rotations is not None and side in sole_rotations:
-                rotation = sole_rotations[side]
-            swinging = side is swing
-            legs[side] = solve_leg(
-                side,
-                rotation,
-                (fx - px, fy - py, fz - pz),
-                0.0,
-                CLAMP_RAD,
-                SWING_YAW_TOLERANCE if swinging else YAW_TOLERANCE,
-                SWING_REACH_CLAMP_M if swinging else REACH_CLAMP_M,
-            )
+        legs = _legs_from((tx - ox, ty - oy, tz - oz), feet, sole_rotations, swing)
         pose.set([*legs[Side.LEFT], *left_arm, *legs[Side.RIGHT], *right_arm])
         mx, my, mz = pose.com().tolist()
         converged = max(abs(mx - ox), abs(my - oy), abs(mz - oz)) < tolerance_m
@@ -159,6 +144,33 @@ def solve(
         if converged:
             break
     return legs, (ox, oy, oz)
+
+
+def _legs_from(
+    torso: tuple[float, float, float],
+    feet: Mapping[Side, Sequence[float]],
+    sole_rotations: dict[Side, Mat3] | None,
+    swing: Side | None,
+) -> dict[Side, LegAngles]:
+    """Each leg's angles from the torso's origin (robot frame, torso unyawed) to its sole."""
+    px, py, pz = torso
+    legs = {}
+    for side in SIDES:
+        fx, fy, fz = feet[side]
+        rotation = LEVEL
+        if sole_rotations is not None and side in sole_rotations:
+            rotation = sole_rotations[side]
+        swinging = side is swing
+        legs[side] = solve_leg(
+            side,
+            rotation,
+            (fx - px, fy - py, fz - pz),
+            0.0,
+            CLAMP_RAD,
+            SWING_YAW_TOLERANCE if swinging else YAW_TOLERANCE,
+            SWING_REACH_CLAMP_M if swinging else REACH_CLAMP_M,
+        )
+    return legs
 
 
 def _solve_yawed(
