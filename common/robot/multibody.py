@@ -49,7 +49,7 @@ def multibody_zmp_offset(
 ) -> Array:
     """(n, 2) p_multibody − p_cart along a CoM plan (tick k's CoM at com_plan[k]), `delay_s`
     later than planned (the body follows its targets through servos that lag: in MuJoCo the
-    links' ZMP came ≈ 40 ms after the plan's: design change 23).
+    links' ZMP comes ≈ 40 ms after the plan's).
 
     Only the walk is computed (standing, the cart-table is exact); arms are held as at
     `arms_t_s` (the walk carries the load: they do not move); ticks whose IK fails count as
@@ -57,8 +57,26 @@ def multibody_zmp_offset(
     """
     ts, zc, g = model.ts_s, model.com_height_m, model.gravity_mps2
     n = len(com_plan)
-    masses: Array = np.zeros(0)
-    rows: list[Array | None] = []
+    span = _walking_span(motion, n, ts)
+    if span is None:
+        return np.zeros((n, 2))
+    first, last = span
+    found = _link_positions(motion, com_plan, zc, ts, first, last, arms_t_s)
+    if found is None:
+        return np.zeros((n, 2))
+    masses, points = found
+    multibody = _links_zmp(masses, points, ts, g)
+    plan = com_plan[first:last]
+    com_acc = np.gradient(np.gradient(plan, ts, axis=0), ts, axis=0)
+    cart = plan - zc / g * com_acc
+    delay = round(delay_s / ts)
+    out = np.zeros((n + delay, 2))
+    out[first + delay : last + delay] = np.nan_to_num(multibody - cart, nan=0.0)
+    return out[:n]
+
+
+def _walking_span(motion: Motion, n: int, ts: float) -> tuple[int, int] | None:
+    """The ticks [first, last) of the walk and a margin about it (None: under 5 ticks)."""
     walking = [
         k
         for k in range(n)
@@ -66,8 +84,23 @@ def multibody_zmp_offset(
         and motion.gait_time((k + 1) * ts) >= motion.gait.timing.initial_stand_s - MARGIN_S
     ]
     if len(walking) < 5:
-        return np.zeros((n, 2))
-    first, last = walking[0], walking[-1] + 1
+        return None
+    return walking[0], walking[-1] + 1
+
+
+def _link_positions(
+    motion: Motion,
+    com_plan: Array,
+    zc: float,
+    ts: float,
+    first: int,
+    last: int,
+    arms_t_s: float | None,
+) -> tuple[Array, Array] | None:
+    """The links' masses and (ticks, links, 3) CoMs over [first, last) with the whole body
+    on the plan (NaN where the IK fails); None when it fails everywhere."""
+    masses: Array = np.zeros(0)
+    rows: list[Array | None] = []
     pose = BodyPose()
     for k in range(first, last):
         t = (k + 1) * ts
@@ -90,18 +123,15 @@ def multibody_zmp_offset(
         torso = np.array([com_plan[k][0], com_plan[k][1], zc]) - com_local
         rows.append(local + torso)
     if masses.size == 0:
-        return np.zeros((n, 2))
+        return None
     filled = [r if r is not None else np.full((len(masses), 3), np.nan) for r in rows]
-    points = np.array(filled)  # (n, links, 3)
+    return masses, np.array(filled)
+
+
+def _links_zmp(masses: Array, points: Array, ts: float, g: float) -> Array:
+    """(ticks, 2) the ZMP of point masses moving along `points` (ticks, links, 3)."""
     acceleration = np.gradient(np.gradient(points, ts, axis=0), ts, axis=0)
     weight = masses[None, :] * (acceleration[..., 2] + g)  # (n, links)
     x = (weight * points[..., 0] - masses * points[..., 2] * acceleration[..., 0]).sum(1)
     y = (weight * points[..., 1] - masses * points[..., 2] * acceleration[..., 1]).sum(1)
-    multibody = np.stack([x, y], axis=1) / weight.sum(1)[:, None]
-    plan = com_plan[first:last]
-    com_acc = np.gradient(np.gradient(plan, ts, axis=0), ts, axis=0)
-    cart = plan - zc / g * com_acc
-    delay = round(delay_s / ts)
-    out = np.zeros((n + delay, 2))
-    out[first + delay : last + delay] = np.nan_to_num(multibody - cart, nan=0.0)
-    return out[:n]
+    return np.asarray(np.stack([x, y], axis=1) / weight.sum(1)[:, None])
