@@ -65,21 +65,15 @@ def _joint(name: str, axis: tuple[float, float, float], low: float, high: float)
     )
 
 
-def _leg(robot: str, side: Side) -> str:
-    s = side.sign
-    leg = leg_links(side)
-    names = {j: joint_name(robot, side, j) for j in LEG_JOINTS}
-    limits = {j: joint_limit(side, j) for j in LEG_JOINTS}
-    axis_hyp = (0.0, float(np.sqrt(0.5)), -s * float(np.sqrt(0.5)))
-    # The sole box is what touches the ground (NAO's sole outline, docs/nao.md: 0.157 × 0.088 m,
-    # 3 cm ahead of the ankle). Each FSR reads the quarter of the sole around it: a touch site
-    # over that quarter catches the contact forces there, as a NAO sole's FSR bears its
-    # corner's load.
+def _fsr_pads(robot: str, side: Side) -> list[str]:
+    """The sole's FSR touch sites. The sole box is what touches the ground (NAO's sole
+    outline, docs/nao.md: 0.157 × 0.088 m, 3 cm ahead of the ankle). Each FSR reads the
+    quarter of the sole around it: a touch site over that quarter catches the contact forces
+    there, as a NAO sole's FSR bears its corner's load."""
     sole_x, sole_y = sole_extent(side)
-    fsr = fsr_positions(side)
     split_x, split_y = fsr_split(side)
     pads = []
-    for corner, (x, y) in zip(FSR_ORDER, fsr, strict=True):
+    for corner, (x, y) in zip(FSR_ORDER, fsr_positions(side), strict=True):
         x0, x1 = (split_x, sole_x[1]) if x > split_x else (sole_x[0], split_x)
         y0, y1 = (split_y, sole_y[1]) if y > split_y else (sole_y[0], split_y)
         pad = f"{robot}_fsr_{side.value}_{corner}"
@@ -88,6 +82,17 @@ def _leg(robot: str, side: Side) -> str:
             f' {(y1 - y0) / 2 + 0.002:.6g} 0.006"'
             f' pos="{(x0 + x1) / 2:.6g} {(y0 + y1) / 2:.6g} {SOLE_Z:.6g}"/>'
         )
+    return pads
+
+
+def _leg(robot: str, side: Side) -> str:
+    s = side.sign
+    leg = leg_links(side)
+    names = {j: joint_name(robot, side, j) for j in LEG_JOINTS}
+    limits = {j: joint_limit(side, j) for j in LEG_JOINTS}
+    axis_hyp = (0.0, float(np.sqrt(0.5)), -s * float(np.sqrt(0.5)))
+    pads = _fsr_pads(robot, side)
+    sole_x, sole_y = sole_extent(side)
     sole_half = ((sole_x[1] - sole_x[0]) / 2, (sole_y[1] - sole_y[0]) / 2)
 
     def j(name: str) -> str:
