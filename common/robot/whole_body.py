@@ -110,27 +110,18 @@ def solve(
     placed so that the CoM's offset, turned with it, puts the CoM on target; `torso_yaw`
     carries that yaw from one tick to the next."""
     if yaws is not None and (yaws[Side.LEFT] != 0.0 or yaws[Side.RIGHT] != 0.0):
+        target = (float(com_m[0]), float(com_m[1]), com_height_m)
         return _solve_yawed(
-            pose,
-            (float(com_m[0]), float(com_m[1]), com_height_m),
-            feet,
-            arms,
-            yaws,
-            sole_rotations,
-            start_offset,
-            swing,
-            iterations,
-            tolerance_m,
-            newton,
-            torso_yaw or TorsoYaw(),
-        )
+            pose, target, feet, arms, yaws, sole_rotations, start_offset, swing, iterations,
+            tolerance_m, newton, torso_yaw or TorsoYaw(),
+        )  # fmt: skip
     if torso_yaw is not None:
         torso_yaw.yaw_rad = torso_yaw.offset_rad = 0.0
     ox, oy, oz = COM_IN_TORSO if start_offset is None else start_offset
     tx, ty, tz = float(com_m[0]), float(com_m[1]), com_height_m
     left_arm, right_arm = list(arms[Side.LEFT]), list(arms[Side.RIGHT])
     legs: dict[Side, LegAngles] = {}
-    for _ in range(iterations):
+    for _ in range(iterations):  # fixed-point (or Newton) rounds on the CoM's offset
         legs = _legs_from((tx - ox, ty - oy, tz - oz), feet, sole_rotations, swing)
         pose.set([*legs[Side.LEFT], *left_arm, *legs[Side.RIGHT], *right_arm])
         mx, my, mz = pose.com().tolist()

@@ -23,7 +23,7 @@ from common.perception.viewpoint import optical_in_stance, pose_on_floor, torso_
 from common.robot.nao import HEAD_JOINTS, JOINT_ORDER, Side
 from common.scenario import Scenario
 from simhost.physics.camera import CameraRenderer, RenderOptions
-from simhost.physics.model import StretcherSpec, grip_geom_name, world_xml
+from simhost.physics.model import StretcherSpec, WorldSpec, grip_geom_name, world_xml
 from simhost.physics.placement import GRIPS, lower_onto_floor, stance, world_spec
 
 HIDDEN_Z_M = -10.0  # an unused distractor waits under the floor
@@ -78,6 +78,21 @@ class Scene:
     floor_rgb: tuple[float, float, float] = (0.5, 0.5, 0.5)
 
 
+def _model_with_distractors(spec: WorldSpec, slots: int) -> mujoco.MjModel:
+    """The world's model with `slots` hidden boxes a scene may place as clutter."""
+    mj_spec = mujoco.MjSpec.from_string(world_xml(spec))
+    for i in range(slots):
+        mj_spec.worldbody.add_geom(
+            name=f"distractor_{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[0.05, 0.05, 0.05],
+            pos=[0.0, 0.0, HIDDEN_Z_M],
+            contype=0,
+            conaffinity=0,
+        )
+    return mj_spec.compile()
+
+
 class PerceptionWorld:
     """The world posed for one scene at a time, with its observer's camera."""
 
@@ -92,17 +107,7 @@ class PerceptionWorld:
         spec = world_spec(scenario)
         assert spec.stretcher is not None
         self.stretcher: StretcherSpec = spec.stretcher
-        mj_spec = mujoco.MjSpec.from_string(world_xml(spec))
-        for i in range(distractor_slots):
-            mj_spec.worldbody.add_geom(
-                name=f"distractor_{i}",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                size=[0.05, 0.05, 0.05],
-                pos=[0.0, 0.0, HIDDEN_Z_M],
-                contype=0,
-                conaffinity=0,
-            )
-        self.model = mj_spec.compile()
+        self.model = _model_with_distractors(spec, distractor_slots)
         self.model.vis.quality.shadowsize = 1024  # shadows when a scene asks: 4096² is slow
         self.data = mujoco.MjData(self.model)
         self.observer = observer
@@ -130,6 +135,12 @@ class PerceptionWorld:
             )
             for p in spec.robots
         }
+        self._measure_handles(observer)
+        self.camera = CameraRenderer(self.model, observer, options)
+
+    def _measure_handles(self, observer: str) -> None:
+        """The observer's handles: their sites, the grips' geoms, and where they stand (their
+        midpoint, height, spacing and the stretcher's axis) in the posed world."""
         self.handle_names = handles_of(observer)
         self.handle_sites = {h: self.model.site(h).id for h in self.handle_names}
         self.grip_geoms = {
@@ -143,7 +154,6 @@ class PerceptionWorld:
         self.handle_spacing_m = float(np.linalg.norm(own[0] - own[1]))
         across = own[0, :2] - own[1, :2]  # left − right
         self.axis_rad = math.atan2(-across[0], across[1])  # the stretcher away from the observer
-        self.camera = CameraRenderer(self.model, observer, options)
 
     @property
     def torso(self) -> Array:
