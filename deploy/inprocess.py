@@ -8,6 +8,7 @@ which makes it the cheap way to run many scenarios and to profile.
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -62,17 +63,23 @@ def run_in_process(
     naive: bool = False,
     metrics_out: Path | None = None,
     max_sim_s: float | None = None,
+    recording_dir: Path | None = None,
 ) -> InProcessResult:
-    """The run of a scenario with the world and both robots as threads of this process."""
+    """The run of a scenario with the world and both robots as threads of this process;
+    `recording_dir`: each saves its recording there (`<role>.rrd`), else none records."""
     world = world or WorldOptions()
     bus = LocalBus()
     keys = RunKeys(run)
-    options = robot or RobotOptions(run=run, stabiliser=world.kind == "mujoco")
-    built = build_world(scenario, world)
+    rerun = "off" if recording_dir is None else "save"
+    directory = Path(".") if recording_dir is None else recording_dir
+    options = robot or RobotOptions(
+        run=run, stabiliser=world.kind == "mujoco", rerun=rerun, rerun_dir=str(directory)
+    )
+    built = build_world(scenario, dataclasses.replace(world, drawn=recording_dir is not None))
     run_key = new_run_key()  # tagged and verified as over Zenoh
     world_session = bus.session(RunAuth(run_key, run, "simhost"))
     world_session.liveliness_token(keys.alive("simhost"))
-    recorder = RunRecorder(run, "simhost", "off", Path("."), scenario.model.ts_s)
+    recorder = RunRecorder(run, "simhost", rerun, directory, scenario.model.ts_s)
     results: dict[str, Any] = {}
     threads = [
         _thread(

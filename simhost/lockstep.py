@@ -122,6 +122,7 @@ class LockstepLoop:
         self.links = {role: _RobotLink(bus, self.keys, role) for role in ROLES}
         self.bus = bus
         self._seen: set[str] = set()
+        self.tick = 0  # the tick being played (what the world's log lines belong to)
         self.profile = TickProfile("simhost")
         self.frame_sinks: list[Callable[[str, Shot], None]] = []  # each camera frame, too
         bus.on_liveliness(self.keys.alive_all, self._on_token)
@@ -161,6 +162,7 @@ class LockstepLoop:
         stepped = 0
         profile = self.profile
         for k in range(self.max_ticks):
+            self.tick = k
             profile.tick()
             first_wait = FIRST_COMMAND_WAIT_S if k == 0 else self.command_timeout_s
             faulthandler.dump_traceback_later(first_wait + STALL_MARGIN_S)
@@ -256,7 +258,9 @@ class LockstepLoop:
             try:
                 command = link.commands.get(min(RESEND_S, remaining))
             except TimeoutError:
-                link.sensors.put(reading)  # a robot that joined late, or a lost sample
+                # for a robot that joined late, or lost the sample: a new message of the same
+                # tick (the same one again would be dropped as a replay)
+                link.sensors.put(msgspec.structs.replace(reading, **self.stamper.header()))
                 continue
             if self._usable(link, command, k):
                 self._apply(link, command)
@@ -341,9 +345,8 @@ class LockstepLoop:
             "ticks": stepped,
             "sim_s": stepped * self.ts_s,
         }
-        states = {role: link.by_tick for role, link in self.links.items()}
         for observer in self.observers:
-            metrics.update(observer.finish(states))
+            metrics.update(observer.finish(self.states()))
         self.profile.write()
         metrics.update(self._robots_report())
         metrics["loop"] = loop
@@ -353,6 +356,10 @@ class LockstepLoop:
             self.options.metrics_out.write_text(json.dumps(metrics, indent=2))
         emit(Summary(role="simhost", status=0, tick=stepped, metrics=metrics))
         return metrics
+
+    def states(self) -> dict[str, dict[int, RobotState]]:
+        """Each robot's first state of each tick, so far."""
+        return {role: link.by_tick for role, link in self.links.items()}
 
     def _robots_report(self) -> dict[str, Any]:
         """What each robot's hardware link saw: silence, bad commands, the world's own view."""

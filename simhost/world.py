@@ -94,6 +94,7 @@ class RobotSnapshot:
     tilt_rad: float = 0.0  # the torso's lean from the true vertical
     fell: bool = False
     joint_targets: Array | None = None  # (22,) the servos' targets the tick ended at
+    com_height_m: float | None = None  # its true CoM's height above the floor
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,8 @@ COM_IN_TORSO = (0.0, 0.0, -0.0355)  # NAO's CoM with straight legs: the cold sta
 ITERATIONS = 6  # the CoM moves ≪ 1 µm after this many
 TOLERANCE_M = 1e-6  # stop once the CoM in the torso moves less than 1 µm
 CLAMP_RAD = 0.03  # joint targets this close beyond a limit are clamped, not refused
-YAW_TOLERANCE = 1e-2  # a levelled swing sole may miss this much yaw (sin, ≈ 0.6°)
+YAW_TOLERANCE = 1e-2  # a loaded sole may miss this much yaw (sin, ≈ 0.6°)
+SWING_YAW_TOLERANCE = 0.05  # a levelled swing sole this much (sin, ≈ 3°): it lands flat
 LEVEL: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
@@ -109,43 +110,19 @@ def solve(
     placed so that the CoM's offset, turned with it, puts the CoM on target; `torso_yaw`
     carries that yaw from one tick to the next."""
     if yaws is not None and (yaws[Side.LEFT] != 0.0 or yaws[Side.RIGHT] != 0.0):
+        target = (float(com_m[0]), float(com_m[1]), com_height_m)
         return _solve_yawed(
-            pose,
-            (float(com_m[0]), float(com_m[1]), com_height_m),
-            feet,
-            arms,
-            yaws,
-            sole_rotations,
-            start_offset,
-            swing,
-            iterations,
-            tolerance_m,
-            newton,
-            torso_yaw or TorsoYaw(),
-        )
+            pose, target, feet, arms, yaws, sole_rotations, start_offset, swing, iterations,
+            tolerance_m, newton, torso_yaw or TorsoYaw(),
+        )  # fmt: skip
     if torso_yaw is not None:
         torso_yaw.yaw_rad = torso_yaw.offset_rad = 0.0
     ox, oy, oz = COM_IN_TORSO if start_offset is None else start_offset
     tx, ty, tz = float(com_m[0]), float(com_m[1]), com_height_m
     left_arm, right_arm = list(arms[Side.LEFT]), list(arms[Side.RIGHT])
     legs: dict[Side, LegAngles] = {}
-    for _ in range(iterations):
-        px, py, pz = tx - ox, ty - oy, tz - oz  # the torso's origin
-        for side in SIDES:
-            fx, fy, fz = feet[side]
-            rotation = LEVEL
-            if sole_rotations is not None and side in sole_rotations:
-                rotation = sole_rotations[side]
-            reach = SWING_REACH_CLAMP_M if side is swing else REACH_CLAMP_M
-            legs[side] = solve_leg(
-                side,
-                rotation,
-                (fx - px, fy - py, fz - pz),
-                0.0,
-                CLAMP_RAD,
-                YAW_TOLERANCE,
-                reach,
-            )
+    for _ in range(iterations):  # fixed-point (or Newton) rounds on the CoM's offset
+        legs = _legs_from((tx - ox, ty - oy, tz - oz), feet, sole_rotations, swing)
         pose.set([*legs[Side.LEFT], *left_arm, *legs[Side.RIGHT], *right_arm])
         mx, my, mz = pose.com().tolist()
         converged = max(abs(mx - ox), abs(my - oy), abs(mz - oz)) < tolerance_m
@@ -158,6 +135,33 @@ def solve(
         if converged:
             break
     return legs, (ox, oy, oz)
+
+
+def _legs_from(
+    torso: tuple[float, float, float],
+    feet: Mapping[Side, Sequence[float]],
+    sole_rotations: dict[Side, Mat3] | None,
+    swing: Side | None,
+) -> dict[Side, LegAngles]:
+    """Each leg's angles from the torso's origin (robot frame, torso unyawed) to its sole."""
+    px, py, pz = torso
+    legs = {}
+    for side in SIDES:
+        fx, fy, fz = feet[side]
+        rotation = LEVEL
+        if sole_rotations is not None and side in sole_rotations:
+            rotation = sole_rotations[side]
+        swinging = side is swing
+        legs[side] = solve_leg(
+            side,
+            rotation,
+            (fx - px, fy - py, fz - pz),
+            0.0,
+            CLAMP_RAD,
+            SWING_YAW_TOLERANCE if swinging else YAW_TOLERANCE,
+            SWING_REACH_CLAMP_M if swinging else REACH_CLAMP_M,
+        )
+    return legs
 
 
 def _solve_yawed(

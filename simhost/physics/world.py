@@ -247,7 +247,12 @@ class MujocoWorld:
                 self._approach_errors()
                 self._stretcher_to_the_hands()
             self.data.eq_active[self.grips] = 1 if held else 0
-            log.info("tick %d: stretcher %s", self.tick, "grasped" if held else "released")
+            log.info(
+                "tick %d: stretcher %s",
+                self.tick,
+                "grasped" if held else "released",
+                extra={"tick": self.tick},  # the run's event log puts it at its tick
+            )
         pushed = self._push_forces(self.tick - 1)
         ramps = [(b.actuators, b.steps) for b in self.bodies.values() if b.steps is not None]
         ctrl = self.data.ctrl
@@ -274,7 +279,13 @@ class MujocoWorld:
                         np.array([*push.impulse_ns, 0.0]) / TIMESTEP_S
                     )
                     pushed = True
-                    log.info("tick %d: push of %s N·s on the %s's torso", k, push.impulse_ns, role)
+                    log.info(
+                        "tick %d: push of %s N·s on the %s's torso",
+                        k,
+                        push.impulse_ns,
+                        role,
+                        extra={"tick": k},
+                    )
         return pushed
 
     def _approach_errors(self) -> None:
@@ -321,16 +332,23 @@ class MujocoWorld:
             if body.fell_at_tick is None and (height < FALL_TORSO_HEIGHT_M or tilt > FALL_TILT_RAD):
                 body.fell_at_tick = k
                 log.error(
-                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad", role, k, height, tilt
+                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
+                    role,
+                    k,
+                    height,
+                    tilt,
+                    extra={"tick": k},
                 )
+            com = d.subtree_com[body.torso]
             robots[role] = RobotSnapshot(
-                com_m=d.subtree_com[body.torso, :2].copy(),
+                com_m=com[:2].copy(),
                 feet_m=d.xpos[body.feet_ids, :2].copy(),
                 feet_yaw_rad=np.arctan2(d.xmat[body.feet_ids, 3], d.xmat[body.feet_ids, 0]),
                 torso_z_axis=z_axis,
                 tilt_rad=tilt,
                 fell=body.fell_at_tick is not None,
                 joint_targets=d.ctrl[body.actuators],
+                com_height_m=float(com[2]),
             )
         forces = self.grip_forces()
         held = self.grasp and self.grasp_tick <= self.tick < self.release_tick
@@ -405,34 +423,7 @@ class MujocoWorld:
 
     # --- the recording ------------------------------------------------------------------
     def log_scene(self, recorder: Any) -> None:
-        """Each geom as its primitive, fixed in its body's entity."""
-        if not recorder.enabled:
-            return
-        import rerun as rr
+        """Each geom as its primitive, fixed in its body's entity (simhost/scene.py)."""
+        from simhost.scene import log_model
 
-        m = self.model
-        for geom in range(m.ngeom):
-            body = int(m.geom_bodyid[geom])
-            if body == 0:
-                continue
-            size = m.geom_size[geom]
-            kind = m.geom_type[geom]
-            if kind == mujoco.mjtGeom.mjGEOM_BOX:
-                shape: object = rr.Boxes3D(half_sizes=[size])
-            elif kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-                shape = rr.Ellipsoids3D(half_sizes=[[size[0]] * 3])
-            elif kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-                shape = rr.Capsules3D(
-                    lengths=[2 * size[1]], radii=[size[0]], translations=[[0.0, 0.0, -size[1]]]
-                )
-            else:
-                continue
-            w, x, y, z = m.geom_quat[geom]
-            path = f"world/bodies/{m.body(body).name}/geom_{geom}"
-            recorder.static(
-                path,
-                rr.Transform3D(
-                    translation=m.geom_pos[geom], quaternion=rr.Quaternion(xyzw=[x, y, z, w])
-                ),
-            )
-            recorder.static(f"{path}/shape", shape)
+        log_model(recorder, self.model)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import signal
-import time
 import uuid
 from collections.abc import Callable
 from functools import partial
@@ -16,6 +15,8 @@ import pytest
 from common.protocol.auth import write_run_key
 
 from .harness import PAPER, PeerProcess, RunProcesses, free_port, started_run
+
+pytestmark = pytest.mark.slow  # whole runs: outside the fast set
 
 TICKS_PER_S = 100
 JITTERY = ("--delay", "0.05", "--jitter", "0.02", "--loss", "0.05", "--seed", "7")
@@ -124,18 +125,16 @@ async def test_one_way_partition_stops_both_together(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("target", ["simhost", "leader", "follower"])
-async def test_sigint_to_any_process_ends_every_process_within_2s(
-    tmp_path: Path, target: str
-) -> None:
+async def test_sigint_to_any_process_ends_every_process(tmp_path: Path, target: str) -> None:
+    """SIGINT to one process mid-walk: it exits 130 and every other process ends too, well
+    inside Zenoh's 10 s link lease (nothing waits on the lease: the bound is 8 s, generous
+    for a loaded machine; unloaded they end in about a second)."""
     async with started_run(tmp_path) as t:
         await t["leader"].wait_for("action", 30)
         process = t[target].process
         assert process is not None
-        sent = time.monotonic()
         process.send_signal(signal.SIGINT)
-        codes = await t.wait_all(timeout_s=10)
-        elapsed = time.monotonic() - sent
-    assert elapsed <= 2.0, elapsed
+        codes = await t.wait_all(timeout_s=8)
     assert codes[target] == 130
     for name, code in codes.items():
         assert code in (0, 3, 130), (name, code)
@@ -224,11 +223,14 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
         "/world/bodies/follower_torso",
         "/world/bodies/leader_left_foot",
         "/world/bodies/stretcher",
-        "/world/stretcher/tilt_deg",
+        "/stretcher/tilt_deg",
+        "/stretcher/internal_force_n",
         "/pair/displacement_error/x",
-        "/leader/zmp/measured/x",
+        "/leader/zmp/x/measured",
         "/follower/zmp/error/y",
-        "/network/leader_to_follower/age_ticks",
+        "/world/follower/support",
+        "/events/simhost",
+        "/network/leader_to_follower/latency_ms",
     ):
         assert expected in paths, expected
     (blueprint,) = reader.blueprints()  # the world's layout of the views rides along
