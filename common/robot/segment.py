@@ -93,6 +93,9 @@ class Segment:
         state = before.body.observer.state @ turn.T  # (3, 2): each derivative turned
         state[0] = (before.body.observer.state[0] - end) @ turn.T + start
         self.body.observer.state = state
+        old, new = before.body.zmp_estimate, self.body.zmp_estimate
+        if old is not None and new is not None and old.deviation is not None:
+            new.deviation = turn @ old.deviation  # the soles' slow deviation (Eq. 13's p̂)
 
     def walked(self, k: int, settle_s: float) -> bool:
         """Its walk (if any) over, and `settle_s` of its final stand gone, by the run's tick k."""
