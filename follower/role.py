@@ -103,7 +103,9 @@ class FollowerRole:
         settings = scenario.settings.follower
         if inputs.physical:
             filter_s = scenario.settings.estimator.zmp_bias_filter_s
-            self._leader_zmp = LeaderZmp(scenario.model, filter_s, inputs.leader_links_zmp)
+            self._leader_zmp = LeaderZmp(
+                scenario.model, filter_s, inputs.leader_links_zmp, inputs.first_tick
+            )
         return FollowerController(
             scenario.model,
             inputs.gains,

@@ -108,6 +108,7 @@ def run_world(
     try:
         return loop.run()
     finally:  # an interrupted run keeps what was recorded
+        world.close()
         world_log.removeHandler(events)
         world_log.setLevel(level)
         for observer in loop.observers:

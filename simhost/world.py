@@ -165,8 +165,11 @@ class World(Protocol):
         camera_hz`), `stamp` giving each message its header; {} when none is (or no camera)."""
         ...
 
-    def apply(self, role: str, positions: list[float]) -> None:
-        """This tick's joint targets (22, JOINT_ORDER; checked by the protocol)."""
+    def apply(
+        self, role: str, positions: list[float], head: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
+        """This tick's joint targets (22, JOINT_ORDER; checked by the protocol) and the head's
+        (HeadYaw, HeadPitch)."""
         ...
 
     def hold(self, role: str) -> None:
@@ -188,4 +191,8 @@ class World(Protocol):
     def report(self) -> dict[str, dict[str, Any]]:
         """Per robot, what the world's hardware saw beyond the protocol (clamped targets,
         a fall)."""
+        ...
+
+    def close(self) -> None:
+        """What the run held (the cameras' renderers), let go in the thread that ran it."""
         ...

@@ -47,18 +47,26 @@ class ZmpEstimate:
 class LeaderZmp:
     """The leader's ZMP as its Eq. 13 sums it (ZmpEstimate), rebuilt by the follower once per
     new leader tick from the leader's state (its CoM estimate, its soles' ZMP less the held
-    load's share) and the links' ZMP (n, 2) the leader's plan gives (None: none)."""
+    load's share) and the links' ZMP (n, 2) the leader's plan gives (None: none), its row 0 the
+    run's tick `first_tick` (a body built mid-run: common/robot/segment.py)."""
 
-    def __init__(self, model: CartTableModel, filter_s: float, links_zmp: Array | None) -> None:
+    def __init__(
+        self,
+        model: CartTableModel,
+        filter_s: float,
+        links_zmp: Array | None,
+        first_tick: int = 0,
+    ) -> None:
         self._estimate = ZmpEstimate(model, filter_s)
         self._links = links_zmp
+        self._first_tick = first_tick
         self._tick = -1
         self._value: Array | None = None
 
     def at(self, tick: int, com_state: Array, soles_zmp: Array) -> Array:
         """The estimate (2,) for the leader's sample of `tick` (a repeated tick: the same)."""
         if self._value is None or tick > self._tick:
-            links = links_zmp_at(self._links, tick)
+            links = links_zmp_at(self._links, tick - self._first_tick)
             self._value = self._estimate.update(com_state, soles_zmp, links)
             self._tick = tick
         return self._value

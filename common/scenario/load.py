@@ -92,6 +92,10 @@ class Scenario:
         return self.settings.task
 
     @property
+    def approach(self) -> schema.ApproachSettings:
+        return self.settings.approach
+
+    @property
     def load_share_kg(self) -> float:
         """What each robot's hands carry once the stretcher is lifted: half its mass."""
         return self.settings.world.stretcher_mass_kg / 2
@@ -121,6 +125,8 @@ class Scenario:
         """The task's consensus plan rows from start_ns (common/robot/task.py), the walk
         carrying both robots' footsteps."""
         walks = {"leader": self.leader_gait, "follower": self.follower_gait}
+        if self.approach.enabled:  # the approach's time first (docs/perception.md)
+            start_ns += round(self.approach.budget_s * 1e9)
         return task_actions(start_ns, self.task, self.leader_gait, self.load_share_kg, walks)
 
     def gait_of(self, role: str) -> GaitPlan:
@@ -316,12 +322,24 @@ def _check_safety(safety: schema.SafetySettings, problems: list[str]) -> None:
         )
 
 
+def _check_approach(settings: schema.ScenarioFile, problems: list[str]) -> None:
+    """An approach looks with the camera and fits its distances' range."""
+    a = settings.approach
+    if not a.enabled:
+        return
+    if settings.world.camera_hz <= 0:
+        problems.append("approach.enabled: the robots look with their cameras: set world.camera_hz")
+    if a.distance_m[0] > a.distance_m[1]:
+        problems.append(f"approach.distance_m: {list(a.distance_m)} is not [min, max]")
+
+
 def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
     """The domain objects of validated settings (ScenarioError for what only they can tell)."""
     problems: list[str] = []
     footsteps = _footsteps(settings.gait, problems)
     links = _links(settings.network, problems)
     _check_safety(settings.safety, problems)
+    _check_approach(settings, problems)
     if problems:
         raise ScenarioError(source, problems)
     m, c, f, g = settings.model, settings.controller, settings.formation, settings.gait
