@@ -14,43 +14,34 @@ from dataclasses import dataclass
 import numpy as np
 
 from common.control.controller import ControlOutput, LawOptions, LeaderSample, TickController
-from common.control.gait import lateral_offset_m
 from common.control.leader import LeaderController
 from common.control.lipm import Array, CartTableModel, rest_state
 from common.control.preview import LoopMode, Measurement, ReferenceTrack
 from common.protocol.codec import Header
 from common.protocol.messages import RobotState, Sensors
 from common.robot import whole_body
-from common.robot.body import CoMObserver, fsr_sites_world
+from common.robot.body import CoMObserver
+from common.robot.body_estimates import (
+    HeldLoad,
+    com_from_soles,
+    extrapolated,
+    feet_points,
+    load_zmp_shift,
+    soles_zmp,
+)
 from common.robot.floor_tilt import FloorTilt
-from common.robot.hand_load import SHOULDER_PITCH, hand_load_kg
 from common.robot.leg_ik import KinematicsError, Mat3
 from common.robot.model import BodyPose
 from common.robot.motion import Motion
 from common.robot.nao import SIDES, Side
 from common.robot.odometry import FootOdometry
 from common.robot.stabiliser import Corrections, Stabiliser, StabiliserConfig
+from common.robot.state_message import robot_state
 from common.robot.zmp_estimate import ZmpEstimate
 from common.timing import TickProfile
 
-LOADED_N = 1.0  # a sole carrying less than this does not locate the body
-AIRBORNE_N = 1.0  # soles carrying less than this in all: the robot is not on the ground
 SAG_FILTER_S = 0.03  # low-pass of the stance leg's sag
-LOAD_FILTER_S = 0.03  # low-pass of the load the arms' servos read
-LOAD_LIMIT_KG = (-1.0, 5.0)  # a read load outside this is clipped (a collision, a fall)
 STOP_HORIZON_S = 10.0  # a stopped robot's own walk is tracked this far ahead
-FSR_SITES = {  # each sole's four FSR sites (x, y) in its ankle frame, as plain floats
-    side: tuple((float(x), float(y)) for x, y in fsr_sites_world(side, np.zeros(2)))
-    for side in SIDES
-}
-
-
-def _sites(side: Side, yaw_rad: float) -> tuple[tuple[float, float], ...]:
-    """A sole's four FSR sites (x, y) about its ankle, turned with the foot."""
-    if not yaw_rad:
-        return FSR_SITES[side]
-    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
-    return tuple((c * x - s * y, s * x + c * y) for x, y in FSR_SITES[side])
 
 
 @dataclass
@@ -98,8 +89,8 @@ class BodyControl:
         self._zmp: Array = np.zeros(2)  # the soles' ZMP
         self._load_shift: Array = np.zeros(2)
         self._sag: Array = np.zeros(3)
-        self._held_kg: float | None = None  # the load the arms' servos read (low-passed)
-        self._previous_angles: list[float] | None = None
+        sensing = stabiliser is not None and stabiliser.load_sensing > 0
+        self.held_load = HeldLoad(model.ts_s) if sensing else None  # None: the plan's load
         self._last_jerk: Array = np.zeros(2)
         self._started = False
         self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
@@ -151,12 +142,16 @@ class BodyControl:
                 ts,
             )
         self._feet.clear()  # the feet as the odometry now places them
-        com = self.com_position(t, com_in_torso, loads)
+        stance = Side.RIGHT if self.motion.support(t) == "right" else Side.LEFT
+        com = com_from_soles(
+            self.measured, com_in_torso, self.feet(t), self.motion.feet_yaw(t), loads, stance
+        )
         if self._started:
             self.observer.predict(self._last_jerk)
         self._started = True
         state = self.observer.correct(com)
-        zmp = self._centre_of_pressure(sensors)
+        t_fsr = sensors.fsr_tick * ts
+        zmp = soles_zmp(sensors, self.feet(t_fsr), self.motion.feet_yaw(t_fsr))
         if zmp is None:
             # no weight on the soles (a fall, or a world still settling): the model's ZMP
             # stands in, and the robot stops if it lasts
@@ -167,94 +162,23 @@ class BodyControl:
         self._sensors, self._zmp = sensors, zmp
         if self.stabiliser is not None and self.stabiliser.config.swing_level > 0:
             self.floor.update(sensors.torso_angle, self.measured, loads)  # for _level
-        self._load_shift = self._load_zmp_shift(self._held_load_kg(t), com_in_torso)
+        self._load_shift = load_zmp_shift(self.measured, self._held_load_kg(t), com_in_torso)
         body_zmp: Array = zmp - self._load_shift
         if self.zmp_estimate is not None:
             links = self.controller.offset_at(sensors.fsr_tick)
             body_zmp = self.zmp_estimate.update(state, body_zmp, links)
         return Measurement(state.copy(), body_zmp, sensors.fsr_tick)
 
-    def _centre_of_pressure(self, sensors: Sensors) -> Array | None:
-        """The ZMP the soles measure: Σ fᵢ·rᵢ / Σ fᵢ over every FSR, each sole's sensors where
-        its foot stood at the FSRs' tick; None when the soles carry less than AIRBORNE_N."""
-        t_fsr = sensors.fsr_tick * self.model.ts_s
-        feet = self.feet(t_fsr)
-        yaws = self.motion.feet_yaw(t_fsr)
-        total = mx = my = 0.0
-        for side, forces in ((Side.LEFT, sensors.fsr_left), (Side.RIGHT, sensors.fsr_right)):
-            ax, ay = float(feet[side][0]), float(feet[side][1])
-            for (sx, sy), force in zip(_sites(side, yaws[side]), forces, strict=True):
-                f = force if force > 0.0 else 0.0
-                total += f
-                mx += f * (sx + ax)
-                my += f * (sy + ay)
-        if total < AIRBORNE_N:
-            return None
-        return np.array([mx / total, my / total])
-
-    def _load_zmp_shift(self, load_kg: float, com_in_torso: Array) -> Array:
-        """(2,) how far a load held in the hands (load_kg shared by both, hanging still) moves
-        the ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright (a
-        negative load: the hands pushed up, the shift points back)."""
-        if load_kg == 0:
-            return np.zeros(2)
-        (lx, ly, _), (rx, ry, _) = (self.measured.hand(side).tolist() for side in SIDES)
-        cx, cy, _ = com_in_torso.tolist()
-        share = load_kg / (self.measured.total_mass_kg + load_kg)
-        return np.array([share * ((lx + rx) / 2 - cx), share * ((ly + ry) / 2 - cy)])
-
     def _held_load_kg(self, t_s: float) -> float:
-        """What the hands hold at t: read from the arms' servos (hand_load_kg, low-passed) with
-        `load_sensing`, else the plan's (the lift's load, ramped over the lift and the place).
-        Once per tick, after the sensors are in: it keeps the angles for the next tick's
-        rates."""
-        sensors = self._sensors
-        angles = None if sensors is None else sensors.joint_angles
-        previous, self._previous_angles = self._previous_angles, angles
-        sensing = self.stabiliser is not None and self.stabiliser.config.load_sensing > 0
-        if not sensing or angles is None or previous is None or self.last_targets is None:
-            return self.motion.load_kg(t_s)
-        ts = self.model.ts_s
-        rates = [0.0] * len(angles)
-        for i in SHOULDER_PITCH.values():  # all the reading needs of the rates
-            rates[i] = (angles[i] - previous[i]) / ts
-        read = hand_load_kg(angles, self.last_targets, rates, self.measured)
-        read = min(max(read, LOAD_LIMIT_KG[0]), LOAD_LIMIT_KG[1])
-        alpha = self.model.ts_s / (self.model.ts_s + LOAD_FILTER_S)
-        held = read if self._held_kg is None else self._held_kg + alpha * (read - self._held_kg)
-        self._held_kg = held
-        return held
-
-    def com_position(self, t_s: float, com_in_torso: Array, loads: dict[Side, float]) -> Array:
-        """The whole-body CoM (x, y) in this robot's frame from the sensed pose at time t
-        (self.measured), given its place in the torso frame and each sole's FSR load (N): from
-        each loaded sole, flat where its foot stands, weighted by its load."""
-        feet = self.feet(t_s)
-        if loads[Side.LEFT] < LOADED_N and loads[Side.RIGHT] < LOADED_N:
-            stance = Side.RIGHT if self.motion.support(t_s) == "right" else Side.LEFT
-            loads = {side: float(side is stance) for side in SIDES}
-        weights = {
-            side: max(load, 0.0) if load >= LOADED_N else 0.0 for side, load in loads.items()
-        }
-        total = weights[Side.LEFT] + weights[Side.RIGHT]
-        yaws = self.motion.feet_yaw(t_s)
-        cx, cy, cz = com_in_torso.tolist()
-        x = y = 0.0
-        for side, weight in weights.items():
-            if weight > 0:
-                rotation, origin = self.measured.sole(side)
-                (r00, r01, _), (r10, r11, _), (r20, r21, _) = rotation.tolist()
-                dx, dy, dz = cx - origin[0], cy - origin[1], cz - origin[2]
-                # the torso placed from the flat sole: CoM = foot + Rz(ψ)·Rᵀ·(c − p), the sole
-                # turned ψ in the robot frame
-                lx, ly = r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz
-                if yaws[side]:
-                    c, s = math.cos(yaws[side]), math.sin(yaws[side])
-                    lx, ly = c * lx - s * ly, s * lx + c * ly
-                share = weight / total
-                x += share * (float(feet[side][0]) + lx)
-                y += share * (float(feet[side][1]) + ly)
-        return np.array([x, y])
+        """What the hands hold at t: read from the arms' servos with `load_sensing` (HeldLoad),
+        else (and until the reading starts) the plan's: the lift's load, ramped over the lift
+        and the place."""
+        if self.held_load is not None and self._sensors is not None:
+            angles = self._sensors.joint_angles
+            read = self.held_load.read(angles, self.last_targets, self.measured)
+            if read is not None:
+                return read
+        return self.motion.load_kg(t_s)
 
     # --- control ------------------------------------------------------------------------
     def command(self, k: int, output: ControlOutput) -> list[float]:
@@ -272,7 +196,7 @@ class BodyControl:
                 {side: xyz.tolist() for side, xyz in feet.items()},
                 arms,
                 sole_rotations=self._level(t_next),
-                start_offset=self._predicted_offset(),
+                start_offset=extrapolated(self._offsets, self._com_in_torso),
                 swing=swing,
                 newton=self._newton,
                 yaws=self.motion.feet_yaw(t_next),
@@ -300,14 +224,6 @@ class BodyControl:
         self.last_targets = targets
         self.sent.set(targets, com=False)
         return targets
-
-    def _predicted_offset(self) -> tuple[float, float, float] | None:
-        """The CoM's offset in the torso frame a tick on, extrapolated from its last three (it
-        moves smoothly with the legs): the IK's first guess."""
-        if len(self._offsets) < 3:
-            return self._com_in_torso
-        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = self._offsets
-        return (3 * (c0 - b0) + a0, 3 * (c1 - b1) + a1, 3 * (c2 - b2) + a2)
 
     def ik_targets(
         self, k: int, output: ControlOutput
@@ -381,20 +297,9 @@ class BodyControl:
         if self.stabiliser is None or self._sensors is None:
             return None
         t = k * self.model.ts_s
-        feet = self.feet(t)
         yaws = self.motion.feet_yaw(t)
-        inset = self.motion.gait.zmp_inset_m
         sx, sy = self._load_shift.tolist()  # the stabiliser works on the soles' ZMP
-        ankles: dict[Side, tuple[float, float]] = {}
-        feet_zmp: dict[Side, tuple[float, float]] = {}
-        for side in SIDES:
-            x, y, _ = feet[side].tolist()
-            ankles[side] = (x, y)
-            if yaws[side]:  # the ZMP point inset along the foot's own lateral axis
-                ix, iy = lateral_offset_m(yaws[side], side.sign * inset).tolist()
-                feet_zmp[side] = (x - ix + sx, y - iy + sy)
-            else:
-                feet_zmp[side] = (x + sx, y - side.sign * inset + sy)
+        ankles, feet_zmp = feet_points(self.feet(t), yaws, self.motion.gait.zmp_inset_m, (sx, sy))
         (px, py), _, (ax, ay) = planned.tolist()
         tilt = -self.model.com_height_m / self.model.gravity_mps2  # p = x − (zc/g)·ẍ
         sensors = self._sensors
@@ -433,25 +338,9 @@ class BodyControl:
     def state_message(
         self, k: int, header: Header, result: TickResult, stopping: bool, done: bool
     ) -> RobotState:
-        """This tick's RobotState (own frame): the CoM estimate, the soles' ZMP of its tick
-        and the reference it should meet (the body's plus the held load's shift)."""
-        x = self.observer.state.tolist()
-        shift = result.load_shift.tolist()
-        zmp = result.zmp_measured.tolist()
-        reference = result.output.reference_m.tolist()
-        return RobotState(
-            **header,
-            tick=k,
-            com_x=(x[0][0], x[1][0], x[2][0]),
-            com_y=(x[0][1], x[1][1], x[2][1]),
-            zmp_measured=(zmp[0], zmp[1]),
-            zmp_reference=(reference[0] + shift[0], reference[1] + shift[1]),
-            zmp_load_shift=(shift[0], shift[1]),
-            support=self.motion.support(k * self.model.ts_s),  # type: ignore[arg-type]
-            zmp_tick=result.zmp_tick,
-            stopping=stopping,
-            finished=done,
-        )
+        """This tick's RobotState (common/robot/state_message.py)."""
+        support = self.motion.support(k * self.model.ts_s)
+        return robot_state(k, header, result, self.observer.state, support, stopping, done)
 
     def track_own_stop(self, k: int, horizon_ticks: int) -> None:
         """After a stop: track this robot's own (stopped) walk with Eq. 13, keeping the
