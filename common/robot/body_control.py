@@ -334,10 +334,10 @@ class BodyControl:
         frame — the stabiliser's corrections, the servos' sag, the floor's tilt, the IK's warm
         starts, the hands' load, the last targets and angles."""
         self.stabiliser, self._sag, self.floor = before.stabiliser, before._sag, before.floor
-        self._held_kg, self._com_in_torso = before._held_kg, before._com_in_torso
+        self.held_load, self._com_in_torso = before.held_load, before._com_in_torso
         self._offsets, self._newton = list(before._offsets), before._newton
         self.torso_yaw, self.last_targets = before.torso_yaw, before.last_targets
-        self._previous_angles, self.sent = before._previous_angles, before.sent
+        self.sent = before.sent
 
     def stop(self, k: int) -> None:
         """A safety stop at tick k: the walk brought to a stand as soon as it safely can, the
