@@ -320,9 +320,9 @@ def test_the_grips_close_with_no_force_and_the_stretcher_is_measured(paper: Scen
         world.advance()
         track.on_tick(world.snapshot(world.tick), {})
     share = 0.5 * 9.81 / 4
-    forces = world.grip_forces()
+    forces = world.hands.forces()
     assert np.linalg.norm(forces, axis=1).max() <= share * 1.05
-    assert abs(world.internal_force_n(forces)) < 0.05
+    assert abs(world.hands.internal_force_n(forces)) < 0.05
     stretcher = track.finish({"leader": {}, "follower": {}})["stretcher"]
     assert stretcher["held_ticks"] == 21  # the grasp tick and 20 more
     floor_deg = np.degrees(tilt_from_vertical(np.array([0.0, 0.0, 1.0]), world.up))

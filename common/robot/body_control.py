@@ -8,7 +8,6 @@ for the sensed angles, one per IK round, one for the targets sent.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +26,7 @@ from common.robot.body_estimates import (
     extrapolated,
     feet_points,
     load_zmp_shift,
+    low_passed,
     soles_zmp,
 )
 from common.robot.floor_tilt import FloorTilt
@@ -52,13 +52,6 @@ class TickResult:
     zmp_tick: int
     joint_targets: list[float]
     load_shift: Array  # how far the held load moves the soles' ZMP from the body's own
-
-
-def _undo_tilt(roll_rad: float, pitch_rad: float) -> Mat3:
-    """(Ry(pitch)·Rx(roll))ᵀ, row-major: the turn that undoes a tilt."""
-    ca, sa = math.cos(roll_rad), math.sin(roll_rad)
-    cb, sb = math.cos(pitch_rad), math.sin(pitch_rad)
-    return (cb, 0.0, -sb, sb * sa, ca, cb * sa, sb * ca, -sa, cb * ca)
 
 
 class BodyControl:
@@ -162,23 +155,16 @@ class BodyControl:
         self._sensors, self._zmp = sensors, zmp
         if self.stabiliser is not None and self.stabiliser.config.swing_level > 0:
             self.floor.update(sensors.torso_angle, self.measured, loads)  # for _level
-        self._load_shift = load_zmp_shift(self.measured, self._held_load_kg(t), com_in_torso)
+        planned_kg = self.motion.load_kg(t)  # the lift's load, ramped over the lift and place
+        held = planned_kg
+        if self.held_load is not None:  # read from the arms' servos (`load_sensing`)
+            held = self.held_load.kg(sensors.joint_angles, self.last_targets, self.measured, held)
+        self._load_shift = load_zmp_shift(self.measured, held, com_in_torso)
         body_zmp: Array = zmp - self._load_shift
         if self.zmp_estimate is not None:
             links = self.controller.offset_at(sensors.fsr_tick)
             body_zmp = self.zmp_estimate.update(state, body_zmp, links)
         return Measurement(state.copy(), body_zmp, sensors.fsr_tick)
-
-    def _held_load_kg(self, t_s: float) -> float:
-        """What the hands hold at t: read from the arms' servos with `load_sensing` (HeldLoad),
-        else (and until the reading starts) the plan's: the lift's load, ramped over the lift
-        and the place."""
-        if self.held_load is not None and self._sensors is not None:
-            angles = self._sensors.joint_angles
-            read = self.held_load.read(angles, self.last_targets, self.measured)
-            if read is not None:
-                return read
-        return self.motion.load_kg(t_s)
 
     # --- control ------------------------------------------------------------------------
     def command(self, k: int, output: ControlOutput) -> list[float]:
@@ -275,8 +261,7 @@ class BodyControl:
             return np.zeros(3)
         measured = self.measured.sole(stance)[1]
         commanded = self.sent.sole(stance)[1]
-        alpha = self.model.ts_s / (self.model.ts_s + SAG_FILTER_S)
-        self._sag = self._sag + alpha * ((measured - commanded) - self._sag)
+        self._sag = low_passed(self._sag, measured - commanded, self.model.ts_s, SAG_FILTER_S)
         return self._sag
 
     def _level(self, t_s: float) -> dict[Side, Mat3] | None:
@@ -289,8 +274,7 @@ class BodyControl:
         swing = self.motion.swing_side(t_s)
         if share <= 0 or swing is None:
             return None
-        roll, pitch = self.floor.torso_against_floor(self._sensors.torso_angle)
-        return {swing: _undo_tilt(share * roll, share * pitch)}
+        return {swing: self.floor.level_turn(self._sensors.torso_angle, share)}
 
     def _stabilise(self, k: int, planned: Array) -> Corrections | None:
         """The stabiliser's corrections for the next targets (None when it is off)."""

@@ -131,6 +131,23 @@ class HeldLoad:
         self._held_kg = held
         return held
 
+    def kg(
+        self,
+        angles: Sequence[float],
+        targets: Sequence[float] | None,
+        pose: BodyPose,
+        planned_kg: float,
+    ) -> float:
+        """What the hands hold: this tick's reading, or the plan's load until it starts."""
+        read = self.read(angles, targets, pose)
+        return planned_kg if read is None else read
+
+
+def low_passed(value: Array, sample: Array, ts_s: float, filter_s: float) -> Array:
+    """One tick of a first-order low-pass of time constant `filter_s` towards `sample`."""
+    alpha = ts_s / (ts_s + filter_s)
+    return np.asarray(value + alpha * (sample - value))
+
 
 def feet_points(
     feet: Mapping[Side, Array],

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from common.robot.body import both_soles_loaded
+from common.robot.leg_ik import Mat3
 from common.robot.model import BodyPose
 from common.robot.nao import SIDES, Side
 
@@ -63,3 +64,12 @@ class FloorTilt:
         row1 = f0 * sp * sr + f1 * cr + f2 * cp * sr
         row2 = f0 * sp * cr - f1 * sr + f2 * cp * cr
         return math.atan2(row1, row2), math.asin(min(max(-row0, -1.0), 1.0))
+
+    def level_turn(self, torso_angle: tuple[float, float], share: float) -> Mat3:
+        """The sole's turn in the torso frame (row-major) that keeps it parallel to the floor
+        under the torso's measured tilt against it (`share` of it: stabiliser `swing_level`):
+        (Ry(pitch)·Rx(roll))ᵀ of the tilt."""
+        roll, pitch = self.torso_against_floor(torso_angle)
+        ca, sa = math.cos(share * roll), math.sin(share * roll)
+        cb, sb = math.cos(share * pitch), math.sin(share * pitch)
+        return (cb, 0.0, -sb, sb * sa, ca, cb * sa, sb * ca, -sa, cb * ca)

@@ -8,6 +8,7 @@ same thread (tests of the loop, single-robot tools).
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import Callable
 from typing import Protocol
@@ -17,6 +18,9 @@ from common.protocol.messages import CameraFrame, JointCommand, Sensors
 from common.transport.session import Bus
 
 WORLD_ROLE = "simhost"
+DRAIN_GRACE_S = 0.2  # wall: after a deadline, what the network still holds is read first
+
+log = logging.getLogger("tandem.robot")
 
 
 class Hardware(Protocol):
@@ -139,3 +143,29 @@ class DirectHardware:
     def frame(self, tick: int, timeout_s: float) -> CameraFrame | None:
         """A world in the same thread sends no frames."""
         return None
+
+
+def next_sample(
+    hardware: Hardware, last_tick: int, timeout_s: float, final_tick: int, robot: str
+) -> Sensors | None:
+    """The world's next sample after `last_tick`; None when the world is gone (its token
+    went, or nothing came within timeout_s wall: without a world there is nothing to stand
+    on). Past the deadline what the network still holds is read before deciding (a robot
+    paused past its deadline finds the world's samples waiting)."""
+    give_up = time.monotonic() + timeout_s
+    while True:
+        if not hardware.alive:
+            log.error("%s: the world (simhost) is gone", robot)
+            return None
+        remaining = give_up - time.monotonic()
+        wait = min(0.1, remaining) if remaining > 0 else DRAIN_GRACE_S
+        reading = hardware.read(last_tick, wait, final_tick)
+        if reading is not None:
+            return reading
+        if remaining <= 0:
+            log.error(
+                "%s: no sensors from the world within %.1f s: is simhost running?",
+                robot,
+                timeout_s,
+            )
+            return None

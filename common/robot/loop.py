@@ -31,18 +31,19 @@ from common.control.gains import ControllerKind
 from common.events import ActionFired, Event, PlanAgreed, Standing, Stopping, Summary, emit
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
-from common.protocol.messages import JointCommand, Plan, PlanAction, RobotState, Sensors
+from common.protocol.messages import JointCommand, Plan, PlanAction, RobotState
 from common.protocol.plan import PlanError, PlanExecutor
 from common.robot.approach import ApproachDriver
 from common.robot.approach_stage import ApproachStage
 from common.robot.assembly import build_body
 from common.robot.body_control import TickResult
-from common.robot.hardware import Hardware
+from common.robot.hardware import Hardware, next_sample
 from common.robot.peer import PeerFeed
 from common.robot.role import Role, RoleContext
 from common.robot.safety import Observations, SafetyMonitor, StopKind, StopReason
 from common.robot.segment import Segment, walk_segment
 from common.robot.task import task_end_ns
+from common.robot.tick_log import TickLog
 from common.scenario import Scenario
 from common.timing import TickProfile
 from common.transport.impairment import ImpairedLink
@@ -60,9 +61,6 @@ EARLY_TICKS = 5
 STAND_TICKS = 10  # a stopped robot standing this long ends its run
 GIVE_UP_TICKS = 300  # a stop that has not come to a stand after this long ends the run
 LATE_TOLERANCE_S = 0.011  # an action fires within a tick of its time, or is refused
-REFERENCES_KEPT = 64  # ticks of own ZMP references kept to pair a lagging measurement with
-MM = 1000.0
-DRAIN_GRACE_S = 0.2  # wall: after a deadline, what the network still holds is read first
 
 
 @dataclass(frozen=True)
@@ -143,7 +141,7 @@ class RobotLoop:
         )
         self.profile = TickProfile(role.name)
         self.recorder.styles(robot_series(role.name))
-        self._references: dict[int, tuple[float, float]] = {}  # tick → own ZMP reference
+        self.tick_log = TickLog(self.recorder, role.name, role.peer, self.time)
         self.tick = 0  # the tick being played (what the event log's lines belong to)
         self.stop_reason: StopReason | None = None
         self.stop_tick: int | None = None
@@ -234,7 +232,7 @@ class RobotLoop:
             profile.tick()
             profile.mark("other")
             wait_s = FIRST_SAMPLE_WAIT_S if last_tick < 0 else safety.sensor_timeout_s
-            reading = self._next_sample(last_tick, wait_s)
+            reading = next_sample(self.hardware, last_tick, wait_s, self.final_tick, self.role.name)
             profile.mark("waits")
             if reading is None:
                 return self._world_gone(last_tick, feed, body)
@@ -311,7 +309,7 @@ class RobotLoop:
         state = body.state_message(k, self.stamper.header(), result, stopping, done)
         self.peer.publish(state)
         self.profile.mark("messaging")
-        self._log(k, state, feed, sample)
+        self.tick_log.log(k, state, feed, sample)
         self.profile.mark("logging")
         if done:
             return EXIT_OK
@@ -322,29 +320,6 @@ class RobotLoop:
         return None
 
     # --- waiting ---------------------------------------------------------------------------
-    def _next_sample(self, last_tick: int, timeout_s: float) -> Sensors | None:
-        """The world's next sample; None when the world is gone (its token went, or nothing
-        came within timeout_s wall: without a world there is nothing to stand on). Past the
-        deadline what the network still holds is read before deciding (a robot paused past
-        its deadline finds the world's samples waiting)."""
-        give_up = time.monotonic() + timeout_s
-        while True:
-            if not self.hardware.alive:
-                log.error("%s: the world (simhost) is gone", self.role.name)
-                return None
-            remaining = give_up - time.monotonic()
-            wait = min(0.1, remaining) if remaining > 0 else DRAIN_GRACE_S
-            reading = self.hardware.read(last_tick, wait, self.final_tick)
-            if reading is not None:
-                return reading
-            if remaining <= 0:
-                log.error(
-                    "%s: no sensors from the world within %.1f s: is simhost running?",
-                    self.role.name,
-                    timeout_s,
-                )
-                return None
-
     def _offer(self, feed: PeerFeed, own_tick: int) -> None:
         for state in self.peer.states.take_all():
             feed.offer(state, own_tick)
@@ -410,34 +385,3 @@ class RobotLoop:
         """An event for the supervisor (stdout) and the run's event log."""
         emit(event)
         record_event(self.recorder, getattr(event, "tick", None) or self.tick, event)
-
-    # --- the recording ---------------------------------------------------------------------
-    def _log(self, k: int, state: RobotState, feed: PeerFeed, sample: LeaderSample | None) -> None:
-        """This tick's own view into the run's recording: the measured ZMP beside the reference
-        of the tick it belongs to (as the metrics pair them), the CoM estimate, and what
-        arrived of the peer (latency, losses; the follower's prediction horizon)."""
-        arrivals = feed.take_arrivals()
-        recorder = self.recorder
-        self._references[k] = state.zmp_reference
-        self._references.pop(k - REFERENCES_KEPT, None)
-        if not recorder.enabled:
-            return
-        role, ts_ms = self.role.name, self.scenario.model.ts_s * MM
-        zmp_k = state.zmp_tick
-        reference = self._references.get(zmp_k, state.zmp_reference)
-        for i, axis in enumerate("xy"):
-            measured = state.zmp_measured[i] * MM
-            recorder.scalar(zmp_k, f"{role}/zmp/{axis}/measured", measured)
-            recorder.scalar(zmp_k, f"{role}/zmp/{axis}/reference", reference[i] * MM)
-            recorder.scalar(zmp_k, f"{role}/zmp/error/{axis}", measured - reference[i] * MM)
-        recorder.scalar(k, f"{role}/com/x/estimate", state.com_x[0] * MM)
-        recorder.scalar(k, f"{role}/com/y/estimate", state.com_y[0] * MM)
-        link = f"network/{self.role.peer}_to_{role}"
-        for tick, arrived_ns in arrivals:
-            sent_ns = self.time.ns(tick)
-            recorder.scalar(k, f"{link}/latency_ms", (arrived_ns - sent_ns) / 1e6)
-        recorder.scalar(k, f"{link}/lost", feed.lost)
-        if feed.latest is not None:
-            recorder.scalar(k, f"{link}/age_ms", (k - feed.latest.tick) * ts_ms)
-        if sample is not None and role == "follower":
-            recorder.scalar(k, "network/follower/prediction_horizon_ms", (k - sample.tick) * ts_ms)

@@ -30,13 +30,11 @@ from common.scenario import Scenario
 from simhost.approach import stance_error
 from simhost.floor import floor_rotation, up_in_floor
 from simhost.physics.cameras import Cameras
+from simhost.physics.grips import StretcherGrips
 from simhost.physics.mismatch import apply_body_mismatch
 from simhost.physics.model import (
-    HANDLE_AXES,
     TIMESTEP_S,
     WorldSpec,
-    grip_name,
-    handle_joint_name,
     world_xml,
 )
 from simhost.physics.placement import lower_onto_floor, robot_pose, stance, world_spec
@@ -103,20 +101,10 @@ class MujocoWorld:
         apply_body_mismatch(self.model, scenario)
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self.grips = [m.equality(grip_name(hand)).id for hand, _ in self.spec.grips]
-        self.grip_sites = [(m.site(h).id, m.site(g).id) for h, g in self.spec.grips]
-        self.stretcher = m.body("stretcher").id
+        self.hands = StretcherGrips(m, self.data, self.spec)
+        self.stretcher = self.hands.stretcher
         assert self.spec.stretcher is not None and self.spec.stretcher.destination_xy is not None
         self.destination_xy: tuple[float, float] | None = self.spec.stretcher.destination_xy
-        self.handle_bodies = [m.body(handle).id for _, handle in self.spec.grips]
-        joints = [
-            m.joint(handle_joint_name(h, axis)).id
-            for _, h in self.spec.grips
-            for axis in HANDLE_AXES
-        ]
-        self.handle_joints = np.array(joints)
-        self.handle_qpos = m.jnt_qposadr[self.handle_joints]
-        self.handle_dofs = m.jnt_dofadr[self.handle_joints]
         self.timeline = Timeline.of(scenario)
         self.rngs = {  # the FSRs' noise: a stream per robot, whatever order they are read in
             role: np.random.default_rng([scenario.world.seed, i]) for i, role in enumerate(ROLES)
@@ -138,7 +126,6 @@ class MujocoWorld:
             {role: b.soles for role, b in self.bodies.items()},
         )
         self._up = tuple(self.up.tolist())
-        self._handle_gains = (m.jnt_stiffness[self.handle_joints], m.dof_damping[self.handle_dofs])
         lower_onto_floor(m, self.data, list(ROLES))
         mujoco.mj_forward(m, self.data)
         for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the soles before tick 0
@@ -245,8 +232,8 @@ class MujocoWorld:
             held = self.tick == self.grasp_tick
             if held:
                 self._approach_errors()
-                self._stretcher_to_the_hands()
-            self.data.eq_active[self.grips] = 1 if held else 0
+                self.hands.to_the_hands()
+            self.hands.close(held)
             log.info(
                 "tick %d: stretcher %s",
                 self.tick,
@@ -304,21 +291,6 @@ class MujocoWorld:
                 role, 1e3 * body.approach_error[0], np.degrees(body.approach_error[1]),
             )  # fmt: skip
 
-    def _stretcher_to_the_hands(self) -> None:
-        """The hands close on the handles where the hands are: the stretcher (resting on its
-        stands) is moved by the handles' mean miss (millimetres: the robots sink into the
-        floor's soft contact), then each handle's mount is rested where its hand is, so that
-        the grips close with no force."""
-        m, d = self.model, self.data
-        miss = np.mean([d.site_xpos[h] - d.site_xpos[g] for h, g in self.grip_sites], axis=0)
-        root = m.joint("stretcher_root").qposadr[0]
-        d.qpos[root : root + 3] += miss
-        mujoco.mj_forward(m, d)
-        frame = d.xmat[self.stretcher].reshape(3, 3)
-        for (hand, handle), body in zip(self.grip_sites, self.handle_bodies, strict=True):
-            m.body_pos[body] += frame.T @ (d.site_xpos[hand] - d.site_xpos[handle])
-        mujoco.mj_forward(m, d)
-
     # --- what a tick left ---------------------------------------------------------------
     def snapshot(self, k: int) -> TickSnapshot:
         """What the tick left, copied cheaply (the contacts raw: PhysicsTrack derives from them
@@ -350,12 +322,12 @@ class MujocoWorld:
                 joint_targets=d.ctrl[body.actuators],
                 com_height_m=float(com[2]),
             )
-        forces = self.grip_forces()
+        forces = self.hands.forces()
         held = self.grasp and self.grasp_tick <= self.tick < self.release_tick
         stretcher = StretcherSnapshot(
             held=bool(held),
             tilt_rad=self._tilt(d.xmat[self.stretcher, 2::3]),
-            internal_force_n=self.internal_force_n(forces),
+            internal_force_n=self.hands.internal_force_n(forces),
             hand_forces_n=np.sqrt((forces * forces).sum(axis=1)),
             height_m=float(d.xpos[self.stretcher, 2]),
             position_m=d.xpos[self.stretcher].copy(),
@@ -369,22 +341,6 @@ class MujocoWorld:
         x, y, z = z_axis.tolist()
         ux, uy, uz = self._up
         return math.acos(min(max(x * ux + y * uy + z * uz, -1.0), 1.0))
-
-    def grip_forces(self) -> Array:
-        """(4, 3): each hand's force on the stretcher (world frame, N), in grip order: the
-        spring–damper force of its handle's mount (simhost/physics/model.py GripCompliance)."""
-        d = self.data
-        frame = d.xmat[self.stretcher].reshape(3, 3)
-        stiffness, damping = self._handle_gains
-        local = stiffness * d.qpos[self.handle_qpos] + damping * d.qvel[self.handle_dofs]
-        return np.asarray(local.reshape(4, 3) @ frame.T)
-
-    def internal_force_n(self, forces: Array) -> float:
-        """The stretcher's internal force along its poles: half the difference of the two
-        robots' pushes toward the other end (> 0 compression, < 0 tension)."""
-        axis = self.data.xmat[self.stretcher, 0::3]  # near (leader) → far
-        push = forces[0] + forces[1] - forces[2] - forces[3]
-        return float(push @ axis / 2)
 
     def true_cop(self, role: str) -> Array:
         """The robot's true centre of pressure (x, y), world frame, now."""
