@@ -24,6 +24,22 @@ PAPER = ROOT / "scenarios" / "paper.toml"
 __all__ = ["PAPER", "ROOT", "PeerProcess", "RunProcesses", "free_port", "started_run"]
 
 
+def run_processes(run: str) -> list[tuple[int, list[bytes]]]:
+    """The live processes of a run (its id is in their argv), the demo supervising them left
+    out: each one's pid and argv."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            argv = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if run.encode() in argv and b"demo" not in argv:
+            found.append((int(entry.name), argv))
+    return found
+
+
 class PeerProcess(Child):
     """`python -m MODULE ARGS` from the repository root, as an async context manager."""
 

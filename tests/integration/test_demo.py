@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from .harness import ROOT, PeerProcess
+from .harness import ROOT, PeerProcess, run_processes
 
 pytestmark = pytest.mark.slow  # whole runs: outside the fast set
 
@@ -19,17 +19,7 @@ PAPER = ROOT / "scenarios" / "paper.toml"
 
 def _processes_of(run: str) -> list[str]:
     """Command lines of live processes that belong to a run (its id is in their argv)."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            argv = (entry / "cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if run.encode() in argv and b"demo" not in argv:
-            found.append(b" ".join(argv).decode(errors="replace"))
-    return found
+    return [b" ".join(argv).decode(errors="replace") for _, argv in run_processes(run)]
 
 
 async def test_demo_through_a_router_with_jitter_and_loss_holds_4mm(tmp_path: Path) -> None:

@@ -15,7 +15,7 @@ from typing import Any
 
 import pytest
 
-from .harness import PeerProcess
+from .harness import PeerProcess, run_processes
 
 pytestmark = pytest.mark.slow
 HEADER_BYTES = 4096  # an .rrd holding only its header and the static scene is about this big
@@ -23,24 +23,15 @@ HEADER_BYTES = 4096  # an .rrd holding only its header and the static scene is a
 
 def _pid_of(run: str, role: str) -> int | None:
     """The pid of the run's process playing `role` (its argv holds the run id)."""
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            argv = (entry / "cmdline").read_bytes().split(b"\0")
-        except OSError:
-            continue
-        if run.encode() in argv and role.encode() in argv and b"demo" not in argv:
-            return int(entry.name)
-    return None
+    return next((pid for pid, argv in run_processes(run) if role.encode() in argv), None)
 
 
 def _alive(run: str) -> list[int]:
     return [p for role in ("simhost", "leader", "follower") if (p := _pid_of(run, role))]
 
 
-async def _demo(tmp_path: Path, run: str, fault: Any) -> dict[str, Any]:
-    """A MuJoCo demo, `fault(run)` done one second into the walk; the run's metrics."""
+async def _faulted_demo(tmp_path: Path, run: str, fault: Any) -> PeerProcess:
+    """A MuJoCo demo, `fault(run)` done one second into the walk, waited for to its end."""
     demo = PeerProcess(
         "deploy.cli", "demo", "--world", "mujoco", "--runs-dir", str(tmp_path), "--run", run
     )
@@ -52,7 +43,13 @@ async def _demo(tmp_path: Path, run: str, fault: Any) -> dict[str, Any]:
             await asyncio.sleep(1.0)
             await fault(run)
             await demo.process.wait()
-        await asyncio.sleep(0.5)
+    return demo
+
+
+async def _demo(tmp_path: Path, run: str, fault: Any) -> dict[str, Any]:
+    """The faulted demo's metrics; nothing of the run left running."""
+    await _faulted_demo(tmp_path, run, fault)
+    await asyncio.sleep(0.5)
     assert _alive(run) == [], "processes of the run are still running"
     return json.loads((tmp_path / run / "metrics.json").read_text())
 
@@ -116,25 +113,8 @@ async def test_a_killed_world_stops_both_robots(tmp_path: Path) -> None:
         assert pid is not None
         os.kill(pid, signal.SIGKILL)
 
-    demo = PeerProcess(
-        "deploy.cli",
-        "demo",
-        "--world",
-        "mujoco",
-        "--runs-dir",
-        str(tmp_path),
-        "--run",
-        "kill-world",
-    )
-    async with demo:
-        assert demo.process is not None and demo.process.stderr is not None
-        async with asyncio.timeout(90):
-            while b"walk" not in await demo.process.stderr.readline():
-                pass
-            await asyncio.sleep(1.0)
-            await kill("kill-world")
-            status = await demo.process.wait()
-    assert status != 0
+    demo = await _faulted_demo(tmp_path, "kill-world", kill)
+    assert demo.process is not None and demo.process.returncode != 0
     assert _alive("kill-world") == []
     stderr = demo.stderr.decode()
     assert "simhost exited SIGKILL" in stderr
