@@ -48,8 +48,11 @@ def run_until_signalled(
     return asyncio.run(runner())
 
 
-class InterruptError(Exception):
-    """SIGINT or SIGTERM arrived (raised in the main thread, wherever it waits)."""
+class InterruptError(BaseException):
+    """SIGINT or SIGTERM arrived (raised in the main thread, wherever it waits).
+
+    A BaseException, as KeyboardInterrupt is: a signal landing inside an `except Exception`
+    (logging's own handlers have one around every write) must still unwind the process."""
 
 
 def run_blocking_until_signalled(
