@@ -16,7 +16,6 @@ from common.transport.config import SessionConfig
 from common.transport.session import Bus, ZenohSession
 from common.viz.events import EventLogHandler
 from common.viz.recorder import RunRecorder
-from simhost.camera_log import CameraLog
 from simhost.goal import GoalMetrics, planned_end
 from simhost.lockstep import LockstepLoop, LockstepOptions
 from simhost.observers import BodiesTrack, Observer, PaperMetrics, ProgressReport, Trace
@@ -99,6 +98,8 @@ def run_world(
     loop = LockstepLoop(world, bus, options, [])
     loop.observers = observers_for(world, recorder, options.metrics_out, loop.timeline)
     if world.scenario.world.camera_hz > 0:
+        from simhost.camera_log import CameraLog  # its perception imports cost a second
+
         loop.frame_sinks.append(CameraLog(recorder))
     log_scene(world, recorder, physical=any(isinstance(o, PhysicsTrack) for o in loop.observers))
     events = EventLogHandler(recorder, "simhost", lambda: loop.tick)

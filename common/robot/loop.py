@@ -24,6 +24,7 @@ import logging
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from common.clock import SimClock, Timebase, from_datetime
 from common.control.controller import LeaderSample
@@ -33,8 +34,6 @@ from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
 from common.protocol.messages import JointCommand, Plan, PlanAction, RobotState
 from common.protocol.plan import PlanError, PlanExecutor
-from common.robot.approach import ApproachDriver
-from common.robot.approach_stage import ApproachStage
 from common.robot.assembly import build_body
 from common.robot.body_control import TickResult
 from common.robot.hardware import Hardware, next_sample
@@ -51,6 +50,9 @@ from common.transport.session import Bus
 from common.viz.events import record_event
 from common.viz.recorder import RunRecorder
 from common.viz.style import robot_series
+
+if TYPE_CHECKING:
+    from common.robot.approach_stage import ApproachStage
 
 log = logging.getLogger("tandem.robot")
 
@@ -202,6 +204,10 @@ class RobotLoop:
         """The approach's stage when the scenario has one (common/robot/approach_stage.py)."""
         if not self.scenario.approach.enabled:
             return None
+        # imported here: the camera's perception (scipy.ndimage) costs a second at start-up
+        from common.robot.approach import ApproachDriver
+        from common.robot.approach_stage import ApproachStage
+
         kind, physical = self.options.kind, self._physical
         stand = walk_segment(self.scenario, self.role.name, 0, [], kind, physical)
         driver = ApproachDriver(self.scenario, self.role.name, stand, kind, physical)

@@ -5,11 +5,14 @@ walk, stand."""
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 from common.clock import from_datetime, to_datetime
 from common.control.gait import Foot, Footstep, GaitPlan
 from common.protocol.messages import PlanAction, PlannedStep
-from common.scenario.schema import TaskSettings
+
+if TYPE_CHECKING:  # the scenario's loader imports this module: no cycle at run time
+    from common.scenario.schema import TaskSettings
 
 STEP_TOLERANCE = 1e-9
 """How far (m, rad) a carried footstep may differ from the one a robot derives itself."""
