@@ -2,7 +2,8 @@
 the fast stand-in for the MuJoCo world.
 
 Each robot's joints take their targets exactly (ideal position control). The world finds each
-torso from a foot in contact and the leg's forward kinematics, lands a swing foot when it
+torso from a foot in contact and the leg's forward kinematics (the body's nominal MuJoCo model,
+common/robot/model.py: in C, equal to the D-H chains to 1e-15), lands a swing foot when it
 reaches the ground, and computes the ZMP the body really has — from its CoM trajectory with
 the scenario's mismatch (true CoM height, floor slope, unmodelled offsets) — and the four FSR
 forces per sole that produce it (with the scenario's FSR noise). The ZMP needs the CoM
@@ -34,15 +35,10 @@ from common.control.formation import Pose2
 from common.control.lipm import STANDARD_GRAVITY_MPS2, Array
 from common.protocol.codec import Header
 from common.protocol.messages import Sensors
-from common.robot.body import (
-    distribute_weight,
-    load_zmp_shift,
-    sole_from_torso,
-    sole_pose,
-    split_joints,
-    whole_body_com,
-)
-from common.robot.kinematics import leg_fk, rot_z
+from common.robot.body import distribute_weight, sole_pose
+from common.robot.body_estimates import load_zmp_shift
+from common.robot.kinematics import rot_z, transform
+from common.robot.model import BodyPose
 from common.robot.motion import Motion
 from common.robot.nao import Side
 from common.scenario import Scenario
@@ -91,15 +87,19 @@ class KinematicBody:
     yaws: dict[Side, float] = field(default_factory=lambda: {s: 0.0 for s in Side})
     torso: Array = field(init=False, repr=False)  # (4, 4) own frame, as the last move left it
     com: Array = field(init=False, repr=False)  # (3,) the whole body's CoM, own frame
+    frames: BodyPose = field(init=False, repr=False)  # the joints' frames, torso frame (in C)
 
     def __post_init__(self) -> None:
+        self.frames = BodyPose()
+        self.frames.set(self.joints)
         self.torso = self._torso_on(self._stance())
-        self.com = (self.torso @ np.append(whole_body_com(self.joints), 1.0))[:3]
+        self.com = (self.torso @ np.append(self.frames.com(), 1.0))[:3]
         for _ in range(3):
             self.com_history.append(self.com[:2])
 
-    def _leg(self, side: Side) -> Array:
-        return split_joints(self.joints)[f"{side.value}_leg"]
+    def _sole_in_torso(self, side: Side) -> Array:
+        """(4, 4) a sole's frame in the torso frame, from the joints as they stand."""
+        return transform(*self.frames.sole(side))
 
     def _sole(self, side: Side) -> Array:
         """A sole's pose (4, 4), own frame: on its ankle, turned by its yaw."""
@@ -109,7 +109,7 @@ class KinematicBody:
         return pose
 
     def _torso_on(self, stance: Side) -> Array:
-        return self._sole(stance) @ np.linalg.inv(leg_fk(stance, self._leg(stance)))
+        return self._sole(stance) @ np.linalg.inv(self._sole_in_torso(stance))
 
     def _stance(self) -> Side:
         """The foot the body stands on: of the feet on the ground, the one that leaves the
@@ -118,7 +118,7 @@ class KinematicBody:
         for stance_side in grounded:
             torso = self._torso_on(stance_side)
             other = stance_side.other
-            if sole_from_torso(torso, other, self._leg(other))[2, 3] >= -CONTACT_M:
+            if (torso @ self._sole_in_torso(other))[2, 3] >= -CONTACT_M:
                 return stance_side
         return grounded[0]
 
@@ -134,17 +134,18 @@ class KinematicBody:
         """Joints take their targets; the body pivots on its stance foot; the other foot
         follows its leg, landing when it reaches the ground and lifting when it leaves it."""
         self.joints = list(positions)
+        self.frames.set(self.joints)
         stance_side = self._stance()
         torso = self._torso_on(stance_side)
         other = stance_side.other
-        frame = sole_from_torso(torso, other, self._leg(other))
+        frame = torso @ self._sole_in_torso(other)
         sole = frame[:3, 3]
         self.contacts[stance_side] = True
         self.contacts[other] = bool(sole[2] <= CONTACT_M)
         self.feet[other] = np.array([sole[0], sole[1], max(sole[2], 0.0)])
         self.yaws[other] = float(np.arctan2(frame[1, 0], frame[0, 0]))
         self.torso = torso
-        self.com = (torso @ np.append(whole_body_com(self.joints), 1.0))[:3]
+        self.com = (torso @ np.append(self.frames.com(), 1.0))[:3]
         self.com_history.append(self.com[:2])
 
     def acceleration_previous(self, ts_s: float) -> Array:
@@ -217,7 +218,8 @@ class LipmWorld:
     def sensors(self, role: str, k: int, header: Header, sim_ns: int) -> Sensors:
         body = self.bodies[role]
         held = self.load_timeline.load_kg(max(k - 1, 0) * self.ts_s)
-        zmp = body.true_zmp_previous(self.ts_s) + load_zmp_shift(body.joints, held)
+        held_shift = load_zmp_shift(body.frames, held, body.frames.com())
+        zmp = body.true_zmp_previous(self.ts_s) + held_shift
         contacts = {s: body.feet[s][:2] for s in Side if body.contacts[s]}
         weight = body.mismatch.mass_kg * body.gravity
         forces, _ = distribute_weight(zmp, contacts, weight, body.yaws)

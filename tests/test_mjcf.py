@@ -16,10 +16,11 @@ from common.robot.arm import grasp_pose, lifted, mirrored  # noqa: E402
 from common.robot.body import (  # noqa: E402
     centre_of_pressure,
     fsr_sites_world,
-    load_zmp_shift,
     whole_body_com,
 )
+from common.robot.body_estimates import load_zmp_shift  # noqa: E402
 from common.robot.hand_load import hand_load_kg  # noqa: E402
+from common.robot.model import BodyPose  # noqa: E402
 from common.robot.nao import ARM_JOINTS, FSR_ORDER, JOINT_ORDER, Side, joint_limit  # noqa: E402
 from common.scenario import Scenario  # noqa: E402
 from simhost.floor import tilt_from_vertical  # noqa: E402
@@ -211,7 +212,9 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     before = _fsr_cop(world, "leader")
     assert np.allclose(before, world.true_cop("leader"), atol=2e-4)
     _hang(world, "leader", load_kg)
-    predicted = load_zmp_shift(d.qpos[world.bodies["leader"].qpos], load_kg)  # as sensed now
+    pose = BodyPose()
+    pose.set(d.qpos[world.bodies["leader"].qpos])  # as sensed now
+    predicted = load_zmp_shift(pose, load_kg, pose.com())
     after = _fsr_cop(world, "leader")
     assert np.allclose(after, world.true_cop("leader"), atol=2e-4)
     assert predicted[0] * np.sign(load_kg) > 0.005  # the hands are well ahead of the CoM

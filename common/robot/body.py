@@ -148,24 +148,6 @@ def hand_positions(arms: dict[Side, Array]) -> dict[Side, Array]:
     return {side: hand_point(*arm_rotations(side, arms[side])) for side in Side}
 
 
-def load_zmp_shift(
-    joint_angles: Sequence[float] | Array, load_kg: float, com_in_torso: Array | None = None
-) -> Array:
-    """(2,) how far a load held in the hands (load_kg shared by both, hanging still) moves the
-    ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright (`com_in_torso`:
-    whole_body_com of the same angles, when the caller has it). A negative load is the hands
-    pushed up (pressing the stretcher down on its stands): the shift then points back. The
-    load's own accelerations are left out (it moves with the torso at walking pace: ≪ 1 mm
-    here)."""
-    if load_kg == 0:
-        return np.zeros(2)
-    joints = split_joints(joint_angles)
-    hands = hand_positions({side: joints[f"{side.value}_arm"] for side in Side})
-    com = whole_body_com(joint_angles) if com_in_torso is None else com_in_torso
-    lever = np.mean([hands[side] for side in Side], axis=0) - com
-    return np.asarray(load_kg * lever[:2] / (total_mass_kg() + load_kg))
-
-
 def torso_pose(com_m: Array, com_height_m: float) -> Array:
     """Torso pose (upright) putting the CoM at (x, y) and com_height above the ground."""
     position = np.array([com_m[0], com_m[1], com_height_m]) - COM_IN_TORSO
@@ -280,11 +262,6 @@ def com_from_stance(
         return (torso_world @ np.append(com_in_torso, 1.0))[:3]
     lever = np.asarray(com_in_torso) - sole_in_torso[:3, 3]
     return np.asarray(stance_sole_world[:3, 3] + torso_world_rotation @ lever)
-
-
-def sole_from_torso(torso_world: Array, side: Side, leg_angles: Sequence[float] | Array) -> Array:
-    """A sole's world pose from the torso's and that leg's angles."""
-    return torso_world @ leg_fk(side, leg_angles)
 
 
 class SensorError(TandemError):
