@@ -85,55 +85,6 @@ def _fsr_pads(robot: str, side: Side) -> list[str]:
     return pads
 
 
-def _leg(robot: str, side: Side) -> str:
-    s = side.sign
-    leg = leg_links(side)
-    names = {j: joint_name(robot, side, j) for j in LEG_JOINTS}
-    limits = {j: joint_limit(side, j) for j in LEG_JOINTS}
-    axis_hyp = (0.0, float(np.sqrt(0.5)), -s * float(np.sqrt(0.5)))
-    pads = _fsr_pads(robot, side)
-    sole_x, sole_y = sole_extent(side)
-    sole_half = ((sole_x[1] - sole_x[0]) / 2, (sole_y[1] - sole_y[0]) / 2)
-
-    def j(name: str) -> str:
-        axis = axis_hyp if name == "HipYawPitch" else AXES[name]
-        return _joint(names[name], axis, limits[name].low, limits[name].high)
-
-    return f"""
-<body name="{robot}_{side.value}_pelvis" pos="0 {s * nao.HIP_OFFSET_Y:.6g} {-nao.HIP_OFFSET_Z:.6g}">
-  {j("HipYawPitch")}
-  <geom type="sphere" size="0.012" mass="{leg[0].mass_kg}" contype="0" conaffinity="0"/>
-  <body name="{robot}_{side.value}_hip">
-    {j("HipRoll")}
-    <geom type="sphere" size="0.014" mass="{leg[1].mass_kg}" contype="0" conaffinity="0"/>
-    <body name="{robot}_{side.value}_thigh">
-      {j("HipPitch")}
-      <geom type="capsule" size="0.022" fromto="0 0 -0.01 0 0 {-nao.THIGH_LENGTH + 0.01:.6g}"
-            mass="{leg[2].mass_kg}" contype="{ROBOT_BITS}" conaffinity="0"/>
-      <body name="{robot}_{side.value}_tibia" pos="0 0 {-nao.THIGH_LENGTH:.6g}">
-        {j("KneePitch")}
-        <geom type="capsule" size="0.02" fromto="0 0 -0.01 0 0 {-nao.TIBIA_LENGTH + 0.01:.6g}"
-              mass="{leg[3].mass_kg}" contype="{ROBOT_BITS}" conaffinity="0"/>
-        <body name="{robot}_{side.value}_ankle" pos="0 0 {-nao.TIBIA_LENGTH:.6g}">
-          {j("AnklePitch")}
-          <geom type="sphere" size="0.012" mass="{leg[4].mass_kg}" contype="0" conaffinity="0"/>
-          <body name="{robot}_{side.value}_foot">
-            {j("AnkleRoll")}
-            <geom name="{robot}_{side.value}_sole" type="box"
-                  size="{sole_half[0]:.6g} {sole_half[1]:.6g} {SOLE_BOX_HALF_Z}"
-                  pos="{fmt(leg[5].com_m)}"
-                  mass="{leg[5].mass_kg}"
-                  contype="{ROBOT_BITS}" conaffinity="{ROBOT_BITS}"/>
-            {"".join(pads)}
-            <site name="{robot}_{side.value}_sole_frame" pos="0 0 {SOLE_Z:.6g}" size="0.005"/>
-          </body>
-        </body>
-      </body>
-    </body>
-  </body>
-</body>"""
-
-
 AXES: dict[str, tuple[float, float, float]] = {
     "HipRoll": (1.0, 0.0, 0.0),
     "HipPitch": (0.0, 1.0, 0.0),
@@ -146,45 +97,93 @@ AXES: dict[str, tuple[float, float, float]] = {
     "ElbowRoll": (0.0, 0.0, 1.0),
     "WristYaw": (1.0, 0.0, 0.0),
 }
+"""Each limb joint's axis in its body's frame (HipYawPitch's depends on the side: _axis)."""
+
+_LIGHT = 'contype="0" conaffinity="0"'  # a geom that collides with nothing
+_HITS = f'contype="{ROBOT_BITS}" conaffinity="0"'  # a geom the stretcher and the stands hit
+
+
+@dataclass(frozen=True)
+class _Part:
+    """One body of a limb: its name after the side, its position in its parent ("": at the
+    parent's origin) and its geom's attributes but the mass (the link table's: _chain)."""
+
+    body: str
+    pos: str
+    geom: str
+
+
+def _axis(side: Side, joint: str) -> tuple[float, float, float]:
+    if joint == "HipYawPitch":
+        return (0.0, float(np.sqrt(0.5)), -side.sign * float(np.sqrt(0.5)))
+    return AXES[joint]
+
+
+def _limb_bodies(robot: str, side: Side) -> dict[str, _Part]:
+    """The body each limb joint turns (LEG_JOINTS, then ARM_JOINTS)."""
+    thigh, tibia = nao.THIGH_LENGTH, nao.TIBIA_LENGTH
+    upper, lower, hand = nao.UPPER_ARM_LENGTH, nao.LOWER_ARM_LENGTH, nao.HAND_OFFSET_X
+    sole_x, sole_y = sole_extent(side)
+    sole_half = f"{(sole_x[1] - sole_x[0]) / 2:.6g} {(sole_y[1] - sole_y[0]) / 2:.6g}"
+    sole = (
+        f'name="{robot}_{side.value}_sole" type="box" size="{sole_half} {SOLE_BOX_HALF_Z}"'
+        f' pos="{fmt(leg_links(side)[-1].com_m)}" contype="{ROBOT_BITS}" conaffinity="{ROBOT_BITS}"'
+    )
+    pelvis = f"0 {side.sign * nao.HIP_OFFSET_Y:.6g} {-nao.HIP_OFFSET_Z:.6g}"
+    shoulder = f"0 {side.sign * nao.SHOULDER_OFFSET_Y:.6g} {nao.SHOULDER_OFFSET_Z:.6g}"
+    elbow = f"{upper:.6g} {side.sign * nao.ELBOW_OFFSET_Y:.6g} 0"
+    thigh_capsule = f'fromto="0 0 -0.01 0 0 {-thigh + 0.01:.6g}" {_HITS}'
+    tibia_capsule = f'fromto="0 0 -0.01 0 0 {-tibia + 0.01:.6g}" {_HITS}'
+    biceps_capsule = f'fromto="0.01 0 0 {upper - 0.01:.6g} 0 0" {_LIGHT}'
+    forearm_capsule = f'fromto="0.005 0 0 {lower - 0.005:.6g} 0 0" {_LIGHT}'
+    hand_capsule = f'fromto="0 0 0 {hand:.6g} 0 0" {_LIGHT}'
+    bodies = (
+        _Part("pelvis", pelvis, f'type="sphere" size="0.012" {_LIGHT}'),
+        _Part("hip", "", f'type="sphere" size="0.014" {_LIGHT}'),
+        _Part("thigh", "", f'type="capsule" size="0.022" {thigh_capsule}'),
+        _Part("tibia", f"0 0 {-thigh:.6g}", f'type="capsule" size="0.02" {tibia_capsule}'),
+        _Part("ankle", f"0 0 {-tibia:.6g}", f'type="sphere" size="0.012" {_LIGHT}'),
+        _Part("foot", "", sole),
+        _Part("shoulder", shoulder, f'type="sphere" size="0.012" {_LIGHT}'),
+        _Part("biceps", "", f'type="capsule" size="0.016" {biceps_capsule}'),
+        _Part("elbow", elbow, f'type="sphere" size="0.01" {_LIGHT}'),
+        _Part("forearm", "", f'type="capsule" size="0.014" {forearm_capsule}'),
+        _Part("wrist", f"{lower:.6g} 0 0", f'type="capsule" size="0.014" {hand_capsule}'),
+    )
+    return dict(zip(LEG_JOINTS + ARM_JOINTS, bodies, strict=True))
+
+
+def _chain(robot: str, side: Side, joints: tuple[str, ...], end: str) -> str:
+    """A limb's bodies (_limb_bodies), each inside the one before and weighing its link's mass
+    (leg_links, arm_links); `end` goes inside the last."""
+    bodies = _limb_bodies(robot, side)
+    links = dict(zip(LEG_JOINTS + ARM_JOINTS, (*leg_links(side), *arm_links()), strict=True))
+    xml = end
+    for depth in reversed(range(len(joints))):
+        joint = joints[depth]
+        body, limit = bodies[joint], joint_limit(side, joint)
+        hinge = _joint(joint_name(robot, side, joint), _axis(side, joint), limit.low, limit.high)
+        at = f' pos="{body.pos}"' if body.pos else ""
+        indent = "\n" + "  " * depth
+        xml = (
+            f'{indent}<body name="{robot}_{side.value}_{body.body}"{at}>'
+            f"{indent}  {hinge}"
+            f'{indent}  <geom {body.geom} mass="{links[joint].mass_kg}"/>{xml}{indent}</body>'
+        )
+    return xml
+
+
+def _leg(robot: str, side: Side) -> str:
+    frame = f'<site name="{robot}_{side.value}_sole_frame" pos="0 0 {SOLE_Z:.6g}" size="0.005"/>'
+    return _chain(robot, side, LEG_JOINTS, "".join(_fsr_pads(robot, side)) + frame)
 
 
 def _arm(robot: str, side: Side) -> str:
-    s = side.sign
-    arm = arm_links()
-    names = {j: joint_name(robot, side, j) for j in ARM_JOINTS}
-    limits = {j: joint_limit(side, j) for j in ARM_JOINTS}
-
-    def j(name: str) -> str:
-        return _joint(names[name], AXES[name], limits[name].low, limits[name].high)
-
-    upper, lower, hand = nao.UPPER_ARM_LENGTH, nao.LOWER_ARM_LENGTH, nao.HAND_OFFSET_X
-    return f"""
-<body name="{robot}_{side.value}_shoulder"
-      pos="0 {s * nao.SHOULDER_OFFSET_Y:.6g} {nao.SHOULDER_OFFSET_Z:.6g}">
-  {j("ShoulderPitch")}
-  <geom type="sphere" size="0.012" mass="{arm[0].mass_kg}" contype="0" conaffinity="0"/>
-  <body name="{robot}_{side.value}_biceps">
-    {j("ShoulderRoll")}
-    <geom type="capsule" size="0.016" fromto="0.01 0 0 {upper - 0.01:.6g} 0 0"
-          mass="{arm[1].mass_kg}" contype="0" conaffinity="0"/>
-    <body name="{robot}_{side.value}_elbow" pos="{upper:.6g} {s * nao.ELBOW_OFFSET_Y:.6g} 0">
-      {j("ElbowYaw")}
-      <geom type="sphere" size="0.01" mass="{arm[2].mass_kg}" contype="0" conaffinity="0"/>
-      <body name="{robot}_{side.value}_forearm">
-        {j("ElbowRoll")}
-        <geom type="capsule" size="0.014" fromto="0.005 0 0 {lower - 0.005:.6g} 0 0"
-              mass="{arm[3].mass_kg}" contype="0" conaffinity="0"/>
-        <body name="{robot}_{side.value}_wrist" pos="{lower:.6g} 0 0">
-          {j("WristYaw")}
-          <geom type="capsule" size="0.014" fromto="0 0 0 {hand:.6g} 0 0" mass="{arm[4].mass_kg}"
-                contype="0" conaffinity="0"/>
-          <site name="{robot}_{side.value}_hand" pos="{hand:.6g} 0 {-nao.HAND_OFFSET_Z:.6g}"
-                size="0.008"/>
-        </body>
-      </body>
-    </body>
-  </body>
-</body>"""
+    hand_site = (
+        f'<site name="{robot}_{side.value}_hand"'
+        f' pos="{nao.HAND_OFFSET_X:.6g} 0 {-nao.HAND_OFFSET_Z:.6g}" size="0.008"/>'
+    )
+    return _chain(robot, side, ARM_JOINTS, hand_site)
 
 
 def camera_name(robot: str) -> str:
