@@ -50,17 +50,24 @@ def _state(stamper: Stamper, tick: int) -> RobotState:
     )
 
 
+def _nodes(endpoint: str, role: str, clock: WallClock) -> tuple[ZenohNode, ZenohNode]:
+    """The plain session on `endpoint` and the authenticated one on the next port (the
+    follower, receiving, listens on both; the leader connects)."""
+    port = int(endpoint.rsplit(":", 1)[1])
+    beside = (f"tcp/127.0.0.1:{port + 1}",)
+    auth = RunAuth(KEY, "bench", role)
+    if role == "follower":
+        plain, tagged = SessionConfig(listen=(endpoint,)), SessionConfig(listen=beside, auth=auth)
+    else:
+        plain, tagged = SessionConfig(connect=(endpoint,)), SessionConfig(connect=beside, auth=auth)
+    return ZenohNode(plain, clock), ZenohNode(tagged, clock)
+
+
 async def receive(endpoint: str) -> None:
     clock = WallClock()
     raw_latency: list[int] = []
-    port = int(endpoint.rsplit(":", 1)[1])
-    tagged = SessionConfig(
-        listen=(f"tcp/127.0.0.1:{port + 1}",), auth=RunAuth(KEY, "bench", "follower")
-    )
-    async with (
-        ZenohNode(SessionConfig(listen=(endpoint,)), clock) as node,
-        ZenohNode(tagged, clock) as checked,
-    ):
+    node, checked = _nodes(endpoint, "follower", clock)
+    async with node, checked:
         decoder = msgspec.msgpack.Decoder(RobotState)
 
         def on_raw(sample: zenoh.Sample) -> None:
@@ -104,14 +111,8 @@ async def receive(endpoint: str) -> None:
 
 async def send(endpoint: str, messages: int, period_s: float) -> None:
     clock = WallClock()
-    port = int(endpoint.rsplit(":", 1)[1])
-    tagged = SessionConfig(
-        connect=(f"tcp/127.0.0.1:{port + 1}",), auth=RunAuth(KEY, "bench", "leader")
-    )
-    async with (
-        ZenohNode(SessionConfig(connect=(endpoint,)), clock) as node,
-        ZenohNode(tagged, clock) as signing,
-    ):
+    node, signing = _nodes(endpoint, "leader", clock)
+    async with node, signing:
         stamper = Stamper("leader", clock.now_ns)
         ours = node.publisher(OURS)
         signed = signing.publisher(AUTHENTICATED)
