@@ -3,8 +3,9 @@ reference its controller tracks, where its feet go, what its arms do, and the st
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -18,6 +19,12 @@ from common.robot.nao import Side
 
 _NS = 1_000_000_000
 SIDE_OF = {Foot.LEFT: Side.LEFT, Foot.RIGHT: Side.RIGHT}
+T = TypeVar("T")
+V = TypeVar("V")
+
+
+def _by_side(per_foot: dict[Foot, V]) -> dict[Side, V]:
+    return {SIDE_OF[foot]: value for foot, value in per_foot.items()}
 
 
 @dataclass(frozen=True)
@@ -123,40 +130,30 @@ class Motion:
         gait = self.gait
         return np.array([gait.heading_at(max(self.gait_time(k * ts_s), 0.0)) for k in ticks])
 
+    def _walk(self, what: str, t_s: float, compute: Callable[[float], T]) -> T:
+        """`compute` of the gait's time at t, kept until the walk changes."""
+        key = (what, t_s)
+        value = self._walk_cache.get(key)
+        if value is None:
+            value = self._walk_cache[key] = compute(self.gait_time(t_s))
+        return value
+
     def feet_yaw(self, t_s: float) -> dict[Side, float]:
         """Both feet's yaw (rad, own frame) at t."""
-        key = ("yaw", t_s)
-        yaws = self._walk_cache.get(key)
-        if yaws is None:
-            at = self.gait.feet_yaw_at(max(self.gait_time(t_s), 0.0))
-            yaws = self._walk_cache[key] = {SIDE_OF[foot]: yaw for foot, yaw in at.items()}
-        return dict(yaws)
+        return dict(self._walk("yaw", t_s, lambda g: _by_side(self.gait.feet_yaw_at(max(g, 0.0)))))
 
     def feet(self, t_s: float) -> dict[Side, Array]:
         """Ankle (x, y, height above ground) of both feet (a new dict; the arrays are shared:
         never change them in place)."""
-        key = ("feet", t_s)
-        feet = self._walk_cache.get(key)
-        if feet is None:
-            at = self.gait.feet_at(max(self.gait_time(t_s), 0.0))
-            feet = self._walk_cache[key] = {SIDE_OF[foot]: xyz for foot, xyz in at.items()}
-        return dict(feet)
+        return dict(self._walk("feet", t_s, lambda g: _by_side(self.gait.feet_at(max(g, 0.0)))))
 
     def swing_travel(self, t_s: float) -> float:
         """How far the swinging foot has travelled at t (0 → 1; 1 when none swings)."""
-        key = ("travel", t_s)
-        travel = self._walk_cache.get(key)
-        if travel is None:
-            gait_t = self.gait_time(t_s)
-            travel = self._walk_cache[key] = 1.0 if gait_t < 0 else self.gait.swing_travel(gait_t)
+        travel = self._walk("travel", t_s, lambda g: 1.0 if g < 0 else self.gait.swing_travel(g))
         return float(travel)
 
     def support(self, t_s: float) -> str:
-        key = ("support", t_s)
-        support = self._walk_cache.get(key)
-        if support is None:
-            support = self._walk_cache[key] = self.gait.support_at(self.gait_time(t_s))
-        return str(support)
+        return str(self._walk("support", t_s, self.gait.support_at))
 
     def swing_side(self, t_s: float) -> Side | None:
         """The foot in the air at t (None in double support)."""
