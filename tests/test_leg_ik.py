@@ -17,6 +17,7 @@ from common.robot.leg_ik import (
     KinematicsError,
     LegPair,
     Mat3,
+    Slack,
     SoleTarget,
     UnreachableError,
     Vec3,
@@ -74,7 +75,7 @@ def test_solve_leg_equals_the_numpy_reference_on_test_robots_grids() -> None:
     joint-space grids, unclamped and clamped (0.03 rad, yaw tolerance 1e-2), to 1e-12 rad."""
     cases = [(side, pose, 0.0) for side, pose in _flat_grid()] + _joint_grid()
     for (side, pose, hyp), clamp in itertools.product(cases, (0.0, 0.03)):
-        ours = leg_ik(side, pose, hyp, clamp, 1e-2)
+        ours = leg_ik(side, pose, hyp, Slack(clamp, 1e-2))
         theirs = reference_leg_ik(side, pose, hyp, clamp, 1e-2)
         np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-12, err_msg=f"{side} {pose}")
     assert len(cases) == 328
@@ -91,12 +92,12 @@ def test_the_clamps_act_as_the_reference_does() -> None:
     rolled = leg_fk(Side.LEFT, q)
     for pose in (beyond, rolled):
         np.testing.assert_allclose(
-            leg_ik(Side.LEFT, pose, 0.0, 0.03),
+            leg_ik(Side.LEFT, pose, 0.0, Slack(0.03)),
             reference_leg_ik(Side.LEFT, pose, 0.0, 0.03),
             rtol=0,
             atol=1e-12,
         )
-    assert leg_ik(Side.LEFT, rolled, 0.0, 0.03)[1] == low_roll
+    assert leg_ik(Side.LEFT, rolled, 0.0, Slack(0.03))[1] == low_roll
     with pytest.raises(UnreachableError, match="mm from the hip"):
         leg_ik(Side.LEFT, beyond)
     with pytest.raises(JointLimitError, match="LHipRoll"):

@@ -27,7 +27,7 @@ from common.robot.kinematics import (
     rot_z,
     transform,
 )
-from common.robot.leg_ik import REACH_CLAMP_M, SWING_REACH_CLAMP_M, leg_ik
+from common.robot.leg_ik import REACH_CLAMP_M, SWING_REACH_CLAMP_M, Slack, leg_ik
 from common.robot.links import HEAD, NECK, TORSO, Link, arm_links, leg_links, total_mass_kg
 from common.robot.nao import ARM_JOINTS, JOINT_ORDER, LEG_JOINTS, Side, fsr_positions
 
@@ -173,6 +173,8 @@ WHOLE_BODY_IK_ITERATIONS = 6  # the CoM moves ≪ 1 µm after this many (test_ro
 WHOLE_BODY_IK_TOLERANCE_M = 1e-6  # stop once the CoM in the torso moves less than 1 µm
 IK_CLAMP_RAD = 0.03  # joint targets this close beyond a limit are clamped, not refused
 IK_YAW_TOLERANCE = 1e-2  # a levelled swing sole may miss this much yaw (sin, ≈ 0.6°)
+IK_SLACK = Slack(IK_CLAMP_RAD, IK_YAW_TOLERANCE, REACH_CLAMP_M)
+IK_SWING_SLACK = Slack(IK_CLAMP_RAD, IK_YAW_TOLERANCE, SWING_REACH_CLAMP_M)
 
 
 def solve_whole_body(
@@ -208,10 +210,8 @@ def solve_whole_body(
             sole = torso_inverse @ sole_pose(feet[side])
             if sole_rotations is not None and side in sole_rotations:
                 sole[:3, :3] = sole_rotations[side] @ sole[:3, :3]
-            reach_clamp = SWING_REACH_CLAMP_M if side is swing else REACH_CLAMP_M
-            legs[side] = leg_ik(
-                side, sole, hip_yaw_pitch, IK_CLAMP_RAD, IK_YAW_TOLERANCE, reach_clamp
-            )
+            slack = IK_SWING_SLACK if side is swing else IK_SLACK
+            legs[side] = leg_ik(side, sole, hip_yaw_pitch, slack)
         moved = (upper + _legs_moment(legs)) / total_mass_kg()
         converged = bool(np.max(np.abs(moved - offset)) < tolerance_m)
         offset = moved

@@ -81,29 +81,30 @@ def as_mat3(rotation: Array) -> Mat3:
     return (r00, r01, r02, r10, r11, r12, r20, r21, r22)
 
 
+class Slack(NamedTuple):
+    """How far a leg's solution may miss its target (solve_leg): an angle at most `clamp_rad`
+    beyond its limit is clamped to it (the sole then misses its pose by that much), and a sole
+    at most `reach_clamp_m` beyond the straight leg is reached short along the hip–ankle line
+    (only with clamp_rad > 0); a sole turned in roll and pitch may need a little yaw the leg
+    does not have: up to `yaw_tolerance` (sin) is left out."""
+
+    clamp_rad: float = 0.0
+    yaw_tolerance: float = YAW_TOLERANCE
+    reach_clamp_m: float = REACH_CLAMP_M
+
+
+EXACT = Slack()
+"""No clamping: a joint beyond its limit is an error."""
+
+
 def leg_ik(
-    side: Side,
-    sole_in_torso: Array,
-    hip_yaw_pitch: float = 0.0,
-    clamp_rad: float = 0.0,
-    yaw_tolerance: float = YAW_TOLERANCE,
-    reach_clamp_m: float = REACH_CLAMP_M,
+    side: Side, sole_in_torso: Array, hip_yaw_pitch: float = 0.0, slack: Slack = EXACT
 ) -> Array:
     """Six leg joint angles (6,) (HipYawPitch first) putting the sole at a torso-frame pose
     (4, 4): solve_leg for numpy callers."""
     (r00, r01, r02, x), (r10, r11, r12, y), (r20, r21, r22, z) = sole_in_torso[:3].tolist()
     rotation = (r00, r01, r02, r10, r11, r12, r20, r21, r22)
-    return np.array(
-        solve_leg(
-            side,
-            rotation,
-            (x, y, z),
-            float(hip_yaw_pitch),
-            clamp_rad,
-            yaw_tolerance,
-            reach_clamp_m,
-        )
-    )
+    return np.array(solve_leg(side, rotation, (x, y, z), float(hip_yaw_pitch), slack))
 
 
 def solve_leg(
@@ -111,20 +112,15 @@ def solve_leg(
     sole_rotation: Mat3,
     sole_position_m: Vec3,
     hip_yaw_pitch_rad: float = 0.0,
-    clamp_rad: float = 0.0,
-    yaw_tolerance: float = YAW_TOLERANCE,
-    reach_clamp_m: float = REACH_CLAMP_M,
+    slack: Slack = EXACT,
 ) -> LegAngles:
     """Six leg joint angles (HipYawPitch first, as given) putting the sole at a torso-frame
     pose (steps 1–3 of the module's closed form).
 
     Raises UnreachableError (too far, too close, or needing other hip yaw) and JointLimitError
-    (naming the joint, the value and the limits). An angle at most `clamp_rad` beyond its limit
-    is clamped to it instead (the sole then misses its pose by that much), and a sole at most
-    `reach_clamp_m` beyond the straight leg is reached short along the hip–ankle line; a sole
-    turned in roll and pitch may need a little yaw the leg does not have: up to
-    `yaw_tolerance` (sin) is left out.
+    (naming the joint, the value and the limits), but for what `slack` lets pass.
     """
+    clamp_rad, yaw_tolerance, reach_clamp_m = slack
     ankle = ankle_from_hip(side, sole_rotation, sole_position_m)
     knee, ankle_pitch, ankle_roll = _knee_and_ankle(
         side, sole_rotation, ankle, clamp_rad, reach_clamp_m
@@ -298,7 +294,7 @@ def solve_leg_pair(
     soles of one yaw ψ need no step: τ = ψ, θ = 0 (both soles are then unturned in the torso
     frame, where M[0, 1] = 0 exactly).
 
-    `clamp_rad` and `reach_clamp_m` (left, right) as in solve_leg, for the five joints below
+    `clamp_rad` and `reach_clamp_m` (left, right) as in Slack, for the five joints below
     HipYawPitch; HipYawPitch itself is never clamped (both soles would miss their yaws).
     Raises JointLimitError for a θ outside HipYawPitch's (asymmetric) limits or a leg joint
     outside its own, UnreachableError for a sole out of a leg's reach or a yaw that does not
@@ -315,12 +311,9 @@ def solve_leg_pair(
     rotation_r, position_r = sole_in_torso(torso_m, right, torso_yaw)
     _check_hip_yaw_pitch(theta, torso_yaw, left, right)
     try:
-        angles_l = solve_leg(
-            Side.LEFT, rotation_l, position_l, theta, clamp_rad, YAW_TOLERANCE, reach_clamp_m[0]
-        )
-        angles_r = solve_leg(
-            Side.RIGHT, rotation_r, position_r, theta, clamp_rad, YAW_TOLERANCE, reach_clamp_m[1]
-        )
+        slack_l, slack_r = (Slack(clamp_rad, YAW_TOLERANCE, reach) for reach in reach_clamp_m)
+        angles_l = solve_leg(Side.LEFT, rotation_l, position_l, theta, slack_l)
+        angles_r = solve_leg(Side.RIGHT, rotation_r, position_r, theta, slack_r)
     except KinematicsError as exc:
         raise type(exc)(
             f"{exc} (the pair's HipYawPitch {theta:.4f} rad, torso yaw {torso_yaw:.4f} rad)"

@@ -24,6 +24,7 @@ from common.robot.leg_ik import (
     SWING_REACH_CLAMP_M,
     LegAngles,
     Mat3,
+    Slack,
     SoleTarget,
     solve_leg,
     solve_leg_pair,
@@ -37,6 +38,9 @@ TOLERANCE_M = 1e-6  # stop once the CoM in the torso moves less than 1 µm
 CLAMP_RAD = 0.03  # joint targets this close beyond a limit are clamped, not refused
 YAW_TOLERANCE = 1e-2  # a loaded sole may miss this much yaw (sin, ≈ 0.6°)
 SWING_YAW_TOLERANCE = 0.05  # a levelled swing sole this much (sin, ≈ 3°): it lands flat
+STANCE_SLACK = Slack(CLAMP_RAD, YAW_TOLERANCE, REACH_CLAMP_M)
+SWING_SLACK = Slack(CLAMP_RAD, SWING_YAW_TOLERANCE, SWING_REACH_CLAMP_M)
+_ESTIMATE_SLACK = Slack(CLAMP_RAD, YAW_TOLERANCE, 1.0)  # any reach: for the Jacobian's estimate
 LEVEL: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
 
@@ -151,16 +155,8 @@ def _legs_from(
         rotation = LEVEL
         if sole_rotations is not None and side in sole_rotations:
             rotation = sole_rotations[side]
-        swinging = side is swing
-        legs[side] = solve_leg(
-            side,
-            rotation,
-            (fx - px, fy - py, fz - pz),
-            0.0,
-            CLAMP_RAD,
-            SWING_YAW_TOLERANCE if swinging else YAW_TOLERANCE,
-            SWING_REACH_CLAMP_M if swinging else REACH_CLAMP_M,
-        )
+        slack = SWING_SLACK if side is swing else STANCE_SLACK
+        legs[side] = solve_leg(side, rotation, (fx - px, fy - py, fz - pz), 0.0, slack)
     return legs
 
 
@@ -237,7 +233,7 @@ def _offset_of(
     for side in SIDES:
         fx, fy, fz = feet[side]
         position = (fx - (tx - offset[0]), fy - (ty - offset[1]), fz - (tz - offset[2]))
-        legs[side] = solve_leg(side, LEVEL, position, 0.0, CLAMP_RAD, YAW_TOLERANCE, 1.0)
+        legs[side] = solve_leg(side, LEVEL, position, 0.0, _ESTIMATE_SLACK)
     pose.set(joined(legs, arms))
     return pose.com()
 
