@@ -6,6 +6,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import msgspec
@@ -77,29 +78,20 @@ def agree_plan(
     )
 
 
+@dataclass(eq=False)
 class PlanServer:
     """The follower's side: validate each plan, ack or nack it, hand accepted ones to the
     executor. A plan already accepted (same id and digest) is acked again without rescheduling:
     the leader is retrying because our ack was lost."""
 
-    def __init__(
-        self,
-        executor: PlanExecutor,
-        replies: Sends,
-        stamper: Stamper,
-        clock: Clock,
-        min_lead_s: float = 0.05,
-        on_verdict: Callable[[Plan, list[str]], None] | None = None,
-        check: Callable[[Plan], list[str]] | None = None,
-    ) -> None:
-        self.executor = executor
-        self.replies = replies
-        self.stamper = stamper
-        self.clock = clock
-        self.min_lead_s = min_lead_s
-        self.on_verdict = on_verdict
-        self.check = check  # the robot's own checks of a plan's content, beyond validate_plan
-        self.accepted: set[tuple[str, str]] = set()
+    executor: PlanExecutor
+    replies: Sends
+    stamper: Stamper
+    clock: Clock
+    min_lead_s: float = 0.05
+    on_verdict: Callable[[Plan, list[str]], None] | None = None
+    check: Callable[[Plan], list[str]] | None = None  # the robot's own, beyond validate_plan
+    accepted: set[tuple[str, str]] = field(default_factory=set, init=False)
 
     def handle(self, plan: Plan) -> list[str]:
         """Answer one plan; returns its problems ([] when acked)."""
