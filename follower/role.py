@@ -13,7 +13,7 @@ from common.protocol.messages import Plan, RobotState
 from common.protocol.plan import PlanRejectedError
 from common.robot.assembly import ControllerInputs
 from common.robot.role import RoleContext
-from common.robot.task import walk_disagreements
+from common.robot.task import approach_disagreements, walk_disagreements
 from common.robot.zmp_estimate import LeaderZmp
 from common.transport.plan_exchange import PlanServer
 from common.transport.session import Inbox
@@ -54,13 +54,17 @@ class FollowerRole:
 
         scenario = context.scenario
         walks = {"leader": scenario.leader_gait, "follower": scenario.follower_gait}
+        budget = scenario.approach.budget_s if scenario.approach.enabled else None
         self._server = PlanServer(
             context.executor,
             replies,
             context.stamper,
             context.clock,
             on_verdict=on_verdict,
-            check=lambda plan: walk_disagreements(plan.actions, walks),
+            check=lambda plan: [
+                *approach_disagreements(plan.actions, budget),
+                *walk_disagreements(plan.actions, walks),
+            ],
         )
         give_up = time.monotonic() + context.plan_deadline_s + PLAN_WAIT_EXTRA_S
         while not accepted:

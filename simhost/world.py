@@ -18,7 +18,7 @@ from common.control.lipm import Array
 from common.errors import TandemError
 from common.protocol.codec import Header
 from common.protocol.messages import CameraFrame, Sensors
-from common.robot.task import task_end_ns
+from common.robot.task import task_end_ns, task_part
 from common.scenario import Scenario
 
 if TYPE_CHECKING:
@@ -71,7 +71,7 @@ class Timeline:
             release_s = seconds(from_datetime(release.execute_at))
         return cls(
             scenario.model.ts_s,
-            seconds(from_datetime(actions[0].execute_at)),
+            seconds(from_datetime(task_part(actions)[0].execute_at)),
             walk_s,
             walk_s + gait.walk_end_s + scenario.metrics.settle_s,
             seconds(task_end_ns(actions)),

@@ -10,7 +10,9 @@ import msgspec
 import numpy as np
 import pytest
 
+from common.clock import from_datetime
 from common.errors import ScenarioError
+from common.robot.task import approach_disagreements, task_part
 from common.scenario import Scenario, load_scenario, schema
 from simhost.approach import stance_error, start_offset
 
@@ -59,15 +61,38 @@ def test_stance_error_is_the_midpoint_distance_and_the_heading_turn() -> None:
     assert turn == pytest.approx(0.3, abs=1e-12)
 
 
-def test_the_task_starts_the_budget_later() -> None:
+def test_the_plan_starts_with_the_approach_and_the_task_the_budget_later() -> None:
+    """`approach` at the task's lead, `ready` at the budget's end; the task's rows as without
+    an approach, each the budget later."""
     plain = load_scenario(PAPER)
     approach = _with_approach(1)
     budget_ns = round(approach.approach.budget_s * 1e9)
+    actions = approach.task_actions(0)
+    head = [(a.command, from_datetime(a.execute_at)) for a in actions[:2]]
+    assert head == [("approach", round(plain.task.lead_s * 1e9)), ("ready", budget_ns)]
+    assert actions[0].params == {"budget_s": approach.approach.budget_s}
     shifted = [
-        (a.command, a.execute_at - b.execute_at)
-        for a, b in zip(approach.task_actions(0), plain.task_actions(0), strict=True)
+        (a.command, from_datetime(a.execute_at) - from_datetime(b.execute_at))
+        for a, b in zip(task_part(actions), plain.task_actions(0), strict=True)
     ]
-    assert all(delta.total_seconds() * 1e9 == pytest.approx(budget_ns) for _, delta in shifted)
+    assert [c for c, _ in shifted] == [a.command for a in plain.task_actions(0)]
+    assert all(delta == budget_ns for _, delta in shifted)
+
+
+def test_the_follower_refuses_a_plan_whose_approach_is_not_its_own() -> None:
+    actions = _with_approach(1).task_actions(0)
+    budget = _with_approach(1).approach.budget_s
+    assert approach_disagreements(actions, budget) == []
+    assert approach_disagreements(actions, budget + 1.0) == [
+        f"approach: budget_s = {budget}, this robot's scenario says {budget + 1.0}"
+    ]
+    assert approach_disagreements(task_part(actions), budget) == [
+        "the plan has no approach (approach, ready); this robot's scenario has one"
+    ]
+    assert approach_disagreements(actions, None) == [
+        "approach: this robot's scenario has no [approach]",
+        "ready: this robot's scenario has no [approach]",
+    ]
 
 
 @pytest.mark.slow

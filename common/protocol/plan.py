@@ -46,6 +46,8 @@ COMMANDS: dict[str, CommandSpec] = {
     "place": CommandSpec({"height_m": (0.0, 0.3), "duration_s": (0.1, 30.0)}),
     "release": CommandSpec({"duration_s": (0.1, 30.0)}),
     "stop": CommandSpec(),
+    "approach": CommandSpec({"budget_s": (1.0, 600.0)}, frozenset({"budget_s"})),
+    "ready": CommandSpec(),
 }
 """What a robot knows how to do; anything else in a plan is a reason to refuse it."""
 

@@ -118,6 +118,11 @@ class ApproachDriver:
         if self._head != self._target:
             self.aimed_tick = k  # still turning: the settling counts from its arrival
 
+    def start(self, k: int) -> None:
+        """The approach begins at tick k (the plan's `approach`): the head sets off to its
+        first gaze now, and frames count from its arrival."""
+        self.aimed_tick = k
+
     @property
     def active(self) -> bool:
         return self.phase not in (Phase.DONE, Phase.FAILED)

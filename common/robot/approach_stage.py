@@ -2,8 +2,10 @@
 head's targets, the camera frames the approach looks at, the follower's ready message and the
 hand-over to the task's body control.
 
-The task's plan starts `[approach] budget_s` after the run's (common/scenario/load.py
-task_actions): the world knows when the hands close as the robots do. At that tick the leader
+The consensus plan starts with the approach's actions (common/robot/task.py
+approach_actions): at `approach` the robot starts to look and walk; the task's actions start
+at `ready`, `[approach] budget_s` after the run's start (the world knows when the hands close
+as the robots do). At `ready`'s tick the leader
 (the follower a tick later, so that the first leader state its law takes is of the leader's
 task body) hands over to a task body built from where it then stands (common/robot/segment.py); the
 leader goes on only if it stands at its grasp pose and the follower has said it does
@@ -45,12 +47,15 @@ class ApproachStage:
         hardware: Hardware,
         driver: ApproachDriver,
         build_task: Callable[[int], Segment],
+        ready_tick: int,
     ) -> None:
         self.role, self.stamper, self.hardware, self.driver = role, stamper, hardware, driver
         self.build_task = build_task
         ts = scenario.model.ts_s
-        # the follower a tick later: its law's first leader state is the leader's task body's
-        self.handover_tick = round(scenario.approach.budget_s / ts) + (role == "follower")
+        # the plan's `ready`; the follower a tick later: its law's first leader state is the
+        # leader's task body's
+        self.handover_tick = ready_tick + (role == "follower")
+        self.started = False  # the plan's `approach` has come: the robot looks and walks
         self.every = max(1, round(1.0 / (scenario.world.camera_hz * ts)))
         self.task: Future[Segment] | None = None  # built (a thread) once the approach is done
         self._builder = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"{role}-task")
@@ -64,6 +69,11 @@ class ApproachStage:
     @property
     def head(self) -> tuple[float, float]:
         return self.driver.head
+
+    def start(self, k: int) -> None:
+        """The plan's `approach`, due at tick k: the robot starts to look and walk."""
+        self.started = True
+        self.driver.start(k)
 
     def body(self) -> Segment:
         """The body control that steps this tick."""
@@ -82,6 +92,8 @@ class ApproachStage:
         driver = self.driver
         if k >= self.handover_tick:
             return self._hand_over(k)
+        if not self.started:  # it stands until the plan's `approach`
+            return None
         frame = None
         if driver.wants_frame(k) and k % self.every == 0:
             frame = self.hardware.frame(k, FRAME_WAIT_S)

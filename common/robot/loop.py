@@ -209,11 +209,13 @@ class RobotLoop:
         from common.robot.approach_stage import ApproachStage
 
         kind, physical = self.options.kind, self._physical
+        ready = next(a for a in plan.actions if a.command == "ready")  # the follower checked
         stand = walk_segment(self.scenario, self.role.name, 0, [], kind, physical)
         driver = ApproachDriver(self.scenario, self.role.name, stand, kind, physical)
         return ApproachStage(
             self.scenario, self.role.name, self.bus, self.keys, self.stamper, self.hardware,
             driver, lambda first: self._body(plan, first),
+            self.time.tick_at(from_datetime(ready.execute_at)),
         )  # fmt: skip
 
     def _feed(self) -> PeerFeed:
@@ -276,11 +278,13 @@ class RobotLoop:
                 return status
 
     def _fire(self, body: Segment, action: PlanAction) -> None:
-        """A plan's action, due now: the body starts it."""
+        """A plan's action, due now: the body starts it (the approach's: the stage)."""
         motion = body.body.motion
         t_s = motion.seconds(from_datetime(action.execute_at))
         motion.on_action(action, t_s)
         tick = self.time.tick_of_seconds(t_s) + body.first_tick
+        if action.command == "approach" and self._stage is not None:
+            self._stage.start(tick)
         self._event(ActionFired(role=self.role.name, command=action.command, tick=tick))
 
     def _hear_peer(self, feed: PeerFeed, k: int) -> None:

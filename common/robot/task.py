@@ -70,6 +70,44 @@ def task_actions(
     return actions
 
 
+APPROACH_COMMANDS = ("approach", "ready")
+"""The approach's actions (`[approach]`), ahead of the task's in the plan."""
+
+
+def approach_actions(start_ns: int, lead_s: float, budget_s: float) -> list[PlanAction]:
+    """The approach's plan rows: `approach` (look, walk to the grasp pose) lead_s after
+    start_ns, and `ready` budget_s after start_ns, the hand-over to the task (each robot
+    then stands at its grasp pose, the follower having said so, or both stop)."""
+    return [
+        PlanAction(
+            command="approach",
+            execute_at=to_datetime(start_ns + round(lead_s * _NS)),
+            params={"budget_s": budget_s},
+        ),
+        PlanAction(command="ready", execute_at=to_datetime(start_ns + round(budget_s * _NS))),
+    ]
+
+
+def task_part(actions: list[PlanAction]) -> list[PlanAction]:
+    """A plan's actions without the approach's: the task's own."""
+    return [a for a in actions if a.command not in APPROACH_COMMANDS]
+
+
+def approach_disagreements(actions: list[PlanAction], budget_s: float | None) -> list[str]:
+    """Where a plan's approach differs from the robot's own scenario (`budget_s`: its
+    `[approach] budget_s`, None without an approach): the world closes the hands when the
+    scenario says, so the hand-over must come when it does."""
+    rows = {a.command: a for a in actions if a.command in APPROACH_COMMANDS}
+    if budget_s is None:
+        return [f"{c}: this robot's scenario has no [approach]" for c in sorted(rows)]
+    if set(rows) != set(APPROACH_COMMANDS):
+        return ["the plan has no approach (approach, ready); this robot's scenario has one"]
+    carried = rows["approach"].params.get("budget_s")
+    if carried is None or abs(carried - budget_s) > STEP_TOLERANCE:
+        return [f"approach: budget_s = {carried}, this robot's scenario says {budget_s}"]
+    return []
+
+
 def planned_steps(gait: GaitPlan) -> list[PlannedStep]:
     """A walk's given footsteps (its closing step is the gait's own) as the plan carries them."""
     return [

@@ -27,7 +27,7 @@ from common.control.preview import LoopMode
 from common.control.step_limits import StepLimits, walk_problems
 from common.errors import ControlError, ScenarioError
 from common.protocol.messages import PlanAction
-from common.robot.task import task_actions
+from common.robot.task import approach_actions, task_actions
 from common.scenario import schema
 from common.scenario.validate import decode_table
 from common.transport.impairment import (
@@ -125,9 +125,12 @@ class Scenario:
         """The task's consensus plan rows from start_ns (common/robot/task.py), the walk
         carrying both robots' footsteps."""
         walks = {"leader": self.leader_gait, "follower": self.follower_gait}
-        if self.approach.enabled:  # the approach's time first (docs/perception.md)
+        approach: list[PlanAction] = []
+        if self.approach.enabled:  # the approach first, in its budget (docs/perception.md)
+            approach = approach_actions(start_ns, self.task.lead_s, self.approach.budget_s)
             start_ns += round(self.approach.budget_s * 1e9)
-        return task_actions(start_ns, self.task, self.leader_gait, self.load_share_kg, walks)
+        task = task_actions(start_ns, self.task, self.leader_gait, self.load_share_kg, walks)
+        return approach + task
 
     def gait_of(self, role: str) -> GaitPlan:
         """A robot's walk in its own frame: the leader's, or the follower's mirror of it."""
