@@ -1,12 +1,10 @@
-"""The approach end to end in MuJoCo (threads: deploy/inprocess.py, the same run as three
-processes): from a seeded start each robot finds its handles, walks to its grasp pose within
-1 cm and 3° by the world's truth, and the pair does the whole task; a robot that cannot see
-the stretcher stops within its few looks."""
+"""The approach in MuJoCo (threads: deploy/inprocess.py, the same run as three processes): a
+robot that cannot see the stretcher stops within its few looks (the seeded approach done end
+to end: tests/integration/test_approach.py)."""
 
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import msgspec
 import pytest
@@ -24,23 +22,6 @@ def _approach(**fields: float | int | bool) -> Scenario:
         world=msgspec.structs.replace(scenario.world, camera_hz=4.0),
         approach=msgspec.structs.replace(scenario.approach, enabled=True, **fields),
     )
-
-
-def test_from_a_seeded_start_both_reach_their_grasp_poses_and_do_the_task(tmp_path: Path) -> None:
-    from deploy.inprocess import WorldOptions, run_in_process
-
-    out = tmp_path / "world.json"
-    result = run_in_process(
-        _approach(seed=3, budget_s=26.0), world=WorldOptions(kind="mujoco"), metrics_out=out
-    )
-    assert result.status == {"leader": 0, "follower": 0}
-    metrics = json.loads(out.read_text())
-    for role in ("leader", "follower"):
-        robot = metrics["robots"][role]
-        assert robot["fell_at_tick"] is None
-        assert robot["grasp_pose_error_m"] <= 0.01
-        assert robot["grasp_pose_error_deg"] <= 3.0
-    assert metrics["stretcher"]["held_ticks"] > 0
 
 
 def test_a_robot_that_cannot_see_the_stretcher_stops_after_its_looks(
