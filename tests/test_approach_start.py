@@ -12,7 +12,7 @@ import pytest
 
 from common.clock import from_datetime
 from common.errors import ScenarioError
-from common.robot.task import approach_disagreements, task_part
+from common.robot.task import APPROACH_LEAD_S, approach_disagreements, task_part
 from common.scenario import Scenario, load_scenario, schema
 from simhost.approach import stance_error, start_offset
 
@@ -62,14 +62,14 @@ def test_stance_error_is_the_midpoint_distance_and_the_heading_turn() -> None:
 
 
 def test_the_plan_starts_with_the_approach_and_the_task_the_budget_later() -> None:
-    """`approach` at the task's lead, `ready` at the budget's end; the task's rows as without
+    """`approach` at once, `ready` at the budget's end; the task's rows as without
     an approach, each the budget later."""
     plain = load_scenario(PAPER)
     approach = _with_approach(1)
     budget_ns = round(approach.approach.budget_s * 1e9)
     actions = approach.task_actions(0)
     head = [(a.command, from_datetime(a.execute_at)) for a in actions[:2]]
-    assert head == [("approach", round(plain.task.lead_s * 1e9)), ("ready", budget_ns)]
+    assert head == [("approach", round(APPROACH_LEAD_S * 1e9)), ("ready", budget_ns)]
     assert actions[0].params == {"budget_s": approach.approach.budget_s}
     shifted = [
         (a.command, from_datetime(a.execute_at) - from_datetime(b.execute_at))

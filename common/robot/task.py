@@ -74,14 +74,19 @@ APPROACH_COMMANDS = ("approach", "ready")
 """The approach's actions (`[approach]`), ahead of the task's in the plan."""
 
 
-def approach_actions(start_ns: int, lead_s: float, budget_s: float) -> list[PlanAction]:
-    """The approach's plan rows: `approach` (look, walk to the grasp pose) lead_s after
-    start_ns, and `ready` budget_s after start_ns, the hand-over to the task (each robot
+APPROACH_LEAD_S = 0.1
+"""The plan's `approach` this long after its start: the whole budget is the approach's (the
+follower takes actions due at least 0.05 s after it validates them, at the same sim time)."""
+
+
+def approach_actions(start_ns: int, budget_s: float) -> list[PlanAction]:
+    """The approach's plan rows: `approach` (look, walk to the grasp pose) APPROACH_LEAD_S
+    after start_ns, and `ready` budget_s after start_ns, the hand-over to the task (each robot
     then stands at its grasp pose, the follower having said so, or both stop)."""
     return [
         PlanAction(
             command="approach",
-            execute_at=to_datetime(start_ns + round(lead_s * _NS)),
+            execute_at=to_datetime(start_ns + round(APPROACH_LEAD_S * _NS)),
             params={"budget_s": budget_s},
         ),
         PlanAction(command="ready", execute_at=to_datetime(start_ns + round(budget_s * _NS))),

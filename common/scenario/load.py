@@ -127,7 +127,7 @@ class Scenario:
         walks = {"leader": self.leader_gait, "follower": self.follower_gait}
         approach: list[PlanAction] = []
         if self.approach.enabled:  # the approach first, in its budget (docs/perception.md)
-            approach = approach_actions(start_ns, self.task.lead_s, self.approach.budget_s)
+            approach = approach_actions(start_ns, self.approach.budget_s)
             start_ns += round(self.approach.budget_s * 1e9)
         task = task_actions(start_ns, self.task, self.leader_gait, self.load_share_kg, walks)
         return approach + task
