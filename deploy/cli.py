@@ -115,9 +115,28 @@ def _add_tls(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _seconds(text: str) -> float:
+    """A wall-time window in seconds, > 0 (argparse's type: a clear error, exit 2)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
+    if not value > 0:  # also refuses nan
+        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {text}")
+    return value
+
+
 def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: str) -> None:
     p = sub.add_parser(role, help=f"run the {role} robot's process (sim time, lockstep)")
     _add_process_options(p)
+    p.add_argument(
+        "--plan-wait",
+        type=_seconds,
+        default=5.0,
+        metavar="S",
+        help="wall time to agree the plan: the leader sends it for S s until the follower acks "
+        "it, the follower waits S + 5 s for it (default 5; start the two within that)",
+    )
     p.add_argument(
         "--kind",
         choices=["improved", "baseline"],
@@ -164,6 +183,14 @@ def _add_simhost(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "--friction", type=float, help="floor friction coefficient (default: the scenario's)"
     )
     p.add_argument("--real-time", action="store_true", help="pace the ticks to the wall clock")
+    p.add_argument(
+        "--start-wait",
+        type=_seconds,
+        default=30.0,
+        metavar="S",
+        help="wall time the first tick waits for both robots' commands (default 30: start "
+        "the robots within it)",
+    )
     p.add_argument(
         "--command-timeout-s",
         type=float,
@@ -538,6 +565,7 @@ def _run_robot(args: argparse.Namespace) -> int:
         rerun=args.rerun,
         rerun_dir=args.rerun_dir,
         stabiliser=None if args.stabiliser is None else args.stabiliser == "on",
+        plan_deadline_s=args.plan_wait,
     )
     session = _session(args)
     return run_blocking_until_signalled(
@@ -565,6 +593,7 @@ def _run_simhost(args: argparse.Namespace) -> int:
         max_sim_s=args.max_sim_s,
         metrics_out=Path(args.metrics_out) if args.metrics_out else None,
         real_time=args.real_time,
+        start_wait_s=args.start_wait,
     )
     session = _session(args)
     return run_blocking_until_signalled(

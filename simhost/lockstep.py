@@ -36,7 +36,7 @@ from simhost.world import ROLES, RobotPort, Shot, Timeline, World
 log = logging.getLogger("tandem.world")
 
 RESEND_S = 0.2  # wall: re-send a tick's sensors while waiting for a robot's command
-STALL_MARGIN_S = 0.5  # wall: a tick this much past the command timeout dumps the stacks
+STALL_MARGIN_S = 0.5  # wall: a tick this much past its waits for the robots dumps the stacks
 STATE_WAIT_S = 0.05  # wall: how long a tick waits for a robot's state after its command
 FIRST_COMMAND_WAIT_S = 30.0  # wall: the first tick waits for the robots to agree a plan
 AFTER_TASK_S = 15.0  # sim: a run that has not ended this long after the task's end is stopped
@@ -52,6 +52,7 @@ class LockstepOptions:
     max_sim_s: float | None = None
     metrics_out: Path | None = None
     real_time: bool = False  # pace the ticks to the wall clock (else: as fast as lockstep)
+    start_wait_s: float = FIRST_COMMAND_WAIT_S  # wall: the first tick's wait for both robots
 
 
 class _RobotLink:
@@ -149,8 +150,9 @@ class LockstepLoop:
     # --- the run --------------------------------------------------------------------------
     def run(self) -> dict[str, Any]:
         """Tick until both robots are done (or gone), then the run's metrics. A tick longer
-        than the command timeout and a margin (the world stuck, not waiting for a robot) writes
-        every thread's stack to stderr (the process's log), to say where."""
+        than its waits for the robots (each robot's command timeout in turn) and a margin (the
+        world stuck, not waiting for a robot) writes every thread's stack to stderr (the
+        process's log), to say where."""
         try:
             return self._run()
         finally:
@@ -164,8 +166,8 @@ class LockstepLoop:
         for k in range(self.max_ticks):
             self.tick = k
             profile.tick()
-            first_wait = FIRST_COMMAND_WAIT_S if k == 0 else self.command_timeout_s
-            faulthandler.dump_traceback_later(first_wait + STALL_MARGIN_S)
+            first_wait = self.options.start_wait_s if k == 0 else self.command_timeout_s
+            faulthandler.dump_traceback_later(len(self.links) * first_wait + STALL_MARGIN_S)
             if k > 0:
                 self._await_states(k - 1)
                 profile.mark("waits")
@@ -249,7 +251,7 @@ class LockstepLoop:
             else:
                 self._hold(port)
             return
-        timeout = self.command_timeout_s if k > 0 else FIRST_COMMAND_WAIT_S
+        timeout = self.command_timeout_s if k > 0 else self.options.start_wait_s
         give_up = time.monotonic() + timeout
         while not port.gone:
             remaining = give_up - time.monotonic()

@@ -20,9 +20,10 @@ STUCK_TICK = 20
 def test_a_stuck_world_tick_writes_every_threads_stack(
     tmp_path: Path, capfd: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """One tick's physics stuck 0.6 s past the command timeout and its 0.5 s margin (less
-    than the robots' 3 s patience): the world's stderr, which is its log, holds every thread's
-    stack with the stuck call in it; the run still completes."""
+    """One tick's physics stuck 0.6 s past the world's waits for both robots' commands (the
+    command timeout each) and its 0.5 s margin (less than the robots' 3 s patience): the
+    world's stderr, which is its log, holds every thread's stack with the stuck call in it;
+    the run still completes."""
     scenario_file = tmp_path / "short.toml"
     scenario_file.write_text(
         f'[scenario]\nextends = "{ROOT / "scenarios" / "sweep-10s.toml"}"\n'
@@ -35,14 +36,14 @@ def test_a_stuck_world_tick_writes_every_threads_stack(
     def stuck_once(world: LipmWorld) -> None:
         calls["n"] += 1
         if calls["n"] == STUCK_TICK:
-            time.sleep(COMMAND_TIMEOUT_S + 0.5 + 0.6)
+            time.sleep(2 * COMMAND_TIMEOUT_S + 0.5 + 0.6)
         advance(world)
 
     monkeypatch.setattr(LipmWorld, "advance", stuck_once)
     result = run_in_process(scenario, world=WorldOptions("lipm"), max_sim_s=0.5)
     assert result.metrics["ticks"] >= 50
     err = capfd.readouterr().err
-    assert "Timeout (0:00:01.1" in err  # the command timeout and the margin
+    assert "Timeout (0:00:01.7" in err  # both robots' command timeouts and the margin
     assert "in stuck_once" in err  # the main thread's stack, where it is stuck
 
 

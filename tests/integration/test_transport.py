@@ -116,7 +116,7 @@ async def test_liveliness_follows_the_peer_and_signals_exit_it_cleanly(
         "follower",
         str(PAPER),
         *("--run", keys.run, "--connect", f"tcp/127.0.0.1:{port}", "--key", str(key_file)),
-        *("--rerun", "off"),
+        *("--rerun", "off", "--plan-wait", "60"),  # no plan deadline within the test
     )
     async with peer:
         async with asyncio.timeout(20):
@@ -129,6 +129,28 @@ async def test_liveliness_follows_the_peer_and_signals_exit_it_cleanly(
         async for key, alive in events:
             if key == keys.alive("follower") and not alive:
                 break
+
+
+async def test_a_follower_without_a_leader_stops_after_its_plan_wait(
+    watcher: tuple[ZenohNode, RunKeys, int], tmp_path: Path
+) -> None:
+    """`--plan-wait 1`: with no leader the follower waits 1 + 5 s for a plan, then stops with
+    the stopped status (3) and says why, naming the wait."""
+    _, keys, port = watcher
+    key_file = tmp_path / "run.key"
+    write_run_key(key_file)
+    peer = PeerProcess(
+        "deploy.cli",
+        "follower",
+        str(PAPER),
+        *("--run", keys.run, "--connect", f"tcp/127.0.0.1:{port}", "--key", str(key_file)),
+        *("--rerun", "off", "--plan-wait", "1"),
+    )
+    async with peer:
+        assert peer.process is not None
+        assert await asyncio.wait_for(peer.process.wait(), 60) == 3
+    summary = peer.of_kind("summary")[0]
+    assert "no plan from the leader within 6.0 s" in summary["reason"]
 
 
 async def test_session_from_a_zenoh_json5_file(tmp_path: Path) -> None:
