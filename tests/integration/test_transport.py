@@ -100,6 +100,19 @@ async def watcher() -> AsyncIterator[tuple[ZenohNode, RunKeys, int]]:
         yield node, keys, port
 
 
+def _lone_follower(keys: RunKeys, port: int, tmp_path: Path, plan_wait_s: float) -> PeerProcess:
+    """A follower process connected to the watcher, with no leader to send it a plan."""
+    key_file = tmp_path / "run.key"
+    write_run_key(key_file)
+    return PeerProcess(
+        "deploy.cli",
+        "follower",
+        str(PAPER),
+        *("--run", keys.run, "--connect", f"tcp/127.0.0.1:{port}", "--key", str(key_file)),
+        *("--rerun", "off", "--plan-wait", str(plan_wait_s)),
+    )
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 async def test_liveliness_follows_the_peer_and_signals_exit_it_cleanly(
     watcher: tuple[ZenohNode, RunKeys, int], sig: signal.Signals, tmp_path: Path
@@ -109,15 +122,7 @@ async def test_liveliness_follows_the_peer_and_signals_exit_it_cleanly(
     for a loaded machine; unloaded it takes well under a second), and its token goes."""
     node, keys, port = watcher
     events = node.watch_liveliness(keys.alive_all)
-    key_file = tmp_path / "run.key"
-    write_run_key(key_file)
-    peer = PeerProcess(
-        "deploy.cli",
-        "follower",
-        str(PAPER),
-        *("--run", keys.run, "--connect", f"tcp/127.0.0.1:{port}", "--key", str(key_file)),
-        *("--rerun", "off", "--plan-wait", "60"),  # no plan deadline within the test
-    )
+    peer = _lone_follower(keys, port, tmp_path, plan_wait_s=60)  # no deadline within the test
     async with peer:
         async with asyncio.timeout(20):
             async for key, alive in events:
@@ -137,15 +142,7 @@ async def test_a_follower_without_a_leader_stops_after_its_plan_wait(
     """`--plan-wait 1`: with no leader the follower waits 1 + 5 s for a plan, then stops with
     the stopped status (3) and says why, naming the wait."""
     _, keys, port = watcher
-    key_file = tmp_path / "run.key"
-    write_run_key(key_file)
-    peer = PeerProcess(
-        "deploy.cli",
-        "follower",
-        str(PAPER),
-        *("--run", keys.run, "--connect", f"tcp/127.0.0.1:{port}", "--key", str(key_file)),
-        *("--rerun", "off", "--plan-wait", "1"),
-    )
+    peer = _lone_follower(keys, port, tmp_path, plan_wait_s=1)
     async with peer:
         assert peer.process is not None
         assert await asyncio.wait_for(peer.process.wait(), 60) == 3
