@@ -166,8 +166,8 @@ class LockstepLoop:
         for k in range(self.max_ticks):
             self.tick = k
             profile.tick()
-            first_wait = self.options.start_wait_s if k == 0 else self.command_timeout_s
-            faulthandler.dump_traceback_later(len(self.links) * first_wait + STALL_MARGIN_S)
+            wait = self._command_wait(k)
+            faulthandler.dump_traceback_later(len(self.links) * wait + STALL_MARGIN_S)
             if k > 0:
                 self._await_states(k - 1)
                 profile.mark("waits")
@@ -237,6 +237,10 @@ class LockstepLoop:
             observer.on_tick(snapshot, states)
 
     # --- waiting ---------------------------------------------------------------------------
+    def _command_wait(self, k: int) -> float:
+        """Wall time tick k waits for each robot's command: the first, the robots' start."""
+        return self.options.start_wait_s if k == 0 else self.command_timeout_s
+
     def _command(self, link: _RobotLink, k: int, reading: Sensors) -> None:
         """Apply the robot's command of tick k (waiting for it, re-sending the tick's sensors
         now and then), or hold its last one."""
@@ -251,7 +255,7 @@ class LockstepLoop:
             else:
                 self._hold(port)
             return
-        timeout = self.command_timeout_s if k > 0 else self.options.start_wait_s
+        timeout = self._command_wait(k)
         give_up = time.monotonic() + timeout
         while not port.gone:
             remaining = give_up - time.monotonic()
