@@ -86,7 +86,7 @@ def build_body(
     tick 0 is the run's `first_tick` (common/robot/segment.py: a body built mid-run)."""
     model = scenario.model
     time = Timebase(model.ts_s)
-    epoch_ns = time.epoch_ns + first_tick * time.ts_ns
+    epoch_ns = time.ns(first_tick)
     n_preview = scenario.controller.preview_steps(model.ts_s)
     gains = gains_for(kind, model, scenario.controller.weights, n_preview)
     ticks = np.arange(time.tick_at(task_end_ns(actions)) - first_tick + 1)

@@ -133,9 +133,7 @@ def walk_segment(
     timing = TaskSettings(
         lead_s=0.0, settle_s=WALK_LEAD_S, carry=False, final_stand_s=WALK_FINAL_STAND_S
     )
-    start_ns = Timebase(scenario.model.ts_s).epoch_ns + first_tick * round(
-        scenario.model.ts_s * 1e9
-    )
+    start_ns = Timebase(scenario.model.ts_s).ns(first_tick)
     actions = task_actions(start_ns, timing, gait, 0.0, {LAW_ROLE: gait})
     body = build_body(scenario, LAW_ROLE, actions, kind, physical, own_walk_controller, first_tick)
     return Segment(body, first_tick)
