@@ -3,13 +3,15 @@ stabiliser, messaging, waits, logging, physics, …), marked along the tick's pa
 
 Off unless the environment names a directory (TANDEM_TICK_PROFILE=DIR): each process then
 writes DIR/<role>.json at its end, and bench/bench_tick.py reads them. Off, a mark costs one
-attribute lookup and a call that returns.
+attribute lookup and a call that returns. What comes before the first tick (building the
+controller, agreeing the plan) is the group "start-up", not the first tick's first group.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import threading
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -30,6 +32,7 @@ class TickProfile:
         self.ticks = 0
         self._wall = time.perf_counter_ns()
         self._cpu = time.thread_time_ns()
+        self._thread = threading.get_ident()
 
     def mark(self, group: str) -> None:
         """The time since the last mark was spent on `group`."""
@@ -41,9 +44,16 @@ class TickProfile:
         self._wall, self._cpu = wall, cpu
 
     def tick(self) -> None:
-        """A tick ended (the per-tick figures divide by the count)."""
-        if self.enabled:
-            self.ticks += 1
+        """A tick begins (the per-tick figures divide by the count); before the first, the
+        time since the profile began is the start-up's (on a thread other than the one that
+        made the profile: that thread's CPU so far)."""
+        if not self.enabled:
+            return
+        if self.ticks == 0:
+            if threading.get_ident() != self._thread:
+                self._cpu = 0
+            self.mark("start-up")
+        self.ticks += 1
 
     def write(self) -> None:
         """The profile as DIR/<role>.json (when enabled)."""
