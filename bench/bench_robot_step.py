@@ -31,7 +31,7 @@ RUN = (
 )
 
 
-def profiled(tree: Path, scenario: Path, world: str, directory: Path) -> dict[str, dict]:
+def profiled(tree: Path, scenario: Path, world: str, directory: Path) -> dict[str, dict[str, float]]:
     """One in-process run of the source tree `tree`: each robot's profile (µs CPU per tick by
     group, and `robot step`)."""
     env = {**os.environ, "PYTHONPATH": str(tree), "TANDEM_TICK_PROFILE": str(directory)}
@@ -43,7 +43,7 @@ def profiled(tree: Path, scenario: Path, world: str, directory: Path) -> dict[st
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-    result: dict[str, dict] = {}
+    result: dict[str, dict[str, float]] = {}
     for role in ROBOTS:
         report = json.loads((directory / f"{role}.json").read_text())
         ticks = max(report["ticks"], 1)
@@ -53,7 +53,7 @@ def profiled(tree: Path, scenario: Path, world: str, directory: Path) -> dict[st
     return result
 
 
-def print_table(columns: dict[str, list[dict[str, dict]]]) -> None:
+def print_table(columns: dict[str, list[dict[str, dict[str, float]]]]) -> None:
     """µs CPU per tick, per group and robot: medians of each column's runs."""
     names = list(columns)
     groups = sorted({g for runs in columns.values() for r in runs for p in r.values() for g in p})
@@ -77,7 +77,7 @@ def main() -> None:
     parser.add_argument("--before", metavar="GIT_REF", help="also run this commit's, interleaved")
     args = parser.parse_args()
     scenario = args.scenario.resolve()
-    columns: dict[str, list[dict[str, dict]]] = {"now": []}
+    columns: dict[str, list[dict[str, dict[str, float]]]] = {"now": []}
     with tempfile.TemporaryDirectory() as tmp:
         old = None
         if args.before:
