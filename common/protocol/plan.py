@@ -182,6 +182,7 @@ class PlanExecutor:
         self.refused: list[Refused] = []
         self.polled = polled  # fired by poll() from a tick loop, not by a task
         self._task: asyncio.Task[None] | None = None
+        self._next_due: tuple[tuple[object, int, int], int | None] | None = None  # poll's
 
     def accept(self, plan: Plan) -> None:
         """Take a validated plan: a new one replaces everything, an amendment the tail; a
@@ -235,10 +236,26 @@ class PlanExecutor:
 
     def poll(self, now_ns: int) -> None:
         """Fire (or refuse) every pending action due by now_ns, in order, right away."""
+        due = self._first_due_ns()
+        if due is None or due > now_ns:
+            return
         for action in self.pending:
             if from_datetime(action.execute_at) > now_ns:
                 break
             self._fire_or_refuse(action, now_ns)
+
+    def _first_due_ns(self) -> int | None:
+        """When the first pending action is due (None: none is), kept until the actions, the
+        fired or the refused change (a tick loop polls every tick)."""
+        state = (self.actions, len(self.fired), len(self.refused))
+        kept = self._next_due
+        if kept is None or kept[0][0] is not state[0] or kept[0][1:] != state[1:]:
+            pending = self.pending
+            kept = self._next_due = (
+                state,
+                from_datetime(pending[0].execute_at) if pending else None,
+            )
+        return kept[1]
 
     def _refuse(self, action: PlanAction, reason: str) -> None:
         log.error("refused %s at %s: %s", action.command, action.execute_at.isoformat(), reason)

@@ -89,7 +89,14 @@ class ArmMotion:
     duration_s: float
 
     def at(self, t_s: float) -> dict[Side, Array]:
-        s = move_share(t_s, self.t0_s, self.duration_s)
+        return self.at_share(self.share(t_s))
+
+    def share(self, t_s: float) -> float:
+        """How far (0 … 1) the move has got at t (move_share)."""
+        return move_share(t_s, self.t0_s, self.duration_s)
+
+    def at_share(self, s: float) -> dict[Side, Array]:
+        """Both arms' five angles with the move `s` (0 … 1) of the way."""
         pose = [a + s * (b - a) for a, b in zip(self.start, self.end, strict=True)]
         return {side: _clamped_mirror(side, pose) for side in SIDES}
 

@@ -54,8 +54,12 @@ class Motion:
         self.stopped_at_s: float | None = None
         # what the walk and the arms give at a time, kept: a tick asks for the same few times
         # again and again (feet, support, travel: until the walk changes; arms: an action)
-        self._walk_cache: dict[tuple[str, float], Any] = {}
-        self._arms_cache: dict[float, dict[Side, Array]] = {}
+        self._yaw_cache: dict[float, dict[Side, float]] = {}
+        self._feet_cache: dict[float, dict[Side, Array]] = {}
+        self._travel_cache: dict[float, float] = {}
+        self._support_cache: dict[float, str] = {}
+        self._swing_cache: dict[float, Side | None] = {}
+        self._arms_cache: dict[float, dict[Side, Array]] = {}  # by the move's share
 
     def seconds(self, t_ns: int) -> float:
         return (t_ns - self.epoch_ns) / _NS
@@ -68,7 +72,7 @@ class Motion:
                 self.walk_start_s = self.seconds(from_datetime(action.execute_at))
             if action.command == "lift":
                 self.grasp = grasp_pose(action.params.get("height_m", 0.0))
-        self._walk_cache.clear()
+        self._walk_changed()
 
     def gait_time(self, t_s: float) -> float:
         return -1e9 if self.walk_start_s is None else t_s - self.walk_start_s
@@ -107,7 +111,7 @@ class Motion:
         held = tuple(float(v) for v in self.arms.at(t_s)[Side.LEFT])
         self.arms = ArmMotion(held, held, t_s, 0.0)
         self._arms_cache.clear()
-        self._walk_cache.clear()
+        self._walk_changed()
         if self.walk_start_s is None or self.gait_time(t_s) < 0:
             self.walk_start_s = None  # the walk never starts
             return
@@ -130,39 +134,68 @@ class Motion:
         gait = self.gait
         return np.array([gait.heading_at(max(self.gait_time(k * ts_s), 0.0)) for k in ticks])
 
-    def _walk(self, what: str, t_s: float, compute: Callable[[float], T]) -> T:
-        """`compute` of the gait's time at t, kept until the walk changes."""
-        key = (what, t_s)
-        value = self._walk_cache.get(key)
+    def _walk_changed(self) -> None:
+        """The walk's caches emptied (its start or its gait changed)."""
+        self._yaw_cache.clear()
+        self._feet_cache.clear()
+        self._travel_cache.clear()
+        self._support_cache.clear()
+        self._swing_cache.clear()
+
+    def _walk(self, cache: dict[float, T], t_s: float, compute: Callable[[float], T]) -> T:
+        """`compute` of the gait's time at t, kept in `cache` until the walk changes."""
+        value = cache.get(t_s)
         if value is None:
-            value = self._walk_cache[key] = compute(self.gait_time(t_s))
+            value = cache[t_s] = compute(self.gait_time(t_s))
         return value
 
     def feet_yaw(self, t_s: float) -> dict[Side, float]:
         """Both feet's yaw (rad, own frame) at t."""
-        return dict(self._walk("yaw", t_s, lambda g: _by_side(self.gait.feet_yaw_at(max(g, 0.0)))))
+        found = self._yaw_cache.get(t_s)
+        if found is None:
+            found = self._walk(self._yaw_cache, t_s, self._yaws)
+        return dict(found)
+
+    def _yaws(self, gait_t: float) -> dict[Side, float]:
+        return _by_side(self.gait.feet_yaw_at(max(gait_t, 0.0)))
 
     def feet(self, t_s: float) -> dict[Side, Array]:
         """Ankle (x, y, height above ground) of both feet (a new dict; the arrays are shared:
         never change them in place)."""
-        return dict(self._walk("feet", t_s, lambda g: _by_side(self.gait.feet_at(max(g, 0.0)))))
+        found = self._feet_cache.get(t_s)
+        if found is None:
+            found = self._walk(self._feet_cache, t_s, self._feet)
+        return dict(found)
+
+    def _feet(self, gait_t: float) -> dict[Side, Array]:
+        return _by_side(self.gait.feet_at(max(gait_t, 0.0)))
 
     def swing_travel(self, t_s: float) -> float:
         """How far the swinging foot has travelled at t (0 → 1; 1 when none swings)."""
-        travel = self._walk("travel", t_s, lambda g: 1.0 if g < 0 else self.gait.swing_travel(g))
-        return float(travel)
+        return self._walk(self._travel_cache, t_s, self._travel)
+
+    def _travel(self, gait_t: float) -> float:
+        return 1.0 if gait_t < 0 else float(self.gait.swing_travel(gait_t))
 
     def support(self, t_s: float) -> str:
-        return str(self._walk("support", t_s, self.gait.support_at))
+        found = self._support_cache.get(t_s)
+        return found if found is not None else self._walk(self._support_cache, t_s, self._support)
+
+    def _support(self, gait_t: float) -> str:
+        return str(self.gait.support_at(gait_t))
 
     def swing_side(self, t_s: float) -> Side | None:
         """The foot in the air at t (None in double support)."""
+        if t_s in self._swing_cache:
+            return self._swing_cache[t_s]
         support = self.support(t_s)
-        return None if support == "double" else Side(support).other
+        swing = self._swing_cache[t_s] = None if support == "double" else Side(support).other
+        return swing
 
     def arm_angles(self, t_s: float) -> dict[Side, Array]:
         """Both arms' five angles at t (a new dict; the arrays are shared)."""
-        arms = self._arms_cache.get(t_s)
+        share = self.arms.share(t_s)  # the same all through a stand: kept by the share
+        arms = self._arms_cache.get(share)
         if arms is None:
-            arms = self._arms_cache[t_s] = self.arms.at(t_s)
+            arms = self._arms_cache[share] = self.arms.at_share(share)
         return dict(arms)

@@ -181,15 +181,18 @@ def foot_cop(side: Side, ankle_xy: Array, forces: Sequence[float]) -> tuple[Arra
 def _foot_cop(
     side: Side, ax: float, ay: float, forces: Sequence[float], yaw_rad: float = 0.0
 ) -> tuple[tuple[float, float], float]:
-    f = [v if v > 0.0 else 0.0 for v in forces]
-    total = f[0] + f[1] + f[2] + f[3]
+    f0, f1, f2, f3 = forces
+    f0, f1 = (f0 if f0 > 0.0 else 0.0), (f1 if f1 > 0.0 else 0.0)
+    f2, f3 = (f2 if f2 > 0.0 else 0.0), (f3 if f3 > 0.0 else 0.0)
+    total = f0 + f1 + f2 + f3
     if total < LOADED_N:
         return (ax, ay), total
     sites = FSR_XY[side]
     if yaw_rad:  # the sites turned with the foot about its ankle
         sites = tuple(_turned(sx, sy, yaw_rad) for sx, sy in sites)
-    x = sum(fi * (sx + ax) for fi, (sx, _) in zip(f, sites, strict=True)) / total
-    y = sum(fi * (sy + ay) for fi, (_, sy) in zip(f, sites, strict=True)) / total
+    (x0, y0), (x1, y1), (x2, y2), (x3, y3) = sites
+    x = (f0 * (x0 + ax) + f1 * (x1 + ax) + f2 * (x2 + ax) + f3 * (x3 + ax)) / total
+    y = (f0 * (y0 + ay) + f1 * (y1 + ay) + f2 * (y2 + ay) + f3 * (y3 + ay)) / total
     return (x, y), total
 
 
