@@ -23,7 +23,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "scenarios" / "paper.toml"
 ROBOTS = ("follower", "leader")
-NOT_THE_STEP = ("waits", "start-up")
+NOT_THE_STEP = ("waits", "start-up", "other")  # other: an older tree charges its start-up there
 RUN = (
     "import sys; from pathlib import Path; from common.scenario import load_scenario;"
     "from deploy.inprocess import run_in_process; from simhost.process import WorldOptions;"

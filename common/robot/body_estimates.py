@@ -89,9 +89,8 @@ def com_from_soles(
     x = y = 0.0
     for side, weight in weights.items():
         if weight > 0:
-            rotation, origin = pose.sole(side)
-            (r00, r01, _), (r10, r11, _), (r20, r21, _) = rotation.tolist()
-            dx, dy, dz = cx - origin[0], cy - origin[1], cz - origin[2]
+            (r00, r01, _, r10, r11, _, r20, r21, _), (ox, oy, oz) = pose.sole_floats(side)
+            dx, dy, dz = cx - ox, cy - oy, cz - oz
             # the torso placed from the flat sole: CoM = foot + Rz(ψ)·Rᵀ·(c − p), the sole
             # turned ψ in the robot frame
             lx, ly = r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz
@@ -99,8 +98,9 @@ def com_from_soles(
                 c, s = math.cos(yaws[side]), math.sin(yaws[side])
                 lx, ly = c * lx - s * ly, s * lx + c * ly
             share = weight / total
-            x += share * (float(feet[side][0]) + lx)
-            y += share * (float(feet[side][1]) + ly)
+            fx, fy, _ = feet[side].tolist()
+            x += share * (fx + lx)
+            y += share * (fy + ly)
     return np.array([x, y])
 
 

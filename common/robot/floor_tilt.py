@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from common.control.lipm import Array
 from common.robot.body import both_soles_loaded
 from common.robot.leg_ik import Mat3
 from common.robot.model import BodyPose
@@ -27,7 +28,12 @@ class FloorTilt:
 
     def __init__(self, ts_s: float, filter_s: float = FLOOR_FILTER_S) -> None:
         self.alpha = ts_s / (ts_s + filter_s)
-        self.roll_pitch = np.zeros(2)
+        self._roll, self._pitch = 0.0, 0.0
+
+    @property
+    def roll_pitch(self) -> Array:
+        """The estimate (2,): roll, pitch."""
+        return np.array([self._roll, self._pitch])
 
     def update(
         self,
@@ -43,20 +49,23 @@ class FloorTilt:
         # the third row of the torso's rotation Ry(pitch)·Rx(roll): all a tilt needs
         cp = math.cos(pitch)
         up = (-math.sin(pitch), cp * math.sin(roll), cp * math.cos(roll))
+        u0, u1, u2 = up
         rolls, pitches = 0.0, 0.0
         for side in SIDES:
-            sole = pose.sole(side)[0].tolist()
-            row = [up[0] * a + up[1] * b + up[2] * c for a, b, c in zip(*sole, strict=True)]
-            rolls += math.atan2(row[1], row[2])
-            pitches += math.asin(min(max(-row[0], -1.0), 1.0))
-        sample = np.array([rolls / 2, pitches / 2])
-        self.roll_pitch += self.alpha * (sample - self.roll_pitch)
+            r = pose.sole_floats(side)[0]
+            row0 = u0 * r[0] + u1 * r[3] + u2 * r[6]
+            row1 = u0 * r[1] + u1 * r[4] + u2 * r[7]
+            row2 = u0 * r[2] + u1 * r[5] + u2 * r[8]
+            rolls += math.atan2(row1, row2)
+            pitches += math.asin(min(max(-row0, -1.0), 1.0))
+        self._roll += self.alpha * (rolls / 2 - self._roll)
+        self._pitch += self.alpha * (pitches / 2 - self._pitch)
 
     def torso_against_floor(self, torso_angle: tuple[float, float]) -> tuple[float, float]:
         """The torso's roll and pitch against the floor (the IMU's, less the floor's tilt):
         those of Fᵀ·T, F and T the floor's and the torso's Ry(pitch)·Rx(roll); its third row
         is F's third column (sp·cr, −sr, cp·cr) times T."""
-        fr, fp = self.roll_pitch.tolist()
+        fr, fp = self._roll, self._pitch
         f0, f1, f2 = math.sin(fp) * math.cos(fr), -math.sin(fr), math.cos(fp) * math.cos(fr)
         tr, tp = torso_angle
         cr, sr, cp, sp = math.cos(tr), math.sin(tr), math.cos(tp), math.sin(tp)

@@ -76,6 +76,11 @@ class BodyPose:
         site = self._sole[side]
         return self.data.site_xmat[site].reshape(3, 3), self.data.site_xpos[site]
 
+    def sole_floats(self, side: Side) -> tuple[list[float], list[float]]:
+        """sole() as plain floats: the rotation row-major (9), the origin (3)."""
+        site = self._sole[side]
+        return self.data.site_xmat[site].tolist(), self.data.site_xpos[site].tolist()
+
     def hand(self, side: Side) -> Array:
         """A hand's grip point (3,) in the torso frame (a view: valid until the next set)."""
         return self.data.site_xpos[self._hand[side]]

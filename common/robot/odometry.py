@@ -30,11 +30,19 @@ MEASURE_FILTER = 0.1  # per tick: the landing's measurement low-passed over doub
 def sole_in_sole(stance: Side, other: Side, pose: BodyPose) -> Array:
     """(x, y) of the `other` sole in the `stance` sole's frame, and the stance sole's yaw under
     the torso (rad): (3,), from both legs' FK (the measured angles' pose)."""
-    rotation, origin = pose.sole(stance)
-    _, other_origin = pose.sole(other)
-    relative = rotation.T @ (other_origin - origin)
-    yaw = math.atan2(rotation[1, 0], rotation[0, 0])
-    return np.array([relative[0], relative[1], yaw])
+    return np.array(_sole_in_sole(stance, other, pose))
+
+
+def _sole_in_sole(stance: Side, other: Side, pose: BodyPose) -> tuple[float, float, float]:
+    """sole_in_sole on plain floats: Rᵀ·(o_other − o_stance) written out."""
+    r, (sx, sy, sz) = pose.sole_floats(stance)
+    ox, oy, oz = pose.sole_floats(other)[1]
+    dx, dy, dz = ox - sx, oy - sy, oz - sz
+    return (
+        r[0] * dx + r[3] * dy + r[6] * dz,
+        r[1] * dx + r[4] * dy + r[7] * dz,
+        math.atan2(r[3], r[0]),
+    )
 
 
 class FootOdometry:
@@ -71,14 +79,16 @@ class FootOdometry:
         if self._stood is None or not both_soles_loaded(loads):
             return
         stood, landed = self._stood, self._stood.other
-        x, y, sole_yaw = sole_in_sole(stood, landed, pose)
+        x, y, sole_yaw = _sole_in_sole(stood, landed, pose)
         yaw = self.torso_yaw_rad + sole_yaw
-        step = np.array(
-            [x * math.cos(yaw) - y * math.sin(yaw), x * math.sin(yaw) + y * math.cos(yaw)]
-        )
-        measured = planned[stood][:2] + self.offsets[stood] + step - planned[landed][:2]
-        self.offsets[landed] = self.offsets[landed] + MEASURE_FILTER * (
-            measured - self.offsets[landed]
+        c, s = math.cos(yaw), math.sin(yaw)
+        sx, sy = x * c - y * s, x * s + y * c
+        px, py, _ = planned[stood].tolist()
+        qx, qy, _ = planned[landed].tolist()
+        (ax, ay), (bx, by) = self.offsets[stood].tolist(), self.offsets[landed].tolist()
+        mx, my = px + ax + sx - qx, py + ay + sy - qy
+        self.offsets[landed] = np.array(
+            [bx + MEASURE_FILTER * (mx - bx), by + MEASURE_FILTER * (my - by)]
         )
 
     def feet(
