@@ -36,7 +36,7 @@ def profiled(tree: Path, scenario: Path, world: str, directory: Path) -> dict[st
     group, and `robot step`)."""
     env = {**os.environ, "PYTHONPATH": str(tree), "TANDEM_TICK_PROFILE": str(directory)}
     subprocess.run(
-        [sys.executable, "-c", RUN, str(scenario), world],
+        ["taskset", "-c", "1", sys.executable, "-c", RUN, str(scenario), world],
         cwd=tree,
         env=env,
         check=True,

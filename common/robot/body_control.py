@@ -76,7 +76,8 @@ class BodyControl:
         )
         self.measured = BodyPose()  # the sensed angles, this tick
         self.working = BodyPose()  # the IK's rounds
-        self.sent = BodyPose()  # the targets sent last
+        self.sent = BodyPose()  # the targets sent last (posed when read: _sent_pose)
+        self._sent_posed = True
         self._sensors: Sensors | None = None
         self.floor = FloorTilt(model.ts_s)  # what the swing sole is levelled against
         self._zmp: Array = np.zeros(2)  # the soles' ZMP
@@ -208,8 +209,15 @@ class BodyControl:
                 legs[side] = (*angles[:4], angles[4] + pitch, angles[5] + roll)
         targets = whole_body.joined(legs, arms)
         self.last_targets = targets
-        self.sent.set(targets, com=False)
+        self._sent_posed = False  # only the stance error reads it: posed then
         return targets
+
+    def _sent_pose(self) -> BodyPose:
+        """The pose of the targets sent last (its frames; no CoM)."""
+        if not self._sent_posed and self.last_targets is not None:
+            self.sent.set(self.last_targets, com=False)
+            self._sent_posed = True
+        return self.sent
 
     def ik_targets(
         self, k: int, output: ControlOutput
@@ -260,7 +268,7 @@ class BodyControl:
         if config.swing_sag_compensation <= 0 and config.lateral_lag_feedback <= 0:
             return np.zeros(3)
         measured = self.measured.sole(stance)[1]
-        commanded = self.sent.sole(stance)[1]
+        commanded = self._sent_pose().sole(stance)[1]
         self._sag = low_passed(self._sag, measured - commanded, self.model.ts_s, SAG_FILTER_S)
         return self._sag
 
@@ -321,7 +329,7 @@ class BodyControl:
         self.held_load, self._com_in_torso = before.held_load, before._com_in_torso
         self._offsets, self._newton = list(before._offsets), before._newton
         self.torso_yaw, self.last_targets = before.torso_yaw, before.last_targets
-        self.sent = before.sent
+        self.sent, self._sent_posed = before.sent, before._sent_posed
 
     def stop(self, k: int) -> None:
         """A safety stop at tick k: the walk brought to a stand as soon as it safely can, the
