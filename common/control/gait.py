@@ -277,12 +277,12 @@ class GaitPlan:
 
     def feet_at(self, t_s: float) -> dict[Foot, Array]:
         """Ankle positions (x, y, z) m of both feet at time t; z is height above the ground."""
-        return {f: position for f, (position, _) in self._feet_poses_at(t_s).items()}
+        return {f: position for f, (position, _) in self.feet_poses_at(t_s).items()}
 
     def feet_yaw_at(self, t_s: float) -> dict[Foot, float]:
         """Both feet's yaw (rad, robot frame) at time t; a swing foot turns on the same travel
         profile as it moves (swing_travel)."""
-        return {f: yaw for f, (_, yaw) in self._feet_poses_at(t_s).items()}
+        return {f: yaw for f, (_, yaw) in self.feet_poses_at(t_s).items()}
 
     def heading_at(self, t_s: float) -> float:
         """The body's heading (rad) at t: the mean of both feet's yaws."""
@@ -294,7 +294,7 @@ class GaitPlan:
         """Whether any footstep is turned."""
         return any(step.heading_rad != 0.0 for step in self.footsteps)
 
-    def _feet_poses_at(self, t_s: float) -> dict[Foot, tuple[Array, float]]:
+    def feet_poses_at(self, t_s: float) -> dict[Foot, tuple[Array, float]]:
         """Each foot's ankle (x, y, z) m and yaw (rad) at time t."""
         phases = self.phases
         i = min(bisect.bisect_right(self._phase_ends(), t_s), len(phases) - 1)
@@ -384,7 +384,7 @@ class GaitPlan:
     def _middle_of_feet_zmp(self, t_s: float) -> Array:
         """The middle of both feet's ZMP points at t (both feet down): the ankles' middle less
         the middle of their insets, which cancel exactly when the feet share a heading."""
-        (left, left_yaw), (right, right_yaw) = (self._feet_poses_at(t_s)[f] for f in Foot)
+        (left, left_yaw), (right, right_yaw) = (self.feet_poses_at(t_s)[f] for f in Foot)
         left_inset = lateral_offset_m(left_yaw, self.zmp_inset_m)
         right_inset = lateral_offset_m(right_yaw, -self.zmp_inset_m)
         return (left[:2] + right[:2]) / 2 - (left_inset + right_inset) / 2

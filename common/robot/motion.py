@@ -20,11 +20,6 @@ from common.robot.nao import Side
 _NS = 1_000_000_000
 SIDE_OF = {Foot.LEFT: Side.LEFT, Foot.RIGHT: Side.RIGHT}
 T = TypeVar("T")
-V = TypeVar("V")
-
-
-def _by_side(per_foot: dict[Foot, V]) -> dict[Side, V]:
-    return {SIDE_OF[foot]: value for foot, value in per_foot.items()}
 
 
 @dataclass(frozen=True)
@@ -153,22 +148,23 @@ class Motion:
         """Both feet's yaw (rad, own frame) at t."""
         found = self._yaw_cache.get(t_s)
         if found is None:
-            found = self._walk(self._yaw_cache, t_s, self._yaws)
+            found = self._poses(t_s)[1]
         return dict(found)
-
-    def _yaws(self, gait_t: float) -> dict[Side, float]:
-        return _by_side(self.gait.feet_yaw_at(max(gait_t, 0.0)))
 
     def feet(self, t_s: float) -> dict[Side, Array]:
         """Ankle (x, y, height above ground) of both feet (a new dict; the arrays are shared:
         never change them in place)."""
         found = self._feet_cache.get(t_s)
         if found is None:
-            found = self._walk(self._feet_cache, t_s, self._feet)
+            found = self._poses(t_s)[0]
         return dict(found)
 
-    def _feet(self, gait_t: float) -> dict[Side, Array]:
-        return _by_side(self.gait.feet_at(max(gait_t, 0.0)))
+    def _poses(self, t_s: float) -> tuple[dict[Side, Array], dict[Side, float]]:
+        """Both feet's ankles and yaws at t, from one look at the gait, kept."""
+        poses = self.gait.feet_poses_at(max(self.gait_time(t_s), 0.0))
+        feet = self._feet_cache[t_s] = {SIDE_OF[f]: xyz for f, (xyz, _) in poses.items()}
+        yaws = self._yaw_cache[t_s] = {SIDE_OF[f]: yaw for f, (_, yaw) in poses.items()}
+        return feet, yaws
 
     def swing_travel(self, t_s: float) -> float:
         """How far the swinging foot has travelled at t (0 → 1; 1 when none swings)."""
