@@ -21,12 +21,15 @@ import copy
 import enum
 import math
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from common.control.formation import Pose2, rotation_z
 from common.control.lipm import Array
 from common.errors import ControlError
+
+T = TypeVar("T", float, Array)
 
 
 class Foot(enum.StrEnum):
@@ -144,8 +147,12 @@ def swing_height_profile(tau: float) -> float:
 
 def minimum_jerk(tau: Array | float) -> Array:
     """s(τ) = 10τ³ − 15τ⁴ + 6τ⁵: 0 → 1 with zero velocity and acceleration at both ends."""
-    t = np.clip(tau, 0.0, 1.0)
-    return np.asarray(t**3 * (10 - 15 * t + 6 * t**2))
+    return np.asarray(_minimum_jerk_of(np.clip(tau, 0.0, 1.0)))
+
+
+def _minimum_jerk_of(t: T) -> T:
+    """minimum_jerk of τ already in [0, 1], for floats as for arrays."""
+    return t**3 * (10 - 15 * t + 6 * t**2)
 
 
 class GaitPlan:
@@ -298,34 +305,37 @@ class GaitPlan:
         """Each foot's ankle (x, y, z) m and yaw (rad) at time t."""
         phases = self.phases
         i = min(bisect.bisect_right(self._phase_ends(), t_s), len(phases) - 1)
-        landed = dict(self._landed_before()[i])  # (x, y), z, yaw of each foot
+        landed = dict(self._landed_before()[i])  # x, y, z, yaw of each foot
         phase = phases[i]
         if phase.kind is PhaseKind.SINGLE and phase.t0_s <= t_s < phase.t1_s:
             assert phase.swing is not None and phase.swing_from is not None
             assert phase.swing_to is not None
             tau = (t_s - phase.t0_s) / (phase.t1_s - phase.t0_s)
             travel = self._travel(tau)
-            xy = phase.swing_from + travel * (phase.swing_to - phase.swing_from)
+            (x0, y0), (x1, y1) = phase.swing_from.tolist(), phase.swing_to.tolist()
             z = self.timing.swing_height_m * swing_height_profile(tau)
             turn = phase.swing_yaw_to_rad - phase.swing_yaw_from_rad
-            landed[phase.swing] = (xy, z, phase.swing_yaw_from_rad + travel * turn)
-        return {f: (np.array((xy[0], xy[1], z)), yaw) for f, (xy, z, yaw) in landed.items()}
+            yaw = phase.swing_yaw_from_rad + travel * turn
+            landed[phase.swing] = (x0 + travel * (x1 - x0), y0 + travel * (y1 - y0), z, yaw)
+        return {f: (np.array((x, y, z)), yaw) for f, (x, y, z, yaw) in landed.items()}
 
-    def _landed_before(self) -> list[dict[Foot, tuple[Array, float, float]]]:
-        """Where each foot stands ((x, y), 0, yaw) as each phase begins (kept while `phases`
-        is the same list)."""
+    def _landed_before(self) -> list[dict[Foot, tuple[float, float, float, float]]]:
+        """Where each foot stands (x, y, 0, yaw) as each phase begins (kept while `phases` is
+        the same list; never change it)."""
         cached = self.__dict__.get("_landed")
         if cached is not None and cached[0] is self.phases:
-            return list(cached[1])
-        feet: dict[Foot, tuple[Array, float, float]] = {
-            f: (self._ankle(f, p), 0.0, 0.0) for f, p in self.initial_feet_zmp.items()
-        }
+            return cached[1]
+        feet: dict[Foot, tuple[float, float, float, float]] = {}
+        for f, p in self.initial_feet_zmp.items():
+            x, y = self._ankle(f, p).tolist()
+            feet[f] = (x, y, 0.0, 0.0)
         out = []
         for phase in self.phases:
             out.append(dict(feet))
             if phase.kind is PhaseKind.SINGLE:
                 assert phase.swing is not None and phase.swing_to is not None
-                feet[phase.swing] = (phase.swing_to, 0.0, phase.swing_yaw_to_rad)
+                x, y = phase.swing_to.tolist()
+                feet[phase.swing] = (x, y, 0.0, phase.swing_yaw_to_rad)
         self.__dict__["_landed"] = (self.phases, out)
         return out
 
@@ -333,7 +343,7 @@ class GaitPlan:
     def _travel(tau: float) -> float:
         """How far (0 → 1) a swing foot has gone from lift-off to landing, τ through single
         support (SWING_TRAVEL_FRACTION)."""
-        return float(minimum_jerk(min(1.0, tau / SWING_TRAVEL_FRACTION)))
+        return float(_minimum_jerk_of(min(max(tau / SWING_TRAVEL_FRACTION, 0.0), 1.0)))
 
     def swing_travel(self, t_s: float) -> float:
         """How far the swinging foot has travelled at t (feet_at's share, 0 at lift-off, 1
