@@ -35,13 +35,15 @@ class ZmpEstimate:
     def update(self, com_state: Array, soles_zmp: Array, links_zmp: Array) -> Array:
         """This tick's estimate (2,) from the CoM state (3, 2), the soles' ZMP (2,) and the
         links' own ZMP (2,) the preview planned for this tick."""
-        expected = self.model.zmp(com_state) + links_zmp
-        deviation = np.asarray(soles_zmp) - expected
-        if self.deviation is None:
-            self.deviation = deviation
-        else:
-            self.deviation = self.deviation + self.alpha * (deviation - self.deviation)
-        return np.asarray(expected + self.deviation)
+        zx, zy = self.model.zmp(com_state).tolist()
+        (lx, ly), (sx, sy) = np.asarray(links_zmp).tolist(), np.asarray(soles_zmp).tolist()
+        ex, ey = zx + lx, zy + ly
+        dx, dy = sx - ex, sy - ey
+        if self.deviation is not None:
+            ox, oy = self.deviation.tolist()
+            dx, dy = ox + self.alpha * (dx - ox), oy + self.alpha * (dy - oy)
+        self.deviation = np.array([dx, dy])
+        return np.array([ex + dx, ey + dy])
 
 
 class LeaderZmp:
