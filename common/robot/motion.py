@@ -15,7 +15,7 @@ from common.control.gait import Foot, GaitPlan
 from common.control.lipm import Array
 from common.protocol.messages import PlanAction
 from common.robot.arm import REST, ArmMotion, grasp_pose, lifted, move_share
-from common.robot.nao import Side
+from common.robot.nao import SIDE_NAMED, Side
 
 _NS = 1_000_000_000
 SIDE_OF = {Foot.LEFT: Side.LEFT, Foot.RIGHT: Side.RIGHT}
@@ -185,7 +185,7 @@ class Motion:
         if t_s in self._swing_cache:
             return self._swing_cache[t_s]
         support = self.support(t_s)
-        swing = self._swing_cache[t_s] = None if support == "double" else Side(support).other
+        swing = self._swing_cache[t_s] = None if support == "double" else SIDE_NAMED[support].other
         return swing
 
     def arm_angles(self, t_s: float) -> dict[Side, Array]:

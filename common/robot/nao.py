@@ -60,16 +60,17 @@ class Side(enum.StrEnum):
     LEFT = "left"
     RIGHT = "right"
 
-    @property
-    def sign(self) -> float:
-        return 1.0 if self is Side.LEFT else -1.0
+    # plain attributes of each member, set below (a property costs the tick ~0.3–0.6 µs a read)
+    sign: float  # +1 left, −1 right
+    other: Side  # the other side
 
-    @property
-    def other(self) -> Side:
-        return Side.RIGHT if self is Side.LEFT else Side.LEFT
+
+Side.LEFT.sign, Side.RIGHT.sign = 1.0, -1.0
+Side.LEFT.other, Side.RIGHT.other = Side.RIGHT, Side.LEFT
 
 
 SIDES = (Side.LEFT, Side.RIGHT)  # iterating the tuple is far cheaper than the enum (hot paths)
+SIDE_NAMED = {side.value: side for side in SIDES}  # Side(name) as a lookup (hot paths)
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ import numpy as np
 from common.control.lipm import Array
 from common.robot.body import both_soles_loaded
 from common.robot.model import BodyPose
-from common.robot.nao import SIDES, Side
+from common.robot.nao import SIDE_NAMED, SIDES, Side
 
 MEASURE_FILTER = 0.1  # per tick: the landing's measurement low-passed over double support
 
@@ -68,8 +68,9 @@ class FootOdometry:
         double support after a step, with both feet loaded (each a quarter of the weight:
         both_soles_loaded), the landed foot is measured."""
         self.torso_yaw_rad += ts_s * yaw_rate_rps
-        if support in (Side.LEFT.value, Side.RIGHT.value):
-            swing = Side(support).other
+        stance = SIDE_NAMED.get(support)  # None: double support
+        if stance is not None:
+            swing = stance.other
             if self._swinging is not swing:
                 self._swinging, self._stood = swing, swing.other
                 self._lifted_from = self.offsets[swing].copy()

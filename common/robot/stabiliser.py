@@ -30,7 +30,7 @@ import numpy as np
 
 from common.control.lipm import Array
 from common.robot.body import fsr_sites_world
-from common.robot.nao import SIDES, Side
+from common.robot.nao import SIDE_NAMED, SIDES, Side
 from common.scenario.schema import ScenarioFile
 
 
@@ -257,7 +257,7 @@ class Stabiliser:
         support: str,
     ) -> tuple[dict[Side, float], dict[Side, tuple[float, float]]]:
         if support in ("left", "right"):
-            stance = Side(support)
+            stance = SIDE_NAMED[support]
             return {side: float(side is stance) for side in SIDES}, {side: zmp_d for side in SIDES}
         (lx, ly), (rx, ry) = feet_zmp[Side.LEFT], feet_zmp[Side.RIGHT]
         ax, ay = lx - rx, ly - ry
