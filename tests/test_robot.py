@@ -183,6 +183,18 @@ def test_observer_recovers_the_cart_table_state(rng: np.random.Generator) -> Non
             np.testing.assert_allclose(estimate, state, atol=1e-9)
 
 
+def test_the_observers_update_is_predict_then_correct(rng: np.random.Generator) -> None:
+    """update(jerk, x) is predict(jerk) then correct(x), to the bit; update(None, x) is
+    correct(x) alone (the first tick)."""
+    model = CartTableModel(0.01, 0.26)
+    start = rng.normal(0, 0.1, size=(3, 2))
+    one, two = CoMObserver(model, start), CoMObserver(model, start)
+    np.testing.assert_array_equal(one.update(None, start[0] + 0.01), two.correct(start[0] + 0.01))
+    for jerk, position in zip(rng.normal(0, 3, (50, 2)), rng.normal(0, 0.05, (50, 2))):
+        two.predict(jerk)
+        np.testing.assert_array_equal(one.update(jerk, position), two.correct(position))
+
+
 def test_the_observer_gain_places_the_poles_as_scipy_does() -> None:
     """observer_gain (Ackermann) against scipy.signal.place_poles on the dual system, and
     the error matrix's eigenvalues are the poles asked for (1e-9)."""

@@ -44,20 +44,25 @@ class CartTableModel:
             self, "C", np.array([[1.0, 0.0, -self.com_height_m / self.gravity_mps2]])
         )
 
-    def step(self, state: Array, jerk: Array) -> Array:
-        """Advance (3, 2) state by one tick under per-axis jerk (2,) (Eq. 10): A·X + B·u,
-        written out (A's ones and zeros need no products)."""
+    def step(self, state: Array, jerk: Array, ticks: int = 1) -> Array:
+        """Advance (3, 2) state by `ticks` ticks under per-axis jerk (2,) held (Eq. 10):
+        A·X + B·u each, written out (A's ones and zeros need no products)."""
+        rows = state.tolist()
+        jx, jy = float(jerk[0]), float(jerk[1])
+        for _ in range(ticks):
+            rows = self.step_rows(rows, jx, jy)
+        return np.array(rows)
+
+    def step_rows(self, rows: list[list[float]], jx: float, jy: float) -> list[list[float]]:
+        """step() on plain floats: the state's rows [[x, y], [ẋ, ẏ], [ẍ, ÿ]]."""
         ts = self.ts_s
         h2, h3 = ts**2 / 2, ts**3 / 6
-        (x, y), (vx, vy), (ax, ay) = state.tolist()
-        jx, jy = float(jerk[0]), float(jerk[1])
-        return np.array(
-            [
-                [x + ts * vx + h2 * ax + h3 * jx, y + ts * vy + h2 * ay + h3 * jy],
-                [vx + ts * ax + h2 * jx, vy + ts * ay + h2 * jy],
-                [ax + ts * jx, ay + ts * jy],
-            ]
-        )
+        (x, y), (vx, vy), (ax, ay) = rows
+        return [
+            [x + ts * vx + h2 * ax + h3 * jx, y + ts * vy + h2 * ay + h3 * jy],
+            [vx + ts * ax + h2 * jx, vy + ts * ay + h2 * jy],
+            [ax + ts * jx, ay + ts * jy],
+        ]
 
     def zmp(self, state: Array) -> Array:
         """ZMP (2,) of a (3, 2) state: p = x − (zc/g)·ẍ (Eq. 7)."""

@@ -381,9 +381,18 @@ class CoMObserver:
         return self.state
 
     def correct(self, position_m: Array) -> Array:
-        (x, y), (px, py) = self.state[0].tolist(), (float(position_m[0]), float(position_m[1]))
-        ix, iy = px - x, py - y
-        rows = self.state.tolist()
-        gains = zip(rows, self._gain, strict=True)
-        self.state = np.array([[r[0] + g * ix, r[1] + g * iy] for r, g in gains])
+        self.state = np.array(self._corrected(self.state.tolist(), position_m))
         return self.state
+
+    def update(self, jerk: Array | None, position_m: Array) -> Array:
+        """predict (unless `jerk` is None: the first tick) then correct, in one pass."""
+        rows = self.state.tolist()
+        if jerk is not None:
+            rows = self.model.step_rows(rows, float(jerk[0]), float(jerk[1]))
+        self.state = np.array(self._corrected(rows, position_m))
+        return self.state
+
+    def _corrected(self, rows: list[list[float]], position_m: Array) -> list[list[float]]:
+        (x, y), (px, py) = rows[0], (float(position_m[0]), float(position_m[1]))
+        ix, iy = px - x, py - y
+        return [[r[0] + g * ix, r[1] + g * iy] for r, g in zip(rows, self._gain, strict=True)]

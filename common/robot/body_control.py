@@ -140,10 +140,8 @@ class BodyControl:
         com = com_from_soles(
             self.measured, com_in_torso, self.feet(t), self.motion.feet_yaw(t), loads, stance
         )
-        if self._started:
-            self.observer.predict(self._last_jerk)
+        state = self.observer.update(self._last_jerk if self._started else None, com)
         self._started = True
-        state = self.observer.correct(com)
         t_fsr = sensors.fsr_tick * ts
         zmp = soles_zmp(sensors, self.feet(t_fsr), self.motion.feet_yaw(t_fsr))
         if zmp is None:
@@ -252,9 +250,8 @@ class BodyControl:
         none without it): the servos reach a target about a tick after it is sent."""
         if self.stabiliser is None:
             return planned
-        for _ in range(round(self.stabiliser.config.command_lead_s / self.model.ts_s)):
-            planned = self.model.step(planned, jerk)
-        return planned
+        ticks = round(self.stabiliser.config.command_lead_s / self.model.ts_s)
+        return self.model.step(planned, jerk, ticks) if ticks > 0 else planned
 
     def _stance_error(self, stance: Side) -> Array:
         """(3,) how far the stance sole sits from where the last targets put it, in the torso
