@@ -1,9 +1,10 @@
 """Benchmark: where each process's tick goes, and the three-process loop against raw MuJoCo.
 
 Run by hand: `python bench/bench_tick.py [--scenario F] [--world mujoco|lipm] [--runs N]
-[--before GIT_REF]`; --before also runs the user's demo of an older commit (a git worktree)
-and of this tree as subprocesses, interleaved, and prints their wall time and each process's
-CPU per tick side by side.
+[--lockstep strict|pipelined|both] [--before GIT_REF]`; --lockstep both runs the strict and
+the pipelined lockstep (simhost/lockstep.py) interleaved and prints both; --before also runs
+the user's demo of an older commit (a git worktree) and of this tree as subprocesses,
+interleaved, and prints their wall time and each process's CPU per tick side by side.
 Each run is one `tandem demo` (world, follower and leader as processes over Zenoh, no
 recording) with TANDEM_TICK_PROFILE set: every process writes its wall and CPU time per group
 (common/timing.py) and this prints them per tick, side by side. After each run, the raw MuJoCo
@@ -50,13 +51,20 @@ def raw_real_time_factor(scenario_path: Path, trace_path: Path) -> float:
     return world.tick * scenario.model.ts_s / elapsed
 
 
-def profiled_run(scenario: Path, world: str, directory: Path) -> dict[str, object]:
+def profiled_run(
+    scenario: Path, world: str, directory: Path, pipelined: bool = False
+) -> dict[str, object]:
     """One quiet demo run with every process profiling its ticks into `directory`."""
     from deploy.demo import DemoOptions, run_demo
 
     os.environ["TANDEM_TICK_PROFILE"] = str(directory / "profile")
     options = DemoOptions(
-        scenario=scenario, world=world, rerun="off", runs_dir=directory, figures=False
+        scenario=scenario,
+        world=world,
+        rerun="off",
+        runs_dir=directory,
+        figures=False,
+        pipelined=pipelined,
     )
     start = time.perf_counter()
     try:
@@ -162,45 +170,53 @@ def main() -> None:
     parser.add_argument("--scenario", type=Path, default=PAPER)
     parser.add_argument("--world", choices=["mujoco", "lipm"], default="mujoco")
     parser.add_argument("--runs", type=int, default=2)
+    parser.add_argument("--lockstep", choices=["strict", "pipelined", "both"], default="strict")
     parser.add_argument(
         "--before",
         metavar="GIT_REF",
         help="also run the user's demo of this commit (a git worktree), side by side",
     )
     args = parser.parse_args()
-    runs, raw = [], []
+    modes = ["strict", "pipelined"] if args.lockstep == "both" else [args.lockstep]
+    runs: dict[str, list[dict[str, object]]] = {mode: [] for mode in modes}
+    raw: list[float] = []
     before: list[dict[str, object]] = []
     after: list[dict[str, object]] = []
     with tempfile.TemporaryDirectory() as tmp:
         old_tree = _worktree(args.before, Path(tmp)) if args.before else None
         for i in range(args.runs):
-            runs.append(profiled_run(args.scenario, args.world, Path(tmp) / f"run{i}"))
+            for mode in modes:
+                directory = Path(tmp) / f"{mode}{i}"
+                pipelined = mode == "pipelined"
+                runs[mode].append(profiled_run(args.scenario, args.world, directory, pipelined))
             if args.world == "mujoco":
-                raw.append(raw_real_time_factor(args.scenario, runs[-1]["trace"]))  # type: ignore[arg-type]
+                raw.append(raw_real_time_factor(args.scenario, runs[modes[0]][-1]["trace"]))  # type: ignore[arg-type]
             if old_tree is not None:
                 before.append(demo_subprocess(old_tree, Path(tmp) / "runs", f"before{i}"))
                 after.append(demo_subprocess(ROOT, Path(tmp) / "runs", f"after{i}"))
         if old_tree is not None:
             subprocess.run(["git", "worktree", "remove", "--force", str(old_tree)], cwd=ROOT)
-    loop_rtf = [r["loop"]["real_time_factor"] for r in runs]  # type: ignore[index]
-    sim_s = [r["loop"]["ticks_timed"] * 0.01 for r in runs]  # type: ignore[index]
-    whole = [s / r["wall_s"] for s, r in zip(sim_s, runs, strict=True)]  # type: ignore[operator]
-    share = ""
     if raw:
         print(f"raw MuJoCo stepping, the run replayed: {statistics.median(raw):6.1f}x real time")
-        share = f" ({100 * statistics.median(loop_rtf) / statistics.median(raw):.0f} % of raw)"
-    print(
-        f"three-process loop ({args.world}):    {statistics.median(loop_rtf):6.1f}x real time"
-        + share
-    )
-    print(
-        f"tandem demo whole (no figures): {statistics.median(whole):6.2f}x "
-        f"({statistics.median([r['wall_s'] for r in runs]):.1f} s wall)"
-    )  # type: ignore[index]
-    print_groups(runs)
+    for mode in modes:
+        print_loop(runs[mode], f"{args.world}, {mode}", statistics.median(raw) if raw else None)
+    for mode in modes:
+        print(f"\n{mode} lockstep:")
+        print_groups(runs[mode])
     print("\nµs per tick, CPU of the tick loop's thread (wall in brackets); median of the runs")
     if before:
         print_before_after(before, after, args.before)
+
+
+def print_loop(runs: list[dict[str, object]], label: str, raw: float | None) -> None:
+    """The loop's real-time factor (and its share of the raw stepping's), the whole demo's."""
+    loop_rtf = [r["loop"]["real_time_factor"] for r in runs]  # type: ignore[index]
+    sim_s = [r["loop"]["ticks_timed"] * 0.01 for r in runs]  # type: ignore[index]
+    whole = [s / r["wall_s"] for s, r in zip(sim_s, runs, strict=True)]  # type: ignore[operator]
+    share = f" ({100 * statistics.median(loop_rtf) / raw:.0f} % of raw)" if raw else ""
+    print(f"three-process loop ({label}): {statistics.median(loop_rtf):6.1f}x real time" + share)
+    wall = statistics.median([r["wall_s"] for r in runs])  # type: ignore[type-var]
+    print(f"  tandem demo whole (no figures): {statistics.median(whole):6.2f}x ({wall:.1f} s wall)")
 
 
 def _worktree(ref: str, tmp: Path) -> Path:

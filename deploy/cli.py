@@ -184,6 +184,13 @@ def _add_simhost(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     )
     p.add_argument("--real-time", action="store_true", help="pace the ticks to the wall clock")
     p.add_argument(
+        "--pipelined",
+        action="store_true",
+        help="a tick's commands answer the previous tick's sensors (NAO's DCM applies a "
+        "cycle's commands at the next cycle): the world steps while the robots compute, a "
+        "faster run with a tick more delay in every feedback (docs/decisions)",
+    )
+    p.add_argument(
         "--start-wait",
         type=_seconds,
         default=30.0,
@@ -250,6 +257,13 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="the robots' sole-sensor stabiliser (default: on in MuJoCo, else the scenario's)",
     )
     p.add_argument("--real-time", action="store_true", help="pace the world to the wall clock")
+    p.add_argument(
+        "--pipelined",
+        action="store_true",
+        help="a tick's commands answer the previous tick's sensors (NAO's DCM applies a "
+        "cycle's commands at the next cycle): the world steps while the robots compute, a "
+        "faster run with a tick more delay in every feedback (docs/decisions)",
+    )
     _add_rerun(
         p,
         "save runs/<id>/run.rrd (default); spawn: also open a viewer (beside this interpreter, "
@@ -594,6 +608,7 @@ def _run_simhost(args: argparse.Namespace) -> int:
         metrics_out=Path(args.metrics_out) if args.metrics_out else None,
         real_time=args.real_time,
         start_wait_s=args.start_wait,
+        pipelined=args.pipelined,
     )
     session = _session(args)
     return run_blocking_until_signalled(
@@ -655,6 +670,7 @@ def _run_demo(args: argparse.Namespace) -> int:
         follower=args.follower,
         link_args=tuple(link_args),
         real_time=args.real_time,
+        pipelined=args.pipelined,
         rerun=args.rerun,
         as_json=args.json,
         run=args.run,

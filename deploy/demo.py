@@ -51,6 +51,7 @@ class DemoOptions:
     follower: str = "predictive"
     link_args: tuple[str, ...] = ()  # --delay/--jitter/--loss/--seed for the follower
     real_time: bool = False
+    pipelined: bool = False  # the world steps while the robots compute (--pipelined)
     rerun: str = "save"
     as_json: bool = False
     run: str | None = None
@@ -87,6 +88,7 @@ class DemoRun:
             follower=o.follower,
             link_args=o.link_args,
             real_time=o.real_time,
+            pipelined=o.pipelined,
             rerun=self.rerun or o.rerun,
             rerun_dir=str(self.directory),
             router=o.router,

@@ -64,9 +64,11 @@ def run_in_process(
     metrics_out: Path | None = None,
     max_sim_s: float | None = None,
     recording_dir: Path | None = None,
+    pipelined: bool = False,
 ) -> InProcessResult:
     """The run of a scenario with the world and both robots as threads of this process;
-    `recording_dir`: each saves its recording there (`<role>.rrd`), else none records."""
+    `recording_dir`: each saves its recording there (`<role>.rrd`), else none records;
+    `pipelined`: the lockstep's (simhost/lockstep.py)."""
     world = world or WorldOptions()
     bus = LocalBus()
     keys = RunKeys(run)
@@ -87,7 +89,9 @@ def run_in_process(
             lambda: run_world(
                 built,
                 world_session,
-                LockstepOptions(run, max_sim_s=max_sim_s, metrics_out=metrics_out),
+                LockstepOptions(
+                    run, max_sim_s=max_sim_s, metrics_out=metrics_out, pipelined=pipelined
+                ),
                 recorder,
             ),
             results,

@@ -26,6 +26,7 @@ class RunSpec:
     follower: str = "predictive"
     link_args: tuple[str, ...] = ()  # --delay/--jitter/--loss/--burst/--seed for the follower
     real_time: bool = False
+    pipelined: bool = False
     rerun: str = "save"
     rerun_dir: str | None = None
     router: bool = False  # a router of its own, the others its clients
@@ -70,6 +71,8 @@ def processes(spec: RunSpec) -> list[Process]:
         world += ["--metrics-out", spec.metrics_out]
     if spec.real_time:
         world.append("--real-time")
+    if spec.pipelined:
+        world.append("--pipelined")
     out.append(Process("simhost", (*world, *spec.extra.get("simhost", ())), True))
     stabiliser = spec.stabiliser or ("on" if spec.world == "mujoco" else "off")
     robot = (spec.scenario, *common, "--connect", spec.endpoint, *tls, "--kind", spec.kind)

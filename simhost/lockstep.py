@@ -1,10 +1,16 @@
 """The lockstep tick protocol by which a world plays both robots' hardware.
 
 Tick k: each robot's Sensors go out; the world waits for both robots' JointCommand of tick k,
-then steps. The previous tick's books (the observers: metrics, trace, progress, Rerun) are kept
-while the robots compute. A robot that does not answer within the wall timeout is reported,
-loudly, and its last command held (as NAO's DCM holds the last command); the world keeps going
-so that the other robot can stop safely. A robot whose liveliness token goes is not waited for.
+then steps. Strict, a tick's command answers the tick's own sensors: the world waits while the
+robots compute. Pipelined (`LockstepOptions.pipelined`, `Sensors.command_lead` = 1), it
+answers the previous tick's sensors, as a NAO's DCM applies a cycle's commands at the next
+cycle: the world steps tick k while the robots compute the command of tick k + 1 (tick 0 steps
+on the servos' initial targets, once both robots have answered its sensors). Either way the
+run is the same run whatever the load. The previous tick's books (the observers: metrics,
+trace, progress, Rerun) are kept while the robots compute. A robot that does not answer within
+the wall timeout is reported, loudly, and its last command held (as NAO's DCM holds the last
+command); the world keeps going so that the other robot can stop safely. A robot whose
+liveliness token goes is not waited for.
 
 The world takes a robot's command only from that robot's key, once per tick (the first for
 tick k), and its metrics only from the first state each robot sent for a tick.
@@ -53,6 +59,7 @@ class LockstepOptions:
     metrics_out: Path | None = None
     real_time: bool = False  # pace the ticks to the wall clock (else: as fast as lockstep)
     start_wait_s: float = FIRST_COMMAND_WAIT_S  # wall: the first tick's wait for both robots
+    pipelined: bool = False  # a tick's command answers the previous tick's sensors
 
 
 class _RobotLink:
@@ -124,6 +131,7 @@ class LockstepLoop:
         self.bus = bus
         self._seen: set[str] = set()
         self.tick = 0  # the tick being played (what the world's log lines belong to)
+        self.lead = 1 if options.pipelined else 0  # Sensors.command_lead
         self.profile = TickProfile("simhost")
         self.frame_sinks: list[Callable[[str, Shot], None]] = []  # each camera frame, too
         bus.on_liveliness(self.keys.alive_all, self._on_token)
@@ -163,12 +171,14 @@ class LockstepLoop:
         wall_start = timed_from = time.monotonic()
         stepped = 0
         profile = self.profile
+        previous: dict[str, Sensors] = {}  # the sensors a pipelined tick's commands answer
+        first: dict[str, JointCommand | None] = {}  # a pipelined run's commands of tick 1
         for k in range(self.max_ticks):
             self.tick = k
             profile.tick()
             wait = self._command_wait(k)
             faulthandler.dump_traceback_later(len(self.links) * wait + STALL_MARGIN_S)
-            if k > 0:
+            if k > self.lead:  # a robot's first state is of the first tick it commands
                 self._await_states(k - 1)
                 profile.mark("waits")
                 if self._over():
@@ -181,11 +191,19 @@ class LockstepLoop:
                 profile.mark("pacing")
             readings = self._sense(k)
             if k > 0:
-                self._book(k - 1)  # the last tick's books while the robots compute this one
+                self._book(k - 1)  # the last tick's books while the robots compute
                 profile.mark("books")
-            for role, link in self.links.items():
-                self._command(link, k, readings[role])
+            if self.lead == 0:
+                for role, link in self.links.items():
+                    self._command(link, k, readings[role])
+            elif k == 0:  # tick 0 steps on the servos' initial targets once both robots are in
+                first = {r: self._receive(link, 1, readings[r]) for r, link in self.links.items()}
+            else:
+                for role, link in self.links.items():
+                    command = first.pop(role) if k == 1 else self._receive(link, k, previous[role])
+                    self._act(link, command)
             profile.mark("waits")
+            previous = readings
             self.world.advance()
             profile.mark("physics")
             stepped = k + 1
@@ -208,7 +226,9 @@ class LockstepLoop:
         for role in SENSE_ORDER:
             reading = self.world.sensors(role, k, self.stamper.header(), self.sim_ns)
             held = self.links[role].port.held
-            readings[role] = msgspec.structs.replace(reading, held_ticks=held) if held else reading
+            if held or self.lead:
+                reading = msgspec.structs.replace(reading, held_ticks=held, command_lead=self.lead)
+            readings[role] = reading
             self.profile.mark("sensing")
             self.links[role].sensors.put(readings[role])
             self.profile.mark("messaging")
@@ -239,11 +259,23 @@ class LockstepLoop:
     # --- waiting ---------------------------------------------------------------------------
     def _command_wait(self, k: int) -> float:
         """Wall time tick k waits for each robot's command: the first, the robots' start."""
-        return self.options.start_wait_s if k == 0 else self.command_timeout_s
+        return self.options.start_wait_s if k <= self.lead else self.command_timeout_s
 
     def _command(self, link: _RobotLink, k: int, reading: Sensors) -> None:
-        """Apply the robot's command of tick k (waiting for it, re-sending the tick's sensors
-        now and then), or hold its last one."""
+        """Apply the robot's command of tick k (waiting for it, re-sending the sensors it
+        answers, `reading`, now and then), or hold its last one."""
+        self._act(link, self._receive(link, k, reading))
+
+    def _act(self, link: _RobotLink, command: JointCommand | None) -> None:
+        """A command received is applied; none: the last one is held."""
+        if command is None:
+            self._hold(link.port)
+        else:
+            self._apply(link, command)
+
+    def _receive(self, link: _RobotLink, k: int, reading: Sensors) -> JointCommand | None:
+        """The robot's command of tick k: waited for while the robot keeps up (re-sending
+        `reading` now and then), else taken if already here; None when it did not come."""
         port = link.port
         if port.gone:
             port.responsive = False
@@ -251,10 +283,7 @@ class LockstepLoop:
             command = self._take(link, k)
             if command is not None:
                 port.responsive = True  # it came back
-                self._apply(link, command)
-            else:
-                self._hold(port)
-            return
+            return command
         timeout = self._command_wait(k)
         give_up = time.monotonic() + timeout
         while not port.gone:
@@ -269,8 +298,7 @@ class LockstepLoop:
                 link.sensors.put(msgspec.structs.replace(reading, **self.stamper.header()))
                 continue
             if self._usable(link, command, k):
-                self._apply(link, command)
-                return
+                return command
         port.responsive = False
         port.missed += 1
         log.error(
@@ -280,7 +308,7 @@ class LockstepLoop:
             port.role,
             timeout,
         )
-        self._hold(port)
+        return None
 
     def _hold(self, port: RobotPort) -> None:
         """The robot's last command stays (the servos keep their targets); its next samples

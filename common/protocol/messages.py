@@ -110,7 +110,8 @@ class RobotState(Message, frozen=True):
 
 
 class JointCommand(Message, frozen=True):
-    """Joint position targets for one tick, in the robot model's joint order."""
+    """Joint position targets for one tick, in the robot model's joint order: the answer to
+    the sample of tick `tick − Sensors.command_lead`."""
 
     tick: Tick
     positions: Annotated[list[Radians], msgspec.Meta(max_length=32)]
@@ -131,6 +132,9 @@ class Sensors(Message, frozen=True):
     fsr_tick: Tick = 0  # the tick the FSR forces belong to (a sensor pipeline may lag)
     held_ticks: Tick = 0  # ticks the world has stepped on this robot's held command so far
     head_angles: tuple[Radians, Radians] = (0.0, 0.0)  # HeadYaw, HeadPitch encoders
+    # ticks from this sample to the tick its answer is stepped at: 0, the world waits for it
+    # before stepping this tick; 1, the world steps this tick meanwhile (a pipelined world)
+    command_lead: Annotated[int, msgspec.Meta(ge=0, le=1)] = 0
 
 
 MAX_IMAGE_BYTES = 640 * 480 * 3  # NAO's bottom camera at its native size, RGB

@@ -95,10 +95,11 @@ class ApproachStage:
         if not self.started:  # it stands until the plan's `approach`
             return None
         frame = None
-        if driver.wants_frame(k) and k % self.every == 0:
-            frame = self.hardware.frame(k, FRAME_WAIT_S)
+        shot = sensors.tick  # the frame is taken with the sample (a pipelined one: k − 1)
+        if driver.wants_frame(k) and shot % self.every == 0:
+            frame = self.hardware.frame(shot, FRAME_WAIT_S)
             if frame is None:
-                log.warning("%s: no camera frame of tick %d", self.role, k)
+                log.warning("%s: no camera frame of tick %d", self.role, shot)
         driver.tick(k, sensors, frame)
         if driver.stop_reason is not None:
             return driver.stop_reason

@@ -77,6 +77,7 @@ class BodyControl:
         self.measured = BodyPose()  # the sensed angles, this tick
         self.working = BodyPose()  # the IK's rounds
         self.sent = BodyPose()  # the targets sent last
+        self.sent_before = BodyPose()  # the targets sent before them
         self._sensors: Sensors | None = None
         self.floor = FloorTilt(model.ts_s)  # what the swing sole is levelled against
         self._zmp: Array = np.zeros(2)  # the soles' ZMP
@@ -89,6 +90,8 @@ class BodyControl:
         self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
         self.ik_failure: str | None = None
         self.last_targets: list[float] | None = None
+        self.targets_before: list[float] | None = None
+        self._lag = 0  # ticks this tick's sample is old (Sensors.command_lead)
         self._com_in_torso: tuple[float, float, float] | None = None  # the last IK's offset
         self._offsets: list[tuple[float, float, float]] = []  # the IK's last three offsets
         self._newton = whole_body.OffsetNewton()
@@ -117,9 +120,12 @@ class BodyControl:
         flat, weighted by the sole's load; observer); the body's ZMP: the FSRs' less what the
         held load adds (load_zmp_shift), so that the DMPC keeps the body's CoM on its plan and
         the soles carry the load's moment; on a physical body the law gets its slow part only
-        (ZmpEstimate)."""
+        (ZmpEstimate). A pipelined world's sample is a tick old (`Sensors.command_lead`): it is
+        placed at its own tick, and the observer's state predicted on to tick k with the jerk
+        already sent."""
         ts = self.model.ts_s
-        t = k * ts
+        self._lag = lag = sensors.command_lead
+        t = (k - lag) * ts  # the sample's time
         self.measured.set(sensors.joint_angles)
         com_in_torso = self.measured.com()
         left, right = sensors.fsr_left, sensors.fsr_right
@@ -139,10 +145,12 @@ class BodyControl:
         com = com_from_soles(
             self.measured, com_in_torso, self.feet(t), self.motion.feet_yaw(t), loads, stance
         )
-        if self._started:
+        if self._started and not lag:
             self.observer.predict(self._last_jerk)
         self._started = True
         state = self.observer.correct(com)
+        if lag:
+            state = self.observer.predict(self._last_jerk)
         t_fsr = sensors.fsr_tick * ts
         zmp = soles_zmp(sensors, self.feet(t_fsr), self.motion.feet_yaw(t_fsr))
         if zmp is None:
@@ -158,7 +166,8 @@ class BodyControl:
         planned_kg = self.motion.load_kg(t)  # the lift's load, ramped over the lift and place
         held = planned_kg
         if self.held_load is not None:  # read from the arms' servos (`load_sensing`)
-            held = self.held_load.kg(sensors.joint_angles, self.last_targets, self.measured, held)
+            targets = self.applied()[0]
+            held = self.held_load.kg(sensors.joint_angles, targets, self.measured, held)
         self._load_shift = load_zmp_shift(self.measured, held, com_in_torso)
         body_zmp: Array = zmp - self._load_shift
         if self.zmp_estimate is not None:
@@ -207,9 +216,17 @@ class BodyControl:
                 angles = legs[side]
                 legs[side] = (*angles[:4], angles[4] + pitch, angles[5] + roll)
         targets = whole_body.joined(legs, arms)
-        self.last_targets = targets
+        self.targets_before, self.last_targets = self.last_targets, targets
+        self.sent, self.sent_before = self.sent_before, self.sent
         self.sent.set(targets, com=False)
         return targets
+
+    def applied(self) -> tuple[list[float] | None, BodyPose]:
+        """The targets the servos were moving to when this tick's sample was taken, and their
+        pose: the last sent; a pipelined world's sample's, the ones before."""
+        if self._lag:
+            return self.targets_before, self.sent_before
+        return self.last_targets, self.sent
 
     def ik_targets(
         self, k: int, output: ControlOutput
@@ -254,13 +271,14 @@ class BodyControl:
         give under the body's weight (the torso rides lower, and a swing foot placed from the
         plan would land early and short) and lag behind its lateral sway. Zero without the
         stabiliser or with neither `swing_sag_compensation` nor `lateral_lag_feedback`."""
-        if self.stabiliser is None or self._sensors is None or self.last_targets is None:
+        targets, sent = self.applied()
+        if self.stabiliser is None or self._sensors is None or targets is None:
             return np.zeros(3)
         config = self.stabiliser.config
         if config.swing_sag_compensation <= 0 and config.lateral_lag_feedback <= 0:
             return np.zeros(3)
         measured = self.measured.sole(stance)[1]
-        commanded = self.sent.sole(stance)[1]
+        commanded = sent.sole(stance)[1]
         self._sag = low_passed(self._sag, measured - commanded, self.model.ts_s, SAG_FILTER_S)
         return self._sag
 
@@ -296,6 +314,7 @@ class BodyControl:
             {Side.LEFT: sensors.fsr_left, Side.RIGHT: sensors.fsr_right},
             sensors.gyro,
             yaws,
+            self._lag,
         )
 
     def step(self, k: int, sensors: Sensors, leader: LeaderSample | None) -> TickResult:
@@ -321,7 +340,11 @@ class BodyControl:
         self.held_load, self._com_in_torso = before.held_load, before._com_in_torso
         self._offsets, self._newton = list(before._offsets), before._newton
         self.torso_yaw, self.last_targets = before.torso_yaw, before.last_targets
-        self.sent = before.sent
+        self.targets_before, self.sent, self.sent_before = (
+            before.targets_before,
+            before.sent,
+            before.sent_before,
+        )
 
     def stop(self, k: int) -> None:
         """A safety stop at tick k: the walk brought to a stand as soon as it safely can, the

@@ -13,6 +13,8 @@ import time
 from collections.abc import Callable
 from typing import Protocol
 
+import msgspec
+
 from common.protocol.keys import RunKeys
 from common.protocol.messages import CameraFrame, JointCommand, Sensors
 from common.transport.session import Bus
@@ -49,9 +51,12 @@ class Hardware(Protocol):
 
 class LockstepHardware:
     """A world's sensors, camera frames and commands on `<robot>/sensors`, `<robot>/camera`
-    and `<robot>/cmd`; the world's
-    liveliness token says whether it is there. A robot late behind the world (paused, starved
-    of CPU) takes the newest sample waiting and answers that tick: the world waits for no other."""
+    and `<robot>/cmd`; the world's liveliness token says whether it is there. Each sample
+    read is the one to answer with the command the world waits for: the next after the last
+    command written, or a later one when newer samples show the world moved on (it held this
+    robot's command: a robot paused, starved of CPU). A pipelined world's (`command_lead` 1)
+    is the sample before that command's tick, or, when that one was lost, the command's own
+    tick's (its `command_lead` then 0)."""
 
     def __init__(
         self,
@@ -64,6 +69,8 @@ class LockstepHardware:
         self._commands = bus.publisher(keys.cmd(robot))
         self._frames = bus.inbox(keys.camera(robot), CameraFrame, maxsize=4)
         self._alive = True
+        self._waiting: list[Sensors] = []  # plausible samples not yet answered
+        self._answered: int | None = None  # the tick of the last command written
         self.skipped = 0  # samples passed over for a newer one
         self.refused = 0  # samples of a tick the run cannot reach
         bus.on_liveliness(keys.alive(WORLD_ROLE), self._on_token)
@@ -76,30 +83,51 @@ class LockstepHardware:
         return self._alive
 
     def read(self, after_tick: int, timeout_s: float, last_tick: int) -> Sensors | None:
-        newest: Sensors | None = None
-        for sample in self._sensors.take_all():
-            if self._plausible(sample, last_tick) and sample.tick > after_tick:
-                if newest is not None:
-                    self.skipped += 1
-                newest = sample
-        if newest is not None:
-            return newest
+        self._keep(self._sensors.take_all(), last_tick)
         give_up = time.monotonic() + timeout_s
         try:
-            while True:
-                sample = self._sensors.get(max(give_up - time.monotonic(), 0.0))
-                if self._plausible(sample, last_tick) and sample.tick > after_tick:
-                    return sample
+            while (sample := self._next(after_tick)) is None:
+                self._keep([self._sensors.get(max(give_up - time.monotonic(), 0.0))], last_tick)
         except TimeoutError:
             return None
+        return sample
 
-    def _plausible(self, sample: Sensors, last_tick: int) -> bool:
-        if sample.tick > last_tick or sample.fsr_tick > sample.tick:
-            self.refused += 1
-            return False
-        return True
+    def _keep(self, samples: list[Sensors], last_tick: int) -> None:
+        for sample in samples:
+            if sample.tick > last_tick or sample.fsr_tick > sample.tick:
+                self.refused += 1
+            else:
+                self._waiting.append(sample)
+
+    def _next(self, after_tick: int) -> Sensors | None:
+        """The sample to answer among those waiting, its `command_lead` the ticks to the
+        command the world waits for (the newer samples stay); None: none yet."""
+        waiting = sorted((s for s in self._waiting if s.tick > after_tick), key=lambda s: s.tick)
+        self._waiting = waiting
+        if not waiting:
+            return None
+        newest = waiting[-1]
+        lead = newest.command_lead
+        answered = lead - 1 if self._answered is None else self._answered
+        wanted = max(answered + 1, newest.tick)  # the command tick the world waits for
+        index = next((i for i, s in enumerate(waiting) if s.tick >= wanted - lead), None)
+        if index is None or waiting[index].tick > wanted:
+            return None
+        sample = waiting[index]
+        self.skipped += len({s.tick for s in waiting[:index]})
+        self._waiting = waiting[index + 1 :]
+        if wanted - sample.tick != sample.command_lead:
+            if sample.command_lead:
+                log.warning(
+                    "the world's sample of tick %d was lost: tick %d answers its own",
+                    wanted - lead,
+                    wanted,
+                )
+            sample = msgspec.structs.replace(sample, command_lead=wanted - sample.tick)
+        return sample
 
     def write(self, command: JointCommand) -> None:
+        self._answered = command.tick
         self._commands.put(command)
 
     def frame(self, tick: int, timeout_s: float) -> CameraFrame | None:

@@ -235,7 +235,7 @@ class RobotLoop:
         end_ns = task_end_ns(list(plan.actions))
         # no sample beyond this tick can be genuine: the plan's end, a stop's longest, a window
         self.final_tick = self.time.tick_at(end_ns) + GIVE_UP_TICKS + safety.tick_window
-        last_tick = -1
+        last_tick = last_k = -1  # the last sample's tick, the last command's
         while True:
             profile.tick()
             profile.mark("other")
@@ -244,10 +244,14 @@ class RobotLoop:
             profile.mark("waits")
             if reading is None:
                 return self._world_gone(last_tick, feed, body)
-            missed = reading.tick - last_tick - 1  # ticks the world stepped without us
-            k = last_tick = self.tick = reading.tick
-            self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns))
-            self._hear_peer(feed, k)
+            k = self.tick = reading.tick + reading.command_lead  # the command's tick
+            if last_tick < 0:
+                last_k = k - 1
+            missed = k - last_k - 1  # ticks the world stepped without us
+            last_tick, last_k = reading.tick, k
+            lead_ns = reading.command_lead * self.ts_ns
+            self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns + lead_ns))
+            self._hear_peer(feed, k, reading.command_lead)
             profile.mark("waits")
             now = self.clock.now_ns()
             self.role.serve(now)
@@ -287,12 +291,13 @@ class RobotLoop:
             self._stage.start(tick)
         self._event(ActionFired(role=self.role.name, command=action.command, tick=tick))
 
-    def _hear_peer(self, feed: PeerFeed, k: int) -> None:
-        """The peer's states so far, and (while the peer keeps up) its state of tick k − 1."""
+    def _hear_peer(self, feed: PeerFeed, k: int, first_tick: int) -> None:
+        """The peer's states so far, and (while the peer keeps up) its state of tick k − 1
+        (none before its first, `first_tick`: the first a robot commands)."""
         self._offer(feed, k)
         if feed.raw_latest_tick >= k - 1:
             self._peer_responsive = True
-        if self._peer_responsive and k > 0:
+        if self._peer_responsive and k > first_tick:
             wait = self.scenario.safety.peer_wait_s if k > EARLY_TICKS else EARLY_PEER_WAIT_S
             self._peer_responsive = self._await_peer(feed, k, wait)
 

@@ -281,16 +281,18 @@ class Stabiliser:
         forces: dict[Side, Sequence[float]],
         gyro_rps: Sequence[float] = (0.0, 0.0, 0.0),
         yaws: Mapping[Side, float] | None = None,
+        lag_ticks: int = 0,
     ) -> Corrections:
         """Update the corrections from this tick's desired and measured ZMP and FSR forces;
         `yaws` turn the feet (rad, robot frame): each foot's centre of pressure is kept and
-        corrected in its own axes."""
+        corrected in its own axes; `lag_ticks`: how much older the sample is than the
+        command (a pipelined world's, 1)."""
         dx, dy = float(zmp_desired[0]), float(zmp_desired[1])
         self._com_feedback(dx, dy, zmp_measured)
         feet = {side: (float(p[0]), float(p[1])) for side, p in feet_zmp.items()}
         share, cop_d = self._distribute((dx, dy), feet, support)
         loads = self._ankles(share, cop_d, ankles, forces, gyro_rps, yaws)
-        self._force_difference(support, share, loads)
+        self._force_difference(support, share, loads, lag_ticks)
         return self.corrections
 
     def _com_feedback(self, dx: float, dy: float, zmp_measured: Sequence[float]) -> None:
@@ -349,10 +351,12 @@ class Stabiliser:
         return loads
 
     def _force_difference(
-        self, support: str, share: dict[Side, float], loads: dict[Side, float]
+        self, support: str, share: dict[Side, float], loads: dict[Side, float], lag_ticks: int
     ) -> None:
         """Foot force difference control: in double support the soles' heights part so that
-        each foot carries its share of the load."""
+        each foot carries its share of the load. The stiff legs make it the stabiliser's
+        fastest loop: its integral gain is divided by the loop's ticks of delay (1 + lag), as
+        a sample a tick older leaves it half the phase at the same crossover."""
         c, ts = self.config, self.ts_s
         total = loads[Side.LEFT] + loads[Side.RIGHT]
         drive_z = 0.0
@@ -360,7 +364,7 @@ class Stabiliser:
             wanted = (share[Side.LEFT] - share[Side.RIGHT]) * total
             measured = loads[Side.LEFT] - loads[Side.RIGHT]
             # a foot loaded less than wanted is lowered (pushed into the ground)
-            drive_z = -c.force_gain_m_per_ns * (wanted - measured)
+            drive_z = -c.force_gain_m_per_ns / (1 + lag_ticks) * (wanted - measured)
         dz = self._dz
         dz = _clip(dz + ts * (drive_z - dz / c.force_leak_s), -c.force_limit_m, c.force_limit_m)
         self._dz = dz

@@ -1,0 +1,177 @@
+"""The pipelined lockstep (simhost/lockstep.py): each tick's command answers the previous
+tick's sensors, and the robot's hardware link (common/robot/hardware.py) picks the sample whose
+answer the world waits for."""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+
+from common.protocol.keys import RunKeys
+from common.protocol.messages import JointCommand, Sensors
+from common.robot.hardware import LockstepHardware
+from common.robot.nao import JOINT_ORDER, Side
+from common.robot.stabiliser import Stabiliser, StabiliserConfig
+from common.scenario import Scenario
+from common.transport.local import LocalBus
+from common.transport.session import Publisher
+from simhost.lipm_world import LipmWorld
+from simhost.lockstep import LockstepLoop, LockstepOptions
+
+RUN = "pipe"
+LAST_TICK = 10_000
+Link = tuple[LockstepHardware, Publisher]
+
+
+def _sample(tick: int, lead: int) -> Sensors:
+    return Sensors(
+        sender="simhost", seq=tick, sent_ns=0, tick=tick, joint_angles=[0.0] * len(JOINT_ORDER),
+        fsr_left=(0.0,) * 4, fsr_right=(0.0,) * 4, gyro=(0.0, 0.0, 0.0),
+        accelerometer=(0.0, 0.0, 9.81), torso_angle=(0.0, 0.0), fsr_tick=tick, command_lead=lead,
+    )  # fmt: skip
+
+
+def _command(tick: int) -> JointCommand:
+    return JointCommand(sender="leader", seq=tick, sent_ns=0, tick=tick, positions=[0.0] * 22)
+
+
+@pytest.fixture
+def link() -> Link:
+    """The leader's hardware link and a world-side publisher of its sensors."""
+    bus = LocalBus()
+    keys = RunKeys(RUN)
+    hardware = LockstepHardware(bus.session(), keys, "leader")
+    return hardware, bus.session().publisher(keys.sensors("leader"))
+
+
+def _answer(hardware: LockstepHardware, after: int) -> Sensors:
+    sample = hardware.read(after, 0.5, LAST_TICK)
+    assert sample is not None
+    hardware.write(_command(sample.tick + sample.command_lead))
+    return sample
+
+
+def test_a_strict_world_is_answered_with_its_newest_sample(
+    link: tuple[LockstepHardware, Publisher],
+) -> None:
+    hardware, sensors = link
+    for tick in (0, 1, 2):
+        sensors.put(_sample(tick, 0))
+    sample = _answer(hardware, -1)
+    assert (sample.tick, sample.command_lead, hardware.skipped) == (2, 0, 2)
+
+
+def test_a_pipelined_sample_answers_the_next_tick_and_newer_ones_wait(
+    link: tuple[LockstepHardware, Publisher],
+) -> None:
+    """Ticks 0 and 1 here before the first read: 0 answers tick 1 (the world waits for it),
+    then 1 answers tick 2; nothing is skipped."""
+    hardware, sensors = link
+    sensors.put(_sample(0, 1))
+    sensors.put(_sample(1, 1))
+    first = _answer(hardware, -1)
+    second = _answer(hardware, first.tick)
+    assert [(s.tick, s.command_lead) for s in (first, second)] == [(0, 1), (1, 1)]
+    assert hardware.skipped == 0
+    assert hardware.read(second.tick, 0.05, LAST_TICK) is None  # tick 2 not sent yet
+
+
+def test_a_lost_pipelined_sample_is_answered_by_the_commands_own(
+    link: tuple[LockstepHardware, Publisher],
+) -> None:
+    """Tick 0 answered (command 1); tick 1 lost; tick 2 came: the world waits for command 2,
+    which tick 2's own sample answers (command_lead 0)."""
+    hardware, sensors = link
+    sensors.put(_sample(0, 1))
+    _answer(hardware, -1)
+    sensors.put(_sample(2, 1))
+    sample = _answer(hardware, 0)
+    assert (sample.tick, sample.command_lead) == (2, 0)
+
+
+def test_a_world_that_moved_on_is_answered_at_its_tick(
+    link: tuple[LockstepHardware, Publisher],
+) -> None:
+    """Command 1 written, then ticks 1–5 came (the world held this robot's command): it waits
+    for command 5, which tick 4 answers; ticks 1–3 are skipped."""
+    hardware, sensors = link
+    sensors.put(_sample(0, 1))
+    _answer(hardware, -1)
+    for tick in range(1, 6):
+        sensors.put(_sample(tick, 1))
+    sample = _answer(hardware, 0)
+    assert (sample.tick, sample.command_lead, hardware.skipped) == (4, 1, 3)
+
+
+def _robot(bus: LocalBus, role: str, joints: list[float], done: threading.Event) -> None:
+    """A robot that answers each sample at once, its head's yaw saying which tick it answers
+    (1 mrad a tick)."""
+    hardware = LockstepHardware(bus.session(), RunKeys(RUN), role)
+    after = -1
+    while not done.is_set():
+        sample = hardware.read(after, 0.1, LAST_TICK)
+        if sample is None:
+            continue
+        after = sample.tick
+        tick = sample.tick + sample.command_lead
+        hardware.write(
+            JointCommand(
+                sender=role, seq=tick, sent_ns=0, tick=tick, positions=joints,
+                head=(sample.tick * 1e-3, 0.0),
+            )
+        )  # fmt: skip
+
+
+def test_each_pipelined_tick_steps_on_the_previous_ticks_answer(paper: Scenario) -> None:
+    """The LIPM world in a pipelined lockstep, two robots answering at once: tick 0 steps on
+    the initial targets, each tick k ≥ 1 on the command answering the sensors of k − 1; no
+    tick is held or missed."""
+    world = LipmWorld(paper, drawn=False)
+    applied: list[tuple[str, int, int]] = []  # (robot, world tick, tick answered)
+    apply = world.apply
+
+    def recording(role: str, positions: list[float], head: tuple[float, float]) -> None:
+        applied.append((role, loop.tick, round(head[0] * 1e3)))
+        apply(role, positions, head)
+
+    world.apply = recording  # type: ignore[method-assign]
+    bus = LocalBus()
+    loop = LockstepLoop(
+        world, bus.session(), LockstepOptions(RUN, max_sim_s=0.2, pipelined=True), []
+    )
+    done = threading.Event()
+    robots = [
+        threading.Thread(target=_robot, args=(bus, r, list(world.bodies[r].joints), done))
+        for r in ("leader", "follower")
+    ]
+    for robot in robots:
+        robot.start()
+    try:
+        metrics = loop.run()
+    finally:
+        done.set()
+        for robot in robots:
+            robot.join(5)
+    for role in ("leader", "follower"):
+        mine = [(k, answered) for r, k, answered in applied if r == role]
+        assert mine == [(k, k - 1) for k in range(1, 20)]
+        assert metrics["robots"][role]["missed_ticks"] == 0
+        assert metrics["robots"][role]["late_commands"] == 0
+
+
+def test_the_force_loops_gain_halves_for_a_sample_a_tick_old() -> None:
+    """Foot force difference control in double support: one tick's Δz from a sample a tick
+    old is half that from a fresh one (the same forces, the same desired split; 1e-15)."""
+    config = StabiliserConfig(force_gain_m_per_ns=1e-3, force_leak_s=1e9)
+    forces = {Side.LEFT: (30.0,) * 4, Side.RIGHT: (10.0,) * 4}
+    feet = {Side.LEFT: (0.0, 0.05), Side.RIGHT: (0.0, -0.05)}
+    rise = []
+    for lag in (0, 1):
+        stabiliser = Stabiliser(config, 0.01)
+        corrections = stabiliser.step(
+            (0.0, 0.0), (0.0, 0.0), "double", feet, feet, forces, lag_ticks=lag
+        )
+        rise.append(corrections.sole_z_m[Side.LEFT])
+    assert rise[0] != 0.0
+    assert rise[1] == pytest.approx(rise[0] / 2, abs=1e-15)
