@@ -315,3 +315,33 @@ async def test_in_physics_the_cumulative_error_removes_the_slopes_offset(
     assert baseline["zmp_steady_max_m"]["x"] >= 1.5 * improved["zmp_steady_max_m"]["x"]
     rms = "zmp_mid_single_support_rms_m"
     assert baseline[rms]["x"] >= 1.5 * improved[rms]["x"], (baseline[rms], improved[rms])
+
+
+@pytest.mark.slow
+async def test_a_pipelined_run_is_the_same_run_in_three_processes_and_in_one(
+    tmp_path: Path,
+) -> None:
+    """`--pipelined` (docs/decisions/0013): the first 6 s of the paper's MuJoCo run, as three
+    processes over Zenoh and as threads of this one: the same metrics, to the last bit; every
+    command came in time (none held, none late); each robot's first state is of tick 1 (the
+    answer to tick 0's sensors)."""
+    import numpy as np
+
+    from common.scenario import load_scenario
+    from deploy.inprocess import run_in_process
+    from simhost.process import WorldOptions
+
+    extra = {"simhost": ("--max-sim-s", "6")}
+    async with started_run(tmp_path, world="mujoco", pipelined=True, extra=extra) as t:
+        await t.wait_all()
+    three = t.metrics()
+    one = run_in_process(
+        load_scenario(PAPER), world=WorldOptions("mujoco"), max_sim_s=6.0, pipelined=True
+    ).metrics
+    for key in ("pair", "leader", "follower", "stretcher"):
+        assert three[key] == one[key], key
+    trace = np.load(t.metrics_path.with_suffix(".trace.npz"))
+    for robot in ("leader", "follower"):
+        assert three["robots"][robot]["missed_ticks"] == 0
+        assert three["robots"][robot]["late_commands"] == 0
+        assert trace[f"{robot}_tick"][0] == 1
