@@ -43,6 +43,7 @@ log = logging.getLogger("tandem.world")
 
 RESEND_S = 0.2  # wall: re-send a tick's sensors while waiting for a robot's command
 STALL_MARGIN_S = 0.5  # wall: a tick this much past its waits for the robots dumps the stacks
+REARM_S = 0.25  # wall: the stall dump is re-armed this often (each arming starts a thread)
 STATE_WAIT_S = 0.05  # wall: how long a tick waits for a robot's state after its command
 FIRST_COMMAND_WAIT_S = 30.0  # wall: the first tick waits for the robots to agree a plan
 AFTER_TASK_S = 15.0  # sim: a run that has not ended this long after the task's end is stopped
@@ -60,6 +61,23 @@ class LockstepOptions:
     real_time: bool = False  # pace the ticks to the wall clock (else: as fast as lockstep)
     start_wait_s: float = FIRST_COMMAND_WAIT_S  # wall: the first tick's wait for both robots
     pipelined: bool = False  # a tick's command answers the previous tick's sensors
+
+
+class _StallDump:
+    """Every thread's stack to stderr when a tick outlasts its waits for the robots' commands
+    (each robot's in turn) and a margin: re-armed every REARM_S (or when the wait changes),
+    its timeout that much longer, so no tick is given less than its waits and the margin."""
+
+    def __init__(self, robots: int) -> None:
+        self.robots = robots
+        self._armed_at = -REARM_S
+        self._wait_s = -1.0
+
+    def arm(self, wait_s: float) -> None:
+        now = time.monotonic()
+        if wait_s != self._wait_s or now - self._armed_at >= REARM_S:
+            faulthandler.dump_traceback_later(self.robots * wait_s + STALL_MARGIN_S + REARM_S)
+            self._armed_at, self._wait_s = now, wait_s
 
 
 class _RobotLink:
@@ -160,7 +178,7 @@ class LockstepLoop:
         """Tick until both robots are done (or gone), then the run's metrics. A tick longer
         than its waits for the robots (each robot's command timeout in turn) and a margin (the
         world stuck, not waiting for a robot) writes every thread's stack to stderr (the
-        process's log), to say where."""
+        process's log), to say where (_StallDump)."""
         try:
             return self._run()
         finally:
@@ -173,11 +191,11 @@ class LockstepLoop:
         profile = self.profile
         previous: dict[str, Sensors] = {}  # the sensors a pipelined tick's commands answer
         first: dict[str, JointCommand | None] = {}  # a pipelined run's commands of tick 1
+        stall = _StallDump(len(self.links))
         for k in range(self.max_ticks):
             self.tick = k
             profile.tick()
-            wait = self._command_wait(k)
-            faulthandler.dump_traceback_later(len(self.links) * wait + STALL_MARGIN_S)
+            stall.arm(self._command_wait(k))
             if k > self.lead:  # a robot's first state is of the first tick it commands
                 self._await_states(k - 1)
                 profile.mark("waits")

@@ -20,10 +20,10 @@ STUCK_TICK = 20
 def test_a_stuck_world_tick_writes_every_threads_stack(
     tmp_path: Path, capfd: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """One tick's physics stuck 0.6 s past the world's waits for both robots' commands (the
-    command timeout each) and its 0.5 s margin (less than the robots' 3 s patience): the
-    world's stderr, which is its log, holds every thread's stack with the stuck call in it;
-    the run still completes."""
+    """One tick's physics stuck 2.3 s: past the world's waits for both robots' commands (the
+    command timeout each), its 0.5 s margin and its re-arming's 0.25 s, and less than the
+    robots' 3 s patience. The world's stderr, which is its log, holds every thread's stack
+    with the stuck call in it; the run still completes."""
     scenario_file = tmp_path / "short.toml"
     scenario_file.write_text(
         f'[scenario]\nextends = "{ROOT / "scenarios" / "sweep-10s.toml"}"\n'
@@ -43,7 +43,7 @@ def test_a_stuck_world_tick_writes_every_threads_stack(
     result = run_in_process(scenario, world=WorldOptions("lipm"), max_sim_s=0.5)
     assert result.metrics["ticks"] >= 50
     err = capfd.readouterr().err
-    assert "Timeout (0:00:01.7" in err  # both robots' command timeouts and the margin
+    assert "Timeout (0:00:01.9" in err  # both robots' command timeouts, the margins
     assert "in stuck_once" in err  # the main thread's stack, where it is stuck
 
 
