@@ -901,7 +901,14 @@ def _run_gains(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit status (2 for bad input, with one clear message)."""
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "pipelined", False) and args.world == "lipm":
+        parser.error(
+            "--pipelined needs --world mujoco: the kinematic LIPM world is ideal hardware, "
+            "and the paper's law alone does not survive a tick's delay "
+            "(docs/decisions/0013-pipelined-lockstep.md)"
+        )
     handlers = {
         "offline": _run_offline,
         "gains": _run_gains,

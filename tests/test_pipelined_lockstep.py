@@ -175,3 +175,19 @@ def test_the_force_loops_gain_halves_for_a_sample_a_tick_old() -> None:
         rise.append(corrections.sole_z_m[Side.LEFT])
     assert rise[0] != 0.0
     assert rise[1] == pytest.approx(rise[0] / 2, abs=1e-15)
+
+
+@pytest.mark.parametrize("command", ["demo", "simhost"])
+def test_the_lipm_world_refuses_the_pipelined_lockstep(
+    command: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`--pipelined --world lipm`: status 2 and one line saying why, before anything starts."""
+    from deploy.cli import main
+
+    argv = [command, "--world", "lipm", "--pipelined"]
+    if command == "simhost":
+        argv[1:1] = ["scenarios/paper.toml", "--run", "r", "--listen", "tcp/127.0.0.1:0"]
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 2
+    assert "--pipelined needs --world mujoco" in capsys.readouterr().err
