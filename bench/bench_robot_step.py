@@ -2,11 +2,14 @@
 process (deploy/inprocess.py: no Zenoh, no process start), and optionally an older commit's.
 
 Run by hand: `python bench/bench_robot_step.py [--scenario F] [--world mujoco|lipm] [--runs N]
-[--before GIT_REF]`. Each run is one in-process run with TANDEM_TICK_PROFILE set; the robots'
+[--before GIT_REF]`. Each run is one in-process run with TANDEM_TICK_PROFILE set, pinned to
+one core (taskset: the threads take turns, none spins on the GIL across cores); the robots'
 groups are the CPU of their own threads (common/timing.py), so the world's thread and the
-other robot do not count. `robot step` sums every group but the waits. With --before, the
-same runs of `GIT_REF` (a git worktree) go as subprocesses interleaved with this tree's, so
-that machine noise hits both alike; medians of the runs side by side.
+other robot do not count. `robot step` sums every group but the waits, the start-up and
+"other" (where an older tree charges its start-up). With --before, the same runs of
+`GIT_REF` (a git worktree) go as subprocesses interleaved with this tree's, so that machine
+noise hits both alike; medians of the runs side by side. Marks cost about a microsecond each
+(a thread-CPU clock read), in both trees alike.
 """
 
 from __future__ import annotations
@@ -31,7 +34,9 @@ RUN = (
 )
 
 
-def profiled(tree: Path, scenario: Path, world: str, directory: Path) -> dict[str, dict[str, float]]:
+def profiled(
+    tree: Path, scenario: Path, world: str, directory: Path
+) -> dict[str, dict[str, float]]:
     """One in-process run of the source tree `tree`: each robot's profile (µs CPU per tick by
     group, and `robot step`)."""
     env = {**os.environ, "PYTHONPATH": str(tree), "TANDEM_TICK_PROFILE": str(directory)}

@@ -190,7 +190,7 @@ def test_the_observers_update_is_predict_then_correct(rng: np.random.Generator) 
     start = rng.normal(0, 0.1, size=(3, 2))
     one, two = CoMObserver(model, start), CoMObserver(model, start)
     np.testing.assert_array_equal(one.update(None, start[0] + 0.01), two.correct(start[0] + 0.01))
-    for jerk, position in zip(rng.normal(0, 3, (50, 2)), rng.normal(0, 0.05, (50, 2))):
+    for jerk, position in zip(rng.normal(0, 3, (50, 2)), rng.normal(0, 0.05, (50, 2)), strict=True):
         two.predict(jerk)
         np.testing.assert_array_equal(one.update(jerk, position), two.correct(position))
 
