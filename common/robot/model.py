@@ -50,6 +50,7 @@ class BodyPose:
         self._sole = {s: m.site(f"{NAME}_{s.value}_sole_frame").id for s in Side}
         self._hand = {s: m.site(f"{NAME}_{s.value}_hand").id for s in Side}
         self._shoulder = {s: m.body(f"{NAME}_{s.value}_shoulder").id for s in Side}
+        self._shoulder_mass = {s: float(m.body_subtreemass[b]) for s, b in self._shoulder.items()}
         self._shoulder_pitch_dof = {
             s: m.joint(f"{NAME}_{'L' if s is Side.LEFT else 'R'}{ARM_JOINTS[0]}").dofadr[0]
             for s in Side
@@ -90,10 +91,10 @@ class BodyPose:
         gravity's moment on the ShoulderPitch joint and the hand's lever are made of, torso
         upright (common/robot/hand_load.py)."""
         shoulder = self._shoulder[side]
-        x0 = self.data.xpos[shoulder][0]
-        mass = self.model.body_subtreemass[shoulder]
-        moment = float(mass * (self.data.subtree_com[shoulder][0] - x0))
-        return moment, float(self.data.site_xpos[self._hand[side]][0] - x0)
+        data = self.data
+        x0 = float(data.xpos[shoulder, 0])
+        moment = self._shoulder_mass[side] * (float(data.subtree_com[shoulder, 0]) - x0)
+        return moment, float(data.site_xpos[self._hand[side], 0]) - x0
 
     def link_coms(self) -> tuple[Array, Array]:
         """Every link's mass (n,) and CoM (n, 3) in the torso frame."""
