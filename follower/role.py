@@ -94,7 +94,8 @@ class FollowerRole:
         measured; before its first state, where the plan says it stands."""
         if peer is None:
             return LeaderSample(0, np.asarray(self.start_zmp_m))
-        zmp = np.subtract(peer.zmp_measured, peer.zmp_load_shift)
+        (mx, my), (sx, sy) = peer.zmp_measured, peer.zmp_load_shift
+        zmp = np.array([mx - sx, my - sy])
         if self._leader_zmp is not None:  # as the leader's own law sums it (ZmpEstimate)
             com = np.array([peer.com_x, peer.com_y]).T
             zmp = self._leader_zmp.at(peer.zmp_tick, com, zmp)

@@ -125,9 +125,9 @@ _ARM_BOUNDS = {
 
 def _clamped_mirror(side: Side, pose: list[float]) -> Array:
     """mirrored(pose, side) held inside NAO's limits (clamp_arm), on plain floats."""
-    return np.array(
-        [
-            min(max(value * sign, low), high)
-            for value, sign, (low, high) in zip(pose, _MIRROR[side], _ARM_BOUNDS[side], strict=True)
-        ]
-    )
+    out = []
+    for value, sign, (low, high) in zip(pose, _MIRROR[side], _ARM_BOUNDS[side], strict=True):
+        v = value * sign
+        v = low if v < low else v  # min(max(v, low), high), without two builtin calls
+        out.append(high if v > high else v)
+    return np.array(out)

@@ -46,7 +46,7 @@ def soles_zmp(
     than AIRBORNE_N."""
     total = mx = my = 0.0
     for side, forces in ((Side.LEFT, sensors.fsr_left), (Side.RIGHT, sensors.fsr_right)):
-        ax, ay = float(feet[side][0]), float(feet[side][1])
+        ax, ay, _ = feet[side].tolist()
         for (sx, sy), force in zip(_sites(side, yaws[side]), forces, strict=True):
             f = force if force > 0.0 else 0.0
             total += f

@@ -157,7 +157,8 @@ def _knee_and_ankle(
             f"{side} ankle {reach * 1e3:.1f} mm from the hip: reachable {_FOLDED_M * 1e3:.1f}"
             f"-{_STRAIGHT_M * 1e3:.1f} mm"
         )
-    knee = math.acos(min(max((reach**2 - _THIGH2 - _TIBIA2) / _TWO_AB, -1.0), 1.0))
+    cos_knee = (reach**2 - _THIGH2 - _TIBIA2) / _TWO_AB
+    knee = math.acos(-1.0 if cos_knee < -1.0 else 1.0 if cos_knee > 1.0 else cos_knee)
     r00, r01, r02, r10, r11, r12, r20, r21, r22 = sole_rotation
     r_x = r00 * x + r10 * y + r20 * z  # r = R_soleᵀ·q
     r_y = r01 * x + r11 * y + r21 * z
