@@ -16,6 +16,7 @@ from common.control.formation import (
     NODES,
     FormationMatrix,
     Pose2,
+    follower_point,
     follower_reference,
     rotation_z,
 )
@@ -156,8 +157,8 @@ class FollowerController(PreviewController):
             turned = self._turn(k) @ self._reference_filter.update(leader.tick, along)
             return np.asarray(self.own_plan.at(k) + turned @ self.pose.rotation)
         deviation = self._reference_filter.update(leader.tick, self._deviation(leader))
-        actual = self.reference.at(k) + deviation
-        return follower_reference(actual, self.pose, self.formation)
+        (px, py), (dx, dy) = self.reference.at(k).tolist(), deviation.tolist()
+        return np.array(follower_point((px + dx, py + dy), self.pose, self.formation))
 
     def _predicted(self, k: int, leader: LeaderSample) -> Array:
         """The follower's preview window in its own frame: the plan's future plus the leader's

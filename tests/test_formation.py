@@ -12,6 +12,7 @@ from common.control.formation import (
     NODES,
     FormationMatrix,
     Pose2,
+    follower_point,
     follower_reference,
     formation_error,
     rotation_z,
@@ -31,6 +32,16 @@ def test_eq17_for_robots_facing_each_other_is_the_point_rotated_by_pi() -> None:
     by_eq17 = (np.column_stack([leader, np.zeros(3)]) @ rz)[:, :2]
     np.testing.assert_allclose(ref, by_eq17, atol=1e-15)
     np.testing.assert_allclose(ref, -leader, atol=1e-15)
+
+
+def test_one_point_on_floats_is_follower_reference_to_the_bit(rng: np.random.Generator) -> None:
+    """follower_point (the tick's path) gives what follower_reference gives for the point."""
+    for _ in range(200):
+        pose = Pose2(*rng.normal(size=2).tolist(), float(rng.uniform(-4.0, 4.0)))
+        formation = FormationMatrix(*rng.normal(size=2).tolist())
+        point = rng.normal(0.0, 0.5, size=2)
+        expected = follower_reference(point, pose, formation).tolist()
+        assert list(follower_point((point[0], point[1]), pose, formation)) == expected
 
 
 def test_pose_round_trip(rng: np.random.Generator) -> None:

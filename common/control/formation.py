@@ -42,6 +42,7 @@ class Pose2:
     def __post_init__(self) -> None:
         object.__setattr__(self, "rotation", rotation_z(self.theta_rad))
         object.__setattr__(self, "_origin", np.array([self.x_m, self.y_m]))
+        object.__setattr__(self, "_rows", self.rotation.tolist())
 
     @property
     def origin(self) -> Array:
@@ -50,6 +51,12 @@ class Pose2:
     def to_local(self, points_m: Array) -> Array:
         """Points (…, 2) in the leader's frame → this frame."""
         return (np.asarray(points_m) - self.__dict__["_origin"]) @ self.rotation
+
+    def point_to_local(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """to_local of one point on floats (the same products and sums, to the bit)."""
+        (r00, r01), (r10, r11) = self.__dict__["_rows"]
+        qx, qy = x_m - self.x_m, y_m - self.y_m
+        return qx * r00 + qy * r10, qx * r01 + qy * r11
 
     def to_world(self, points_m: Array) -> Array:
         """Points (…, 2) in this frame → the leader's frame."""
@@ -104,6 +111,14 @@ def follower_reference(
     (t_F = Δ) this is exactly Eq. 17, P1_ref = P1·R_z.
     """
     return follower_pose.to_local(np.asarray(leader_points_m) + formation.position_offset_m)
+
+
+def follower_point(
+    leader_xy: tuple[float, float], follower_pose: Pose2, formation: FormationMatrix
+) -> tuple[float, float]:
+    """follower_reference of one point on floats (the tick's reference, to the bit)."""
+    dx, dy = formation.position_offset_m.tolist()
+    return follower_pose.point_to_local(leader_xy[0] + dx, leader_xy[1] + dy)
 
 
 def formation_error(own_output: Array, neighbour_references: dict[int, Array], node: int) -> Array:
