@@ -221,6 +221,34 @@ def test_the_fsrs_see_the_true_centre_of_pressure_and_the_held_loads_shift(
     assert np.allclose(after - before, predicted, atol=1.5e-3)
 
 
+def test_the_soles_on_the_floor_are_the_bottom_corners_of_the_soles_touching(
+    paper: Scenario,
+) -> None:
+    """Standing, a tick's soles on the floor are both soles' four bottom corners, each the
+    sole box's centre plus its rotation times (±hx, ±hy, −hz) (1e-12 m); the same tick with
+    the left sole's contacts alone gives its four; with no contact, none; tick by tick."""
+    import dataclasses
+
+    world = MujocoWorld(paper, grasp=False)
+    frame = world.contacts.read(world.data)
+    m, d = world.model, world.data
+    left, right = world.bodies["leader"].soles
+
+    def corners(geom: int) -> np.ndarray:
+        hx, hy, hz = m.geom_size[geom]
+        local = np.array([(sx * hx, sy * hy, -hz) for sx in (1, -1) for sy in (1, -1)])
+        return (d.geom_xpos[geom] + local @ d.geom_xmat[geom].reshape(3, 3).T)[:, :2]
+
+    touches = (frame.geoms == left).any(axis=1)
+    left_only = dataclasses.replace(frame, geoms=frame.geoms[touches])
+    none = dataclasses.replace(frame, geoms=frame.geoms[:0])
+    both, alone, empty = world.contacts.soles_on_floor([frame, left_only, none], "leader")
+    np.testing.assert_allclose(both, np.vstack([corners(left), corners(right)]), atol=1e-12)
+    np.testing.assert_allclose(alone, corners(left), atol=1e-12)
+    assert empty.shape == (0, 2)
+    assert world.contacts.soles_on_floor([], "leader") == []
+
+
 def test_an_unmodelled_offset_moves_the_standing_bodys_zmp(paper: Scenario) -> None:
     """`[world.leader] zmp_offset_m = [0.01, -0.004]`: standing, the leader's true centre of
     pressure sits that far (its own frame) from where it sits without (1 mm: the servos give

@@ -12,6 +12,7 @@ from common.control.gait import Foot
 from common.control.support import (
     convex_hull,
     margin_inside,
+    margins_inside,
     separation_m,
     sole_corners_m,
     support_polygon,
@@ -38,6 +39,36 @@ def test_the_hull_of_two_soles_and_the_margin_of_points() -> None:
     assert margin_inside(hull, np.array([0.0, 0.0])) == pytest.approx(0.05)
     assert margin_inside(hull, np.array([0.0, 0.08])) == pytest.approx(-0.01)
     assert margin_inside(hull, np.array([0.05, 0.07])) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_margins_of_many_points_are_each_points_distance_to_its_polygons_edges(
+    rng: np.random.Generator,
+) -> None:
+    """Random convex polygons of 3–8 corners (points on a circle, counter-clockwise) and of
+    fewer than three, 400 random points each against one of them: each margin is the least
+    signed distance cross(b − a, p − a) / |b − a| over the polygon's edges a → b (1e-12 m),
+    −inf for fewer than three corners, and margin_inside of that point alone."""
+    hulls = []
+    for n in [3, 4, 5, 6, 7, 8, 0, 1, 2]:
+        angles = np.sort(rng.uniform(0.0, 2 * math.pi, n))
+        centre, radius = rng.uniform(-1.0, 1.0, 2), rng.uniform(0.05, 0.5)
+        hulls.append(centre + radius * np.column_stack([np.cos(angles), np.sin(angles)]))
+    which = rng.integers(0, len(hulls), 400)
+    points = rng.uniform(-1.5, 1.5, (400, 2))
+    margins = margins_inside(hulls, which, points)
+    for margin, h, p in zip(margins, which, points, strict=True):
+        hull = hulls[h]
+        if len(hull) < 3:
+            assert margin == float("-inf")
+            continue
+        edges = [(hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))]
+        expected = min(
+            ((b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])) / math.dist(a, b)
+            for a, b in edges
+        )
+        assert margin == pytest.approx(expected, abs=1e-12)
+        assert margin_inside(hull, p) == margin
+    assert margins_inside(hulls, np.zeros(0, dtype=int), np.zeros((0, 2))).shape == (0,)
 
 
 def test_no_support_has_no_margin() -> None:

@@ -8,7 +8,11 @@ in the robot frame, x forward, y left.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
+import numpy.typing as npt
 
 from common.control.gait import Foot, GaitPlan, PhaseKind
 from common.control.lipm import Array
@@ -34,7 +38,7 @@ def _half_hull(points: list[Point]) -> list[Point]:
 def convex_hull(points: Array) -> Array:
     """(m, 2) the hull's corners, counter-clockwise (Andrew's monotone chain); fewer than
     three distinct points come back as they are."""
-    pts = sorted({(float(x), float(y)) for x, y in np.asarray(points)})
+    pts = sorted(set(map(tuple, np.asarray(points, dtype=float).reshape(-1, 2).tolist())))
     if len(pts) < 3:
         return np.array(pts).reshape(-1, 2)
     lower, upper = _half_hull(pts), _half_hull(pts[::-1])
@@ -45,11 +49,37 @@ def margin_inside(hull: Array, point: Array) -> float:
     """Signed distance (m) from a point to a counter-clockwise convex polygon's edges: > 0
     inside (the distance to the nearest edge), < 0 outside (the most violated edge's line);
     −inf for a polygon of fewer than three corners (nothing supports)."""
-    if len(hull) < 3:
-        return float("-inf")
-    edges = np.roll(hull, -1, axis=0) - hull
-    normals = np.column_stack([-edges[:, 1], edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
-    return float(np.min(np.sum((np.asarray(point) - hull) * normals, axis=1)))
+    return float(margins_inside([hull], np.zeros(1, dtype=int), np.asarray(point)[None])[0])
+
+
+def margins_inside(
+    hulls: Sequence[Array], which: npt.NDArray[np.integer[Any]], points: Array
+) -> Array:
+    """(n,) margin_inside of n points (n, 2) at once, point i against `hulls[which[i]]`."""
+    corners, counts = _padded(hulls)
+    if not len(points):
+        return np.zeros(0)
+    slot = np.arange(corners.shape[1])
+    valid = (slot[None, :] < counts[:, None]) & (counts[:, None] >= 3)  # (h, m) real edges
+    after = np.where(slot[None, :] + 1 < counts[:, None], slot[None, :] + 1, 0)
+    edges = np.take_along_axis(corners, after[..., None], axis=1) - corners
+    edges[~valid] = (1.0, 0.0)  # padding and lone points: a unit edge, masked below
+    normals = np.stack([-edges[..., 1], edges[..., 0]], axis=-1)
+    normals /= np.linalg.norm(edges, axis=-1)[..., None]
+    which = np.asarray(which)
+    distances = np.sum((np.asarray(points)[:, None, :] - corners[which]) * normals[which], axis=-1)
+    margins = np.where(valid[which], distances, np.inf).min(axis=1)
+    return np.where(counts[which] >= 3, margins, -np.inf)
+
+
+def _padded(hulls: Sequence[Array]) -> tuple[Array, npt.NDArray[np.integer[Any]]]:
+    """(h, m, 2) the polygons' corners, each padded with zeros to the longest's m, and (h,)
+    how many each has."""
+    counts = np.array([len(hull) for hull in hulls], dtype=int)
+    corners = np.zeros((len(hulls), max(1, int(counts.max(initial=0))), 2))
+    for i, hull in enumerate(hulls):
+        corners[i, : counts[i]] = hull
+    return corners, counts
 
 
 def sole_outline_m(foot: Foot) -> tuple[tuple[float, float], tuple[float, float]]:

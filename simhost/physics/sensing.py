@@ -7,9 +7,11 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import mujoco
 import numpy as np
+import numpy.typing as npt
 
 from common.control.lipm import Array
 from common.robot.body import sole_shares
@@ -187,11 +189,9 @@ class ContactReader:
         tick (NaN when nothing touches it): the point about which its contact forces have no
         moment about x and y."""
         out = np.full((len(frames), len(self.roles), 2), np.nan)
-        counts = [len(f.geoms) for f in frames]
-        if not sum(counts):
+        tick, geoms = _contacts_by_tick(frames)
+        if not len(tick):
             return out
-        tick = np.repeat(np.arange(len(frames)), counts)
-        geoms = np.concatenate([f.geoms for f in frames])
         p = np.concatenate([f.position_m for f in frames])
         frame = np.concatenate([f.frame for f in frames]).reshape(-1, 3, 3)
         local = np.concatenate([f.local_force_n for f in frames])
@@ -222,8 +222,21 @@ class ContactReader:
             + np.einsum("tsij,scj->tsci", rotation, self._corners_local[mine])[..., :2]
         )
         soles = self.soles[mine]
-        out = []
-        for t, frame in enumerate(frames):
-            down = np.isin(soles, frame.geoms)
-            out.append(corners[t, down].reshape(-1, 2))
-        return out
+        slot = np.full(self.model.ngeom, -1)  # a geom → its place among the robot's soles
+        slot[soles] = np.arange(len(soles))
+        down = np.zeros((len(frames), len(soles)), dtype=bool)  # (T, s) the soles touching
+        tick, geoms = _contacts_by_tick(frames)
+        for column in geoms.T:
+            touching = slot[column] >= 0
+            down[tick[touching], slot[column[touching]]] = True
+        return [corners[t, down[t]].reshape(-1, 2) for t in range(len(frames))]
+
+
+def _contacts_by_tick(
+    frames: Sequence[ContactFrame],
+) -> tuple[npt.NDArray[np.integer[Any]], npt.NDArray[np.integer[Any]]]:
+    """Every contact of the frames at once: (n,) the tick of each, (n, 2) its geoms."""
+    counts = [len(f.geoms) for f in frames]
+    tick = np.repeat(np.arange(len(frames)), counts)
+    geoms = np.concatenate([f.geoms for f in frames]) if frames else np.zeros((0, 2), dtype=int)
+    return tick, geoms.reshape(-1, 2)

@@ -13,7 +13,7 @@ import numpy as np
 
 from common.control.formation import Pose2
 from common.control.lipm import Array
-from common.control.support import convex_hull, margin_inside
+from common.control.support import convex_hull, margins_inside
 from simhost.observers import Series, States
 from simhost.physics.sensing import ContactFrame, ContactReader
 from simhost.world import ROLES, TickSnapshot
@@ -101,19 +101,24 @@ class PhysicsTrack:
             hulls = [convex_hull(c) for c in self.reader.soles_on_floor(self.contacts, role)]
             if not hulls:
                 continue
-            margins = []
-            for state in states[role].values():
-                hull = hulls[min(max(state.zmp_tick - 1, 0), len(hulls) - 1)]
-                margins.append(margin_inside(hull, pose.to_world(np.asarray(state.zmp_measured))))
-            cops = [
-                margin_inside(hull, cop)
-                for hull, cop in zip(hulls, self.true_cops_world[role], strict=False)
-                if not np.isnan(cop).any()
-            ]
-            finite = [v for v in margins if np.isfinite(v)]
+            reported = list(states[role].values())
+            of_tick = np.array([state.zmp_tick - 1 for state in reported], dtype=int)
+            zmp = np.array([state.zmp_measured for state in reported], dtype=float)
+            margins = margins_inside(
+                hulls, np.clip(of_tick, 0, len(hulls) - 1), pose.to_world(zmp.reshape(-1, 2))
+            )
+            cops = self.true_cops_world[role][: len(hulls)]
+            touching = np.flatnonzero(~np.isnan(cops).any(axis=1))
+            cop_margins = margins_inside(hulls, touching, cops[touching])
             out[role] = {
-                "zmp_min_margin_m": min(finite, default=None),
-                "zmp_outside_ticks": sum(1 for v in margins if v < -OUTSIDE_M),
-                "true_cop_min_margin_m": min((v for v in cops if np.isfinite(v)), default=None),
+                "zmp_min_margin_m": _finite_min(margins),
+                "zmp_outside_ticks": int(np.count_nonzero(margins < -OUTSIDE_M)),
+                "true_cop_min_margin_m": _finite_min(cop_margins),
             }
         return {"support": out}
+
+
+def _finite_min(values: Array) -> float | None:
+    """The smallest finite value (None: none is)."""
+    finite = values[np.isfinite(values)]
+    return float(finite.min()) if len(finite) else None
