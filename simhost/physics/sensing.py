@@ -12,6 +12,7 @@ from typing import Any
 import mujoco
 import numpy as np
 import numpy.typing as npt
+import scipy.optimize  # noqa: F401  fsr_readings's least squares: loaded with the world
 
 from common.control.lipm import Array
 from common.robot.body import sole_shares
@@ -33,7 +34,7 @@ def sole_corners(side: Side) -> Array:
 
 
 def fsr_readings(
-    side: Side, quarter_loads: Array, cop_noise_m: Array | None = None
+    side: Side, quarter_loads: Sequence[float], cop_noise_m: Array | None = None
 ) -> tuple[float, float, float, float]:
     """A sole's four FSR readings (FSR_ORDER) from the normal loads on its quarters (with
     `cop_noise_m`, the centre of pressure they read that far off: [world] zmp_noise_std_m).
@@ -45,14 +46,16 @@ def fsr_readings(
     coordinates (fsr_shares): exact inside the FSRs' quadrilateral; outside it (the foot
     rolling on an edge beyond its FSRs) the FSRs read the non-negative shares nearest to it
     (common/robot/body.py sole_shares: the least squares of the CoP and the sum), as a real
-    sole's FSRs can only read a centre of pressure between them."""
-    loads = quarter_loads.tolist()
-    total = loads[0] + loads[1] + loads[2] + loads[3]
+    sole's FSRs can only read a centre of pressure between them. sole_shares imports its
+    solver (scipy.optimize, ≥ 0.2 s) when first called; this module imports it with the
+    world, so that no tick of a run waits for it."""
+    f0, f1, f2, f3 = (float(f) for f in quarter_loads)
+    total = f0 + f1 + f2 + f3
     if total <= 0.0:
         return (0.0, 0.0, 0.0, 0.0)
-    corners = _CORNERS[side]
-    x = sum(f * cx for f, (cx, _) in zip(loads, corners, strict=True)) / total
-    y = sum(f * cy for f, (_, cy) in zip(loads, corners, strict=True)) / total
+    (x0, y0), (x1, y1), (x2, y2), (x3, y3) = _CORNERS[side]
+    x = (f0 * x0 + f1 * x1 + f2 * x2 + f3 * x3) / total
+    y = (f0 * y0 + f1 * y1 + f2 * y2 + f3 * y3) / total
     if cop_noise_m is not None:
         x, y = x + float(cop_noise_m[0]), y + float(cop_noise_m[1])
     shares = fsr_shares(side, x, y)
@@ -64,31 +67,43 @@ def fsr_readings(
 
 INSIDE_TOLERANCE = 1e-12  # bilinear coordinates this far beyond [0, 1] are on the edge
 _CORNERS = {side: tuple(tuple(c) for c in sole_corners(side).tolist()) for side in Side}
-_FSR = {side: dict(zip(FSR_ORDER, fsr_positions(side), strict=True)) for side in Side}
+
+
+def _quadrilateral(side: Side) -> tuple[float, ...]:
+    """The FSRs' quadrilateral as fsr_shares walks it: (x, y) of the rear inner, front inner,
+    rear outer and front outer FSR, then the edges front − rear (inner, outer) and outer −
+    inner (rear, front), each (x, y)."""
+    f = dict(zip(FSR_ORDER, fsr_positions(side), strict=True))
+    inner, outer = (
+        (("RR", "FR"), ("RL", "FL")) if side is Side.LEFT else (("RL", "FL"), ("RR", "FR"))
+    )
+    (rix, riy), (fix, fiy) = (f[n] for n in inner)
+    (rox, roy), (fox, foy) = (f[n] for n in outer)
+    corners = (rix, riy, fix, fiy, rox, roy, fox, foy)
+    edges = (fix - rix, fiy - riy, fox - rox, foy - roy, rox - rix, roy - riy, fox - fix, foy - fiy)
+    return tuple(float(v) for v in corners + edges)
+
+
+_QUADRILATERAL = {side: _quadrilateral(side) for side in Side}
 
 
 def fsr_shares(side: Side, x_m: float, y_m: float) -> tuple[float, float, float, float] | None:
     """(4,) the FSRs' shares (FSR_ORDER) of a load at (x, y) in the ankle frame: the point's
-    bilinear coordinates (u front–back, v left–right) in the FSRs' quadrilateral, found by
+    bilinear coordinates (u front–back, v inner–outer) in the FSRs' quadrilateral, found by
     Newton's method (exact to 1e-13 m); the shares sum to 1 and put the load's centre there.
     None for a point outside the quadrilateral."""
-    f = _FSR[side]
-    left = 1.0 if side is Side.LEFT else -1.0  # v grows towards the foot's outer (+y) edge
-    rear_in, front_in = (f["RR"], f["FR"]) if side is Side.LEFT else (f["RL"], f["FL"])
-    rear_out, front_out = (f["RL"], f["FL"]) if side is Side.LEFT else (f["RR"], f["FR"])
+    rix, riy, fix, fiy, rox, roy, fox, foy, iux, iuy, oux, ouy, rvx, rvy, fvx, fvy = _QUADRILATERAL[
+        side
+    ]
     u, v = 0.5, 0.5
     for _ in range(8):
-        px = (1 - u) * (1 - v) * rear_in[0] + u * (1 - v) * front_in[0]
-        px += (1 - u) * v * rear_out[0] + u * v * front_out[0]
-        py = (1 - u) * (1 - v) * rear_in[1] + u * (1 - v) * front_in[1]
-        py += (1 - u) * v * rear_out[1] + u * v * front_out[1]
-        ex, ey = px - x_m, py - y_m
+        w00, w10, w01, w11 = (1 - u) * (1 - v), u * (1 - v), (1 - u) * v, u * v
+        ex = w00 * rix + w10 * fix + (w01 * rox + w11 * fox) - x_m
+        ey = w00 * riy + w10 * fiy + (w01 * roy + w11 * foy) - y_m
         if abs(ex) < 1e-13 and abs(ey) < 1e-13:
             break
-        dxu = (1 - v) * (front_in[0] - rear_in[0]) + v * (front_out[0] - rear_out[0])
-        dyu = (1 - v) * (front_in[1] - rear_in[1]) + v * (front_out[1] - rear_out[1])
-        dxv = (1 - u) * (rear_out[0] - rear_in[0]) + u * (front_out[0] - front_in[0])
-        dyv = (1 - u) * (rear_out[1] - rear_in[1]) + u * (front_out[1] - front_in[1])
+        dxu, dyu = (1 - v) * iux + v * oux, (1 - v) * iuy + v * ouy
+        dxv, dyv = (1 - u) * rvx + u * fvx, (1 - u) * rvy + u * fvy
         det = dxu * dyv - dxv * dyu
         u -= (ex * dyv - ey * dxv) / det
         v -= (ey * dxu - ex * dyu) / det
@@ -97,20 +112,22 @@ def fsr_shares(side: Side, x_m: float, y_m: float) -> tuple[float, float, float,
     ):
         return None
     u, v = min(max(u, 0.0), 1.0), min(max(v, 0.0), 1.0)
-    shares = {
-        "FL" if left > 0 else "FR": u * v,  # front, outer
-        "FR" if left > 0 else "FL": u * (1 - v),  # front, inner
-        "RL" if left > 0 else "RR": (1 - u) * v,
-        "RR" if left > 0 else "RL": (1 - u) * (1 - v),
-    }
-    return (shares["FL"], shares["FR"], shares["RL"], shares["RR"])
+    outer_front, inner_front, outer_rear, inner_rear = (
+        u * v,
+        u * (1 - v),
+        (1 - u) * v,
+        (1 - u) * (1 - v),
+    )
+    if side is Side.LEFT:  # the outer edge is +y: FL, RL
+        return (outer_front, inner_front, outer_rear, inner_rear)
+    return (inner_front, outer_front, inner_rear, outer_rear)
 
 
-def imu_roll_pitch(quaternion_wxyz: Array, floor_rotation: Array) -> tuple[float, float]:
+def imu_roll_pitch(quaternion_wxyz: Sequence[float], floor_rotation: Array) -> tuple[float, float]:
     """The IMU's roll and pitch against the true vertical, from its orientation in the floor's
     frame (MuJoCo's world) and the floor's rotation in the true one (simhost/floor.py): those
     of common/robot/body.py roll_pitch, from the third row of floor · R(q) alone."""
-    w, x, y, z = quaternion_wxyz.tolist()
+    w, x, y, z = quaternion_wxyz
     f0, f1, f2 = floor_rotation[2].tolist()
     r20 = f0 * (1 - 2 * (y * y + z * z)) + f1 * 2 * (x * y + w * z) + f2 * 2 * (x * z - w * y)
     r21 = f0 * 2 * (x * y - w * z) + f1 * (1 - 2 * (x * x + z * z)) + f2 * 2 * (y * z + w * x)

@@ -71,12 +71,9 @@ class Body:
     feet_ids: Array  # the same, as an index
     owns: Array  # (nbody,) bool: its bodies
     soles: tuple[int, ...]  # the sole geoms
-    fsr: dict[Side, list[int]]
-    gyro: int
-    accelerometer: int
-    orientation: int
+    readings: Array  # (18,) sensordata: orientation (4), gyro, accelerometer, FSRs left, right
     head_actuators: Array = field(default_factory=lambda: np.zeros(0, dtype=int))
-    head_qpos: Array = field(default_factory=lambda: np.zeros(0, dtype=int))
+    angles: Array = field(default_factory=lambda: np.zeros(0, dtype=int))  # qpos, the head's
     clamped: int = 0
     fell_at_tick: int | None = None
     approach_error: tuple[float, float] | None = None  # m, rad from the grasp pose at the grasp
@@ -140,6 +137,13 @@ class MujocoWorld:
         joints = stance(self.scenario, role)
         d.qpos[qpos] = joints
         d.ctrl[actuators] = joints
+        head = np.array([m.joint(f"{role}_{j}").qposadr[0] for j in HEAD_JOINTS])
+
+        def address(sensor: str, size: int) -> list[int]:
+            start = int(m.sensor(f"{role}_{sensor}").adr[0])
+            return list(range(start, start + size))
+
+        fsr = [f"fsr_{side.value}_{c}" for side in Side for c in FSR_ORDER]
         return Body(
             role=role,
             pose=robot_pose(self.scenario, role),
@@ -152,15 +156,14 @@ class MujocoWorld:
             feet_ids=np.array([m.body(f"{role}_{s}_foot").id for s in ("left", "right")]),
             owns=np.array([m.body(b).name.startswith(f"{role}_") for b in range(m.nbody)]),
             soles=tuple(m.geom(f"{role}_{side.value}_sole").id for side in Side),
-            fsr={
-                side: [int(m.sensor(f"{role}_fsr_{side.value}_{c}").adr[0]) for c in FSR_ORDER]
-                for side in Side
-            },
-            gyro=int(m.sensor(f"{role}_gyro").adr[0]),
-            accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
-            orientation=int(m.sensor(f"{role}_orientation").adr[0]),
+            readings=np.array(
+                address("orientation", 4)
+                + address("gyro", 3)
+                + address("accelerometer", 3)
+                + [a for name in fsr for a in address(name, 1)]
+            ),
             head_actuators=np.array([m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS]),
-            head_qpos=np.array([m.joint(f"{role}_{j}").qposadr[0] for j in HEAD_JOINTS]),
+            angles=np.concatenate([qpos, head]),
         )
 
     # --- the hardware -------------------------------------------------------------------
@@ -168,34 +171,33 @@ class MujocoWorld:
         return self.bodies[role].pose
 
     def sensors(self, role: str, k: int, header: Header, sim_ns: int) -> Sensors:
+        """The robot's sensors now, read from MuJoCo's in one gather each (the joints', the
+        sensors')."""
         body, d = self.bodies[role], self.data
-        q = d.qpos[body.qpos]
-        roll, pitch = imu_roll_pitch(
-            d.sensordata[body.orientation : body.orientation + 4], self.floor_rotation
-        )
-        noise = self.scenario.world.zmp_noise_std_m
-        forces = {
-            side: fsr_readings(
+        angles = d.qpos[body.angles].tolist()
+        r = d.sensordata[body.readings].tolist()
+        roll, pitch = imu_roll_pitch(r[0:4], self.floor_rotation)
+        noise, rng = self.scenario.world.zmp_noise_std_m, self.rngs[role]
+        left, right = (
+            fsr_readings(
                 side,
-                np.maximum(d.sensordata[body.fsr[side]], 0.0),
-                self.rngs[role].normal(0.0, noise, 2) if noise > 0 else None,
+                [max(f, 0.0) for f in r[start : start + 4]],
+                rng.normal(0.0, noise, 2) if noise > 0 else None,
             )
-            for side in Side
-        }
-        gyro = d.sensordata[body.gyro : body.gyro + 3]
-        accelerometer = d.sensordata[body.accelerometer : body.accelerometer + 3]
+            for side, start in ((Side.LEFT, 10), (Side.RIGHT, 14))
+        )
         return Sensors(
             **header,
             tick=k,
-            joint_angles=q.tolist(),
-            fsr_left=forces[Side.LEFT],
-            fsr_right=forces[Side.RIGHT],
-            gyro=tuple(gyro.tolist()),
-            accelerometer=tuple(accelerometer.tolist()),
+            joint_angles=angles[: len(JOINT_ORDER)],
+            fsr_left=left,
+            fsr_right=right,
+            gyro=(r[4], r[5], r[6]),
+            accelerometer=(r[7], r[8], r[9]),
             torso_angle=(roll, pitch),
             sim_ns=sim_ns,
             fsr_tick=k,
-            head_angles=(float(d.qpos[body.head_qpos[0]]), float(d.qpos[body.head_qpos[1]])),
+            head_angles=(angles[-2], angles[-1]),
         )
 
     def apply(
