@@ -65,6 +65,7 @@ def fsr_readings(
     return (a * total, b * total, c * total, e * total)
 
 
+_FORCE_ROWS = np.arange(3)  # a contact's normal and tangential constraint forces
 INSIDE_TOLERANCE = 1e-12  # bilinear coordinates this far beyond [0, 1] are on the edge
 _CORNERS = {side: tuple(tuple(c) for c in sole_corners(side).tolist()) for side in Side}
 
@@ -182,10 +183,7 @@ class ContactReader:
         n = data.ncon
         found = data.contact
         if self.elliptic:
-            address = found.efc_address[:n]
-            local = np.column_stack(
-                [data.efc_force[address], data.efc_force[address + 1], data.efc_force[address + 2]]
-            )
+            local = data.efc_force[found.efc_address[:n, None] + _FORCE_ROWS]
         else:
             local = np.zeros((n, 3))
             force = np.zeros(6)
@@ -197,8 +195,8 @@ class ContactReader:
             found.pos[:n].copy(),
             found.frame[:n].copy(),
             local,
-            data.geom_xpos[self.soles].copy(),
-            data.geom_xmat[self.soles].copy(),
+            data.geom_xpos[self.soles],
+            data.geom_xmat[self.soles],
         )
 
     def centres_of_pressure(self, frames: Sequence[ContactFrame]) -> Array:

@@ -112,8 +112,13 @@ class MujocoWorld:
         self.tick = 0
         self.ts_s = scenario.model.ts_s
         self.substeps = max(1, round(self.ts_s / TIMESTEP_S))
-        self._fractions = (np.arange(self.substeps) + 1.0) / self.substeps
+        self._fractions = (np.arange(self.substeps) + 1.0) / self.substeps  # of the ramp
         self.bodies = {role: self._body(role) for role in ROLES}
+        self._gathers = (  # what a snapshot reads of both robots: torsos, feet, servos
+            np.array([b.torso for b in self.bodies.values()]),
+            np.concatenate([b.feet_ids for b in self.bodies.values()]),
+            np.concatenate([b.actuators for b in self.bodies.values()]),
+        )
         hz = scenario.world.camera_hz
         self.cameras = Cameras(m, ROLES, hz, self.ts_s) if hz > 0 else None
         self.body_names = [m.body(b).name for b in range(1, m.nbody)]
@@ -215,7 +220,7 @@ class MujocoWorld:
         if float(np.abs(clipped - target).max()) > 1e-9:
             body.clamped += 1
         start = self.data.ctrl[body.actuators]
-        body.steps = start + np.outer(self._fractions, clipped - start)
+        body.steps = start + self._fractions[:, None] * (clipped - start)
 
     def camera_shots(self, k: int, stamp: Callable[[], Header]) -> dict[str, Shot]:
         if self.cameras is None:
@@ -243,11 +248,13 @@ class MujocoWorld:
                 extra={"tick": self.tick},  # the run's event log puts it at its tick
             )
         pushed = self._push_forces(self.tick - 1)
-        ramps = [(b.actuators, b.steps) for b in self.bodies.values() if b.steps is not None]
         ctrl = self.data.ctrl
+        ramp = np.repeat(ctrl[None], self.substeps, axis=0)  # (substeps, nu) every servo's
+        for body in self.bodies.values():
+            if body.steps is not None:
+                ramp[:, body.actuators] = body.steps
         for step in range(self.substeps):
-            for actuators, steps in ramps:
-                ctrl[actuators] = steps[step]
+            ctrl[:] = ramp[step]
             mujoco.mj_step(self.model, self.data)
             if step == 0 and pushed:
                 self.data.xfrc_applied[:] = 0.0  # an impulse: one physics step long
@@ -298,32 +305,7 @@ class MujocoWorld:
         """What the tick left, copied cheaply (the contacts raw: PhysicsTrack derives from them
         at the run's end); a fall is seen, and logged, at its tick."""
         d = self.data
-        robots = {}
-        for role, body in self.bodies.items():
-            z_axis = d.xmat[body.torso, 2::3].copy()  # the rotation's third column
-            tilt = self._tilt(z_axis)
-            height = float(d.xpos[body.torso, 2])
-            if body.fell_at_tick is None and (height < FALL_TORSO_HEIGHT_M or tilt > FALL_TILT_RAD):
-                body.fell_at_tick = k
-                log.error(
-                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
-                    role,
-                    k,
-                    height,
-                    tilt,
-                    extra={"tick": k},
-                )
-            com = d.subtree_com[body.torso]
-            robots[role] = RobotSnapshot(
-                com_m=com[:2].copy(),
-                feet_m=d.xpos[body.feet_ids, :2].copy(),
-                feet_yaw_rad=np.arctan2(d.xmat[body.feet_ids, 3], d.xmat[body.feet_ids, 0]),
-                torso_z_axis=z_axis,
-                tilt_rad=tilt,
-                fell=body.fell_at_tick is not None,
-                joint_targets=d.ctrl[body.actuators],
-                com_height_m=float(com[2]),
-            )
+        robots = self._robots(k)
         forces = self.hands.forces()
         held = self.grasp and self.grasp_tick <= self.tick < self.release_tick
         stretcher = StretcherSnapshot(
@@ -336,6 +318,47 @@ class MujocoWorld:
         )
         poses = np.concatenate((d.xpos[1:], d.xquat[1:]), axis=1)
         return TickSnapshot(k, robots, stretcher, poses, self.contacts.read(d))
+
+    def _robots(self, k: int) -> dict[str, RobotSnapshot]:
+        """Each robot's body now, both robots' read in one gather per field."""
+        d, (torsos, feet, actuators) = self.data, self._gathers
+        z_axes = d.xmat[torsos, 2::3]  # (robots, 3) each torso rotation's third column
+        heights = d.xpos[torsos, 2].tolist()
+        coms = d.subtree_com[torsos]
+        ankles = d.xpos[feet, :2]  # (2 robots, 2): left, right per robot
+        rotations = d.xmat[feet]
+        yaws = np.arctan2(rotations[:, 3], rotations[:, 0])
+        targets = d.ctrl[actuators].reshape(len(torsos), -1)
+        robots = {}
+        for i, (role, body) in enumerate(self.bodies.items()):
+            tilt = self._tilt(z_axes[i])
+            self._see_fall(body, k, heights[i], tilt)
+            robots[role] = RobotSnapshot(
+                com_m=coms[i, :2],
+                feet_m=ankles[2 * i : 2 * i + 2],
+                feet_yaw_rad=yaws[2 * i : 2 * i + 2],
+                torso_z_axis=z_axes[i],
+                tilt_rad=tilt,
+                fell=body.fell_at_tick is not None,
+                joint_targets=targets[i],
+                com_height_m=float(coms[i, 2]),
+            )
+        return robots
+
+    def _see_fall(self, body: Body, k: int, height_m: float, tilt_rad: float) -> None:
+        """A robot's fall, logged at its first tick: the torso too low or leaning too far."""
+        if body.fell_at_tick is None and (
+            height_m < FALL_TORSO_HEIGHT_M or tilt_rad > FALL_TILT_RAD
+        ):
+            body.fell_at_tick = k
+            log.error(
+                "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
+                body.role,
+                k,
+                height_m,
+                tilt_rad,
+                extra={"tick": k},
+            )
 
     def _tilt(self, z_axis: Array) -> float:
         """A body's lean (rad) from the true vertical, from its up axis in the floor's frame
