@@ -230,8 +230,8 @@ class ContactReader:
         if not frames:
             return []
         mine = self.sole_robot == self.roles.index(role)
-        position = np.stack([f.sole_position_m[mine] for f in frames])  # (T, s, 3)
-        rotation = np.stack([f.sole_frame[mine] for f in frames]).reshape(len(frames), -1, 3, 3)
+        position = np.stack([f.sole_position_m for f in frames])[:, mine]  # (T, s, 3)
+        rotation = np.stack([f.sole_frame for f in frames])[:, mine].reshape(len(frames), -1, 3, 3)
         corners = (
             position[:, :, None, :2]
             + np.einsum("tsij,scj->tsci", rotation, self._corners_local[mine])[..., :2]

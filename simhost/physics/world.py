@@ -72,7 +72,7 @@ class Body:
     owns: Array  # (nbody,) bool: its bodies
     soles: tuple[int, ...]  # the sole geoms
     readings: Array  # (18,) sensordata: orientation (4), gyro, accelerometer, FSRs left, right
-    head_actuators: Array = field(default_factory=lambda: np.zeros(0, dtype=int))
+    head_actuators: tuple[int, ...] = ()
     angles: Array = field(default_factory=lambda: np.zeros(0, dtype=int))  # qpos, the head's
     clamped: int = 0
     fell_at_tick: int | None = None
@@ -167,7 +167,7 @@ class MujocoWorld:
                 + address("accelerometer", 3)
                 + [a for name in fsr for a in address(name, 1)]
             ),
-            head_actuators=np.array([m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS]),
+            head_actuators=tuple(m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS),
             angles=np.concatenate([qpos, head]),
         )
 
@@ -210,16 +210,15 @@ class MujocoWorld:
     ) -> None:
         """This tick's targets, clamped to the joints' limits: the servos move to them over the
         tick, from where the last tick left them (the head's servos: to its targets)."""
-        body = self.bodies[role]
-        self.data.ctrl[body.head_actuators] = [
-            min(max(angle, HEAD_LIMITS[joint][0]), HEAD_LIMITS[joint][1])
-            for joint, angle in zip(HEAD_JOINTS, head, strict=True)
-        ]
+        body, ctrl = self.bodies[role], self.data.ctrl
+        for actuator, joint, angle in zip(body.head_actuators, HEAD_JOINTS, head, strict=True):
+            low, high = HEAD_LIMITS[joint]
+            ctrl[actuator] = min(max(angle, low), high)
         target = np.asarray(positions, dtype=float)
         clipped = np.minimum(np.maximum(target, body.low), body.high)
         if float(np.abs(clipped - target).max()) > 1e-9:
             body.clamped += 1
-        start = self.data.ctrl[body.actuators]
+        start = ctrl[body.actuators]
         body.steps = start + self._fractions[:, None] * (clipped - start)
 
     def camera_shots(self, k: int, stamp: Callable[[], Header]) -> dict[str, Shot]:
