@@ -71,9 +71,10 @@ class Body:
     feet_ids: Array  # the same, as an index
     owns: Array  # (nbody,) bool: its bodies
     soles: tuple[int, ...]  # the sole geoms
-    readings: Array  # (18,) sensordata: orientation (4), gyro, accelerometer, FSRs left, right
+    readings: Array  # (18,) its sensordata: orientation 0–3, gyro 4–6, accelerometer 7–9,
+    # FSRs left 10–13 and right 14–17 (FSR_ORDER)
+    angles: Array  # (24,) its qpos: the joints (JOINT_ORDER), then the head's (HEAD_JOINTS)
     head_actuators: tuple[int, ...] = ()
-    angles: Array = field(default_factory=lambda: np.zeros(0, dtype=int))  # qpos, the head's
     clamped: int = 0
     fell_at_tick: int | None = None
     approach_error: tuple[float, float] | None = None  # m, rad from the grasp pose at the grasp
@@ -167,8 +168,8 @@ class MujocoWorld:
                 + address("accelerometer", 3)
                 + [a for name in fsr for a in address(name, 1)]
             ),
-            head_actuators=tuple(m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS),
             angles=np.concatenate([qpos, head]),
+            head_actuators=tuple(m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS),
         )
 
     # --- the hardware -------------------------------------------------------------------
@@ -176,8 +177,7 @@ class MujocoWorld:
         return self.bodies[role].pose
 
     def sensors(self, role: str, k: int, header: Header, sim_ns: int) -> Sensors:
-        """The robot's sensors now, read from MuJoCo's in one gather each (the joints', the
-        sensors')."""
+        """The robot's sensors now: one gather of its joints, one of its sensors (Body)."""
         body, d = self.bodies[role], self.data
         angles = d.qpos[body.angles].tolist()
         r = d.sensordata[body.readings].tolist()
