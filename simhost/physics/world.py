@@ -83,6 +83,44 @@ class Body:
     steps: Array | None = field(default=None, repr=False)  # (substeps, 22) the ramp
 
 
+def _body(m: mujoco.MjModel, d: mujoco.MjData, scenario: Scenario, role: str) -> Body:
+    """One robot's handles into the shared model, its joints put in their stance."""
+    names = [f"{role}_{j}" for j in JOINT_ORDER]
+    actuators = np.array([m.actuator(n).id for n in names])
+    qpos = np.array([m.joint(n).qposadr[0] for n in names])
+    joints = stance(scenario, role)
+    d.qpos[qpos] = joints
+    d.ctrl[actuators] = joints
+    head = np.array([m.joint(f"{role}_{j}").qposadr[0] for j in HEAD_JOINTS])
+
+    def address(sensor: str, size: int) -> list[int]:
+        start = int(m.sensor(f"{role}_{sensor}").adr[0])
+        return list(range(start, start + size))
+
+    fsr = [f"fsr_{side.value}_{c}" for side in Side for c in FSR_ORDER]
+    return Body(
+        role=role,
+        pose=robot_pose(scenario, role),
+        actuators=actuators,
+        qpos=qpos,
+        low=np.array([m.jnt_range[m.joint(n).id][0] for n in names]),
+        high=np.array([m.jnt_range[m.joint(n).id][1] for n in names]),
+        torso=m.body(f"{role}_torso").id,
+        feet=(m.body(f"{role}_left_foot").id, m.body(f"{role}_right_foot").id),
+        feet_ids=np.array([m.body(f"{role}_{s}_foot").id for s in ("left", "right")]),
+        owns=np.array([m.body(b).name.startswith(f"{role}_") for b in range(m.nbody)]),
+        soles=tuple(m.geom(f"{role}_{side.value}_sole").id for side in Side),
+        readings=np.array(
+            address("orientation", 4)
+            + address("gyro", 3)
+            + address("accelerometer", 3)
+            + [a for name in fsr for a in address(name, 1)]
+        ),
+        angles=np.concatenate([qpos, head]),
+        head_actuators=tuple(m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS),
+    )
+
+
 class MujocoWorld:
     """Both robots and the stretcher in MuJoCo (see the module docstring)."""
 
@@ -114,7 +152,7 @@ class MujocoWorld:
         self.ts_s = scenario.model.ts_s
         self.substeps = max(1, round(self.ts_s / TIMESTEP_S))
         self._fractions = (np.arange(self.substeps) + 1.0) / self.substeps  # of the ramp
-        self.bodies = {role: self._body(role) for role in ROLES}
+        self.bodies = {role: _body(m, self.data, scenario, role) for role in ROLES}
         self._gathers = (  # what a snapshot reads of both robots: torsos, feet, servos
             np.array([b.torso for b in self.bodies.values()]),
             np.concatenate([b.feet_ids for b in self.bodies.values()]),
@@ -133,44 +171,6 @@ class MujocoWorld:
         mujoco.mj_forward(m, self.data)
         for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the soles before tick 0
             mujoco.mj_step(m, self.data)
-
-    # --- building -----------------------------------------------------------------------
-    def _body(self, role: str) -> Body:
-        m, d = self.model, self.data
-        names = [f"{role}_{j}" for j in JOINT_ORDER]
-        actuators = np.array([m.actuator(n).id for n in names])
-        qpos = np.array([m.joint(n).qposadr[0] for n in names])
-        joints = stance(self.scenario, role)
-        d.qpos[qpos] = joints
-        d.ctrl[actuators] = joints
-        head = np.array([m.joint(f"{role}_{j}").qposadr[0] for j in HEAD_JOINTS])
-
-        def address(sensor: str, size: int) -> list[int]:
-            start = int(m.sensor(f"{role}_{sensor}").adr[0])
-            return list(range(start, start + size))
-
-        fsr = [f"fsr_{side.value}_{c}" for side in Side for c in FSR_ORDER]
-        return Body(
-            role=role,
-            pose=robot_pose(self.scenario, role),
-            actuators=actuators,
-            qpos=qpos,
-            low=np.array([m.jnt_range[m.joint(n).id][0] for n in names]),
-            high=np.array([m.jnt_range[m.joint(n).id][1] for n in names]),
-            torso=m.body(f"{role}_torso").id,
-            feet=(m.body(f"{role}_left_foot").id, m.body(f"{role}_right_foot").id),
-            feet_ids=np.array([m.body(f"{role}_{s}_foot").id for s in ("left", "right")]),
-            owns=np.array([m.body(b).name.startswith(f"{role}_") for b in range(m.nbody)]),
-            soles=tuple(m.geom(f"{role}_{side.value}_sole").id for side in Side),
-            readings=np.array(
-                address("orientation", 4)
-                + address("gyro", 3)
-                + address("accelerometer", 3)
-                + [a for name in fsr for a in address(name, 1)]
-            ),
-            angles=np.concatenate([qpos, head]),
-            head_actuators=tuple(m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS),
-        )
 
     # --- the hardware -------------------------------------------------------------------
     def pose(self, role: str) -> Pose2:
@@ -331,7 +331,7 @@ class MujocoWorld:
         robots = {}
         for i, (role, body) in enumerate(self.bodies.items()):
             tilt = self._tilt(z_axes[i])
-            self._see_fall(body, k, heights[i], tilt)
+            _see_fall(body, k, heights[i], tilt)
             robots[role] = RobotSnapshot(
                 com_m=coms[i, :2],
                 feet_m=ankles[2 * i : 2 * i + 2],
@@ -343,21 +343,6 @@ class MujocoWorld:
                 com_height_m=float(coms[i, 2]),
             )
         return robots
-
-    def _see_fall(self, body: Body, k: int, height_m: float, tilt_rad: float) -> None:
-        """A robot's fall, logged at its first tick: the torso too low or leaning too far."""
-        if body.fell_at_tick is None and (
-            height_m < FALL_TORSO_HEIGHT_M or tilt_rad > FALL_TILT_RAD
-        ):
-            body.fell_at_tick = k
-            log.error(
-                "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
-                body.role,
-                k,
-                height_m,
-                tilt_rad,
-                extra={"tick": k},
-            )
 
     def _tilt(self, z_axis: Array) -> float:
         """A body's lean (rad) from the true vertical, from its up axis in the floor's frame
@@ -407,3 +392,17 @@ class MujocoWorld:
         from simhost.scene import log_model
 
         log_model(recorder, self.model)
+
+
+def _see_fall(body: Body, k: int, height_m: float, tilt_rad: float) -> None:
+    """A robot's fall, logged at its first tick: the torso too low or leaning too far."""
+    if body.fell_at_tick is None and (height_m < FALL_TORSO_HEIGHT_M or tilt_rad > FALL_TILT_RAD):
+        body.fell_at_tick = k
+        log.error(
+            "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
+            body.role,
+            k,
+            height_m,
+            tilt_rad,
+            extra={"tick": k},
+        )
