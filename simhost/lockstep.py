@@ -96,6 +96,7 @@ class _RobotLink:
         self.states: Inbox[RobotState] = bus.inbox(keys.state(role), RobotState, 100_000)
         self.by_tick: dict[int, RobotState] = {}
         self.last: RobotState | None = None  # the state of the latest tick
+        self.finished_tick: int | None = None  # the first tick whose state says it finished
 
     def record(self, state: RobotState, now_tick: int, window: int) -> None:
         """A state that came while the world is at `now_tick`: each tick's first kept (a later
@@ -108,15 +109,20 @@ class _RobotLink:
             self.by_tick[state.tick] = state
             if self.last is None or state.tick > self.last.tick:
                 self.last = state
+            if state.finished and (self.finished_tick is None or state.tick < self.finished_tick):
+                self.finished_tick = state.tick
 
     def record_states(self, now_tick: int, window: int) -> None:
         """Every state already here."""
         for state in self.states.take_all():
             self.record(state, now_tick, window)
 
-    def finished(self) -> bool:
-        """The robot's last state says it finished the task."""
-        return self.last is not None and self.last.finished
+    def finished(self, by_tick: int | None = None) -> bool:
+        """A state of the robot's (of a tick ≤ `by_tick`, when given) says it finished the
+        task: a pipelined robot's state of the tick the world is about to step may already be
+        here, and the world steps that tick all the same."""
+        done = self.finished_tick
+        return done is not None and (by_tick is None or done <= by_tick)
 
 
 class LockstepLoop:
@@ -199,7 +205,7 @@ class LockstepLoop:
             if k > self.lead:  # a robot's first state is of the first tick it commands
                 self._await_states(k - 1)
                 profile.mark("waits")
-                if self._over():
+                if self._over(k - 1):
                     self._book(k - 1)
                     break
             if k == 1:
@@ -380,9 +386,11 @@ class LockstepLoop:
                 except TimeoutError:
                     return
 
-    def _over(self) -> bool:
-        """Both robots finished, stopped or gone."""
-        return all(not link.port.responsive or link.finished() for link in self.links.values())
+    def _over(self, stepped: int) -> bool:
+        """Both robots finished by the last tick stepped, stopped or gone."""
+        return all(
+            not link.port.responsive or link.finished(stepped) for link in self.links.values()
+        )
 
     # --- the end ---------------------------------------------------------------------------
     def _finish(self, stepped: int, loop_wall_s: float) -> dict[str, Any]:

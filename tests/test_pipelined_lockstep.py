@@ -191,3 +191,20 @@ def test_the_lipm_world_refuses_the_pipelined_lockstep(
         main(argv)
     assert exit_.value.code == 2
     assert "--pipelined needs --world mujoco" in capsys.readouterr().err
+
+
+def test_a_robots_finish_counts_from_the_tick_its_state_is_of() -> None:
+    """A pipelined robot's finished state of tick 10 may come while the world is about to step
+    tick 10: the world steps it (the robot finished by tick 10, not by 9)."""
+    from common.protocol.messages import RobotState
+    from simhost.lockstep import _RobotLink
+
+    link = _RobotLink(LocalBus().session(), RunKeys(RUN), "leader")
+    state = RobotState(
+        sender="leader", seq=1, sent_ns=0, tick=10, com_x=(0.0, 0.0, 0.0),
+        com_y=(0.0, 0.0, 0.0), zmp_measured=(0.0, 0.0), zmp_reference=(0.0, 0.0),
+        support="double", zmp_tick=9, finished=True,
+    )  # fmt: skip
+    link.record(state, now_tick=10, window=5)
+    assert not link.finished(9)
+    assert link.finished(10) and link.finished()
