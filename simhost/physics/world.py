@@ -71,18 +71,54 @@ class Body:
     feet_ids: Array  # the same, as an index
     owns: Array  # (nbody,) bool: its bodies
     soles: tuple[int, ...]  # the sole geoms
-    fsr: dict[Side, list[int]]
-    gyro: int
-    accelerometer: int
-    orientation: int
-    head_actuators: Array = field(default_factory=lambda: np.zeros(0, dtype=int))
-    head_qpos: Array = field(default_factory=lambda: np.zeros(0, dtype=int))
+    readings: Array  # (18,) its sensordata: orientation 0–3, gyro 4–6, accelerometer 7–9,
+    # FSRs left 10–13 and right 14–17 (FSR_ORDER)
+    angles: Array  # (24,) its qpos: the joints (JOINT_ORDER), then the head's (HEAD_JOINTS)
+    head_actuators: tuple[int, ...] = ()
     clamped: int = 0
     fell_at_tick: int | None = None
     approach_error: tuple[float, float] | None = None  # m, rad from the grasp pose at the grasp
     ramp_from: Array | None = None  # the servos' targets at the tick's start …
     ramp_to: Array | None = None  # … and at its end
     steps: Array | None = field(default=None, repr=False)  # (substeps, 22) the ramp
+
+
+def _body(m: mujoco.MjModel, d: mujoco.MjData, scenario: Scenario, role: str) -> Body:
+    """One robot's handles into the shared model, its joints put in their stance."""
+    names = [f"{role}_{j}" for j in JOINT_ORDER]
+    actuators = np.array([m.actuator(n).id for n in names])
+    qpos = np.array([m.joint(n).qposadr[0] for n in names])
+    joints = stance(scenario, role)
+    d.qpos[qpos] = joints
+    d.ctrl[actuators] = joints
+    head = np.array([m.joint(f"{role}_{j}").qposadr[0] for j in HEAD_JOINTS])
+
+    def address(sensor: str, size: int) -> list[int]:
+        start = int(m.sensor(f"{role}_{sensor}").adr[0])
+        return list(range(start, start + size))
+
+    fsr = [f"fsr_{side.value}_{c}" for side in Side for c in FSR_ORDER]
+    return Body(
+        role=role,
+        pose=robot_pose(scenario, role),
+        actuators=actuators,
+        qpos=qpos,
+        low=np.array([m.jnt_range[m.joint(n).id][0] for n in names]),
+        high=np.array([m.jnt_range[m.joint(n).id][1] for n in names]),
+        torso=m.body(f"{role}_torso").id,
+        feet=(m.body(f"{role}_left_foot").id, m.body(f"{role}_right_foot").id),
+        feet_ids=np.array([m.body(f"{role}_{s}_foot").id for s in ("left", "right")]),
+        owns=np.array([m.body(b).name.startswith(f"{role}_") for b in range(m.nbody)]),
+        soles=tuple(m.geom(f"{role}_{side.value}_sole").id for side in Side),
+        readings=np.array(
+            address("orientation", 4)
+            + address("gyro", 3)
+            + address("accelerometer", 3)
+            + [a for name in fsr for a in address(name, 1)]
+        ),
+        angles=np.concatenate([qpos, head]),
+        head_actuators=tuple(m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS),
+    )
 
 
 class MujocoWorld:
@@ -115,8 +151,13 @@ class MujocoWorld:
         self.tick = 0
         self.ts_s = scenario.model.ts_s
         self.substeps = max(1, round(self.ts_s / TIMESTEP_S))
-        self._fractions = (np.arange(self.substeps) + 1.0) / self.substeps
-        self.bodies = {role: self._body(role) for role in ROLES}
+        self._fractions = (np.arange(self.substeps) + 1.0) / self.substeps  # of the ramp
+        self.bodies = {role: _body(m, self.data, scenario, role) for role in ROLES}
+        self._gathers = (  # what a snapshot reads of both robots: torsos, feet, servos
+            np.array([b.torso for b in self.bodies.values()]),
+            np.concatenate([b.feet_ids for b in self.bodies.values()]),
+            np.concatenate([b.actuators for b in self.bodies.values()]),
+        )
         hz = scenario.world.camera_hz
         self.cameras = Cameras(m, ROLES, hz, self.ts_s) if hz > 0 else None
         self.body_names = [m.body(b).name for b in range(1, m.nbody)]
@@ -131,71 +172,37 @@ class MujocoWorld:
         for _ in range(round(SETTLE_S / TIMESTEP_S)):  # stand on the soles before tick 0
             mujoco.mj_step(m, self.data)
 
-    # --- building -----------------------------------------------------------------------
-    def _body(self, role: str) -> Body:
-        m, d = self.model, self.data
-        names = [f"{role}_{j}" for j in JOINT_ORDER]
-        actuators = np.array([m.actuator(n).id for n in names])
-        qpos = np.array([m.joint(n).qposadr[0] for n in names])
-        joints = stance(self.scenario, role)
-        d.qpos[qpos] = joints
-        d.ctrl[actuators] = joints
-        return Body(
-            role=role,
-            pose=robot_pose(self.scenario, role),
-            actuators=actuators,
-            qpos=qpos,
-            low=np.array([m.jnt_range[m.joint(n).id][0] for n in names]),
-            high=np.array([m.jnt_range[m.joint(n).id][1] for n in names]),
-            torso=m.body(f"{role}_torso").id,
-            feet=(m.body(f"{role}_left_foot").id, m.body(f"{role}_right_foot").id),
-            feet_ids=np.array([m.body(f"{role}_{s}_foot").id for s in ("left", "right")]),
-            owns=np.array([m.body(b).name.startswith(f"{role}_") for b in range(m.nbody)]),
-            soles=tuple(m.geom(f"{role}_{side.value}_sole").id for side in Side),
-            fsr={
-                side: [int(m.sensor(f"{role}_fsr_{side.value}_{c}").adr[0]) for c in FSR_ORDER]
-                for side in Side
-            },
-            gyro=int(m.sensor(f"{role}_gyro").adr[0]),
-            accelerometer=int(m.sensor(f"{role}_accelerometer").adr[0]),
-            orientation=int(m.sensor(f"{role}_orientation").adr[0]),
-            head_actuators=np.array([m.actuator(f"{role}_{j}").id for j in HEAD_JOINTS]),
-            head_qpos=np.array([m.joint(f"{role}_{j}").qposadr[0] for j in HEAD_JOINTS]),
-        )
-
     # --- the hardware -------------------------------------------------------------------
     def pose(self, role: str) -> Pose2:
         return self.bodies[role].pose
 
     def sensors(self, role: str, k: int, header: Header, sim_ns: int) -> Sensors:
+        """The robot's sensors now: one gather of its joints, one of its sensors (Body)."""
         body, d = self.bodies[role], self.data
-        q = d.qpos[body.qpos]
-        roll, pitch = imu_roll_pitch(
-            d.sensordata[body.orientation : body.orientation + 4], self.floor_rotation
-        )
-        noise = self.scenario.world.zmp_noise_std_m
-        forces = {
-            side: fsr_readings(
+        angles = d.qpos[body.angles].tolist()
+        r = d.sensordata[body.readings].tolist()
+        roll, pitch = imu_roll_pitch(r[0:4], self.floor_rotation)
+        noise, rng = self.scenario.world.zmp_noise_std_m, self.rngs[role]
+        left, right = (
+            fsr_readings(
                 side,
-                np.maximum(d.sensordata[body.fsr[side]], 0.0),
-                self.rngs[role].normal(0.0, noise, 2) if noise > 0 else None,
+                [max(f, 0.0) for f in r[start : start + 4]],
+                rng.normal(0.0, noise, 2) if noise > 0 else None,
             )
-            for side in Side
-        }
-        gyro = d.sensordata[body.gyro : body.gyro + 3]
-        accelerometer = d.sensordata[body.accelerometer : body.accelerometer + 3]
+            for side, start in ((Side.LEFT, 10), (Side.RIGHT, 14))
+        )
         return Sensors(
             **header,
             tick=k,
-            joint_angles=q.tolist(),
-            fsr_left=forces[Side.LEFT],
-            fsr_right=forces[Side.RIGHT],
-            gyro=tuple(gyro.tolist()),
-            accelerometer=tuple(accelerometer.tolist()),
+            joint_angles=angles[: len(JOINT_ORDER)],
+            fsr_left=left,
+            fsr_right=right,
+            gyro=(r[4], r[5], r[6]),
+            accelerometer=(r[7], r[8], r[9]),
             torso_angle=(roll, pitch),
             sim_ns=sim_ns,
             fsr_tick=k,
-            head_angles=(float(d.qpos[body.head_qpos[0]]), float(d.qpos[body.head_qpos[1]])),
+            head_angles=(angles[-2], angles[-1]),
         )
 
     def apply(
@@ -203,17 +210,16 @@ class MujocoWorld:
     ) -> None:
         """This tick's targets, clamped to the joints' limits: the servos move to them over the
         tick, from where the last tick left them (the head's servos: to its targets)."""
-        body = self.bodies[role]
-        self.data.ctrl[body.head_actuators] = [
-            min(max(angle, HEAD_LIMITS[joint][0]), HEAD_LIMITS[joint][1])
-            for joint, angle in zip(HEAD_JOINTS, head, strict=True)
-        ]
+        body, ctrl = self.bodies[role], self.data.ctrl
+        for actuator, joint, angle in zip(body.head_actuators, HEAD_JOINTS, head, strict=True):
+            low, high = HEAD_LIMITS[joint]
+            ctrl[actuator] = min(max(angle, low), high)
         target = np.asarray(positions, dtype=float)
         clipped = np.minimum(np.maximum(target, body.low), body.high)
         if float(np.abs(clipped - target).max()) > 1e-9:
             body.clamped += 1
-        start = self.data.ctrl[body.actuators]
-        body.steps = start + np.outer(self._fractions, clipped - start)
+        start = ctrl[body.actuators]
+        body.steps = start + self._fractions[:, None] * (clipped - start)
 
     def camera_shots(self, k: int, stamp: Callable[[], Header]) -> dict[str, Shot]:
         if self.cameras is None:
@@ -241,11 +247,13 @@ class MujocoWorld:
                 extra={"tick": self.tick},  # the run's event log puts it at its tick
             )
         pushed = self._push_forces(self.tick - 1)
-        ramps = [(b.actuators, b.steps) for b in self.bodies.values() if b.steps is not None]
         ctrl = self.data.ctrl
+        ramp = np.repeat(ctrl[None], self.substeps, axis=0)  # (substeps, nu) every servo's
+        for body in self.bodies.values():
+            if body.steps is not None:
+                ramp[:, body.actuators] = body.steps
         for step in range(self.substeps):
-            for actuators, steps in ramps:
-                ctrl[actuators] = steps[step]
+            ctrl[:] = ramp[step]
             mujoco.mj_step(self.model, self.data)
             if step == 0 and pushed:
                 self.data.xfrc_applied[:] = 0.0  # an impulse: one physics step long
@@ -296,32 +304,7 @@ class MujocoWorld:
         """What the tick left, copied cheaply (the contacts raw: PhysicsTrack derives from them
         at the run's end); a fall is seen, and logged, at its tick."""
         d = self.data
-        robots = {}
-        for role, body in self.bodies.items():
-            z_axis = d.xmat[body.torso, 2::3].copy()  # the rotation's third column
-            tilt = self._tilt(z_axis)
-            height = float(d.xpos[body.torso, 2])
-            if body.fell_at_tick is None and (height < FALL_TORSO_HEIGHT_M or tilt > FALL_TILT_RAD):
-                body.fell_at_tick = k
-                log.error(
-                    "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
-                    role,
-                    k,
-                    height,
-                    tilt,
-                    extra={"tick": k},
-                )
-            com = d.subtree_com[body.torso]
-            robots[role] = RobotSnapshot(
-                com_m=com[:2].copy(),
-                feet_m=d.xpos[body.feet_ids, :2].copy(),
-                feet_yaw_rad=np.arctan2(d.xmat[body.feet_ids, 3], d.xmat[body.feet_ids, 0]),
-                torso_z_axis=z_axis,
-                tilt_rad=tilt,
-                fell=body.fell_at_tick is not None,
-                joint_targets=d.ctrl[body.actuators],
-                com_height_m=float(com[2]),
-            )
+        robots = self._robots(k)
         forces = self.hands.forces()
         held = self.grasp and self.grasp_tick <= self.tick < self.release_tick
         stretcher = StretcherSnapshot(
@@ -334,6 +317,32 @@ class MujocoWorld:
         )
         poses = np.concatenate((d.xpos[1:], d.xquat[1:]), axis=1)
         return TickSnapshot(k, robots, stretcher, poses, self.contacts.read(d))
+
+    def _robots(self, k: int) -> dict[str, RobotSnapshot]:
+        """Each robot's body now, both robots' read in one gather per field."""
+        d, (torsos, feet, actuators) = self.data, self._gathers
+        z_axes = d.xmat[torsos, 2::3]  # (robots, 3) each torso rotation's third column
+        heights = d.xpos[torsos, 2].tolist()
+        coms = d.subtree_com[torsos]
+        ankles = d.xpos[feet, :2]  # (2 robots, 2): left, right per robot
+        rotations = d.xmat[feet]
+        yaws = np.arctan2(rotations[:, 3], rotations[:, 0])
+        targets = d.ctrl[actuators].reshape(len(torsos), -1)
+        robots = {}
+        for i, (role, body) in enumerate(self.bodies.items()):
+            tilt = self._tilt(z_axes[i])
+            _see_fall(body, k, heights[i], tilt)
+            robots[role] = RobotSnapshot(
+                com_m=coms[i, :2],
+                feet_m=ankles[2 * i : 2 * i + 2],
+                feet_yaw_rad=yaws[2 * i : 2 * i + 2],
+                torso_z_axis=z_axes[i],
+                tilt_rad=tilt,
+                fell=body.fell_at_tick is not None,
+                joint_targets=targets[i],
+                com_height_m=float(coms[i, 2]),
+            )
+        return robots
 
     def _tilt(self, z_axis: Array) -> float:
         """A body's lean (rad) from the true vertical, from its up axis in the floor's frame
@@ -383,3 +392,17 @@ class MujocoWorld:
         from simhost.scene import log_model
 
         log_model(recorder, self.model)
+
+
+def _see_fall(body: Body, k: int, height_m: float, tilt_rad: float) -> None:
+    """A robot's fall, logged at its first tick: the torso too low or leaning too far."""
+    if body.fell_at_tick is None and (height_m < FALL_TORSO_HEIGHT_M or tilt_rad > FALL_TILT_RAD):
+        body.fell_at_tick = k
+        log.error(
+            "the %s FELL at tick %d: torso at %.3f m, tilt %.2f rad",
+            body.role,
+            k,
+            height_m,
+            tilt_rad,
+            extra={"tick": k},
+        )
