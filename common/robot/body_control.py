@@ -37,6 +37,7 @@ from common.robot.nao import SIDES, Side
 from common.robot.odometry import FootOdometry
 from common.robot.stabiliser import Corrections, Stabiliser, StabiliserConfig
 from common.robot.state_message import robot_state
+from common.robot.touchdown import EarlyTouchdown
 from common.robot.zmp_estimate import ZmpEstimate
 from common.timing import TickProfile
 
@@ -96,6 +97,7 @@ class BodyControl:
         self._offsets: list[tuple[float, float, float]] = []  # the IK's last three offsets
         self._newton = whole_body.OffsetNewton()
         self.torso_yaw = whole_body.TorsoYaw()  # the yawed IK's warm start
+        self.touchdown = EarlyTouchdown()  # a swing foot held where it meets the floor
         odometry = stabiliser is not None and stabiliser.leg_odometry > 0
         self.odometry = FootOdometry() if odometry else None  # None: the plan's feet
         self._feet: dict[float, dict[Side, Array]] = {}  # feet(t) until the odometry moves
@@ -234,7 +236,8 @@ class BodyControl:
         """What the IK aims at for tick k+1: the CoM (x, y) and each ankle (x, y, z), with the
         stabiliser's corrections (also returned: the ankles' turns). In single support the
         swing foot rides the stance leg's measured error (`swing_sag_compensation`) and the
-        CoM moves laterally against it (`lateral_lag_feedback`)."""
+        CoM moves laterally against it (`lateral_lag_feedback`); a swing foot that meets the
+        floor before its plan lands it is held there (EarlyTouchdown)."""
         t_next = (k + 1) * self.model.ts_s
         planned = output.next_state(self.model)
         target = self._led(planned, output.jerk)[0]
@@ -254,6 +257,12 @@ class BodyControl:
             error = self._stance_error(swing.other)
             feet[swing] = feet[swing] + config.swing_sag_compensation * error
             target = target - np.array([0.0, config.lateral_lag_feedback * error[1]])
+        if swing is None:
+            self.touchdown.standing()
+        elif self.stabiliser is not None and self._sensors is not None:
+            fsr = self._sensors.fsr_left if swing is Side.LEFT else self._sensors.fsr_right
+            down = self.motion.swing_travel(t_next) >= 1.0
+            feet[swing] = self.touchdown.target(swing, feet[swing], sum(fsr), down)
         return target, feet, corrections
 
     def _led(self, planned: Array, jerk: Array) -> Array:
