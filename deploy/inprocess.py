@@ -105,17 +105,22 @@ def run_in_process(
             role, scenario, options, session, LockstepHardware(session, keys, role.name)
         )
         threads.append(_thread(role.name, partial(_closing, loop.run, session), results))
+    _start_and_join(threads)
+    world_session.close()
+    for name, value in results.items():
+        if isinstance(value, BaseException):
+            raise InProcessError(f"the {name} thread failed: {value!r}") from value
+    return InProcessResult(results["simhost"], {r.name: results[r.name] for r in roles})
+
+
+def _start_and_join(threads: list[threading.Thread]) -> None:
+    """Every thread started, then each waited for (InProcessError naming one that hangs)."""
     for thread in threads:
         thread.start()
     for thread in threads:
         thread.join(JOIN_TIMEOUT_S)
         if thread.is_alive():
             raise InProcessError(f"the {thread.name} thread did not end within {JOIN_TIMEOUT_S} s")
-    world_session.close()
-    for name, value in results.items():
-        if isinstance(value, BaseException):
-            raise InProcessError(f"the {name} thread failed: {value!r}") from value
-    return InProcessResult(results["simhost"], {r.name: results[r.name] for r in roles})
 
 
 def _closing(run: Callable[[], int], session: Any) -> int:

@@ -117,6 +117,33 @@ class _RobotLink:
         for state in self.states.take_all():
             self.record(state, now_tick, window)
 
+    def take(self, k: int) -> JointCommand | None:
+        """The robot's command of tick k among those already here."""
+        found = None
+        for command in self.commands.take_all():
+            if found is None and self.usable(command, k):
+                found = command
+        return found
+
+    def usable(self, command: JointCommand, k: int) -> bool:
+        """A command for tick k with every joint (others counted and dropped)."""
+        port = self.port
+        if command.tick != k:
+            if command.tick < k:
+                port.late += 1
+            return False
+        if len(command.positions) != len(JOINT_ORDER):
+            port.malformed += 1
+            log.error(
+                "tick %d: the %s sent %d joint targets, not %d: ignored",
+                k,
+                port.role,
+                len(command.positions),
+                len(JOINT_ORDER),
+            )
+            return False
+        return True
+
     def finished(self, by_tick: int | None = None) -> bool:
         """A state of the robot's (of a tick ≤ `by_tick`, when given) says it finished the
         task: a pipelined robot's state of the tick the world is about to step may already be
@@ -304,7 +331,7 @@ class LockstepLoop:
         if port.gone:
             port.responsive = False
         if not port.responsive:
-            command = self._take(link, k)
+            command = link.take(k)
             if command is not None:
                 port.responsive = True  # it came back
             return command
@@ -321,7 +348,7 @@ class LockstepLoop:
                 # tick (the same one again would be dropped as a replay)
                 link.sensors.put(msgspec.structs.replace(reading, **self.stamper.header()))
                 continue
-            if self._usable(link, command, k):
+            if link.usable(command, k):
                 return command
         port.responsive = False
         port.missed += 1
@@ -339,33 +366,6 @@ class LockstepLoop:
         say how many ticks were stepped so (it stops on reading it)."""
         port.held += 1
         self.world.hold(port.role)
-
-    def _take(self, link: _RobotLink, k: int) -> JointCommand | None:
-        """The robot's command of tick k among those already here."""
-        found = None
-        for command in link.commands.take_all():
-            if found is None and self._usable(link, command, k):
-                found = command
-        return found
-
-    def _usable(self, link: _RobotLink, command: JointCommand, k: int) -> bool:
-        """A command for tick k with every joint (others counted and dropped)."""
-        port = link.port
-        if command.tick != k:
-            if command.tick < k:
-                port.late += 1
-            return False
-        if len(command.positions) != len(JOINT_ORDER):
-            port.malformed += 1
-            log.error(
-                "tick %d: the %s sent %d joint targets, not %d: ignored",
-                k,
-                port.role,
-                len(command.positions),
-                len(JOINT_ORDER),
-            )
-            return False
-        return True
 
     def _apply(self, link: _RobotLink, command: JointCommand) -> None:
         self.world.apply(link.port.role, command.positions, command.head)

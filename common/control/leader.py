@@ -2,8 +2,17 @@
 
 from __future__ import annotations
 
-from common.control.controller import ControlOutput, LeaderSample, PreviewController
-from common.control.preview import Measurement
+import numpy as np
+
+from common.control.controller import (
+    ControlOutput,
+    LawOptions,
+    LeaderSample,
+    PreviewController,
+    TickController,
+)
+from common.control.lipm import Array, CartTableModel
+from common.control.preview import LoopMode, Measurement, ReferenceTrack
 
 
 class LeaderController(PreviewController):
@@ -21,3 +30,25 @@ class LeaderController(PreviewController):
         self, k: int, measured: Measurement | None, leader: LeaderSample | None
     ) -> ControlOutput:
         return self.step(k, measured)
+
+
+def after_stop_tracker(
+    controller: TickController,
+    model: CartTableModel,
+    samples: Array,
+    first_tick: int,
+    state: Array,
+) -> TickController:
+    """After a safety stop: Eq. 13 on the robot's own (stopped) walk's ZMP `samples` from
+    `first_tick` on, the cumulative error kept (bumpless). A leader's controller takes them as
+    its reference's tail; a follower's is replaced by a leader's controller that shares its
+    law and error share (no multibody offset: that was planned for the walk that stopped)."""
+    law = controller.law
+    if isinstance(controller, LeaderController):
+        controller.reference.replace_from(first_tick, samples)
+        return controller
+    own = ReferenceTrack(np.asarray(samples), law.gains.preview_steps, first_tick=first_tick)
+    share = getattr(controller, "options", LawOptions()).error_share
+    replacement = LeaderController(model, law.gains, own, LoopMode.CLOSED, state, LawOptions(share))
+    replacement.law = law  # the cumulative sum carries on (bumpless)
+    return replacement

@@ -9,15 +9,15 @@ for the sensed angles, one per IK round, one for the targets sent.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from common.control.controller import ControlOutput, LawOptions, LeaderSample, TickController
-from common.control.leader import LeaderController
+from common.control.controller import ControlOutput, LeaderSample, TickController
+from common.control.leader import after_stop_tracker
 from common.control.lipm import Array, CartTableModel, rest_state
-from common.control.preview import LoopMode, Measurement, ReferenceTrack
-from common.protocol.codec import Header
-from common.protocol.messages import RobotState, Sensors
+from common.control.preview import Measurement
+from common.protocol.messages import Sensors
 from common.robot import whole_body
 from common.robot.body import CoMObserver
 from common.robot.body_estimates import (
@@ -36,7 +36,6 @@ from common.robot.motion import Motion
 from common.robot.nao import SIDES, Side
 from common.robot.odometry import FootOdometry
 from common.robot.stabiliser import Corrections, Stabiliser, StabiliserConfig
-from common.robot.state_message import robot_state
 from common.robot.touchdown import EarlyTouchdown
 from common.robot.zmp_estimate import ZmpEstimate
 from common.timing import TickProfile
@@ -220,22 +219,11 @@ class BodyControl:
             self._com_in_torso = offset
             self._offsets = [*self._offsets[-2:], offset]
         except KinematicsError as exc:
-            self.ik_failure = (
-                f"{exc} (CoM target {np.round(target * 1e3, 1).tolist()} mm, feet "
-                + ", ".join(
-                    f"{side.value} {np.round(xyz * 1e3, 1).tolist()}" for side, xyz in feet.items()
-                )
-                + f" mm, {self.motion.support(t_next)} support)"
-            )
+            self.ik_failure = _unreachable(exc, target, feet, self.motion.support(t_next))
             if self.last_targets is None:
                 raise
             return self.last_targets
-        if corrections is not None:
-            for side in SIDES:
-                pitch, roll = corrections.ankle_rad[side].tolist()
-                angles = legs[side]
-                legs[side] = (*angles[:4], angles[4] + pitch, angles[5] + roll)
-        targets = whole_body.joined(legs, arms)
+        targets = whole_body.joined(_ankles_turned(legs, corrections), arms)
         self.targets_before, self.last_targets = self.last_targets, targets
         self.sent, self.sent_before = self.sent_before, self.sent
         self.sent.send(targets)
@@ -379,27 +367,32 @@ class BodyControl:
         self._feet.clear()
         self.track_own_stop(k, horizon_ticks=round(STOP_HORIZON_S / self.model.ts_s))
 
-    def state_message(
-        self, k: int, header: Header, result: TickResult, stopping: bool, done: bool
-    ) -> RobotState:
-        """This tick's RobotState (common/robot/state_message.py)."""
-        support = self.motion.support(k * self.model.ts_s)
-        return robot_state(k, header, result, self.observer.state, support, stopping, done)
-
     def track_own_stop(self, k: int, horizon_ticks: int) -> None:
         """After a stop: track this robot's own (stopped) walk with Eq. 13, keeping the
-        cumulative error (bumpless)."""
-        ticks = np.arange(k, k + horizon_ticks)
-        samples = self.motion.zmp_reference(ticks, self.model.ts_s)
-        law = self.controller.law
-        if isinstance(self.controller, LeaderController):
-            self.controller.reference.replace_from(k, samples)
-            return
-        own = ReferenceTrack(samples, law.gains.preview_steps, first_tick=k)
-        # the same error share; no multibody offset: it was planned for the walk that stopped
-        share = getattr(self.controller, "options", LawOptions()).error_share
-        replacement = LeaderController(
-            self.model, law.gains, own, LoopMode.CLOSED, self.observer.state, LawOptions(share)
-        )
-        replacement.law = law  # the cumulative sum carries on (bumpless)
-        self.controller = replacement
+        cumulative error (bumpless; common/control/leader.py after_stop_tracker)."""
+        samples = self.motion.zmp_reference(np.arange(k, k + horizon_ticks), self.model.ts_s)
+        state = self.observer.state
+        self.controller = after_stop_tracker(self.controller, self.model, samples, k, state)
+
+
+def _unreachable(exc: KinematicsError, target: Array, feet: dict[Side, Array], support: str) -> str:
+    """Why the legs cannot reach their targets, with the targets (mm)."""
+    placed = ", ".join(
+        f"{side.value} {np.round(xyz * 1e3, 1).tolist()}" for side, xyz in feet.items()
+    )
+    return (
+        f"{exc} (CoM target {np.round(target * 1e3, 1).tolist()} mm, feet {placed} mm, "
+        f"{support} support)"
+    )
+
+
+def _ankles_turned(legs: dict[Side, Any], corrections: Corrections | None) -> dict[Side, Any]:
+    """Each leg's ankle pitch and roll turned by the stabiliser's corrections (none: as is)."""
+    if corrections is None:
+        return legs
+    turned = dict(legs)
+    for side in SIDES:
+        pitch, roll = corrections.ankle_rad[side].tolist()
+        angles = legs[side]
+        turned[side] = (*angles[:4], angles[4] + pitch, angles[5] + roll)
+    return turned

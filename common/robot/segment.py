@@ -22,6 +22,7 @@ from common.protocol.codec import Header
 from common.protocol.messages import RobotState, Sensors
 from common.robot.assembly import build_body, own_walk_controller
 from common.robot.body_control import BodyControl, TickResult
+from common.robot.state_message import robot_state
 from common.robot.task import task_actions
 from common.scenario import Scenario
 from common.scenario.schema import TaskSettings
@@ -107,7 +108,11 @@ class Segment:
     def state_message(
         self, k: int, header: Header, result: TickResult, stopping: bool, done: bool
     ) -> RobotState:
-        state = self.body.state_message(k - self.first_tick, header, result, stopping, done)
+        """This tick's RobotState (common/robot/state_message.py), of the run's tick k."""
+        body = self.body
+        own = k - self.first_tick
+        support = body.motion.support(own * body.model.ts_s)
+        state = robot_state(own, header, result, body.observer.state, support, stopping, done)
         if self.first_tick == 0:
             return state
         return msgspec.structs.replace(state, tick=k, zmp_tick=result.zmp_tick)
