@@ -86,6 +86,16 @@ def _add_process_options(p: argparse.ArgumentParser, default_mode: str = "peer")
     p.add_argument("--rerun-dir", metavar="DIR", help="where --rerun save writes (runs/<run>)")
 
 
+def _add_pipelined(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--pipelined",
+        action="store_true",
+        help="a tick's commands answer the previous tick's sensors (NAO's DCM applies a "
+        "cycle's commands at the next cycle): the world steps while the robots compute, a "
+        "faster run with a tick more delay in every feedback (MuJoCo only; docs/decisions)",
+    )
+
+
 def _add_link_impairments(p: argparse.ArgumentParser) -> None:
     """The leader → follower link's injected impairments (the scenario's, overridden)."""
     p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
@@ -183,13 +193,7 @@ def _add_simhost(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "--friction", type=float, help="floor friction coefficient (default: the scenario's)"
     )
     p.add_argument("--real-time", action="store_true", help="pace the ticks to the wall clock")
-    p.add_argument(
-        "--pipelined",
-        action="store_true",
-        help="a tick's commands answer the previous tick's sensors (NAO's DCM applies a "
-        "cycle's commands at the next cycle): the world steps while the robots compute, a "
-        "faster run with a tick more delay in every feedback (docs/decisions)",
-    )
+    _add_pipelined(p)
     p.add_argument(
         "--start-wait",
         type=_seconds,
@@ -257,13 +261,7 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="the robots' sole-sensor stabiliser (default: on in MuJoCo, else the scenario's)",
     )
     p.add_argument("--real-time", action="store_true", help="pace the world to the wall clock")
-    p.add_argument(
-        "--pipelined",
-        action="store_true",
-        help="a tick's commands answer the previous tick's sensors (NAO's DCM applies a "
-        "cycle's commands at the next cycle): the world steps while the robots compute, a "
-        "faster run with a tick more delay in every feedback (docs/decisions)",
-    )
+    _add_pipelined(p)
     _add_rerun(
         p,
         "save runs/<id>/run.rrd (default); spawn: also open a viewer (beside this interpreter, "
