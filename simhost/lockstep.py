@@ -29,6 +29,7 @@ from typing import Any
 import msgspec
 
 from common.clock import Timebase
+from common.collector import settle_for_ticks
 from common.events import Ready, Summary, emit
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
@@ -225,6 +226,7 @@ class LockstepLoop:
         previous: dict[str, Sensors] = {}  # the sensors a pipelined tick's commands answer
         first: dict[str, JointCommand | None] = {}  # a pipelined run's commands of tick 1
         stall = _StallDump(len(self.links))
+        settle_for_ticks()
         for k in range(self.max_ticks):
             self.tick = k
             profile.tick()

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from common.clock import SimClock, Timebase, from_datetime
+from common.collector import settle_for_ticks
 from common.control.controller import LeaderSample
 from common.control.gains import ControllerKind
 from common.events import ActionFired, Event, PlanAgreed, Standing, Stopping, Summary, emit
@@ -236,6 +237,7 @@ class RobotLoop:
         # no sample beyond this tick can be genuine: the plan's end, a stop's longest, a window
         self.final_tick = self.time.tick_at(end_ns) + GIVE_UP_TICKS + safety.tick_window
         last_tick = last_k = -1  # the last sample's tick, the last command's
+        settle_for_ticks()
         while True:
             profile.tick()
             profile.mark("other")
