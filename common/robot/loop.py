@@ -247,9 +247,7 @@ class RobotLoop:
             if reading is None:
                 return self._world_gone(last_tick, feed, body)
             k = self.tick = reading.tick + reading.command_lead  # the command's tick
-            if last_tick < 0:
-                last_k = k - 1
-            missed = k - last_k - 1  # ticks the world stepped without us
+            missed = 0 if last_tick < 0 else k - last_k - 1  # ticks stepped without us
             last_tick, last_k = reading.tick, k
             lead_ns = reading.command_lead * self.ts_ns
             self.clock.advance_to(max(self.clock.now_ns(), reading.sim_ns + lead_ns))
