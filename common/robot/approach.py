@@ -18,7 +18,7 @@ from __future__ import annotations
 import enum
 import logging
 import math
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor, wait
 from typing import cast
 
 import numpy as np
@@ -45,6 +45,7 @@ log = logging.getLogger("tandem.approach")
 
 SEARCH_YAWS_RAD = (0.0, 0.55, -0.55)  # the head's yaws of a search, in turn
 BUILD_S = 1.0  # a walk starts this long after it is planned, or once its body is built
+BUILD_WAIT_S = 1.5  # wall: that tick's wait for a body still building ([safety] command: 2 s)
 HEAD_RATE_RADPS = 0.5  # the head turns no faster
 HEAD_SETTLE_S = 0.5  # after the head has come to its gaze, this long before a frame counts
 STAND_SETTLE_S = 0.5  # after a walk's last step, this long before a look
@@ -217,11 +218,18 @@ class ApproachDriver:
         return walk_segment(self.scenario, self.role, 0, steps, self.kind, self.physical)
 
     def _start_walk(self, k: int) -> None:
-        """The planned walk starts at the first tick, BUILD_S after it was planned, at which
-        its body is ready (a tick never waits for it), taking over from the one standing."""
+        """The planned walk starts BUILD_S after it was planned, taking over from the one
+        standing: that tick waits up to BUILD_WAIT_S (wall) for a body still being built, so
+        that the start is the same in every run (a tick's wait stays within the peer's and
+        the world's patience); on a machine slower than that, at the first tick after it is
+        built."""
         assert self._next is not None
         earliest, build = self._next
-        if k < earliest or not build.done():
+        if k < earliest:
+            return
+        if k == earliest:
+            wait([build], timeout=BUILD_WAIT_S)  # a build that failed is told below
+        if not build.done():
             return
         self._next = None
         try:
