@@ -174,10 +174,9 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
     lifted, within 5° of level, the hands never pull or push it with more than 5 N, and it
     ends level on the stands where the walk ends; both robots' measured (FSR) ZMP stays
     inside the soles' true support polygon; both robots' are within 1 cm of their references
-    in steady state and 1.5 cm in mid single support (11.6 and 13.4 mm in x here: the
-    scenario's CoM heights, 2 and 1 cm above the model's, act in MuJoCo; issue 17 holds them
-    to 1 cm); the pair within 7 mm in x and 4 mm in y (docs/experiments.md: x is not yet the
-    paper's 4 mm).
+    in steady state and in mid single support (5.7 and 4.7 mm in x here, the scenario's CoM
+    heights 2 and 1 cm above the model's); the pair within the paper's 4 mm in x and y (3.3 /
+    1.1 mm here; docs/physics.md).
     Every process saves its view of the run; merged with `rerun rrd merge` and read back with
     Rerun's own reader, the recording holds both robots' bodies, the stretcher and the metric
     series."""
@@ -199,9 +198,9 @@ async def test_the_stretcher_is_carried_in_mujoco_physics_and_recorded(tmp_path:
         steady = report[role]["zmp_steady_max_m"]
         assert steady["x"] <= 0.01 and steady["y"] <= 0.01, (role, steady)
         mid_single = report[role]["zmp_mid_single_support_max_m"]
-        assert mid_single["x"] <= 0.015 and mid_single["y"] <= 0.01, (role, mid_single)
-    pair = report["pair"]["displacement_error_max_m"]  # 5.8 / 1.2 mm here: x not yet 4 mm
-    assert pair["x"] <= 0.007 and pair["y"] <= 0.004, pair
+        assert mid_single["x"] <= 0.01 and mid_single["y"] <= 0.01, (role, mid_single)
+    pair = report["pair"]["displacement_error_max_m"]
+    assert pair["x"] <= 0.004 and pair["y"] <= 0.004, pair
     for role in ("leader", "follower"):  # the measured ZMP inside the soles' true support
         support = report["support"][role]
         assert support["zmp_outside_ticks"] == 0 and support["zmp_min_margin_m"] > 0, support

@@ -82,7 +82,7 @@ async def test_the_suite_in_mujoco_reports_the_stretcher_and_both_laws(tmp_path:
     stretcher's internal force and tilt are in the row and the table; each robot's
     steady-state ZMP within 1 cm; the leader's steady x error at least 2× smaller with the
     cumulative error than without, and the report's bias check says so for both robots (the
-    follower's does not hold yet: 8.3 against 6.5 mm, docs/experiments.md); the worst runs'
+    follower's 2× does not hold yet: 3.9 against 6.7 mm, docs/physics.md); the worst runs'
     figures drawn on request into their directories; the velocity split by phase."""
     directory = tmp_path / "suite"
     directory.mkdir()
