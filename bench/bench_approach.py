@@ -82,6 +82,12 @@ def main() -> None:
     args.runs_dir.mkdir(parents=True, exist_ok=True)
     seeds = _seeds(args.seeds)
     if not args.table_only:
+        done = [s for s in seeds if (args.runs_dir / f"approach-s{s}").exists()]
+        if done:  # the demo would refuse the run id, and the table show the old run
+            raise SystemExit(
+                f"{args.runs_dir} already holds runs of seeds {done}: give another --runs-dir, "
+                "or --table-only to tabulate them"
+            )
         for seed in seeds:
             run_seed(seed, args.scenario, args.runs_dir)
     print("| seed | leader start | leader at the grasp | follower start | follower at the grasp"
