@@ -374,19 +374,24 @@ class LockstepLoop:
         link.port.last_command_tick = command.tick
 
     def _await_states(self, k: int) -> None:
-        """The robots' states of tick k: they leave just after the commands, so they are here
-        or about to be (waiting up to STATE_WAIT_S wall for stragglers)."""
-        give_up = time.monotonic() + STATE_WAIT_S
+        """The robots' states of tick k: each leaves just after its command, so it is here or
+        on its way. A robot whose command of tick k came is waited for as for a command (a
+        loaded machine cannot make the run's books, or its end, a tick different); one whose
+        command did not, up to STATE_WAIT_S (wall)."""
+        start = time.monotonic()
         for link in self.links.values():
             link.record_states(k, self.window)
-            while k not in link.by_tick and link.port.responsive:
+            port = link.port
+            commanded = port.last_command_tick == k
+            give_up = start + (self.command_timeout_s if commanded else STATE_WAIT_S)
+            while k not in link.by_tick and port.responsive and not port.gone:
                 remaining = give_up - time.monotonic()
                 if remaining <= 0:
-                    return
+                    break
                 try:
                     link.record(link.states.get(remaining), k, self.window)
                 except TimeoutError:
-                    return
+                    break
 
     def _over(self, stepped: int) -> bool:
         """Both robots finished by the last tick stepped, stopped or gone."""

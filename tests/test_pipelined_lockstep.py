@@ -5,11 +5,12 @@ answer the world waits for."""
 from __future__ import annotations
 
 import threading
+import time
 
 import pytest
 
 from common.protocol.keys import RunKeys
-from common.protocol.messages import JointCommand, Sensors
+from common.protocol.messages import JointCommand, RobotState, Sensors
 from common.robot.hardware import LockstepHardware
 from common.robot.nao import JOINT_ORDER, Side
 from common.robot.stabiliser import Stabiliser, StabiliserConfig
@@ -104,10 +105,20 @@ def test_a_world_that_moved_on_is_answered_at_its_tick(
     assert (sample.tick, sample.command_lead, hardware.skipped) == (4, 1, 3)
 
 
-def _robot(bus: LocalBus, role: str, joints: list[float], done: threading.Event) -> None:
+def _robot(
+    bus: LocalBus,
+    role: str,
+    joints: list[float],
+    done: threading.Event,
+    finish_at: int | None = None,
+    state_delay_s: float = 0.0,
+) -> None:
     """A robot that answers each sample at once, its head's yaw saying which tick it answers
-    (1 mrad a tick)."""
-    hardware = LockstepHardware(bus.session(), RunKeys(RUN), role)
+    (1 mrad a tick), its state after its command (`state_delay_s` later); at `finish_at` its
+    state says it finished, and it leaves."""
+    session = bus.session()
+    hardware = LockstepHardware(session, RunKeys(RUN), role)
+    states = session.publisher(RunKeys(RUN).state(role))
     after = -1
     while not done.is_set():
         sample = hardware.read(after, 0.1, LAST_TICK)
@@ -121,6 +132,10 @@ def _robot(bus: LocalBus, role: str, joints: list[float], done: threading.Event)
                 head=(sample.tick * 1e-3, 0.0),
             )
         )  # fmt: skip
+        time.sleep(state_delay_s)
+        states.put(_state(role, tick, finished=tick == finish_at))
+        if tick == finish_at:
+            return
 
 
 def test_each_pipelined_tick_steps_on_the_previous_ticks_answer(paper: Scenario) -> None:
@@ -193,18 +208,48 @@ def test_the_lipm_world_refuses_the_pipelined_lockstep(
     assert "--pipelined needs --world mujoco" in capsys.readouterr().err
 
 
+def _state(role: str, tick: int, finished: bool = False) -> RobotState:
+    return RobotState(
+        sender=role, seq=tick + 1, sent_ns=0, tick=tick, com_x=(0.0, 0.0, 0.0),
+        com_y=(0.0, 0.0, 0.0), zmp_measured=(0.0, 0.0), zmp_reference=(0.0, 0.0),
+        support="double", zmp_tick=tick, finished=finished,
+    )  # fmt: skip
+
+
 def test_a_robots_finish_counts_from_the_tick_its_state_is_of() -> None:
     """A pipelined robot's finished state of tick 10 may come while the world is about to step
     tick 10: the world steps it (the robot finished by tick 10, not by 9)."""
-    from common.protocol.messages import RobotState
     from simhost.lockstep import _RobotLink
 
     link = _RobotLink(LocalBus().session(), RunKeys(RUN), "leader")
-    state = RobotState(
-        sender="leader", seq=1, sent_ns=0, tick=10, com_x=(0.0, 0.0, 0.0),
-        com_y=(0.0, 0.0, 0.0), zmp_measured=(0.0, 0.0), zmp_reference=(0.0, 0.0),
-        support="double", zmp_tick=9, finished=True,
-    )  # fmt: skip
-    link.record(state, now_tick=10, window=5)
+    link.record(_state("leader", 10, finished=True), now_tick=10, window=5)
     assert not link.finished(9)
     assert link.finished(10) and link.finished()
+
+
+@pytest.mark.parametrize("pipelined", [False, True])
+def test_a_late_state_does_not_move_the_runs_end(paper: Scenario, pipelined: bool) -> None:
+    """Both robots finish at tick 12; their states come 0.2 s after their commands (a loaded
+    machine): the world still ends after stepping tick 12, as it does when they come at once."""
+    ticks = []
+    for delay_s in (0.0, 0.2):
+        world = LipmWorld(paper, drawn=False)
+        bus = LocalBus()
+        options = LockstepOptions(RUN, max_sim_s=1.0, pipelined=pipelined)
+        loop = LockstepLoop(world, bus.session(), options, [])
+        done = threading.Event()
+        robots = [
+            threading.Thread(
+                target=_robot, args=(bus, r, list(world.bodies[r].joints), done, 12, delay_s)
+            )
+            for r in ("leader", "follower")
+        ]
+        for robot in robots:
+            robot.start()
+        try:
+            ticks.append(loop.run()["ticks"])
+        finally:
+            done.set()
+            for robot in robots:
+                robot.join(5)
+    assert ticks[0] == ticks[1] == 13
