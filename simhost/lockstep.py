@@ -145,6 +145,25 @@ class _RobotLink:
             return False
         return True
 
+    def next_state(self, now_tick: int, window: int, wait_s: float) -> bool:
+        """One more of the robot's states recorded, waiting up to wait_s; False if none came."""
+        try:
+            self.record(self.states.get(wait_s), now_tick, window)
+        except TimeoutError:
+            return False
+        return True
+
+    def state_missed(self, k: int, timeout_s: float) -> None:
+        """Its command of tick k came, its state did not: not waited for any more."""
+        self.port.responsive = False
+        log.error(
+            "tick %d: the %s's command came but not its state within %.1f s (wall); holding "
+            "its commands from now: is it running?",
+            k,
+            self.port.role,
+            timeout_s,
+        )
+
     def finished(self, by_tick: int | None = None) -> bool:
         """A state of the robot's (of a tick ≤ `by_tick`, when given) says it finished the
         task: a pipelined robot's state of the tick the world is about to step may already be
@@ -376,8 +395,9 @@ class LockstepLoop:
     def _await_states(self, k: int) -> None:
         """The robots' states of tick k: each leaves just after its command, so it is here or
         on its way. A robot whose command of tick k came is waited for as for a command (a
-        loaded machine cannot make the run's books, or its end, a tick different); one whose
-        command did not, up to STATE_WAIT_S (wall)."""
+        loaded machine cannot make the run's books, or its end, a tick different), and one
+        silent that long is not waited for again, as after a missed command (its wait counts
+        against the same timeout); one whose command did not come, up to STATE_WAIT_S."""
         start = time.monotonic()
         for link in self.links.values():
             link.record_states(k, self.window)
@@ -386,11 +406,9 @@ class LockstepLoop:
             give_up = start + (self.command_timeout_s if commanded else STATE_WAIT_S)
             while k not in link.by_tick and port.responsive and not port.gone:
                 remaining = give_up - time.monotonic()
-                if remaining <= 0:
-                    break
-                try:
-                    link.record(link.states.get(remaining), k, self.window)
-                except TimeoutError:
+                if remaining <= 0 or not link.next_state(k, self.window, remaining):
+                    if commanded:
+                        link.state_missed(k, self.command_timeout_s)
                     break
 
     def _over(self, stepped: int) -> bool:

@@ -112,10 +112,11 @@ def _robot(
     done: threading.Event,
     finish_at: int | None = None,
     state_delay_s: float = 0.0,
+    mute_at: int | None = None,
 ) -> None:
     """A robot that answers each sample at once, its head's yaw saying which tick it answers
     (1 mrad a tick), its state after its command (`state_delay_s` later); at `finish_at` its
-    state says it finished, and it leaves."""
+    state says it finished, and it leaves; at `mute_at` it leaves before its state."""
     session = bus.session()
     hardware = LockstepHardware(session, RunKeys(RUN), role)
     states = session.publisher(RunKeys(RUN).state(role))
@@ -132,6 +133,8 @@ def _robot(
                 head=(sample.tick * 1e-3, 0.0),
             )
         )  # fmt: skip
+        if tick == mute_at:  # a robot stuck between its command and its state
+            return
         time.sleep(state_delay_s)
         states.put(_state(role, tick, finished=tick == finish_at))
         if tick == finish_at:
@@ -253,3 +256,34 @@ def test_a_late_state_does_not_move_the_runs_end(paper: Scenario, pipelined: boo
             for robot in robots:
                 robot.join(5)
     assert ticks[0] == ticks[1] == 13
+
+
+def test_a_robot_silent_after_its_command_is_held_like_one_that_missed_it(
+    paper: Scenario,
+) -> None:
+    """The leader sends its command of tick 8 but never its state: the world waits for that
+    state as for a command (0.3 s here), then holds the leader's commands without waiting for
+    them again, and steps on with the follower to the run's end."""
+    world = LipmWorld(paper, drawn=False)
+    bus = LocalBus()
+    options = LockstepOptions(RUN, max_sim_s=0.3, command_timeout_s=0.3)
+    loop = LockstepLoop(world, bus.session(), options, [])
+    done = threading.Event()
+    joints = {r: list(world.bodies[r].joints) for r in ("leader", "follower")}
+    robots = [
+        threading.Thread(target=_robot, args=(bus, "leader", joints["leader"], done, None, 0.0, 8)),
+        threading.Thread(target=_robot, args=(bus, "follower", joints["follower"], done)),
+    ]
+    for robot in robots:
+        robot.start()
+    try:
+        metrics = loop.run()
+    finally:
+        done.set()
+        for robot in robots:
+            robot.join(5)
+    assert metrics["ticks"] == 30
+    leader, follower = metrics["robots"]["leader"], metrics["robots"]["follower"]
+    assert not leader["responsive"] and leader["last_command_tick"] == 8
+    assert leader["missed_ticks"] == 0  # the state's wait ended it, no command's wait after
+    assert follower["responsive"] and follower["last_command_tick"] == 29
