@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import threading
 import time
+from typing import Any
 
 import pytest
 
@@ -141,6 +142,31 @@ def _robot(
             return
 
 
+def _run_with_robots(
+    world: LipmWorld, bus: LocalBus, options: LockstepOptions, **kwargs: dict[str, Any]
+) -> dict[str, Any]:
+    """The world's lockstep run with a fake robot (_robot) per role, each given its own
+    keyword arguments (`kwargs[role]`); the world's metrics."""
+    loop = LockstepLoop(world, bus.session(), options, [])
+    done = threading.Event()
+    robots = [
+        threading.Thread(
+            target=_robot,
+            args=(bus, role, list(world.bodies[role].joints), done),
+            kwargs=kwargs.get(role, {}),
+        )
+        for role in ("leader", "follower")
+    ]
+    for robot in robots:
+        robot.start()
+    try:
+        return loop.run()
+    finally:
+        done.set()
+        for robot in robots:
+            robot.join(5)
+
+
 def test_each_pipelined_tick_steps_on_the_previous_ticks_answer(paper: Scenario) -> None:
     """The LIPM world in a pipelined lockstep, two robots answering at once: tick 0 steps on
     the initial targets, each tick k ≥ 1 on the command answering the sensors of k − 1; no
@@ -148,29 +174,23 @@ def test_each_pipelined_tick_steps_on_the_previous_ticks_answer(paper: Scenario)
     world = LipmWorld(paper, drawn=False)
     applied: list[tuple[str, int, int]] = []  # (robot, world tick, tick answered)
     apply = world.apply
+    ticks = {"tick": 0}  # the ticks stepped so far: the tick a command is applied at
 
     def recording(role: str, positions: list[float], head: tuple[float, float]) -> None:
-        applied.append((role, loop.tick, round(head[0] * 1e3)))
+        applied.append((role, ticks["tick"], round(head[0] * 1e3)))
         apply(role, positions, head)
 
     world.apply = recording  # type: ignore[method-assign]
-    bus = LocalBus()
-    loop = LockstepLoop(
-        world, bus.session(), LockstepOptions(RUN, max_sim_s=0.2, pipelined=True), []
+    tick_of = world.advance
+
+    def advancing() -> None:
+        ticks["tick"] += 1
+        tick_of()
+
+    world.advance = advancing  # type: ignore[method-assign]
+    metrics = _run_with_robots(
+        world, LocalBus(), LockstepOptions(RUN, max_sim_s=0.2, pipelined=True)
     )
-    done = threading.Event()
-    robots = [
-        threading.Thread(target=_robot, args=(bus, r, list(world.bodies[r].joints), done))
-        for r in ("leader", "follower")
-    ]
-    for robot in robots:
-        robot.start()
-    try:
-        metrics = loop.run()
-    finally:
-        done.set()
-        for robot in robots:
-            robot.join(5)
     for role in ("leader", "follower"):
         mine = [(k, answered) for r, k, answered in applied if r == role]
         assert mine == [(k, k - 1) for k in range(1, 20)]
@@ -236,25 +256,12 @@ def test_a_late_state_does_not_move_the_runs_end(paper: Scenario, pipelined: boo
     machine): the world still ends after stepping tick 12, as it does when they come at once."""
     ticks = []
     for delay_s in (0.0, 0.2):
-        world = LipmWorld(paper, drawn=False)
-        bus = LocalBus()
         options = LockstepOptions(RUN, max_sim_s=1.0, pipelined=pipelined)
-        loop = LockstepLoop(world, bus.session(), options, [])
-        done = threading.Event()
-        robots = [
-            threading.Thread(
-                target=_robot, args=(bus, r, list(world.bodies[r].joints), done, 12, delay_s)
-            )
-            for r in ("leader", "follower")
-        ]
-        for robot in robots:
-            robot.start()
-        try:
-            ticks.append(loop.run()["ticks"])
-        finally:
-            done.set()
-            for robot in robots:
-                robot.join(5)
+        robot = {"finish_at": 12, "state_delay_s": delay_s}
+        metrics = _run_with_robots(
+            LipmWorld(paper, drawn=False), LocalBus(), options, leader=robot, follower=robot
+        )
+        ticks.append(metrics["ticks"])
     assert ticks[0] == ticks[1] == 13
 
 
@@ -264,24 +271,9 @@ def test_a_robot_silent_after_its_command_is_held_like_one_that_missed_it(
     """The leader sends its command of tick 8 but never its state: the world waits for that
     state as for a command (0.3 s here), then holds the leader's commands without waiting for
     them again, and steps on with the follower to the run's end."""
-    world = LipmWorld(paper, drawn=False)
-    bus = LocalBus()
     options = LockstepOptions(RUN, max_sim_s=0.3, command_timeout_s=0.3)
-    loop = LockstepLoop(world, bus.session(), options, [])
-    done = threading.Event()
-    joints = {r: list(world.bodies[r].joints) for r in ("leader", "follower")}
-    robots = [
-        threading.Thread(target=_robot, args=(bus, "leader", joints["leader"], done, None, 0.0, 8)),
-        threading.Thread(target=_robot, args=(bus, "follower", joints["follower"], done)),
-    ]
-    for robot in robots:
-        robot.start()
-    try:
-        metrics = loop.run()
-    finally:
-        done.set()
-        for robot in robots:
-            robot.join(5)
+    world = LipmWorld(paper, drawn=False)
+    metrics = _run_with_robots(world, LocalBus(), options, leader={"mute_at": 8})
     assert metrics["ticks"] == 30
     leader, follower = metrics["robots"]["leader"], metrics["robots"]["follower"]
     assert not leader["responsive"] and leader["last_command_tick"] == 8
