@@ -14,7 +14,7 @@ from common.clock import WallClock
 from common.protocol.auth import RunAuth, write_run_key
 from common.protocol.codec import Stamper
 from common.protocol.keys import RunKeys
-from common.protocol.messages import JointCommand, Sensors
+from common.protocol.messages import JointCommand, RobotState, Sensors
 from common.robot.nao import JOINT_ORDER, Side, joint_limit
 from common.transport.config import SessionConfig
 from common.transport.node import ZenohNode
@@ -29,8 +29,9 @@ KNEE = JOINT_ORDER.index("LKneePitch")
 async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
     """This test plays both robots. Tick 0: garbage bytes, a NaN target, a command with five
     joints, then a command with the knee far past its limit (for the leader); a good one for
-    the follower. The world steps (tick 1 arrives) with the knee clamped, counts each bad
-    command, then — both 'robots' falling silent — holds their commands, reports, exits 0.
+    the follower; each robot's state. The world steps (tick 1 arrives) with the knee
+    clamped, counts each bad command, then — both 'robots' falling silent — holds their
+    commands, reports, exits 0.
     Each 'robot' has its role's session with the run key: the garbage is tagged, so it is
     refused as ill-formed."""
     port = free_port()
@@ -96,6 +97,8 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
                     **stamper.header(), tick=0, positions=list(first_follower.joint_angles)
                 )
             )
+            for role, node in nodes.items():  # each state after its command, as a robot's
+                node.publisher(keys.state(role)).put(_state(stamper, role, 0))
             while (reading := await sensors["leader"].next(10.0)).tick < 1:
                 pass
             assert reading.joint_angles[KNEE] <= joint_limit(Side.LEFT, "KneePitch").high + 1e-6
@@ -108,3 +111,11 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
     assert leader_report["clamped_commands"] == 1
     assert summary["rejected_messages"][keys.cmd("leader")] == {"ill-formed": 2}
     assert b"holding its last command" in world.stderr
+
+
+def _state(stamper: Stamper, role: str, tick: int) -> RobotState:
+    """A robot's state of `tick`, standing."""
+    return RobotState(
+        **stamper.header(), tick=tick, com_x=(0.0, 0.0, 0.0), com_y=(0.0, 0.0, 0.0),
+        zmp_measured=(0.0, 0.0), zmp_reference=(0.0, 0.0), support="double", zmp_tick=tick,
+    )  # fmt: skip
