@@ -96,7 +96,6 @@ class _RobotLink:
         self.commands: Inbox[JointCommand] = bus.inbox(keys.cmd(role), JointCommand, 64)
         self.states: Inbox[RobotState] = bus.inbox(keys.state(role), RobotState, 100_000)
         self.by_tick: dict[int, RobotState] = {}
-        self.last: RobotState | None = None  # the state of the latest tick
         self.finished_tick: int | None = None  # the first tick whose state says it finished
 
     def record(self, state: RobotState, now_tick: int, window: int) -> None:
@@ -108,8 +107,6 @@ class _RobotLink:
             return
         if state.tick not in self.by_tick:
             self.by_tick[state.tick] = state
-            if self.last is None or state.tick > self.last.tick:
-                self.last = state
             if state.finished and (self.finished_tick is None or state.tick < self.finished_tick):
                 self.finished_tick = state.tick
 

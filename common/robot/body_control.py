@@ -66,6 +66,11 @@ class SentPose:
     def send(self, targets: list[float]) -> None:
         self._targets, self._posed = targets, False
 
+    @property
+    def targets(self) -> list[float] | None:
+        """The targets sent (None before the first)."""
+        return self._targets
+
     def pose(self) -> BodyPose:
         """The targets' pose (frames; no CoM)."""
         if not self._posed and self._targets is not None:
@@ -109,8 +114,6 @@ class BodyControl:
         self._started = False
         self.airborne_ticks = 0  # consecutive ticks with no weight on the soles
         self.ik_failure: str | None = None
-        self.last_targets: list[float] | None = None
-        self.targets_before: list[float] | None = None
         self._lag = 0  # ticks this tick's sample is old (Sensors.command_lead)
         self._com_in_torso: tuple[float, float, float] | None = None  # the last IK's offset
         self._offsets: list[tuple[float, float, float]] = []  # the IK's last three offsets
@@ -185,7 +188,7 @@ class BodyControl:
         planned_kg = self.motion.load_kg(t)  # the lift's load, ramped over the lift and place
         held = planned_kg
         if self.held_load is not None:  # read from the arms' servos (`load_sensing`)
-            targets = self.applied()[0]
+            targets = self.applied().targets
             held = self.held_load.kg(sensors.joint_angles, targets, self.measured, held)
         self._load_shift = load_zmp_shift(self.measured, held, com_in_torso)
         body_zmp: Array = zmp - self._load_shift
@@ -224,17 +227,19 @@ class BodyControl:
                 raise
             return self.last_targets
         targets = whole_body.joined(_ankles_turned(legs, corrections), arms)
-        self.targets_before, self.last_targets = self.last_targets, targets
         self.sent, self.sent_before = self.sent_before, self.sent
         self.sent.send(targets)
         return targets
 
-    def applied(self) -> tuple[list[float] | None, SentPose]:
-        """The targets the servos were moving to when this tick's sample was taken, and their
-        pose: the last sent; a pipelined world's sample's, the ones before."""
-        if self._lag:
-            return self.targets_before, self.sent_before
-        return self.last_targets, self.sent
+    @property
+    def last_targets(self) -> list[float] | None:
+        """The joint targets sent last (None before the first)."""
+        return self.sent.targets
+
+    def applied(self) -> SentPose:
+        """The targets the servos were moving to when this tick's sample was taken: the last
+        sent; a pipelined world's sample's, the ones before."""
+        return self.sent_before if self._lag else self.sent
 
     def ik_targets(
         self, k: int, output: ControlOutput
@@ -285,8 +290,8 @@ class BodyControl:
         give under the body's weight (the torso rides lower, and a swing foot placed from the
         plan would land early and short) and lag behind its lateral sway. Zero without the
         stabiliser or with neither `swing_sag_compensation` nor `lateral_lag_feedback`."""
-        targets, sent = self.applied()
-        if self.stabiliser is None or self._sensors is None or targets is None:
+        sent = self.applied()
+        if self.stabiliser is None or self._sensors is None or sent.targets is None:
             return np.zeros(3)
         config = self.stabiliser.config
         if config.swing_sag_compensation <= 0 and config.lateral_lag_feedback <= 0:
@@ -353,9 +358,8 @@ class BodyControl:
         self.stabiliser, self._sag, self.floor = before.stabiliser, before._sag, before.floor
         self.held_load, self._com_in_torso = before.held_load, before._com_in_torso
         self._offsets, self._newton = list(before._offsets), before._newton
-        self.torso_yaw, self.last_targets = before.torso_yaw, before.last_targets
-        self.targets_before, self.sent, self.sent_before = (
-            before.targets_before,
+        self.torso_yaw, self.sent, self.sent_before = (
+            before.torso_yaw,
             before.sent,
             before.sent_before,
         )
