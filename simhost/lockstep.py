@@ -81,6 +81,26 @@ class _StallDump:
             self._armed_at, self._wait_s = now, wait_s
 
 
+def world_outcome(robots: dict[str, dict[str, Any]]) -> tuple[int, str | None]:
+    """The world's exit status from its robots' reports (`LockstepLoop._robots_report`): 0
+    when both finished the task, else 3 and why, robot by robot (the robots' own status for a
+    stop: docs/robots.md)."""
+    why = []
+    for role, robot in robots.items():
+        if robot.get("fell_at_tick") is not None:
+            why.append(f"the {role} fell at tick {robot['fell_at_tick']}")
+        elif robot["finished"]:
+            continue
+        elif robot["last_command_tick"] < 0:
+            why.append(f"the {role} never sent a command")
+        elif robot["gone"] or not robot["responsive"]:
+            lost = "went away" if robot["gone"] else "stopped answering"
+            why.append(f"the {role} {lost} after tick {robot['last_command_tick']}")
+        else:
+            why.append(f"the {role} did not finish the task")
+    return (0, None) if not why else (3, "; ".join(why))
+
+
 class _RobotLink:
     """One robot's side of the protocol: its sensors out, its commands and states in."""
 
@@ -436,7 +456,10 @@ class LockstepLoop:
             import json
 
             self.options.metrics_out.write_text(json.dumps(metrics, indent=2))
-        emit(Summary(role="simhost", status=0, tick=stepped, metrics=metrics))
+        status, reason = world_outcome(metrics["robots"])
+        if reason is not None:
+            log.error("the task was not completed: %s", reason)
+        emit(Summary(role="simhost", status=status, tick=stepped, reason=reason, metrics=metrics))
         return metrics
 
     def states(self) -> dict[str, dict[int, RobotState]]:
@@ -450,7 +473,9 @@ class LockstepLoop:
         for role, link in self.links.items():
             port = link.port
             robots[role] = {
+                "finished": link.finished(),
                 "responsive": port.responsive,
+                "gone": port.gone,
                 "missed_ticks": port.missed,
                 "last_command_tick": port.last_command_tick,
                 "malformed_commands": port.malformed,

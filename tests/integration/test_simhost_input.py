@@ -31,7 +31,7 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
     joints, then a command with the knee far past its limit (for the leader); a good one for
     the follower; each robot's state. The world steps (tick 1 arrives) with the knee
     clamped, counts each bad command, then — both 'robots' falling silent — holds their
-    commands, reports, exits 0.
+    commands, reports, and exits 3: the task was not completed.
     Each 'robot' has its role's session with the run key: the garbage is tagged, so it is
     refused as ill-formed."""
     port = free_port()
@@ -104,8 +104,12 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
             assert reading.joint_angles[KNEE] <= joint_limit(Side.LEFT, "KneePitch").high + 1e-6
         assert world.process is not None
         status = await asyncio.wait_for(world.process.wait(), 60)
-    assert status == 0
-    summary = world.of_kind("summary")[0]["metrics"]
+    assert status == 3
+    ended = world.of_kind("summary")[0]
+    assert ended["reason"] == (
+        "the leader stopped answering after tick 0; the follower stopped answering after tick 0"
+    )
+    summary = ended["metrics"]
     leader_report = summary["robots"]["leader"]
     assert leader_report["malformed_commands"] == 1
     assert leader_report["clamped_commands"] == 1
