@@ -15,6 +15,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from common.control.gains import PreviewWeights
 from common.control.lipm import CartTableModel
 from common.scenario import Scenario, load_scenario
+from common.scenario.load import gait_timing
+from common.scenario.schema import GaitSettings
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_SCENARIO = ROOT / "scenarios" / "paper.toml"
@@ -27,6 +29,8 @@ PAPER_FOOTSTEPS = [
     (0.48, -0.03),
 ]
 """The ZMP reference of section 4.3 after the standing point (0, 0)."""
+DEFAULT_TIMING = gait_timing(GaitSettings())
+"""A walk's timing with `[gait]`'s defaults (the paper's: 0.8 s steps, 25 % double support)."""
 
 
 @pytest.fixture

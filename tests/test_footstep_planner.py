@@ -11,10 +11,11 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from common.control.footstep_planner import clear_footsteps, walk_to
-from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming
+from common.control.gait import Foot, Footstep, GaitPlan
 from common.control.step_limits import StepLimits, walk_problems
 from common.control.support import soles_down_at, support_polygon, zmp_in_support
 from common.errors import ControlError
+from tests.conftest import DEFAULT_TIMING
 
 STANCE_M, INSET_M = 0.07, 0.01
 """A stance whose ankles stand 0.09 m apart, just over NAO's 0.088 m minimum separation."""
@@ -32,7 +33,7 @@ goals = st.one_of(
 def planned(goal: tuple[float, float, float], stance_m: float = STANCE_M) -> GaitPlan:
     """The walk to `goal` from standing at the origin, closing step included."""
     steps = walk_to(*goal, stance_width_m=stance_m, zmp_inset_m=INSET_M)
-    return GaitPlan(np.zeros(2), steps, GaitTiming(), stance_m, INSET_M)
+    return GaitPlan(np.zeros(2), steps, DEFAULT_TIMING, stance_m, INSET_M)
 
 
 def end_pose(gait: GaitPlan) -> tuple[np.ndarray, dict[Foot, float]]:
@@ -126,7 +127,7 @@ def test_walk_from_a_start_off_the_origin() -> None:
     """Standing at (0.1, −0.05), the goal is still in the robot frame: it ends there (1e-9)."""
     start = np.array([0.1, -0.05])
     steps = walk_to(0.4, 0.2, 0.6, stance_width_m=STANCE_M, zmp_inset_m=INSET_M, start_zmp_m=start)
-    gait = GaitPlan(start, steps, GaitTiming(), STANCE_M, INSET_M)
+    gait = GaitPlan(start, steps, DEFAULT_TIMING, STANCE_M, INSET_M)
     middle, yaws = end_pose(gait)
     np.testing.assert_allclose(middle, [0.4, 0.2], atol=1e-9)
     assert yaws[Foot.LEFT] == pytest.approx(0.6, abs=1e-9)
@@ -146,7 +147,7 @@ def test_a_stance_narrower_than_the_minimum_separation_is_refused() -> None:
         walk_to(0.5, 0.0, 0.0, stance_width_m=0.06, zmp_inset_m=0.01)
     narrow = StepLimits(min_separation_m=0.08)
     steps = walk_to(0.5, 0.0, 0.0, stance_width_m=0.06, zmp_inset_m=0.01, limits=narrow)
-    assert walk_problems(GaitPlan(np.zeros(2), steps, GaitTiming(), 0.06, 0.01), narrow) == []
+    assert walk_problems(GaitPlan(np.zeros(2), steps, DEFAULT_TIMING, 0.06, 0.01), narrow) == []
 
 
 def _drifting(drift_m: float) -> list[Footstep]:
@@ -161,10 +162,10 @@ def test_given_footsteps_that_make_the_soles_collide_are_moved_out_until_they_cl
     # 1.5 cm of drift a step: every right step lands 6.5 cm from the left ankle, on its sole
     # (the soles' inner edges are 3.8 cm from their ankles)
     given_steps = _drifting(0.015)
-    before = GaitPlan(np.zeros(2), given_steps, GaitTiming(), 0.06, INSET_M, close=False)
+    before = GaitPlan(np.zeros(2), given_steps, DEFAULT_TIMING, 0.06, INSET_M, close=False)
     assert any("support sole" in p for p in walk_problems(before))
     cleared = clear_footsteps(np.zeros(2), given_steps, 0.06, INSET_M)
-    after = GaitPlan(np.zeros(2), cleared, GaitTiming(), 0.06, INSET_M, close=False)
+    after = GaitPlan(np.zeros(2), cleared, DEFAULT_TIMING, 0.06, INSET_M, close=False)
     assert not [p for p in walk_problems(after) if "support sole" in p]
     support_y = -0.03  # the right foot's ZMP before the first step
     for was, now in zip(given_steps, cleared, strict=True):

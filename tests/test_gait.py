@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -14,13 +15,13 @@ from common.control.gait import (
     Foot,
     Footstep,
     GaitPlan,
-    GaitTiming,
     PhaseKind,
     minimum_jerk,
     swing_height_profile,
 )
 from common.errors import ControlError
 from common.scenario import Scenario
+from tests.conftest import DEFAULT_TIMING
 
 from .conftest import PAPER_FOOTSTEPS
 
@@ -119,7 +120,7 @@ def test_follower_walk_is_the_mirror_image_with_feet_swapped(paper: Scenario) ->
 def test_transformed_walk_for_a_side_by_side_partner() -> None:
     """A partner 1 m to the left facing the same way walks the same steps, shifted."""
     steps = [Footstep(Foot.LEFT, 0.08, 0.03), Footstep(Foot.RIGHT, 0.16, -0.03)]
-    gait = GaitPlan(np.zeros(2), steps, GaitTiming(), 0.06)
+    gait = GaitPlan(np.zeros(2), steps, DEFAULT_TIMING, 0.06)
     partner = gait.transformed(Pose2(0.0, 1.0, 0.0), np.array([0.0, 1.0]))
     assert [s.foot for s in partner.footsteps] == [Foot.LEFT, Foot.RIGHT, Foot.LEFT]
     np.testing.assert_allclose(partner.footsteps[0].point, [0.08, 0.03], atol=1e-12)
@@ -127,15 +128,18 @@ def test_transformed_walk_for_a_side_by_side_partner() -> None:
 
 def test_bad_timing_is_refused() -> None:
     with pytest.raises(ControlError, match="double-support ratio"):
-        GaitTiming(double_support_ratio=1.0)
+        replace(DEFAULT_TIMING, double_support_ratio=1.0)
     with pytest.raises(ControlError, match="stance width"):
-        GaitPlan(np.zeros(2), [], GaitTiming(), 0.0)
+        GaitPlan(np.zeros(2), [], DEFAULT_TIMING, 0.0)
 
 
 def test_standing_only_plan() -> None:
     """No footsteps: one stand phase each side, the ZMP never moves."""
     gait = GaitPlan(
-        np.array([0.0, 0.0]), [], GaitTiming(initial_stand_s=1.0, final_stand_s=1.0), 0.06
+        np.array([0.0, 0.0]),
+        [],
+        replace(DEFAULT_TIMING, initial_stand_s=1.0, final_stand_s=1.0),
+        0.06,
     )
     ref = gait.zmp_reference(gait.sample_times(0.01))
     assert np.abs(ref).max() == 0.0

@@ -20,6 +20,7 @@ from common.control.gait import (
     PhaseKind,
     lateral_offset_m,
 )
+from tests.conftest import DEFAULT_TIMING
 
 STRAIGHT_DIGESTS = {
     "paper": "f8e5cb25ef3720b3",
@@ -43,9 +44,9 @@ def straight_walks() -> dict[str, GaitPlan]:
         Footstep(Foot.LEFT if i % 2 == 0 else Foot.RIGHT, x, y) for i, (x, y) in enumerate(paper)
     ]
     walks = {
-        "paper": GaitPlan(np.zeros(2), steps, GaitTiming(), 0.06, 0.01),
-        "paper_open": GaitPlan(np.zeros(2), steps, GaitTiming(), 0.06, 0.01, close=False),
-        "stand": GaitPlan(np.zeros(2), [], GaitTiming(), 0.06),
+        "paper": GaitPlan(np.zeros(2), steps, DEFAULT_TIMING, 0.06, 0.01),
+        "paper_open": GaitPlan(np.zeros(2), steps, DEFAULT_TIMING, 0.06, 0.01, close=False),
+        "stand": GaitPlan(np.zeros(2), [], DEFAULT_TIMING, 0.06),
     }
     for k in range(3):
         start = rng.uniform(-0.1, 0.1, 2)
@@ -55,7 +56,9 @@ def straight_walks() -> dict[str, GaitPlan]:
             support_y += foot.outward * rng.uniform(0.03, 0.1)
             random_steps.append(Footstep(foot, float(x), float(support_y)))
             foot = foot.other
-        timing = GaitTiming(float(rng.uniform(0.5, 1.0)), float(rng.uniform(0.1, 0.4)), 0.7, 0.9)
+        timing = GaitTiming(
+            float(rng.uniform(0.5, 1.0)), float(rng.uniform(0.1, 0.4)), 0.7, 0.9, 0.025
+        )
         stance, inset = float(rng.uniform(0.04, 0.08)), float(rng.uniform(0.0, 0.02))
         walks[f"random{k}"] = GaitPlan(start, random_steps, timing, stance, inset)
     walks["follower"] = walks["paper"].transformed(Pose2(1.0, 0.0, np.pi), np.array([1.0, 0.0]))
@@ -101,7 +104,7 @@ def turning_walk(inset_m: float = 0.01) -> GaitPlan:
         Footstep(Foot.RIGHT, 0.05, -0.02, 0.3),
         Footstep(Foot.LEFT, 0.04, 0.07, 0.7),
     ]
-    return GaitPlan(np.zeros(2), steps, GaitTiming(), 0.06, inset_m)
+    return GaitPlan(np.zeros(2), steps, DEFAULT_TIMING, 0.06, inset_m)
 
 
 def singles(gait: GaitPlan) -> list[Phase]:

@@ -22,6 +22,7 @@ from deploy.inprocess import run_in_process
 from simhost.physics.placement import robot_pose
 from simhost.process import WorldOptions
 from simhost.walk_view import sole_outlines
+from tests.conftest import DEFAULT_TIMING
 
 from .conftest import PAPER_SCENARIO
 
@@ -370,11 +371,11 @@ def test_planned_footsteps_are_drawn_with_their_headings() -> None:
     import math
 
     from common.control.formation import Pose2
-    from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming
+    from common.control.gait import Foot, Footstep, GaitPlan
     from common.control.support import margin_inside
 
     steps = [Footstep(Foot.LEFT, 0.08, 0.05, 0.3), Footstep(Foot.RIGHT, 0.14, -0.02, 0.6)]
-    gait = GaitPlan(np.zeros(2), steps, GaitTiming(), stance_width_m=0.1, zmp_inset_m=0.01)
+    gait = GaitPlan(np.zeros(2), steps, DEFAULT_TIMING, stance_width_m=0.1, zmp_inset_m=0.01)
     pose = Pose2(1.0, 0.2, math.pi)
     outlines = sole_outlines(gait, pose)
     headings = [step.heading_rad for step in gait.footsteps]

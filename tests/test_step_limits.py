@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming
+from common.control.gait import Foot, Footstep, GaitPlan
 from common.control.step_limits import (
     Step,
     StepLimits,
@@ -22,6 +22,7 @@ from common.control.step_limits import (
     walk_problems,
 )
 from common.errors import ControlError
+from tests.conftest import DEFAULT_TIMING
 
 STANCE_M, INSET_M = 0.07, 0.01
 """A stance whose ankles stand 0.09 m apart, just over NAO's 0.088 m minimum separation."""
@@ -91,7 +92,7 @@ def test_clipped_steps_are_within_the_limits(foot: Foot, step: Step) -> None:
 def test_walk_problems_name_the_bad_steps() -> None:
     """A 0.12 m stride and a foot landing across the other are flagged by step number."""
     bad = [Footstep(Foot.LEFT, 0.12, 0.035), Footstep(Foot.RIGHT, 0.12, 0.04)]
-    gait = GaitPlan(np.zeros(2), bad, GaitTiming(), STANCE_M, INSET_M)
+    gait = GaitPlan(np.zeros(2), bad, DEFAULT_TIMING, STANCE_M, INSET_M)
     problems = walk_problems(gait)
     assert problems[0].startswith("step 0 (left): x +0.1200 m outside")
     assert any(p.startswith("step 1 (right): separation") for p in problems)

@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from common.clock import SIM_EPOCH, from_datetime
 from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import gains_for
-from common.control.gait import Foot, GaitPlan, GaitTiming
+from common.control.gait import Foot, GaitPlan
 from common.control.lipm import rest_state
 from common.control.pair_walk import Route, lockstep_walks
 from common.control.preview import LoopMode, ReferenceTrack
@@ -29,7 +29,7 @@ from common.robot.nao import Side
 from common.robot.task import walk_disagreements, walk_of
 from common.scenario import Scenario, load_scenario
 from follower.controller import FollowerController
-from tests.conftest import ROOT
+from tests.conftest import DEFAULT_TIMING, ROOT
 
 STANCE_M, INSET_M = 0.07, 0.01
 LEADER, FOLLOWER = Pose2(0.0, 0.0, 0.0), Pose2(1.0, 0.0, math.pi)
@@ -107,7 +107,7 @@ def test_lockstep_walks_keep_every_limit_and_end_at_both_goals(
     walks = lockstep_walks([routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11)
     assert len(walks[0]) == len(walks[1])
     for route, steps in zip(routes, walks, strict=True):
-        gait = GaitPlan(np.zeros(2), steps, GaitTiming(), STANCE_M, INSET_M)
+        gait = GaitPlan(np.zeros(2), steps, DEFAULT_TIMING, STANCE_M, INSET_M)
         assert walk_problems(gait, StepLimits()) == []
         assert all(s.foot is not t.foot for s, t in itertools.pairwise(steps))
         feet = gait.final_feet_zmp

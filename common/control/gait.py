@@ -87,13 +87,14 @@ class Footstep:
 
 @dataclass(frozen=True)
 class GaitTiming:
-    """Timing of a walk (s) and the swing apex (m)."""
+    """Timing of a walk (s) and the swing apex (m); its defaults are `[gait]`'s
+    (common/scenario/load.py `gait_timing`)."""
 
-    step_s: float = 0.8
-    double_support_ratio: float = 0.25
-    initial_stand_s: float = 1.5
-    final_stand_s: float = 2.0
-    swing_height_m: float = 0.025
+    step_s: float
+    double_support_ratio: float
+    initial_stand_s: float
+    final_stand_s: float
+    swing_height_m: float
 
     def __post_init__(self) -> None:
         if not (self.step_s > 0 and 0 < self.double_support_ratio < 1):

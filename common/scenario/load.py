@@ -355,9 +355,7 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
         pose = Pose2(f.follower_pose[0], f.follower_pose[1], math.radians(f.follower_pose[2]))
         dx, dy = f.offset_m if f.offset_m is not None else (pose.x_m, pose.y_m)
         formation = FormationMatrix(dx, dy, f.velocity_offset_mps, f.acceleration_offset_mps2)
-        timing = GaitTiming(
-            g.step_s, g.double_support_ratio, g.initial_stand_s, g.final_stand_s, g.swing_height_m
-        )
+        timing = gait_timing(g)
         gait, follower_gait = _walks(settings, footsteps, pose, formation, timing)
     except ControlError as exc:
         raise ScenarioError(source, [str(exc)]) from exc
@@ -435,3 +433,14 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file (and the files it extends)."""
     source = Path(path)
     return parse_scenario(read_document(source), str(source))
+
+
+def gait_timing(gait: schema.GaitSettings) -> GaitTiming:
+    """The walk's timing from `[gait]` (`gait_timing(GaitSettings())`: the defaults)."""
+    return GaitTiming(
+        gait.step_s,
+        gait.double_support_ratio,
+        gait.initial_stand_s,
+        gait.final_stand_s,
+        gait.swing_height_m,
+    )
