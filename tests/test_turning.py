@@ -28,6 +28,7 @@ from common.robot.model import BodyPose
 from common.robot.nao import Side
 from common.robot.task import walk_disagreements, walk_of
 from common.scenario import Scenario, load_scenario
+from common.scenario.load import stance_limits
 from follower.controller import FollowerController
 from tests.conftest import DEFAULT_TIMING, ROOT
 
@@ -138,6 +139,24 @@ def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no
     ):
         with pytest.raises(ScenarioError, match=match):
             load_scenario(_write(tmp_path, f"[gait]\nstance_width_m = 0.07\n{bad}\n"))
+
+
+@pytest.mark.parametrize("goal", [(0.95, 0.0, 0.0), (0.8, 0.1, 20.0)])
+def test_a_goal_walk_stands_as_wide_as_its_stance(tmp_path, goal) -> None:  # type: ignore[no-untyped-def]
+    """A goal with `[gait]`'s default stance (the paper's ankles 0.08 m apart, narrower than
+    NAO's 0.088 m minimum) is planned at that stance, as footsteps are: every step keeps the
+    limits with the minimum relaxed to 0.08 m, no step narrower, and the stretcher's centre
+    ends at the goal (each robot's last stance midway between its feet, within 5 mm)."""
+    text = f"[gait]\ngoal = [{goal[0]}, {goal[1]}, {goal[2]}]\n"
+    scenario = load_scenario(_write(tmp_path, text))
+    limits = StepLimits(min_separation_m=0.08)
+    assert stance_limits(scenario.settings.gait) == limits
+    for walk in (scenario.leader_gait, scenario.follower_gait):
+        assert walk_problems(walk, limits) == []
+    leader = np.mean([s.point for s in scenario.leader_gait.footsteps[-2:]], axis=0)
+    follower = np.mean([s.point for s in scenario.follower_gait.footsteps[-2:]], axis=0)
+    centre = 0.5 * (leader + np.asarray(scenario.follower_pose.to_world(follower)))
+    assert np.linalg.norm(centre - goal[:2]) <= 0.005
 
 
 def test_the_plan_carries_both_walks_and_the_follower_checks_them() -> None:

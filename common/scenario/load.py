@@ -222,7 +222,7 @@ def _walks(
         _goal_legs(g, [*g.waypoints, g.goal], start, follower_start, pose),
         stance_width_m=g.stance_width_m,
         zmp_inset_m=g.zmp_inset_m,
-        limits=StepLimits(),
+        limits=stance_limits(g),
         reach_m=g.max_separation_m,
     )
     return walk(start, leader_steps), walk(follower_start, follower_steps)
@@ -265,11 +265,18 @@ def _goal_legs(
     return legs
 
 
-def _check_limits(walks: dict[str, GaitPlan], gait: schema.GaitSettings) -> None:
-    """A turning walk given as footsteps must keep NAO's step limits, both robots' (the
-    minimum separation relaxed to the stance's own when that is narrower)."""
+def stance_limits(gait: schema.GaitSettings) -> StepLimits:
+    """NAO's step limits for a walk of this stance: the minimum ankle separation relaxed to
+    the stance's own (`stance_width_m` + 2 `zmp_inset_m`) when that is narrower, so that a walk
+    planned to a goal stands as one given as footsteps does (the paper's 0.08 m)."""
     separation = gait.stance_width_m + 2 * gait.zmp_inset_m
-    limits = StepLimits(min_separation_m=min(StepLimits().min_separation_m, separation))
+    return StepLimits(min_separation_m=min(StepLimits().min_separation_m, separation))
+
+
+def _check_limits(walks: dict[str, GaitPlan], gait: schema.GaitSettings) -> None:
+    """A turning walk given as footsteps must keep NAO's step limits, both robots'
+    (`stance_limits`)."""
+    limits = stance_limits(gait)
     problems = [f"{role}'s {p}" for role, w in walks.items() for p in walk_problems(w, limits)]
     if problems:
         raise ControlError(
