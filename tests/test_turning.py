@@ -118,6 +118,34 @@ def test_lockstep_walks_keep_every_limit_and_end_at_both_goals(
         assert abs(math.remainder(yaw - route.goal.theta_rad, 2 * math.pi)) <= math.radians(1)
 
 
+@pytest.mark.parametrize(
+    ("goal", "together"),
+    [((0.9, 0.0, 0.0), True), ((0.8, 0.05, 0.0), True), ((0.6, 0.0, 0.5), False)],
+)
+def test_a_carrying_pair_sways_in_phase_when_it_can(
+    goal: tuple[float, float, float], together: bool
+) -> None:
+    """With `sway_together`, facing robots walking ahead lead with opposite feet, so that every
+    landing's ZMP target is on the same side of the shared frame for both (the stretcher is
+    carried, not swung: as Eq. 17's mirrored footsteps); a turn about the pair's centre walks
+    each robot sideways to its own right, which only the same own foot leads: kept (the
+    fallback). Without `sway_together` the fewest steps win."""
+    routes = _pair_routes(goal)
+    walks = lockstep_walks(
+        [routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11, sway_together=True
+    )
+    leader, follower = walks
+    sides = [
+        np.sign(LEADER.to_world(a.point)[1] - LEADER.to_world(np.zeros(2))[1])
+        * np.sign(FOLLOWER.to_world(b.point)[1] - FOLLOWER.to_world(np.zeros(2))[1])
+        for a, b in zip(leader[:-1], follower[:-1], strict=True)
+        if abs(a.point[1]) > 0.02  # a landing off the walk's centre line
+    ]
+    assert sides and all(side == (1 if together else -1) for side in sides)
+    fewest = lockstep_walks([routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11)
+    assert len(fewest[0]) <= len(leader)
+
+
 def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """[x, y, heading_deg] footsteps turn the feet; the two-number form is heading 0; a goal
     plans both walks; footsteps and a goal together, a foot on the wrong side, and a turning

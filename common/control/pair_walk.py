@@ -17,7 +17,11 @@ support sole, or the same s again (the foot brought beside the other: how a side
 turning walk gets its trailing foot in). The walk ends when a step lands at s = 1; the gait's
 closing step (GaitPlan(..., close=True)) brings each robot's other foot beside its last, so
 both stand at their goals. Of the leading feet tried (each robot either foot) the plan with
-the fewest steps is kept.
+the fewest steps is kept; robots that carry something between them (`sway_together`) keep the
+fewest among those that sway in phase (every first swing foot on the same side of the shared
+frame: the stretcher is carried, not swung), any other only when none is found (a pair turning
+about its centre walks sideways in opposite directions, and each robot's lead foot must be the
+one on its side of travel).
 """
 
 from __future__ import annotations
@@ -149,22 +153,27 @@ def lockstep_walks(
     zmp_inset_m: float = 0.0,
     limits: StepLimits | None = None,
     reach_m: float | None = None,
+    sway_together: bool = False,
 ) -> list[list[Footstep]]:
     """Every robot's footsteps along its routes (module docstring; legs[j][i] is robot i's
     route of leg j, each leg starting where the one before ends), each list in that robot's
     own frame, all of one length; build each walk with GaitPlan(its start ZMP, steps, timing,
     stance_width_m, zmp_inset_m, close=True). `reach_m` caps the ankles' separation below the
-    limits' own (what the legs reach at the walking height). Raises ControlError naming the
+    limits' own (what the legs reach at the walking height); `sway_together`: prefer leading
+    feet that sway the robots in phase (module docstring). Raises ControlError naming the
     goals when no lockstep walk is found."""
     limits = limits or StepLimits()
     reach = limits.max_separation_m if reach_m is None else reach_m
     separation = stance_width_m + 2 * zmp_inset_m
     first_leg = legs[0]
     best: list[list[tuple[Foot, Pose2]]] | None = None
+    best_key: tuple[bool, int] | None = None
     for firsts in itertools.product(*map(_leading_feet, first_leg)):
         steps = _lockstep(legs, firsts, separation, limits, reach)
-        if steps is not None and (best is None or len(steps[0]) < len(best[0])):
-            best = steps
+        apart = sway_together and not _in_phase(first_leg, firsts)
+        key = (apart, 0 if steps is None else len(steps[0]))
+        if steps is not None and (best_key is None or key < best_key):
+            best, best_key = steps, key
     if best is None:
         goals = "; ".join(
             f"({g.x_m:.3f}, {g.y_m:.3f}, {math.degrees(g.theta_rad):.1f}°)"
@@ -175,6 +184,18 @@ def lockstep_walks(
         [_own(route.frame, footstep_at(foot, ankle, zmp_inset_m)) for foot, ankle in steps]
         for route, steps in zip(first_leg, best, strict=True)
     ]
+
+
+def _in_phase(routes: Sequence[Route], firsts: Sequence[Foot]) -> bool:
+    """Whether every robot's first swing foot is on the first robot's side in the shared frame,
+    so that the robots sway as one body and the formation holds through each step, as Eq. 17's
+    mirrored footsteps do (facing robots lead with opposite feet): a foot's outward direction
+    is (−sin θ, cos θ)·outward for a robot facing θ."""
+    lead, lead_foot = routes[0].start.theta_rad, firsts[0]
+    return all(
+        lead_foot.outward * foot.outward * math.cos(route.start.theta_rad - lead) > 1e-9
+        for route, foot in zip(routes[1:], firsts[1:], strict=True)
+    )
 
 
 def _leading_feet(route: Route) -> tuple[Foot, Foot]:
