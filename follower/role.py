@@ -107,9 +107,14 @@ class FollowerRole:
         scenario = inputs.scenario
         settings = scenario.settings.follower
         if inputs.physical:
-            filter_s = scenario.settings.estimator.zmp_bias_filter_s
+            estimator = scenario.settings.estimator
             self._leader_zmp = LeaderZmp(
-                scenario.model, filter_s, inputs.leader_links_zmp, inputs.first_tick
+                scenario.model,
+                estimator.zmp_bias_filter_s,
+                inputs.leader_links_zmp,
+                inputs.first_tick,
+                inputs.leader_standing,
+                estimator.standing_y_filter_s,
             )
         return FollowerController(
             scenario.model,

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
+from common.control.controller import LawOptions
 from common.control.formation import Pose2, tracking_cost
 from common.control.gains import (
     ControllerKind,
@@ -14,9 +17,9 @@ from common.control.gains import (
     improved_gains,
     preview_steps,
 )
-from common.control.leader import LeaderController
+from common.control.leader import LeaderController, after_stop_tracker
 from common.control.lipm import CartTableModel, rest_state
-from common.control.preview import LoopMode, ReferenceTrack
+from common.control.preview import LoopMode, Measurement, ReferenceTrack
 from common.errors import ControlError
 from common.plant import LipmPlant
 from common.scenario.schema import BodySettings, WorldSettings
@@ -160,3 +163,63 @@ def test_reference_track_holds_its_last_sample(nao_model: CartTableModel) -> Non
     np.testing.assert_array_equal(track.at(99), [0.3, 0.4])
     with pytest.raises(ControlError, match="shape"):
         ReferenceTrack(np.zeros((3, 3)), 4)
+
+
+def _lateral_bias_errors(
+    model: CartTableModel, weights: PreviewWeights, standing: bool
+) -> np.ndarray:
+    """ZMP errors (n, 2) of Eq. 13 holding a still reference over a body whose ZMP sits (4, 4)
+    mm off its model, the law summing all of x and 0.1 of y walking, all of y standing."""
+    gains = improved_gains(model, weights, preview_steps(1.6, model.ts_s))
+    n = round(3.0 / model.ts_s)
+    track = ReferenceTrack(np.zeros((n + gains.preview_steps + 1, 2)), gains.preview_steps)
+    options = LawOptions((1.0, 0.1), standing_share=(1.0, 1.0))
+    start = rest_state(np.zeros(2))
+    controller = LeaderController(model, gains, track, LoopMode.CLOSED, start, options)
+    plant = LipmPlant(
+        model, Pose2(0, 0, 0), BodySettings(zmp_offset_m=(0.004, 0.004)), WorldSettings(), start
+    )
+    errors = np.empty((n, 2))
+    for k in range(n):
+        measured = dataclasses.replace(plant.measure(), standing=standing)
+        out = controller.step(k, measured)
+        errors[k] = measured.zmp_m - out.reference_m
+        plant.apply(out.jerk, k * model.ts_s, (k + 1) * model.ts_s)
+    return errors
+
+
+def test_standing_the_sum_takes_the_standing_share_of_y(
+    nao_model: CartTableModel, weights: PreviewWeights
+) -> None:
+    """The two axes of the cart-table are the same system: with the same bias on both, the y
+    error equals the x error tick by tick (1e-12 m) when y's standing share is x's (1), and
+    not when the robot walks (0.1 of y): 3 s after the bias appears y still holds > 30 % of
+    it, x < 1 %."""
+    standing = _lateral_bias_errors(nao_model, weights, standing=True)
+    np.testing.assert_allclose(standing[:, 1], standing[:, 0], atol=1e-12)
+    walking = _lateral_bias_errors(nao_model, weights, standing=False)
+    assert abs(walking[-1, 0]) < 0.01 * 0.004 < 0.3 * 0.004 < abs(walking[-1, 1])
+
+
+def test_a_stopped_follower_keeps_its_shares(
+    nao_model: CartTableModel, weights: PreviewWeights
+) -> None:
+    """after_stop_tracker's replacement of a follower's controller sums as it did, walking and
+    standing (its law's sum carried on)."""
+    from common.control.controller import PreviewController
+
+    gains = improved_gains(nao_model, weights, 10)
+    options = LawOptions((1.0, 0.1), standing_share=(1.0, 0.7))
+    follower = PreviewController(
+        nao_model,
+        gains,
+        ReferenceTrack(np.zeros((5, 2)), 10),
+        LoopMode.CLOSED,
+        np.zeros((3, 2)),
+        options,
+    )
+    replacement = after_stop_tracker(follower, nao_model, np.zeros((20, 2)), 3, np.zeros((3, 2)))
+    assert replacement.law is follower.law
+    measured = Measurement(np.zeros((3, 2)), np.array([0.002, 0.002]), standing=True)
+    out = replacement.control(3, measured, None)
+    np.testing.assert_allclose(out.error_m, [0.002, 0.7 * 0.002], atol=1e-15)

@@ -57,9 +57,33 @@ def test_a_fast_transient_of_the_soles_is_not_summed_but_the_models_motion_is() 
     assert moved == pytest.approx(0.26 / MODEL.gravity_mps2, abs=0.001)
 
 
-def test_a_filter_that_is_not_positive_is_refused_by_name() -> None:
-    with pytest.raises(ControlError, match="zmp_bias_filter_s"):
-        ZmpEstimate(MODEL, 0.0)
+def test_standing_the_lateral_deviation_comes_through_with_the_standing_filter() -> None:
+    """A soles' bias b on both axes of a still body, the robot standing: y follows
+    b·(1 − (1 − α_s)^n) with α_s = Ts/(Ts + τ_s), τ_s = 0.1 s (63 % after 0.1 s), x the walking
+    filter's α; walking, y takes α too."""
+    standing_s = 0.1
+    zero, bias = np.zeros(2), np.array([0.005, 0.005])
+    for standing in (True, False):
+        estimate = ZmpEstimate(MODEL, TAU_S, standing_s)
+        estimate.update(state(0.0, 0.0), zero, zero, standing)
+        n = round(standing_s / MODEL.ts_s)
+        for _ in range(n):
+            out = estimate.update(state(0.0, 0.0), bias, zero, standing)
+        alpha = MODEL.ts_s / (MODEL.ts_s + TAU_S)
+        alpha_y = MODEL.ts_s / (MODEL.ts_s + standing_s) if standing else alpha
+        assert out[0] == pytest.approx(0.005 * (1 - (1 - alpha) ** n), rel=1e-9)
+        assert out[1] == pytest.approx(0.005 * (1 - (1 - alpha_y) ** n), rel=1e-9)
+    assert out[1] < 0.1 * 0.005  # walking: under 10 % after 0.1 s
+
+
+@pytest.mark.parametrize(
+    ("filters", "name"), [((0.0, None), "zmp_bias_filter_s"), ((1.0, 0.0), "standing_y_filter_s")]
+)
+def test_a_filter_that_is_not_positive_is_refused_by_name(
+    filters: tuple[float, float | None], name: str
+) -> None:
+    with pytest.raises(ControlError, match=name):
+        ZmpEstimate(MODEL, *filters)
 
 
 def test_the_leader_is_estimated_once_per_new_tick_with_its_links_zmp() -> None:
@@ -74,3 +98,19 @@ def test_the_leader_is_estimated_once_per_new_tick_with_its_links_zmp() -> None:
     later = leader.at(2, state(0.0, 0.0), np.array([0.014, 0.0]))  # 10 mm off the model
     alpha = MODEL.ts_s / (MODEL.ts_s + TAU_S)
     assert later[0] == pytest.approx(0.004 + alpha * 0.010, rel=1e-9)
+
+
+def test_the_leader_is_estimated_standing_where_its_plan_stands() -> None:
+    """The leader's stand table (rows from `first_tick`): a row marked standing, and any
+    tick beyond the table (the plan's final stand), takes the standing filter in y."""
+    standing_s = 0.1
+    alpha = MODEL.ts_s / (MODEL.ts_s + TAU_S)
+    alpha_s = MODEL.ts_s / (MODEL.ts_s + standing_s)
+    table = np.array([False, False, True])
+    for tick, expected in ((11, alpha), (12, alpha_s), (20, alpha_s)):
+        leader = LeaderZmp(
+            MODEL, TAU_S, None, first_tick=10, standing=table, standing_y_filter_s=standing_s
+        )
+        leader.at(10, state(0.0, 0.0), np.zeros(2))
+        out = leader.at(tick, state(0.0, 0.0), np.array([0.0, 0.01]))
+        assert out[1] == pytest.approx(expected * 0.01, rel=1e-9), tick

@@ -40,11 +40,13 @@ class LeaderSample:
 @dataclass(frozen=True)
 class LawOptions:
     """How a robot's body bends the paper's law: how much of each axis's error the cumulative
-    term sums (1, 1 is Eq. 13), and the links' own ZMP (n, 2) taken off the preview (the
-    multibody feedforward; None: none)."""
+    term sums (1, 1 is Eq. 13) while the robot walks and while it stands (None: as walking;
+    `Measurement.standing` says which), and the links' own ZMP (n, 2) taken off the preview
+    (the multibody feedforward; None: none)."""
 
     error_share: tuple[float, float] = (1.0, 1.0)
     preview_offset: Array | None = None
+    standing_share: tuple[float, float] | None = None
 
 
 NO_OPTIONS = LawOptions()  # the paper's law as printed
@@ -92,7 +94,10 @@ class PreviewController:
         self.law = PreviewLaw(gains)
         self._model_state = np.array(initial_state, dtype=float)
         self.options = options
-        self._error_share = np.asarray(options.error_share, dtype=float)
+        self._walking_share = np.asarray(options.error_share, dtype=float)
+        standing = options.standing_share
+        self._standing_share = self._walking_share if standing is None else np.asarray(standing)
+        self._error_share = self._walking_share  # this tick's (_observe)
         self._offset = options.preview_offset
         self._padded_offset: Array | None = None
         if options.preview_offset is not None:  # zeros beyond its end: windows are views
@@ -122,11 +127,13 @@ class PreviewController:
         return window - padded[start : start + steps]
 
     def _observe(self, k: int, measured: Measurement | None) -> tuple[Array, Array, int]:
-        """(X(k), p, the tick p belongs to): the model's in open loop, measured in closed."""
+        """(X(k), p, the tick p belongs to): the model's in open loop, measured in closed
+        (which also says the error share _act sums: standing or walking)."""
         if self.mode is LoopMode.OPEN:
             return self._model_state, self.model.zmp(self._model_state), k
         if measured is None:
             raise ControlError("a closed-loop controller needs a measurement every tick")
+        self._error_share = self._standing_share if measured.standing else self._walking_share
         zmp_tick = k if measured.zmp_tick is None else measured.zmp_tick
         return measured.com_state, measured.zmp_m, zmp_tick
 

@@ -48,7 +48,8 @@ def after_stop_tracker(
         controller.reference.replace_from(first_tick, samples)
         return controller
     own = ReferenceTrack(np.asarray(samples), law.gains.preview_steps, first_tick=first_tick)
-    share = getattr(controller, "options", LawOptions()).error_share
-    replacement = LeaderController(model, law.gains, own, LoopMode.CLOSED, state, LawOptions(share))
+    options = getattr(controller, "options", LawOptions())
+    shares = LawOptions(options.error_share, standing_share=options.standing_share)
+    replacement = LeaderController(model, law.gains, own, LoopMode.CLOSED, state, shares)
     replacement.law = law  # the cumulative sum carries on (bumpless)
     return replacement

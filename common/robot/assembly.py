@@ -41,6 +41,7 @@ class ControllerInputs:
     own_plan: ReferenceTrack | None = None  # a turning walk: the robot's own ZMP plan …
     leader_heading_rad: Array | None = None  # … and the leader's planned heading per tick
     leader_links_zmp: Array | None = None  # the follower: the links' ZMP of the leader's plan
+    leader_standing: Array | None = None  # … and the ticks (bool) the leader's plan stands on
     first_tick: int = 0  # the run's tick that is the body's tick 0 (its rows' origin)
 
 
@@ -98,12 +99,15 @@ def build_body(
     start = own.gait.start_zmp_m
     config = StabiliserConfig.from_settings(scenario.settings) if physical else None
     options = LawOptions()
-    leader_links = None
+    leader_links = leader_standing = None
     if config is not None:
         share = (1.0, config.cumulative_error_y_share)
-        options = LawOptions(share, links_zmp(scenario, own, len(ticks), kind, config))
+        standing_share = (1.0, config.standing_error_y_share)
+        offset = links_zmp(scenario, own, len(ticks), kind, config)
+        options = LawOptions(share, offset, standing_share)
         if role == "follower":
             leader_links = links_zmp(scenario, leader_motion, len(ticks), kind, config)
+            leader_standing = np.array([leader_motion.standing(k * model.ts_s) for k in ticks])
     own_plan = heading = None
     if scenario.turns:
         own_plan = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)
@@ -119,6 +123,7 @@ def build_body(
             own_plan,
             heading,
             leader_links,
+            leader_standing,
             first_tick,
         )
     )

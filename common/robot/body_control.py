@@ -97,7 +97,9 @@ class BodyControl:
         self.observer = CoMObserver(model, rest_state(start_com_m), observer_pole)
         self.stabiliser = None if stabiliser is None else Stabiliser(stabiliser, model.ts_s)
         self.zmp_estimate = (  # what Eq. 13 sums on a physical body (None: the soles' ZMP)
-            None if stabiliser is None else ZmpEstimate(model, stabiliser.zmp_bias_filter_s)
+            None
+            if stabiliser is None
+            else ZmpEstimate(model, stabiliser.zmp_bias_filter_s, stabiliser.standing_y_filter_s)
         )
         self.measured = BodyPose()  # the sensed angles, this tick
         self.working = BodyPose()  # the IK's rounds
@@ -192,10 +194,11 @@ class BodyControl:
             held = self.held_load.kg(sensors.joint_angles, targets, self.measured, held)
         self._load_shift = load_zmp_shift(self.measured, held, com_in_torso)
         body_zmp: Array = zmp - self._load_shift
+        standing = self.motion.standing(t)
         if self.zmp_estimate is not None:
             links = self.controller.offset_at(sensors.fsr_tick)
-            body_zmp = self.zmp_estimate.update(state, body_zmp, links)
-        return Measurement(state.copy(), body_zmp, sensors.fsr_tick)
+            body_zmp = self.zmp_estimate.update(state, body_zmp, links, standing)
+        return Measurement(state.copy(), body_zmp, sensors.fsr_tick, standing)
 
     # --- control ------------------------------------------------------------------------
     def command(self, k: int, output: ControlOutput) -> list[float]:

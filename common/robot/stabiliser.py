@@ -61,6 +61,8 @@ class StabiliserConfig:
     observer_pole: float = 0.5  # CoM observer: error poles from p per tick (CoMObserver)
     cumulative_error_y_share: float = 1.0  # of the y ZMP error the cumulative term sums
     zmp_bias_filter_s: float = 1.0  # the soles' deviation from the model, low-passed (Eq. 13)
+    standing_error_y_share: float = 1.0  # of the y ZMP error summed while the robot stands
+    standing_y_filter_s: float = 1.0  # the soles' y deviation low-passed while it stands
     follower_reference_filter_s: float = 0.0  # low-pass of the leader's deviation (Eq. 17)
     follower_lateral_filter_s: float = 0.0  # the same in y, reference and preview (0: as x)
 
@@ -97,6 +99,8 @@ class StabiliserConfig:
             observer_pole=est.observer_pole,
             cumulative_error_y_share=est.cumulative_error_y_share,
             zmp_bias_filter_s=est.zmp_bias_filter_s,
+            standing_error_y_share=est.standing_error_y_share,
+            standing_y_filter_s=est.standing_y_filter_s,
             follower_reference_filter_s=fol.reference_filter_s,
             follower_lateral_filter_s=fol.lateral_filter_s,
         )
@@ -104,7 +108,13 @@ class StabiliserConfig:
     def problems(self) -> list[str]:
         """What is wrong with the values (empty when usable)."""
         out = []
-        for name in ("com_leak_s", "ankle_leak_s", "force_leak_s", "zmp_bias_filter_s"):
+        for name in (
+            "com_leak_s",
+            "ankle_leak_s",
+            "force_leak_s",
+            "zmp_bias_filter_s",
+            "standing_y_filter_s",
+        ):
             if getattr(self, name) <= 0:
                 out.append(f"{name}: must be > 0")
         for name in (
@@ -132,6 +142,7 @@ class StabiliserConfig:
             "load_sensing",
             "leg_odometry",
             "cumulative_error_y_share",
+            "standing_error_y_share",
         ):
             if not 0 <= getattr(self, name) <= 1:
                 out.append(f"{name}: must lie in [0, 1]")
