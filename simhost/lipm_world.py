@@ -218,7 +218,8 @@ class LipmWorld:
     def sensors(self, role: str, k: int, header: Header, sim_ns: int) -> Sensors:
         body = self.bodies[role]
         held = self.load_timeline.load_kg(max(k - 1, 0) * self.ts_s)
-        held_shift = load_zmp_shift(body.frames, held, body.frames.com())
+        torso_yaw = float(np.arctan2(body.torso[1, 0], body.torso[0, 0]))  # own frame
+        held_shift = load_zmp_shift(body.frames, held, body.frames.com(), torso_yaw)
         zmp = body.true_zmp_previous(self.ts_s) + held_shift
         contacts = {s: body.feet[s][:2] for s in Side if body.contacts[s]}
         weight = body.mismatch.mass_kg * body.gravity

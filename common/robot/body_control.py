@@ -28,6 +28,7 @@ from common.robot.body_estimates import (
     load_zmp_shift,
     low_passed,
     soles_zmp,
+    turned_xy,
 )
 from common.robot.floor_tilt import FloorTilt
 from common.robot.leg_ik import KinematicsError, Mat3
@@ -190,7 +191,8 @@ class BodyControl:
         if self.held_load is not None:  # read from the arms' servos (`load_sensing`)
             targets = self.applied().targets
             held = self.held_load.kg(sensors.joint_angles, targets, self.measured, held)
-        self._load_shift = load_zmp_shift(self.measured, held, com_in_torso)
+        torso_yaw = self.torso_yaw.yaw_rad  # the lever turned into the robot frame
+        self._load_shift = load_zmp_shift(self.measured, held, com_in_torso, torso_yaw)
         body_zmp: Array = zmp - self._load_shift
         if self.zmp_estimate is not None:
             links = self.controller.offset_at(sensors.fsr_tick)
@@ -285,10 +287,12 @@ class BodyControl:
         return self.model.step(planned, jerk, ticks) if ticks > 0 else planned
 
     def _stance_error(self, stance: Side) -> Array:
-        """(3,) how far the stance sole sits from where the last targets put it, in the torso
-        frame (the sensed pose's sole less the sent targets' sole), low-passed: the servos
-        give under the body's weight (the torso rides lower, and a swing foot placed from the
-        plan would land early and short) and lag behind its lateral sway. Zero without the
+        """(3,) how far the stance sole sits from where the last targets put it (the sensed
+        pose's sole less the sent targets' sole, in the torso frame, low-passed), turned into
+        the robot frame the feet and the CoM target are in by the torso's yaw there (the last
+        yawed IK's; 0 on a straight walk): the servos give
+        under the body's weight (the torso rides lower, and a swing foot placed from the plan
+        would land early and short) and lag behind its lateral sway. Zero without the
         stabiliser or with neither `swing_sag_compensation` nor `lateral_lag_feedback`."""
         sent = self.applied()
         if self.stabiliser is None or self._sensors is None or sent.targets is None:
@@ -298,8 +302,9 @@ class BodyControl:
             return np.zeros(3)
         measured = self.measured.sole(stance)[1]
         commanded = sent.pose().sole(stance)[1]
-        self._sag = low_passed(self._sag, measured - commanded, self.model.ts_s, SAG_FILTER_S)
-        return self._sag
+        self._sag = sag = low_passed(self._sag, measured - commanded, self.model.ts_s, SAG_FILTER_S)
+        x, y = turned_xy(self.torso_yaw.yaw_rad, float(sag[0]), float(sag[1])).tolist()
+        return np.array([x, y, float(sag[2])])
 
     def _level(self, t_s: float) -> dict[Side, Mat3] | None:
         """The swing sole's turn in the torso frame that keeps it parallel to the floor under

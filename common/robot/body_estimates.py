@@ -57,16 +57,27 @@ def soles_zmp(
     return np.array([mx / total, my / total])
 
 
-def load_zmp_shift(pose: BodyPose, load_kg: float, com_in_torso: Array) -> Array:
+def load_zmp_shift(
+    pose: BodyPose, load_kg: float, com_in_torso: Array, torso_yaw_rad: float = 0.0
+) -> Array:
     """(2,) how far a load held in the hands (load_kg shared by both, hanging still) moves the
-    ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright (a negative
-    load: the hands pushed up, the shift points back)."""
+    ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright, in the robot's
+    frame: the torso-frame lever turned by the torso's yaw in it (the yawed IK's); a
+    negative load: the hands pushed up, the shift points back."""
     if load_kg == 0:
         return np.zeros(2)
     (lx, ly, _), (rx, ry, _) = (pose.hand(side).tolist() for side in SIDES)
     cx, cy, _ = com_in_torso.tolist()
     share = load_kg / (pose.total_mass_kg + load_kg)
-    return np.array([share * ((lx + rx) / 2 - cx), share * ((ly + ry) / 2 - cy)])
+    return turned_xy(torso_yaw_rad, share * ((lx + rx) / 2 - cx), share * ((ly + ry) / 2 - cy))
+
+
+def turned_xy(yaw_rad: float, x: float, y: float) -> Array:
+    """(2,) the vector (x, y) turned by yaw_rad about z."""
+    if not yaw_rad:
+        return np.array([x, y])
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array([c * x - s * y, s * x + c * y])
 
 
 def com_from_soles(
