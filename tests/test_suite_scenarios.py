@@ -54,17 +54,35 @@ EXPECTED = {
     "stretcher-1kg": {"world.stretcher_mass_kg"},
     "friction-0p6": {"world.friction"},
     "com-heights-2cm": {"world.leader.com_height_m", "world.follower.com_height_m"},
+    "turn-90": {"gait.footsteps_m", "gait.goal", "gait.pivot", "gait.stance_width_m", "task.carry"},
+    "carry-turn-45": {"gait.footsteps_m", "gait.goal", "gait.stance_width_m", "gait.waypoints"},
+    "carry-s-curve": {"gait.footsteps_m", "gait.goal", "gait.stance_width_m", "gait.waypoints"},
+    "carry-sideways": {"gait.footsteps_m", "gait.goal", "gait.stance_width_m"},
 }
+TURNING = ("turn-90", "carry-turn-45", "carry-s-curve", "carry-sideways")  # issue 19's
 
 
 def test_the_suite_is_the_issues_situations_and_each_file_one_of_them() -> None:
-    """One file per situation of issue 17, each changing only its facts from flat.toml, none
+    """One file per situation of issue 17 and per turning walk of issue 19, each changing only
+    its facts from flat.toml, none
     setting a robot-side table (the suite's own loader accepts them all)."""
     assert {p.stem for p in SUITE.glob("*.toml")} == set(EXPECTED)
     for name, fields in EXPECTED.items():
         assert differs(name) == fields, name
         assert robot_tables(read_document(SUITE / f"{name}.toml")) == [], name
     assert [e.key for e in load_suite(SUITE, "mujoco")] == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("name", TURNING)
+def test_the_turning_walks_are_the_scenarios_walks(name: str) -> None:
+    """Each turning file plans the very walks of its scenario in scenarios/ (both robots'
+    footsteps, headings and timing), on flat.toml's bodies and floor."""
+    suite, alone = _load(name), load_scenario(SUITE.parent / f"{name}.toml")
+    for role in ("leader", "follower"):
+        mine, theirs = suite.gait_of(role), alone.gait_of(role)
+        assert mine.footsteps == theirs.footsteps and len(mine.footsteps) >= 10
+        assert mine.timing == theirs.timing
+    assert suite.settings.task.carry == (name != "turn-90")
 
 
 def test_flat_is_the_papers_walk_on_a_flat_floor_with_matched_bodies() -> None:
