@@ -220,3 +220,38 @@ def test_the_lipm_world_turns_in_place_to_its_goal() -> None:
         assert goal["position_error_m"] <= 0.02 and abs(goal["heading_error_deg"]) <= 3.0
     pair = metrics["pair"]["displacement_error_max_m"]
     assert max(pair["x"], pair["y"]) <= 0.002
+
+
+# What the MuJoCo runs reach (docs/physics.md, Limits), each bound the reached value plus
+# about 15 %: turn-90's pair 8.9 / 5.9 mm and mid-single-support ZMP 8.3 / 7.7 mm;
+# carry-turn-45's pair 12.4 / 9.2 mm and mid-single-support ZMP 6.8 / 6.1 mm.
+MUJOCO_TURNS = [
+    ("turn-90.toml", (0.0105, 0.007), (0.0095, 0.009)),
+    ("carry-turn-45.toml", (0.0145, 0.0106), (0.008, 0.0072)),
+]
+
+
+@pytest.mark.slow  # a MuJoCo run: 8–20 s
+@pytest.mark.parametrize(("name", "pair_max_m", "zmp_max_m"), MUJOCO_TURNS)
+def test_the_mujoco_world_turns_to_its_goal(
+    name: str, pair_max_m: tuple[float, float], zmp_max_m: tuple[float, float]
+) -> None:
+    """A turning walk in MuJoCo (world and robots as threads, the three-process run tick for
+    tick): no stop or fall, each robot within 2 cm and 3° of its walk's end by the world's
+    truth, the ZMP in mid single support within the issue's 1 cm, and the pair's and the ZMP's
+    worst errors within what the turn reaches (MUJOCO_TURNS)."""
+    from deploy.inprocess import run_in_process
+    from simhost.process import WorldOptions
+
+    result = run_in_process(load_scenario(ROOT / "scenarios" / name), world=WorldOptions("mujoco"))
+    metrics = result.metrics
+    assert result.status == {"follower": 0, "leader": 0}
+    for role in ("leader", "follower"):
+        goal = metrics["goal"][role]
+        assert goal["position_error_m"] <= 0.02 and abs(goal["heading_error_deg"]) <= 3.0
+        assert metrics["robots"][role]["fell_at_tick"] is None
+        zmp = metrics[role]["zmp_mid_single_support_max_m"]
+        assert max(zmp["x"], zmp["y"]) <= 0.01
+        assert zmp["x"] <= zmp_max_m[0] and zmp["y"] <= zmp_max_m[1], (role, zmp)
+    pair = metrics["pair"]["displacement_error_max_m"]
+    assert pair["x"] <= pair_max_m[0] and pair["y"] <= pair_max_m[1], pair

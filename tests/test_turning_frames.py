@@ -59,8 +59,9 @@ def test_a_yawed_stance_legs_error_is_turned_into_the_robot_frame() -> None:
     """turn-90's walk mid single support with the stance sole turned: sensors whose stance
     HipRoll is 0.02 rad off the last targets; the swing foot's target moves by the stance
     sole's settled error (FK of the measured less FK of the commanded leg, torso frame)
-    turned by the torso's yaw (the IK's), and the CoM target laterally (robot y) against
-    half of that turned error, to 1e-9 m; unturned it would be over 1 mm off."""
+    turned by the torso's yaw (the IK's), and the CoM target against half of the error's
+    lateral part (along the torso's y) turned so, to 1e-9 m; unturned either would be over
+    1 mm off."""
     from common.robot.body import split_joints
     from common.robot.kinematics import leg_fk
     from common.robot.nao import JOINT_ORDER
@@ -100,7 +101,9 @@ def test_a_yawed_stance_legs_error_is_turned_into_the_robot_frame() -> None:
         for _ in range(200):  # the error's low-pass settles
             aims[share] = body.ik_targets(k, output)
     (com_off, _, _), (com_on, feet_on, _) = aims[0.0], aims[0.5]
-    np.testing.assert_allclose(com_on - com_off, [0.0, -0.5 * turned[1]], atol=1e-9)
+    lateral = _turn(tau) @ np.array([0.0, error[1], 0.0])
+    np.testing.assert_allclose(com_on - com_off, -0.5 * lateral[:2], atol=1e-9)
+    assert np.linalg.norm(lateral[:2] - [0.0, error[1]]) > 1e-3
     planned_swing = body.motion.feet((k + 1) * ts)[Side.LEFT]
     np.testing.assert_allclose(feet_on[Side.LEFT] - planned_swing, turned, atol=1e-9)
     assert np.linalg.norm(turned - error) > 1e-3  # the turn matters at this yaw

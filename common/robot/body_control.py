@@ -249,7 +249,9 @@ class BodyControl:
         """What the IK aims at for tick k+1: the CoM (x, y) and each ankle (x, y, z), with the
         stabiliser's corrections (also returned: the ankles' turns). In single support the
         swing foot rides the stance leg's measured error (`swing_sag_compensation`) and the
-        CoM moves laterally against it (`lateral_lag_feedback`); a swing foot that meets the
+        CoM moves against its lateral part, along the torso's y (`lateral_lag_feedback`), both
+        turned from the torso frame into the robot frame by the torso's yaw in it (the yawed
+        IK's; 0 on a straight walk); a swing foot that meets the
         floor before its plan lands it is held there (EarlyTouchdown)."""
         t_next = (k + 1) * self.model.ts_s
         planned = output.next_state(self.model)
@@ -267,9 +269,13 @@ class BodyControl:
         swing = self.motion.swing_side(t_next)
         if swing is not None and self.stabiliser is not None:
             config = self.stabiliser.config
-            error = self._stance_error(swing.other)
-            feet[swing] = feet[swing] + config.swing_sag_compensation * error
-            target = target - np.array([0.0, config.lateral_lag_feedback * error[1]])
+            error = self._stance_error(swing.other)  # torso frame
+            yaw = self.torso_yaw.yaw_rad  # into the robot frame the targets are in
+            ex, ey = turned_xy(yaw, float(error[0]), float(error[1])).tolist()
+            feet[swing] = feet[swing] + config.swing_sag_compensation * np.array(
+                [ex, ey, float(error[2])]
+            )
+            target = target - config.lateral_lag_feedback * turned_xy(yaw, 0.0, float(error[1]))
         if swing is None:
             self.touchdown.standing()
         elif self.stabiliser is not None and self._sensors is not None:
@@ -287,10 +293,8 @@ class BodyControl:
         return self.model.step(planned, jerk, ticks) if ticks > 0 else planned
 
     def _stance_error(self, stance: Side) -> Array:
-        """(3,) how far the stance sole sits from where the last targets put it (the sensed
-        pose's sole less the sent targets' sole, in the torso frame, low-passed), turned into
-        the robot frame the feet and the CoM target are in by the torso's yaw there (the last
-        yawed IK's; 0 on a straight walk): the servos give
+        """(3,) how far the stance sole sits from where the last targets put it, in the torso
+        frame (the sensed pose's sole less the sent targets' sole), low-passed: the servos give
         under the body's weight (the torso rides lower, and a swing foot placed from the plan
         would land early and short) and lag behind its lateral sway. Zero without the
         stabiliser or with neither `swing_sag_compensation` nor `lateral_lag_feedback`."""
@@ -302,9 +306,8 @@ class BodyControl:
             return np.zeros(3)
         measured = self.measured.sole(stance)[1]
         commanded = sent.pose().sole(stance)[1]
-        self._sag = sag = low_passed(self._sag, measured - commanded, self.model.ts_s, SAG_FILTER_S)
-        x, y = turned_xy(self.torso_yaw.yaw_rad, float(sag[0]), float(sag[1])).tolist()
-        return np.array([x, y, float(sag[2])])
+        self._sag = low_passed(self._sag, measured - commanded, self.model.ts_s, SAG_FILTER_S)
+        return self._sag
 
     def _level(self, t_s: float) -> dict[Side, Mat3] | None:
         """The swing sole's turn in the torso frame that keeps it parallel to the floor under
