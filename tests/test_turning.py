@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 
 import numpy as np
 import pytest
@@ -18,7 +19,7 @@ from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import gains_for
 from common.control.gait import Foot, GaitPlan, GaitTiming
 from common.control.lipm import rest_state
-from common.control.pair_walk import Route, lockstep_walks
+from common.control.pair_walk import Route, lockstep_walks, swings_in_phase
 from common.control.preview import LoopMode, ReferenceTrack
 from common.control.step_limits import StepLimits, walk_problems
 from common.errors import ScenarioError
@@ -115,6 +116,47 @@ def test_lockstep_walks_keep_every_limit_and_end_at_both_goals(
         assert np.linalg.norm(end - route.goal.origin) <= 0.005
         yaw = route.frame.theta_rad + gait.final_feet_yaw[Foot.LEFT]
         assert abs(math.remainder(yaw - route.goal.theta_rad, 2 * math.pi)) <= math.radians(1)
+
+
+def _first_sides_in_world(scenario: Scenario) -> list[float]:
+    """Each robot's first footstep's side of its start ZMP along the leader's lateral axis in
+    the shared frame (> 0: the leader's left), from the footsteps' own-frame points."""
+    sides = []
+    for role, frame in (("leader", LEADER), ("follower", scenario.follower_pose)):
+        gait = scenario.gait_of(role)
+        first = gait.footsteps[0]
+        lateral = np.array([first.x_m, first.y_m]) - np.asarray(gait.start_zmp_m)
+        sides.append(float((frame.rotation @ lateral)[1]))
+    return sides
+
+
+@pytest.mark.parametrize(
+    ("name", "width_m", "in_phase"),
+    [
+        ("carry-turn-45", 0.08, True),
+        ("carry-s-curve", 0.08, True),
+        ("carry-turn-45", 0.07, False),  # no in-phase walk at 0.09 m between the ankles
+        ("carry-sideways", 0.07, True),
+    ],
+)
+def test_a_carry_walks_with_both_robots_swaying_to_one_side(
+    tmp_path, name: str, width_m: float, in_phase: bool
+) -> None:  # type: ignore[no-untyped-def]
+    """A carry planned to a goal: both robots' first footsteps land on the same side of the
+    world (their sways, alternating from there, in phase: the stretcher moves sideways with
+    them rather than yawing) when such a lockstep walk exists at the stance; where none does
+    (ankles 0.09 m apart through a turn: a trailing foot has no room to lead) the mirrored
+    walk is kept; swings_in_phase says the same from the footsteps' feet."""
+    text = (ROOT / "scenarios" / f"{name}.toml").read_text()
+    text = re.sub(r"stance_width_m = [0-9.]+", f"stance_width_m = {width_m}", text)
+    scenario = load_scenario(_write(tmp_path, text))
+    leader, follower = _first_sides_in_world(scenario)
+    assert abs(leader) > 0.01 and abs(follower) > 0.01
+    assert (leader * follower > 0) == in_phase
+    firsts = [scenario.gait_of(role).footsteps[0].foot for role in ("leader", "follower")]
+    routes = [Route(LEADER, (0.5, 0.0), (0.5, 0.0), 0.0, f) for f in (LEADER, FOLLOWER)]
+    assert swings_in_phase(routes, firsts) == in_phase
+    assert len(scenario.leader_gait.footsteps) <= 44
 
 
 def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no-untyped-def]

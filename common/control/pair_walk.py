@@ -17,7 +17,8 @@ support sole, or the same s again (the foot brought beside the other: how a side
 turning walk gets its trailing foot in). The walk ends when a step lands at s = 1; the gait's
 closing step (GaitPlan(..., close=True)) brings each robot's other foot beside its last, so
 both stand at their goals. Of the leading feet tried (each robot either foot) the plan with
-the fewest steps is kept.
+the fewest steps is kept; for a pair carrying (`in_phase`), the fewest of those whose robots
+sway to the same side of the world at every step, when there is one (`swings_in_phase`).
 """
 
 from __future__ import annotations
@@ -149,6 +150,7 @@ def lockstep_walks(
     zmp_inset_m: float = 0.0,
     limits: StepLimits | None = None,
     reach_m: float | None = None,
+    in_phase: bool = False,
 ) -> list[list[Footstep]]:
     """Every robot's footsteps along its routes (module docstring; legs[j][i] is robot i's
     route of leg j, each leg starting where the one before ends), each list in that robot's
@@ -161,10 +163,15 @@ def lockstep_walks(
     separation = stance_width_m + 2 * zmp_inset_m
     first_leg = legs[0]
     best: list[list[tuple[Foot, Pose2]]] | None = None
+    best_key: tuple[bool, int] | None = None
     for firsts in itertools.product(*map(_leading_feet, first_leg)):
         steps = _lockstep(legs, firsts, separation, limits, reach)
-        if steps is not None and (best is None or len(steps[0]) < len(best[0])):
-            best = steps
+        if steps is None:
+            continue
+        mirrored = in_phase and not swings_in_phase(first_leg, firsts)
+        key = (mirrored, len(steps[0]))
+        if best_key is None or key < best_key:
+            best, best_key = steps, key
     if best is None:
         goals = "; ".join(
             f"({g.x_m:.3f}, {g.y_m:.3f}, {math.degrees(g.theta_rad):.1f}°)"
@@ -175,6 +182,22 @@ def lockstep_walks(
         [_own(route.frame, footstep_at(foot, ankle, zmp_inset_m)) for foot, ankle in steps]
         for route, steps in zip(first_leg, best, strict=True)
     ]
+
+
+def swings_in_phase(routes: Sequence[Route], firsts: Sequence[Foot]) -> bool:
+    """Whether robots leading with `firsts` sway to the same side of the world at every step
+    (feet alternate, so the first step decides): each first swing foot's side, its robot's
+    lateral axis in the shared frame (left +), points the same way as the first robot's.
+    Facing each other, the robots lead with opposite feet, as the paper's follower mirrors
+    the leader's steps (Eq. 17)."""
+
+    def side(route: Route, foot: Foot) -> Array:
+        theta = route.frame.theta_rad
+        sign = 1.0 if foot is Foot.LEFT else -1.0
+        return sign * np.array([-math.sin(theta), math.cos(theta)])
+
+    first = side(routes[0], firsts[0])
+    return all(float(first @ side(r, f)) > 0 for r, f in zip(routes, firsts, strict=True))
 
 
 def _leading_feet(route: Route) -> tuple[Foot, Foot]:

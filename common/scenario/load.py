@@ -224,6 +224,7 @@ def _walks(
         zmp_inset_m=g.zmp_inset_m,
         limits=StepLimits(),
         reach_m=g.max_separation_m,
+        in_phase=g.pivot == "pair",
     )
     return walk(start, leader_steps), walk(follower_start, follower_steps)
 
