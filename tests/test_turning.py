@@ -265,15 +265,17 @@ def test_the_lipm_world_turns_in_place_to_its_goal() -> None:
 
 
 # What the MuJoCo runs reach (docs/physics.md, Limits), each bound the reached value plus
-# about 15 %: turn-90's pair 8.9 / 5.9 mm and mid-single-support ZMP 8.3 / 7.7 mm;
-# carry-turn-45's pair 12.4 / 9.2 mm and mid-single-support ZMP 6.8 / 6.1 mm.
+# about 15 %: pair x / y, then the worse robot's mid-single-support ZMP x / y. turn-90: 7.0 /
+# 6.0 and 6.2 / 8.2 mm; carry-turn-45: 4.7 / 2.1 and 3.7 / 5.1; carry-s-curve: 5.0 / 1.5 and
+# 2.9 / 5.3.
 MUJOCO_TURNS = [
-    ("turn-90.toml", (0.0105, 0.007), (0.0095, 0.009)),
-    ("carry-turn-45.toml", (0.0145, 0.0106), (0.008, 0.0072)),
+    ("turn-90.toml", (0.0081, 0.0069), (0.0072, 0.0095)),
+    ("carry-turn-45.toml", (0.0054, 0.0025), (0.0043, 0.0059)),
+    ("carry-s-curve.toml", (0.0058, 0.0018), (0.0034, 0.0061)),
 ]
 
 
-@pytest.mark.slow  # a MuJoCo run: 8–20 s
+@pytest.mark.slow  # a MuJoCo run: 8–30 s
 @pytest.mark.parametrize(("name", "pair_max_m", "zmp_max_m"), MUJOCO_TURNS)
 def test_the_mujoco_world_turns_to_its_goal(
     name: str, pair_max_m: tuple[float, float], zmp_max_m: tuple[float, float]
