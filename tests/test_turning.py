@@ -148,12 +148,16 @@ def test_a_carrying_pair_sways_in_phase_when_it_can(
 
 def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """[x, y, heading_deg] footsteps turn the feet; the two-number form is heading 0; a goal
-    plans both walks; footsteps and a goal together, a foot on the wrong side, and a turning
-    walk beyond the step limits are refused naming the field."""
+    plans both walks; footsteps and a goal together, a foot on the wrong side, a turning
+    walk beyond the step limits and robots turning each about itself while they carry are
+    refused naming the field."""
     text = (
         '[gait]\nstance_width_m = 0.07\npivot = "self"\n'
         "footsteps_m = [[0.02, 0.045, 5.0], [0.02, -0.045, 5.0], [0.02, 0.045]]\n"
     )
+    with pytest.raises(ScenarioError, match='gait.pivot: "self" turns each robot'):
+        load_scenario(_write(tmp_path, text))  # carrying the stretcher: it cannot turn so
+    text += "[task]\ncarry = false\n"
     scenario = load_scenario(_write(tmp_path, text))
     headings = [s.heading_rad for s in scenario.leader_gait.given_footsteps]
     assert headings == [math.radians(5.0), math.radians(5.0), 0.0]

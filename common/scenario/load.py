@@ -333,6 +333,20 @@ def _check_safety(safety: schema.SafetySettings, problems: list[str]) -> None:
         )
 
 
+def _check_pivot(
+    settings: schema.ScenarioFile, footsteps: list[Footstep], problems: list[str]
+) -> None:
+    """A carried stretcher turns with the pair: robots that each turn about their own place
+    (`pivot = "self"`) would wrench it out of their hands, their grips a formation apart."""
+    g = settings.gait
+    headings = [s.heading_rad for s in footsteps] + [p[2] for p in (*g.waypoints, g.goal) if p]
+    if settings.task.carry and g.pivot == "self" and any(h != 0 for h in headings):
+        problems.append(
+            'gait.pivot: "self" turns each robot about its own place, and the stretcher carried '
+            'between them cannot turn so: carry it with pivot = "pair" (or task.carry = false)'
+        )
+
+
 def _check_approach(settings: schema.ScenarioFile, problems: list[str]) -> None:
     """An approach looks with the camera and fits its distances' range."""
     a = settings.approach
@@ -351,6 +365,7 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
     links = _links(settings.network, problems)
     _check_safety(settings.safety, problems)
     _check_approach(settings, problems)
+    _check_pivot(settings, footsteps, problems)
     if problems:
         raise ScenarioError(source, problems)
     m, c, f, g = settings.model, settings.controller, settings.formation, settings.gait
