@@ -109,25 +109,20 @@ def test_the_ik_aims_command_lead_s_ahead_on_the_plan(paper: Scenario) -> None:
     assert expected[0, 0] > planned[0, 0] + 0.0019  # two ticks at 0.1 m/s ahead
 
 
-def test_in_single_support_the_com_moves_laterally_against_the_stance_legs_error(
-    paper: Scenario,
-) -> None:
-    """Mid single support (right stance), sensors whose right HipRoll is 0.02 rad off the last
-    targets: with `lateral_lag_feedback` = 0.5 the IK's CoM target is the one without it less
-    half the settled lateral error — FK of the measured less FK of the commanded right leg —
-    and nothing else moves (1e-9 m); the swing foot rides the whole error either way."""
+def right_hip_roll_off(
+    body: BodyControl, k: int, ts: float
+) -> tuple[np.ndarray, dict[float, tuple[np.ndarray, dict[Side, np.ndarray], object]]]:
+    """Right stance at tick k: targets sent, then sensors whose right HipRoll is 0.02 rad off
+    them; the stance sole's error by FK (measured less commanded leg, torso frame) and the
+    IK's aims (CoM, feet) once the error's low-pass settled, with `lateral_lag_feedback` 0
+    and 0.5 (`swing_sag_compensation` 1)."""
     from common.robot.body import split_joints
     from common.robot.kinematics import leg_fk
     from common.robot.nao import JOINT_ORDER
     from common.robot.stabiliser import Stabiliser, StabiliserConfig
 
-    body = _body(paper)
-    body.motion.walk_start_s = 0.0  # walking from t = 0
-    ts = paper.model.ts_s
-    k = next(k for k in range(2000) if body.motion.support((k + 1) * ts) == "right")
-    k += 20  # well inside the single support
-    stance_ankle = body.motion.feet((k + 1) * ts)[Side.RIGHT]
-    targets = body.command(k, _output(float(stance_ankle[0])))
+    output = _output(float(body.motion.feet((k + 1) * ts)[Side.RIGHT][0]))
+    targets = body.command(k, output)
     assert body.ik_failure is None
     measured = list(targets)
     measured[JOINT_ORDER.index("RHipRoll")] += 0.02
@@ -136,14 +131,29 @@ def test_in_single_support_the_com_moves_laterally_against_the_stance_legs_error
         leg_fk(Side.RIGHT, split_joints(measured)["right_leg"])[:3, 3]
         - leg_fk(Side.RIGHT, split_joints(targets)["right_leg"])[:3, 3]
     )
-    assert abs(error[1]) > 0.003
     aims = {}
-    output = _output(float(stance_ankle[0]))
     for share in (0.0, 0.5):
         config = StabiliserConfig(swing_sag_compensation=1.0, lateral_lag_feedback=share)
         body.stabiliser = Stabiliser(config, ts)
         for _ in range(200):  # the error's low-pass settles
             aims[share] = body.ik_targets(k, output)
+    return error, aims
+
+
+def test_in_single_support_the_com_moves_laterally_against_the_stance_legs_error(
+    paper: Scenario,
+) -> None:
+    """Mid single support (right stance), sensors whose right HipRoll is 0.02 rad off the last
+    targets: with `lateral_lag_feedback` = 0.5 the IK's CoM target is the one without it less
+    half the settled lateral error — FK of the measured less FK of the commanded right leg —
+    and nothing else moves (1e-9 m); the swing foot rides the whole error either way."""
+    body = _body(paper)
+    body.motion.walk_start_s = 0.0  # walking from t = 0
+    ts = paper.model.ts_s
+    k = next(k for k in range(2000) if body.motion.support((k + 1) * ts) == "right")
+    k += 20  # well inside the single support
+    error, aims = right_hip_roll_off(body, k, ts)
+    assert abs(error[1]) > 0.003
     (com_off, feet_off, _), (com_on, feet_on, _) = aims[0.0], aims[0.5]
     np.testing.assert_allclose(com_on - com_off, [0.0, -0.5 * error[1]], atol=1e-9)
     for side in Side:

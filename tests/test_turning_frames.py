@@ -14,7 +14,7 @@ from common.robot.body_estimates import load_zmp_shift
 from common.robot.model import BodyPose
 from common.robot.nao import Side
 from tests.conftest import ROOT
-from tests.test_body_control import _body, _output, _sensed, _standing_on
+from tests.test_body_control import _body, right_hip_roll_off
 from tests.test_turning import ARMS
 
 FEET = {Side.LEFT: [0.01, 0.045, 0.0], Side.RIGHT: [-0.01, -0.045, 0.0]}
@@ -62,44 +62,22 @@ def test_a_yawed_stance_legs_error_is_turned_into_the_robot_frame() -> None:
     turned by the torso's yaw (the IK's), and the CoM target against half of the error's
     lateral part (along the torso's y) turned so, to 1e-9 m; unturned either would be over
     1 mm off."""
-    from common.robot.body import split_joints
-    from common.robot.kinematics import leg_fk
-    from common.robot.nao import JOINT_ORDER
-    from common.robot.stabiliser import Stabiliser, StabiliserConfig
     from common.scenario import load_scenario
 
     turn90 = load_scenario(ROOT / "scenarios" / "turn-90.toml")
     body = _body(turn90)
     body.motion.walk_start_s = 0.0
     ts = turn90.model.ts_s
-    ticks = range(4000)
     k = next(
-        k for k in ticks
+        k for k in range(4000)
         if body.motion.support((k + 1) * ts) == "right"
         and abs(body.motion.feet_yaw((k + 1) * ts)[Side.RIGHT]) > 0.3
     ) + 20  # fmt: skip
     assert body.motion.support((k + 1) * ts) == "right"
-    stance_ankle = body.motion.feet((k + 1) * ts)[Side.RIGHT]
-    output = _output(float(stance_ankle[0]))
-    targets = body.command(k, output)
-    assert body.ik_failure is None
-    tau = body.torso_yaw.yaw_rad
-    assert abs(tau) > 0.2
-    measured = list(targets)
-    measured[JOINT_ORDER.index("RHipRoll")] += 0.02
-    _sensed(body, _standing_on(Side.RIGHT, measured, k))
-    error = (
-        leg_fk(Side.RIGHT, split_joints(measured)["right_leg"])[:3, 3]
-        - leg_fk(Side.RIGHT, split_joints(targets)["right_leg"])[:3, 3]
-    )
-    assert np.linalg.norm(error[:2]) > 0.003
+    error, aims = right_hip_roll_off(body, k, ts)
+    tau = body.torso_yaw.yaw_rad  # the IK's, for the targets sent
+    assert abs(tau) > 0.2 and np.linalg.norm(error[:2]) > 0.003
     turned = _turn(tau) @ error
-    aims = {}
-    for share in (0.0, 0.5):
-        config = StabiliserConfig(swing_sag_compensation=1.0, lateral_lag_feedback=share)
-        body.stabiliser = Stabiliser(config, ts)
-        for _ in range(200):  # the error's low-pass settles
-            aims[share] = body.ik_targets(k, output)
     (com_off, _, _), (com_on, feet_on, _) = aims[0.0], aims[0.5]
     lateral = _turn(tau) @ np.array([0.0, error[1], 0.0])
     np.testing.assert_allclose(com_on - com_off, -0.5 * lateral[:2], atol=1e-9)
