@@ -102,10 +102,11 @@ def test_the_ik_aims_command_lead_s_ahead_on_the_plan(paper: Scenario) -> None:
     state[1] = [0.1, 0.0]  # moving forward at 0.1 m/s
     jerk = np.array([0.5, 0.0])
     planned = state.copy()
-    assert np.array_equal(body._led(planned, jerk), planned)
+    rows = planned.tolist()
+    assert np.array_equal(body._led(rows, 0.5, 0.0), planned)
     body.stabiliser = Stabiliser(StabiliserConfig(command_lead_s=0.02), paper.model.ts_s)
     expected = paper.model.step(paper.model.step(planned, jerk), jerk)
-    np.testing.assert_array_equal(body._led(planned, jerk), expected)
+    np.testing.assert_array_equal(body._led(rows, 0.5, 0.0), expected)
     assert expected[0, 0] > planned[0, 0] + 0.0019  # two ticks at 0.1 m/s ahead
 
 

@@ -30,7 +30,7 @@ from common.robot.body_estimates import (
     soles_zmp,
 )
 from common.robot.floor_tilt import FloorTilt
-from common.robot.leg_ik import KinematicsError, Mat3
+from common.robot.leg_ik import KinematicsError, Mat3, Vec3
 from common.robot.model import BodyPose
 from common.robot.motion import Motion
 from common.robot.nao import SIDES, Side
@@ -202,7 +202,7 @@ class BodyControl:
         """Joint targets reaching the controller's CoM target at tick k+1; if the legs cannot
         reach it, the last targets are held and `ik_failure` says why (the caller stops)."""
         t_next = (k + 1) * self.model.ts_s
-        target, feet, corrections = self.ik_targets(k, output)
+        target, feet, corrections = self._aims(k, output)
         swing = self.motion.swing_side(t_next)
         arms = {side: a.tolist() for side, a in self.motion.arm_angles(t_next).items()}
         try:
@@ -210,7 +210,7 @@ class BodyControl:
                 self.working,
                 target,
                 self.model.com_height_m,
-                {side: xyz.tolist() for side, xyz in feet.items()},
+                feet,
                 arms,
                 sole_rotations=self._level(t_next),
                 start_offset=extrapolated(self._offsets, self._com_in_torso),
@@ -222,7 +222,9 @@ class BodyControl:
             self._com_in_torso = offset
             self._offsets = [*self._offsets[-2:], offset]
         except KinematicsError as exc:
-            self.ik_failure = _unreachable(exc, target, feet, self.motion.support(t_next))
+            placed = {side: np.array(xyz) for side, xyz in feet.items()}
+            support = self.motion.support(t_next)
+            self.ik_failure = _unreachable(exc, np.array(target), placed, support)
             if self.last_targets is None:
                 raise
             return self.last_targets
@@ -249,40 +251,55 @@ class BodyControl:
         swing foot rides the stance leg's measured error (`swing_sag_compensation`) and the
         CoM moves laterally against it (`lateral_lag_feedback`); a swing foot that meets the
         floor before its plan lands it is held there (EarlyTouchdown)."""
+        target, feet, corrections = self._aims(k, output)
+        return np.array(target), {side: np.array(xyz) for side, xyz in feet.items()}, corrections
+
+    def _aims(
+        self, k: int, output: ControlOutput
+    ) -> tuple[tuple[float, float], dict[Side, Vec3], Corrections | None]:
+        """ik_targets() on plain floats (the same sums, to the bit: the tick's path)."""
         t_next = (k + 1) * self.model.ts_s
-        planned = output.next_state(self.model)
-        target = self._led(planned, output.jerk)[0]
-        feet = self.feet(t_next)
+        jx, jy = output.jerk.tolist()
+        planned = self.model.step_rows(output.state.tolist(), jx, jy)  # X(k+1) (Eq. 10)
+        tx, ty = self._led(planned, jx, jy)[0]
+        feet: dict[Side, Vec3] = {}
+        for side, xyz in self.feet(t_next).items():
+            x, y, z = xyz.tolist()
+            feet[side] = (x, y, z)
         self.profile.mark("control")
         corrections = self._stabilise(k, planned)
         self.profile.mark("stabiliser")
         if corrections is not None:
-            target = target + corrections.com_m
-            feet = {
-                side: xyz + np.array([0.0, 0.0, corrections.sole_z_m[side]])
-                for side, xyz in feet.items()
-            }
+            cx, cy = corrections.com_m.tolist()
+            tx, ty = tx + cx, ty + cy
+            lifts = corrections.sole_z_m
+            feet = {side: (x + 0.0, y + 0.0, z + lifts[side]) for side, (x, y, z) in feet.items()}
         swing = self.motion.swing_side(t_next)
         if swing is not None and self.stabiliser is not None:
             config = self.stabiliser.config
-            error = self._stance_error(swing.other)
-            feet[swing] = feet[swing] + config.swing_sag_compensation * error
-            target = target - np.array([0.0, config.lateral_lag_feedback * error[1]])
+            ex, ey, ez = self._stance_error(swing.other).tolist()
+            share = config.swing_sag_compensation
+            x, y, z = feet[swing]
+            feet[swing] = (x + share * ex, y + share * ey, z + share * ez)
+            tx, ty = tx - 0.0, ty - config.lateral_lag_feedback * ey
         if swing is None:
             self.touchdown.standing()
         elif self.stabiliser is not None and self._sensors is not None:
             fsr = self._sensors.fsr_left if swing is Side.LEFT else self._sensors.fsr_right
             down = self.motion.swing_travel(t_next) >= 1.0
             feet[swing] = self.touchdown.target(swing, feet[swing], sum(fsr), down)
-        return target, feet, corrections
+        return (tx, ty), feet, corrections
 
-    def _led(self, planned: Array, jerk: Array) -> Array:
-        """The planned state `command_lead_s` further on, this tick's jerk held (the stabiliser's;
-        none without it): the servos reach a target about a tick after it is sent."""
+    def _led(self, planned: list[list[float]], jx: float, jy: float) -> list[list[float]]:
+        """The planned state's rows `command_lead_s` further on, this tick's jerk held (the
+        stabiliser's; none without it): the servos reach a target about a tick after it is
+        sent."""
         if self.stabiliser is None:
             return planned
         ticks = round(self.stabiliser.config.command_lead_s / self.model.ts_s)
-        return self.model.step(planned, jerk, ticks) if ticks > 0 else planned
+        for _ in range(ticks):
+            planned = self.model.step_rows(planned, jx, jy)
+        return planned
 
     def _stance_error(self, stance: Side) -> Array:
         """(3,) how far the stance sole sits from where the last targets put it, in the torso
@@ -313,15 +330,16 @@ class BodyControl:
             return None
         return {swing: self.floor.level_turn(self._sensors.torso_angle, share)}
 
-    def _stabilise(self, k: int, planned: Array) -> Corrections | None:
-        """The stabiliser's corrections for the next targets (None when it is off)."""
+    def _stabilise(self, k: int, planned: list[list[float]]) -> Corrections | None:
+        """The stabiliser's corrections for the next targets (None when it is off); `planned`:
+        the rows of X(k+1)."""
         if self.stabiliser is None or self._sensors is None:
             return None
         t = k * self.model.ts_s
         yaws = self.motion.feet_yaw(t)
         sx, sy = self._load_shift.tolist()  # the stabiliser works on the soles' ZMP
         ankles, feet_zmp = feet_points(self.feet(t), yaws, self.motion.gait.zmp_inset_m, (sx, sy))
-        (px, py), _, (ax, ay) = planned.tolist()
+        (px, py), _, (ax, ay) = planned
         tilt = -self.model.com_height_m / self.model.gravity_mps2  # p = x − (zc/g)·ẍ
         sensors = self._sensors
         return self.stabiliser.step(

@@ -10,7 +10,7 @@ touched down at, the foot waits for double support, which takes it from the plan
 
 from __future__ import annotations
 
-from common.control.lipm import Array
+from common.robot.leg_ik import Vec3
 from common.robot.nao import Side
 from common.robot.stabiliser import LOADED_N
 
@@ -24,10 +24,10 @@ class EarlyTouchdown:
     def __init__(self) -> None:
         self._side: Side | None = None  # the swinging foot
         self._airborne = False
-        self._last: Array | None = None  # its target sent last tick
-        self._held: Array | None = None  # the target it touched down at
+        self._last: Vec3 | None = None  # its target sent last tick
+        self._held: Vec3 | None = None  # the target it touched down at
 
-    def target(self, swing: Side, planned: Array, load_n: float, coming_down: bool) -> Array:
+    def target(self, swing: Side, planned: Vec3, load_n: float, coming_down: bool) -> Vec3:
         """The swinging foot's (x, y, z) target given the plan's, its sole's load (N) now and
         whether the plan only lowers it now."""
         if swing is not self._side:
