@@ -125,6 +125,8 @@ class FollowerController(PreviewController):
             )
         self.own_plan = own_plan
         self._heading = None if leader_heading_rad is None else np.asarray(leader_heading_rad)
+        self._deviation_of: LeaderSample | None = None  # the sample _deviation_m is of
+        self._deviation_m: Array = np.zeros(2)
 
     def _formation_error(self, zmp: Array, leader_reference: Array) -> Array:
         """Eq. 20 for the follower, whose only neighbour is the leader (its row of Eq. 11):
@@ -132,8 +134,13 @@ class FollowerController(PreviewController):
         return self._leader_weight * (zmp - leader_reference)
 
     def _deviation(self, leader: LeaderSample) -> Array:
-        """The leader's actual ZMP minus its plan at the sample's tick (leader frame)."""
-        return leader.zmp_m - self.reference.at(leader.tick)
+        """The leader's actual ZMP minus its plan at the sample's tick (leader frame), kept for
+        the sample (the reference and the preview both read it each tick; the leader's plan
+        never changes under a follower's controller)."""
+        if leader is not self._deviation_of:
+            self._deviation_of = leader
+            self._deviation_m = leader.zmp_m - self.reference.at(leader.tick)
+        return self._deviation_m
 
     def _filtered_deviation(self, leader: LeaderSample) -> Array:
         """The leader's deviation from the plan, low-passed once per new leader tick."""

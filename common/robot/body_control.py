@@ -155,9 +155,10 @@ class BodyControl:
         left, right = sensors.fsr_left, sensors.fsr_right
         loads = {Side.LEFT: left[0] + left[1] + left[2] + left[3]}
         loads[Side.RIGHT] = right[0] + right[1] + right[2] + right[3]
+        support = self.motion.support(t)
         if self.odometry is not None:
             self.odometry.update(
-                self.motion.support(t),
+                support,
                 self.motion.feet(t),
                 self.measured,
                 loads,
@@ -165,7 +166,7 @@ class BodyControl:
                 ts,
             )
         self._feet.clear()  # the feet as the odometry now places them
-        stance = Side.RIGHT if self.motion.support(t) == "right" else Side.LEFT
+        stance = Side.RIGHT if support == "right" else Side.LEFT
         com = com_from_soles(
             self.measured, com_in_torso, self.feet(t), self.motion.feet_yaw(t), loads, stance
         )
