@@ -122,20 +122,23 @@ class BodyControl:
         self.touchdown = EarlyTouchdown()  # a swing foot held where it meets the floor
         odometry = stabiliser is not None and stabiliser.leg_odometry > 0
         self.odometry = FootOdometry() if odometry else None  # None: the plan's feet
-        self._feet: dict[float, dict[Side, Array]] = {}  # feet(t) until the odometry moves
+        self._feet: dict[float, dict[Side, Vec3]] = {}  # feet(t) until the odometry moves
         self.profile = TickProfile("body", directory="")  # the loop's, when it profiles
 
-    def feet(self, t_s: float) -> dict[Side, Array]:
-        """Where the feet stand and swing at t: the plan's, placed by the leg odometry when it
-        runs (FootOdometry). Kept until the odometry next learns something (a new dict each
-        call; the arrays are shared: never change them in place)."""
+    def feet(self, t_s: float) -> dict[Side, Vec3]:
+        """Where the feet stand and swing at t, (x, y, z) each: the plan's, placed by the leg
+        odometry when it runs (FootOdometry). Kept until the odometry next learns something (a
+        new dict each call)."""
         found = self._feet.get(t_s)
         if found is None:
             planned = self.motion.feet(t_s)
-            if self.odometry is not None:
+            if self.odometry is None:
+                found = {side: _floats3(xyz) for side, xyz in planned.items()}
+            else:
                 swing = self.motion.swing_side(t_s)
-                planned = self.odometry.feet(planned, swing, self.motion.swing_travel(t_s))
-            found = self._feet[t_s] = planned
+                travel = self.motion.swing_travel(t_s)
+                found = self.odometry.feet(planned, swing, travel)
+            self._feet[t_s] = found
         return dict(found)
 
     # --- estimation ---------------------------------------------------------------------
@@ -263,10 +266,7 @@ class BodyControl:
         jx, jy = output.jerk.tolist()
         planned = self.model.step_rows(output.state.tolist(), jx, jy)  # X(k+1) (Eq. 10)
         tx, ty = self._led(planned, jx, jy)[0]
-        feet: dict[Side, Vec3] = {}
-        for side, xyz in self.feet(t_next).items():
-            x, y, z = xyz.tolist()
-            feet[side] = (x, y, z)
+        feet = self.feet(t_next)
         self.profile.mark("control")
         corrections = self._stabilise(k, planned)
         self.profile.mark("stabiliser")
@@ -396,6 +396,11 @@ class BodyControl:
         samples = self.motion.zmp_reference(np.arange(k, k + horizon_ticks), self.model.ts_s)
         state = self.observer.state
         self.controller = after_stop_tracker(self.controller, self.model, samples, k, state)
+
+
+def _floats3(xyz: Array) -> Vec3:
+    x, y, z = xyz.tolist()
+    return x, y, z
 
 
 def _unreachable(exc: KinematicsError, target: Array, feet: dict[Side, Array], support: str) -> str:

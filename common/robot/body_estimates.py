@@ -39,14 +39,14 @@ def _sites(side: Side, yaw_rad: float) -> tuple[tuple[float, float], ...]:
 
 
 def soles_zmp(
-    sensors: Sensors, feet: Mapping[Side, Array], yaws: Mapping[Side, float]
+    sensors: Sensors, feet: Mapping[Side, Sequence[float]], yaws: Mapping[Side, float]
 ) -> Array | None:
     """The ZMP the soles measure: Σ fᵢ·rᵢ / Σ fᵢ over every FSR, each sole's sensors where
     its foot stood (ankle (x, y), yaw) at the FSRs' tick; None when the soles carry less
     than AIRBORNE_N."""
     total = mx = my = 0.0
     for side, forces in ((Side.LEFT, sensors.fsr_left), (Side.RIGHT, sensors.fsr_right)):
-        ax, ay, _ = feet[side].tolist()
+        ax, ay, _ = feet[side]
         for (sx, sy), force in zip(_sites(side, yaws[side]), forces, strict=True):
             f = force if force > 0.0 else 0.0
             total += f
@@ -72,7 +72,7 @@ def load_zmp_shift(pose: BodyPose, load_kg: float, com_in_torso: Array) -> Array
 def com_from_soles(
     pose: BodyPose,
     com_in_torso: Array,
-    feet: Mapping[Side, Array],
+    feet: Mapping[Side, Sequence[float]],
     yaws: Mapping[Side, float],
     loads: Mapping[Side, float],
     stance: Side,
@@ -98,7 +98,7 @@ def com_from_soles(
                 c, s = math.cos(yaws[side]), math.sin(yaws[side])
                 lx, ly = c * lx - s * ly, s * lx + c * ly
             share = weight / total
-            fx, fy, _ = feet[side].tolist()
+            fx, fy, _ = feet[side]
             x += share * (fx + lx)
             y += share * (fy + ly)
     return np.array([x, y])
@@ -150,7 +150,7 @@ def low_passed(value: Array, sample: Array, ts_s: float, filter_s: float) -> Arr
 
 
 def feet_points(
-    feet: Mapping[Side, Array],
+    feet: Mapping[Side, Sequence[float]],
     yaws: Mapping[Side, float],
     inset_m: float,
     load_shift: tuple[float, float],
@@ -161,7 +161,7 @@ def feet_points(
     ankles: dict[Side, tuple[float, float]] = {}
     feet_zmp: dict[Side, tuple[float, float]] = {}
     for side in SIDES:
-        x, y, _ = feet[side].tolist()
+        x, y, _ = feet[side]
         ankles[side] = (x, y)
         if yaws[side]:
             ix, iy = lateral_offset_m(yaws[side], side.sign * inset_m).tolist()

@@ -94,7 +94,7 @@ class FootOdometry:
 
     def feet(
         self, planned: dict[Side, Array], swing: Side | None, travel: float
-    ) -> dict[Side, Array]:
+    ) -> dict[Side, tuple[float, float, float]]:
         """The feet (x, y, z): planned, moved by their offsets; the swing foot's offset goes
         from its lift-off value (`travel` 0) to none (1: landed where planned)."""
         out = {}
@@ -104,5 +104,5 @@ class FootOdometry:
             else:
                 ox, oy = self.offsets[side].tolist()
             x, y, z = xyz.tolist()
-            out[side] = np.array([x + ox, y + oy, z + 0.0])
+            out[side] = (x + ox, y + oy, z + 0.0)
         return out
