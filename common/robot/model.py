@@ -57,12 +57,14 @@ class BodyPose:
         }
         self._dofs = np.array([m.joint(f"{NAME}_{j}").dofadr[0] for j in JOINT_ORDER])
         self.total_mass_kg = float(m.body_subtreemass[self._torso])
+        self._sole_floats: dict[Side, tuple[list[float], list[float]]] = {}  # this pose's
         self.set(np.zeros(len(JOINT_ORDER)))
 
     def set(self, angles: Sequence[float] | Array, com: bool = True) -> None:
         """The 22 joint angles of JOINT_ORDER (head at rest); frames computed, and the CoM
         unless `com` is False (then `com()` and the Jacobians are stale)."""
         self.data.qpos[self._joints] = angles
+        self._sole_floats.clear()
         mujoco.mj_kinematics(self.model, self.data)
         if com:
             mujoco.mj_comPos(self.model, self.data)
@@ -78,9 +80,16 @@ class BodyPose:
         return self.data.site_xmat[site].reshape(3, 3), self.data.site_xpos[site]
 
     def sole_floats(self, side: Side) -> tuple[list[float], list[float]]:
-        """sole() as plain floats: the rotation row-major (9), the origin (3)."""
-        site = self._sole[side]
-        return self.data.site_xmat[site].tolist(), self.data.site_xpos[site].tolist()
+        """sole() as plain floats: the rotation row-major (9), the origin (3); read once per
+        pose (the lists are shared: never change them)."""
+        found = self._sole_floats.get(side)
+        if found is None:
+            site = self._sole[side]
+            found = self._sole_floats[side] = (
+                self.data.site_xmat[site].tolist(),
+                self.data.site_xpos[site].tolist(),
+            )
+        return found
 
     def hand(self, side: Side) -> Array:
         """A hand's grip point (3,) in the torso frame (a view: valid until the next set)."""
