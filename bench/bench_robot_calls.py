@@ -133,7 +133,9 @@ def main() -> None:
     argv = ["taskset", "-c", "1", sys.executable, __file__, "--child"]
     argv += ["--scenario", str(args.scenario.resolve()), "--world", args.world]
     argv += [f"--function={name}" for name in args.function]
-    result = subprocess.run(argv, cwd=ROOT, check=True, capture_output=True, text=True)
+    result = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise SystemExit(f"the counted run failed:\n{result.stderr[-2000:]}")
     print(f"{args.scenario.name}, {args.world} world, in-process, one core")
     print(result.stdout[result.stdout.find("\nfollower:") :])
 
