@@ -5,6 +5,7 @@ coloured series, and the layout named after the run on sim time."""
 
 from __future__ import annotations
 
+import pickle
 import shutil
 from collections import defaultdict
 from pathlib import Path
@@ -56,11 +57,11 @@ class Recording:
                         {"tick": tick, **{n: v[i] for n, v in columns.items()}}
                     )
         self.blueprint: dict[str, dict[str, Any]] = defaultdict(dict)
-        (blueprint,) = reader.blueprints()
-        for chunk in reader.stream(store=blueprint):
-            batch = chunk.to_record_batch()
-            for name in (n for n in batch.schema.names if ":" in n):
-                self.blueprint[chunk.entity_path][name] = batch.column(name).to_pylist()[-1]
+        for blueprint in reader.blueprints():  # a run's recording has one; a bare stream none
+            for chunk in reader.stream(store=blueprint):
+                batch = chunk.to_record_batch()
+                for name in (n for n in batch.schema.names if ":" in n):
+                    self.blueprint[chunk.entity_path][name] = batch.column(name).to_pylist()[-1]
 
     def series(self, path: str, component: str) -> dict[int, Any]:
         return {row["tick"]: row[component] for row in self.rows[path]}
@@ -389,3 +390,55 @@ def test_planned_footsteps_are_drawn_with_their_headings() -> None:
     last = {step.foot: o for step, o in zip(gait.footsteps, outlines, strict=True)}
     for foot in Foot:
         assert margin_inside(last[foot][:4], pose.to_world(end[foot][:2])) > 0.01
+
+
+class _CapturedRelay:
+    """A live relay that keeps each batch as the child process would get it (pickled)."""
+
+    url, sent, dropped = "rerun+http://127.0.0.1:9/proxy", 0, 0
+
+    def __init__(self) -> None:
+        self.batches: list[Any] = []
+
+    def put(self, batch: Any) -> None:
+        self.batches.append(pickle.loads(pickle.dumps(batch)))
+
+    def close(self) -> None:
+        pass
+
+
+def test_camera_frames_reach_the_live_viewer_as_they_reach_the_file(tmp_path: Path) -> None:
+    """A camera frame and its detections, logged at tick 7 by a process with a live viewer:
+    the samples its relay passes on (pickled, as through the relay's queue), streamed as the
+    relay's child streams them, record the same JPEG bytes, boxes and points at the same tick
+    as the process's own file."""
+    import rerun as rr
+
+    from common.perception.detection import Detection
+    from common.viz.camera import log_camera_frame
+    from common.viz.columns import send_samples
+    from common.viz.recorder import RunRecorder
+
+    recorder = RunRecorder("cam", "simhost", "save", tmp_path, 0.01)
+    relay = _CapturedRelay()
+    recorder.relay = relay  # type: ignore[assignment]
+    image = np.zeros((24, 32, 3), dtype=np.uint8)
+    image[4:12, 8:20] = (200, 40, 40)
+    seen = [Detection(0, "handle", (8.0, 4.0, 20.0, 12.0), 0.9)]
+    log_camera_frame(recorder, 7, "camera/leader", image, seen, target_px=[(14.0, 8.0)])
+    recorder.close()
+    recorder.stream.disconnect()  # the file's footer written
+    live = rr.RecordingStream("tandem", recording_id="cam")
+    live.save(str(tmp_path / "live.rrd"))
+    for batch in relay.batches:
+        if isinstance(batch, list):
+            send_samples(live, batch, 0.01)
+    live.disconnect()
+    saved, streamed = Recording(tmp_path / "simhost.rrd"), Recording(tmp_path / "live.rrd")
+    for entity in ("/camera/leader", "/camera/leader/detections", "/camera/leader/points"):
+        (row,) = saved.rows[entity]
+        assert row["tick"] == 7
+        assert streamed.rows[entity] == [row], entity
+    (frame,) = saved.rows["/camera/leader"]
+    blob = next(v for n, v in frame.items() if n.endswith(":blob"))
+    assert bytes(blob[0])[:2] == b"\xff\xd8"  # a JPEG file

@@ -155,7 +155,7 @@ def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no
         '[gait]\nstance_width_m = 0.07\npivot = "self"\n'
         "footsteps_m = [[0.02, 0.045, 5.0], [0.02, -0.045, 5.0], [0.02, 0.045]]\n"
     )
-    with pytest.raises(ScenarioError, match='gait.pivot: "self" turns each robot'):
+    with pytest.raises(ScenarioError, match=r'gait\.pivot: "self" turns each robot'):
         load_scenario(_write(tmp_path, text))  # carrying the stretcher: it cannot turn so
     text += "[task]\ncarry = false\n"
     scenario = load_scenario(_write(tmp_path, text))

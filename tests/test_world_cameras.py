@@ -39,8 +39,13 @@ def _with_cameras(scenario: Scenario) -> Scenario:
 
 
 @pytest.fixture(scope="module")
-def world() -> MujocoWorld:
-    return MujocoWorld(_with_cameras(load_scenario(PAPER_SCENARIO)))
+def world() -> Iterator[MujocoWorld]:
+    """The world with cameras, its renderers closed at the end (an OpenGL context left to the
+    collector is freed later in whatever thread collects it, and fails there: EGL_BAD_ACCESS
+    in an unrelated test)."""
+    built = MujocoWorld(_with_cameras(load_scenario(PAPER_SCENARIO)))
+    yield built
+    built.close()
 
 
 def _stamps() -> Iterator[Header]:

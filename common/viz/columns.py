@@ -10,6 +10,8 @@ A sample is a tuple, its kind first:
 - ("strips", path, tick, [strip (m, 3), …])
 - ("text", path, tick, message, level): a line of the text log
 - ("static", path, None, kind, fields): `build(kind, fields)`, logged static
+- ("logged", path, tick, kind, fields): `build(kind, fields)`, logged at the tick (a camera
+  frame: an EncodedImage's JPEG bytes, its detections' boxes and points)
 
 An archetype travels to another process as its kind and fields, never pickled: pickling loses
 the non-null flags of its arrow types, and the viewer then refuses it.
@@ -99,7 +101,7 @@ def build(kind: str, fields: dict[str, Any]) -> Any:
 
 def send_samples(stream: Any, samples: Iterable[Sample], ts_s: float) -> None:
     """Samples of any kinds: grouped by kind and entity (each group in order), one column call
-    per group; "static" samples logged one by one."""
+    per group; "static" and "logged" samples logged one by one."""
     import rerun as rr
 
     groups: dict[tuple[str, str], list[Sample]] = defaultdict(list)
@@ -107,6 +109,10 @@ def send_samples(stream: Any, samples: Iterable[Sample], ts_s: float) -> None:
         kind, path = sample[0], sample[1]
         if kind == "static":
             stream.log(path, build(sample[3], sample[4]), static=True)
+        elif kind == "logged":
+            stream.set_time("tick", sequence=sample[2])
+            stream.set_time("sim_time", duration=sample[2] * ts_s)
+            stream.log(path, build(sample[3], sample[4]))
         else:
             groups[(kind, path)].append(sample)
     for (kind, path), group in groups.items():

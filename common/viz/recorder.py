@@ -189,12 +189,15 @@ class RunRecorder:
         if self.relay is not None:
             self.relay.put(("blueprint", layout))
 
-    def log(self, k: int, path: str, archetype: Any) -> None:
-        """Any archetype at tick k, sent as it comes (a camera frame, its detections)."""
-        if self.enabled:
-            self.stream.set_time("tick", sequence=k)
-            self.stream.set_time("sim_time", duration=k * self.ts_s)
-            self.stream.log(path, archetype)
+    def log(self, k: int, path: str, kind: str, **fields: Any) -> None:
+        """The archetype `rr.<kind>(**fields)` at tick k, sent as it comes (a camera frame, its
+        detections), to the file and to a live viewer."""
+        if not self.enabled:
+            return
+        sample = ("logged", path, k, kind, fields)
+        columns.send_samples(self.stream, [sample], self.ts_s)
+        if self.relay is not None:
+            self.live_sample(k, sample)
 
     def text(self, k: int, path: str, message: str, level: str = "INFO") -> None:
         """A line of the run's event log at tick k (from any thread)."""
