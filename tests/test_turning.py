@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from common.clock import SIM_EPOCH, from_datetime
 from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import gains_for
-from common.control.gait import Foot, GaitPlan, GaitTiming
+from common.control.gait import Foot, GaitPlan
 from common.control.lipm import rest_state
 from common.control.pair_walk import Route, lockstep_walks
 from common.control.preview import LoopMode, ReferenceTrack
@@ -28,8 +28,9 @@ from common.robot.model import BodyPose
 from common.robot.nao import Side
 from common.robot.task import walk_disagreements, walk_of
 from common.scenario import Scenario, load_scenario
+from common.scenario.load import stance_limits
 from follower.controller import FollowerController
-from tests.conftest import ROOT
+from tests.conftest import DEFAULT_TIMING, ROOT
 
 STANCE_M, INSET_M = 0.07, 0.01
 LEADER, FOLLOWER = Pose2(0.0, 0.0, 0.0), Pose2(1.0, 0.0, math.pi)
@@ -107,7 +108,7 @@ def test_lockstep_walks_keep_every_limit_and_end_at_both_goals(
     walks = lockstep_walks([routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11)
     assert len(walks[0]) == len(walks[1])
     for route, steps in zip(routes, walks, strict=True):
-        gait = GaitPlan(np.zeros(2), steps, GaitTiming(), STANCE_M, INSET_M)
+        gait = GaitPlan(np.zeros(2), steps, DEFAULT_TIMING, STANCE_M, INSET_M)
         assert walk_problems(gait, StepLimits()) == []
         assert all(s.foot is not t.foot for s, t in itertools.pairwise(steps))
         feet = gait.final_feet_zmp
@@ -117,14 +118,46 @@ def test_lockstep_walks_keep_every_limit_and_end_at_both_goals(
         assert abs(math.remainder(yaw - route.goal.theta_rad, 2 * math.pi)) <= math.radians(1)
 
 
+@pytest.mark.parametrize(
+    ("goal", "together"),
+    [((0.9, 0.0, 0.0), True), ((0.8, 0.05, 0.0), True), ((0.6, 0.0, 0.5), False)],
+)
+def test_a_carrying_pair_sways_in_phase_when_it_can(
+    goal: tuple[float, float, float], together: bool
+) -> None:
+    """With `sway_together`, facing robots walking ahead lead with opposite feet, so that every
+    landing's ZMP target is on the same side of the shared frame for both (the stretcher is
+    carried, not swung: as Eq. 17's mirrored footsteps); a turn about the pair's centre walks
+    each robot sideways to its own right, which only the same own foot leads: kept (the
+    fallback). Without `sway_together` the fewest steps win."""
+    routes = _pair_routes(goal)
+    walks = lockstep_walks(
+        [routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11, sway_together=True
+    )
+    leader, follower = walks
+    sides = [
+        np.sign(LEADER.to_world(a.point)[1] - LEADER.to_world(np.zeros(2))[1])
+        * np.sign(FOLLOWER.to_world(b.point)[1] - FOLLOWER.to_world(np.zeros(2))[1])
+        for a, b in zip(leader[:-1], follower[:-1], strict=True)
+        if abs(a.point[1]) > 0.02  # a landing off the walk's centre line
+    ]
+    assert sides and all(side == (1 if together else -1) for side in sides)
+    fewest = lockstep_walks([routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11)
+    assert len(fewest[0]) <= len(leader)
+
+
 def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """[x, y, heading_deg] footsteps turn the feet; the two-number form is heading 0; a goal
-    plans both walks; footsteps and a goal together, a foot on the wrong side, and a turning
-    walk beyond the step limits are refused naming the field."""
+    plans both walks; footsteps and a goal together, a foot on the wrong side, a turning
+    walk beyond the step limits and robots turning each about itself while they carry are
+    refused naming the field."""
     text = (
         '[gait]\nstance_width_m = 0.07\npivot = "self"\n'
         "footsteps_m = [[0.02, 0.045, 5.0], [0.02, -0.045, 5.0], [0.02, 0.045]]\n"
     )
+    with pytest.raises(ScenarioError, match=r'gait\.pivot: "self" turns each robot'):
+        load_scenario(_write(tmp_path, text))  # carrying the stretcher: it cannot turn so
+    text += "[task]\ncarry = false\n"
     scenario = load_scenario(_write(tmp_path, text))
     headings = [s.heading_rad for s in scenario.leader_gait.given_footsteps]
     assert headings == [math.radians(5.0), math.radians(5.0), 0.0]
@@ -138,6 +171,24 @@ def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no
     ):
         with pytest.raises(ScenarioError, match=match):
             load_scenario(_write(tmp_path, f"[gait]\nstance_width_m = 0.07\n{bad}\n"))
+
+
+@pytest.mark.parametrize("goal", [(0.95, 0.0, 0.0), (0.8, 0.1, 20.0)])
+def test_a_goal_walk_stands_as_wide_as_its_stance(tmp_path, goal) -> None:  # type: ignore[no-untyped-def]
+    """A goal with `[gait]`'s default stance (the paper's ankles 0.08 m apart, narrower than
+    NAO's 0.088 m minimum) is planned at that stance, as footsteps are: every step keeps the
+    limits with the minimum relaxed to 0.08 m, no step narrower, and the stretcher's centre
+    ends at the goal (each robot's last stance midway between its feet, within 5 mm)."""
+    text = f"[gait]\ngoal = [{goal[0]}, {goal[1]}, {goal[2]}]\n"
+    scenario = load_scenario(_write(tmp_path, text))
+    limits = StepLimits(min_separation_m=0.08)
+    assert stance_limits(scenario.settings.gait) == limits
+    for walk in (scenario.leader_gait, scenario.follower_gait):
+        assert walk_problems(walk, limits) == []
+    leader = np.mean([s.point for s in scenario.leader_gait.footsteps[-2:]], axis=0)
+    follower = np.mean([s.point for s in scenario.follower_gait.footsteps[-2:]], axis=0)
+    centre = 0.5 * (leader + np.asarray(scenario.follower_pose.to_world(follower)))
+    assert np.linalg.norm(centre - goal[:2]) <= 0.005
 
 
 def test_the_plan_carries_both_walks_and_the_follower_checks_them() -> None:

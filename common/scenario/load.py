@@ -222,8 +222,9 @@ def _walks(
         _goal_legs(g, [*g.waypoints, g.goal], start, follower_start, pose),
         stance_width_m=g.stance_width_m,
         zmp_inset_m=g.zmp_inset_m,
-        limits=StepLimits(),
+        limits=stance_limits(g),
         reach_m=g.max_separation_m,
+        sway_together=settings.task.carry,
     )
     return walk(start, leader_steps), walk(follower_start, follower_steps)
 
@@ -265,11 +266,18 @@ def _goal_legs(
     return legs
 
 
-def _check_limits(walks: dict[str, GaitPlan], gait: schema.GaitSettings) -> None:
-    """A turning walk given as footsteps must keep NAO's step limits, both robots' (the
-    minimum separation relaxed to the stance's own when that is narrower)."""
+def stance_limits(gait: schema.GaitSettings) -> StepLimits:
+    """NAO's step limits for a walk of this stance: the minimum ankle separation relaxed to
+    the stance's own (`stance_width_m` + 2 `zmp_inset_m`) when that is narrower, so that a walk
+    planned to a goal stands as one given as footsteps does (the paper's 0.08 m)."""
     separation = gait.stance_width_m + 2 * gait.zmp_inset_m
-    limits = StepLimits(min_separation_m=min(StepLimits().min_separation_m, separation))
+    return StepLimits(min_separation_m=min(StepLimits().min_separation_m, separation))
+
+
+def _check_limits(walks: dict[str, GaitPlan], gait: schema.GaitSettings) -> None:
+    """A turning walk given as footsteps must keep NAO's step limits, both robots'
+    (`stance_limits`)."""
+    limits = stance_limits(gait)
     problems = [f"{role}'s {p}" for role, w in walks.items() for p in walk_problems(w, limits)]
     if problems:
         raise ControlError(
@@ -325,6 +333,20 @@ def _check_safety(safety: schema.SafetySettings, problems: list[str]) -> None:
         )
 
 
+def _check_pivot(
+    settings: schema.ScenarioFile, footsteps: list[Footstep], problems: list[str]
+) -> None:
+    """A carried stretcher turns with the pair: robots that each turn about their own place
+    (`pivot = "self"`) would wrench it out of their hands, their grips a formation apart."""
+    g = settings.gait
+    headings = [s.heading_rad for s in footsteps] + [p[2] for p in (*g.waypoints, g.goal) if p]
+    if settings.task.carry and g.pivot == "self" and any(h != 0 for h in headings):
+        problems.append(
+            'gait.pivot: "self" turns each robot about its own place, and the stretcher carried '
+            'between them cannot turn so: carry it with pivot = "pair" (or task.carry = false)'
+        )
+
+
 def _check_approach(settings: schema.ScenarioFile, problems: list[str]) -> None:
     """An approach looks with the camera and fits its distances' range."""
     a = settings.approach
@@ -343,6 +365,7 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
     links = _links(settings.network, problems)
     _check_safety(settings.safety, problems)
     _check_approach(settings, problems)
+    _check_pivot(settings, footsteps, problems)
     if problems:
         raise ScenarioError(source, problems)
     m, c, f, g = settings.model, settings.controller, settings.formation, settings.gait
@@ -355,9 +378,7 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
         pose = Pose2(f.follower_pose[0], f.follower_pose[1], math.radians(f.follower_pose[2]))
         dx, dy = f.offset_m if f.offset_m is not None else (pose.x_m, pose.y_m)
         formation = FormationMatrix(dx, dy, f.velocity_offset_mps, f.acceleration_offset_mps2)
-        timing = GaitTiming(
-            g.step_s, g.double_support_ratio, g.initial_stand_s, g.final_stand_s, g.swing_height_m
-        )
+        timing = gait_timing(g)
         gait, follower_gait = _walks(settings, footsteps, pose, formation, timing)
     except ControlError as exc:
         raise ScenarioError(source, [str(exc)]) from exc
@@ -435,3 +456,14 @@ def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file (and the files it extends)."""
     source = Path(path)
     return parse_scenario(read_document(source), str(source))
+
+
+def gait_timing(gait: schema.GaitSettings) -> GaitTiming:
+    """The walk's timing from `[gait]` (`gait_timing(GaitSettings())`: the defaults)."""
+    return GaitTiming(
+        gait.step_s,
+        gait.double_support_ratio,
+        gait.initial_stand_s,
+        gait.final_stand_s,
+        gait.swing_height_m,
+    )
