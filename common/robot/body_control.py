@@ -8,6 +8,7 @@ for the sensed angles, one per IK round, one for the targets sent.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,10 +29,9 @@ from common.robot.body_estimates import (
     load_zmp_shift,
     low_passed,
     soles_zmp,
-    turned_xy,
 )
 from common.robot.floor_tilt import FloorTilt
-from common.robot.leg_ik import KinematicsError, Mat3
+from common.robot.leg_ik import KinematicsError, Mat3, Vec3
 from common.robot.model import BodyPose
 from common.robot.motion import Motion
 from common.robot.nao import SIDES, Side
@@ -123,20 +123,23 @@ class BodyControl:
         self.touchdown = EarlyTouchdown()  # a swing foot held where it meets the floor
         odometry = stabiliser is not None and stabiliser.leg_odometry > 0
         self.odometry = FootOdometry() if odometry else None  # None: the plan's feet
-        self._feet: dict[float, dict[Side, Array]] = {}  # feet(t) until the odometry moves
+        self._feet: dict[float, dict[Side, Vec3]] = {}  # feet(t) until the odometry moves
         self.profile = TickProfile("body", directory="")  # the loop's, when it profiles
 
-    def feet(self, t_s: float) -> dict[Side, Array]:
-        """Where the feet stand and swing at t: the plan's, placed by the leg odometry when it
-        runs (FootOdometry). Kept until the odometry next learns something (a new dict each
-        call; the arrays are shared: never change them in place)."""
+    def feet(self, t_s: float) -> dict[Side, Vec3]:
+        """Where the feet stand and swing at t, (x, y, z) each: the plan's, placed by the leg
+        odometry when it runs (FootOdometry). Kept until the odometry next learns something (a
+        new dict each call)."""
         found = self._feet.get(t_s)
         if found is None:
             planned = self.motion.feet(t_s)
-            if self.odometry is not None:
+            if self.odometry is None:
+                found = {side: _floats3(xyz) for side, xyz in planned.items()}
+            else:
                 swing = self.motion.swing_side(t_s)
-                planned = self.odometry.feet(planned, swing, self.motion.swing_travel(t_s))
-            found = self._feet[t_s] = planned
+                travel = self.motion.swing_travel(t_s)
+                found = self.odometry.feet(planned, swing, travel)
+            self._feet[t_s] = found
         return dict(found)
 
     # --- estimation ---------------------------------------------------------------------
@@ -156,9 +159,10 @@ class BodyControl:
         left, right = sensors.fsr_left, sensors.fsr_right
         loads = {Side.LEFT: left[0] + left[1] + left[2] + left[3]}
         loads[Side.RIGHT] = right[0] + right[1] + right[2] + right[3]
+        support = self.motion.support(t)
         if self.odometry is not None:
             self.odometry.update(
-                self.motion.support(t),
+                support,
                 self.motion.feet(t),
                 self.measured,
                 loads,
@@ -166,7 +170,7 @@ class BodyControl:
                 ts,
             )
         self._feet.clear()  # the feet as the odometry now places them
-        stance = Side.RIGHT if self.motion.support(t) == "right" else Side.LEFT
+        stance = Side.RIGHT if support == "right" else Side.LEFT
         com = com_from_soles(
             self.measured, com_in_torso, self.feet(t), self.motion.feet_yaw(t), loads, stance
         )
@@ -204,7 +208,7 @@ class BodyControl:
         """Joint targets reaching the controller's CoM target at tick k+1; if the legs cannot
         reach it, the last targets are held and `ik_failure` says why (the caller stops)."""
         t_next = (k + 1) * self.model.ts_s
-        target, feet, corrections = self.ik_targets(k, output)
+        target, feet, corrections = self._aims(k, output)
         swing = self.motion.swing_side(t_next)
         arms = {side: a.tolist() for side, a in self.motion.arm_angles(t_next).items()}
         try:
@@ -212,7 +216,7 @@ class BodyControl:
                 self.working,
                 target,
                 self.model.com_height_m,
-                {side: xyz.tolist() for side, xyz in feet.items()},
+                feet,
                 arms,
                 sole_rotations=self._level(t_next),
                 start_offset=extrapolated(self._offsets, self._com_in_torso),
@@ -224,7 +228,9 @@ class BodyControl:
             self._com_in_torso = offset
             self._offsets = [*self._offsets[-2:], offset]
         except KinematicsError as exc:
-            self.ik_failure = _unreachable(exc, target, feet, self.motion.support(t_next))
+            placed = {side: np.array(xyz) for side, xyz in feet.items()}
+            support = self.motion.support(t_next)
+            self.ik_failure = _unreachable(exc, np.array(target), placed, support)
             if self.last_targets is None:
                 raise
             return self.last_targets
@@ -251,52 +257,65 @@ class BodyControl:
         swing foot rides the stance leg's measured error (`swing_sag_compensation`) and the
         CoM moves against its lateral part, along the torso's y (`lateral_lag_feedback`), both
         turned from the torso frame into the robot frame by the torso's yaw in it (the yawed
-        IK's; 0 on a straight walk); a swing foot that meets the
-        floor before its plan lands it is held there (EarlyTouchdown)."""
+        IK's; 0 on a straight walk); a swing foot that meets the floor before its plan lands it
+        is held there (EarlyTouchdown)."""
+        target, feet, corrections = self._aims(k, output)
+        return np.array(target), {side: np.array(xyz) for side, xyz in feet.items()}, corrections
+
+    def _aims(
+        self, k: int, output: ControlOutput
+    ) -> tuple[tuple[float, float], dict[Side, Vec3], Corrections | None]:
+        """ik_targets() on plain floats (the same sums, to the bit: the tick's path)."""
         t_next = (k + 1) * self.model.ts_s
-        planned = output.next_state(self.model)
-        target = self._led(planned, output.jerk)[0]
+        jx, jy = output.jerk.tolist()
+        planned = self.model.step_rows(output.state.tolist(), jx, jy)  # X(k+1) (Eq. 10)
+        tx, ty = self._led(planned, jx, jy)[0]
         feet = self.feet(t_next)
         self.profile.mark("control")
         corrections = self._stabilise(k, planned)
         self.profile.mark("stabiliser")
         if corrections is not None:
-            target = target + corrections.com_m
-            feet = {
-                side: xyz + np.array([0.0, 0.0, corrections.sole_z_m[side]])
-                for side, xyz in feet.items()
-            }
+            cx, cy = corrections.com_m.tolist()
+            tx, ty = tx + cx, ty + cy
+            lifts = corrections.sole_z_m
+            feet = {side: (x + 0.0, y + 0.0, z + lifts[side]) for side, (x, y, z) in feet.items()}
         swing = self.motion.swing_side(t_next)
         if swing is not None and self.stabiliser is not None:
             config = self.stabiliser.config
-            error = self._stance_error(swing.other)  # torso frame
+            ex, ey, ez = self._stance_error(swing.other).tolist()  # torso frame
+            share, lag = config.swing_sag_compensation, config.lateral_lag_feedback
+            lx, ly = 0.0, ey  # its lateral part, along the torso's y
             yaw = self.torso_yaw.yaw_rad  # into the robot frame the targets are in
-            ex, ey = turned_xy(yaw, float(error[0]), float(error[1])).tolist()
-            feet[swing] = feet[swing] + config.swing_sag_compensation * np.array(
-                [ex, ey, float(error[2])]
-            )
-            target = target - config.lateral_lag_feedback * turned_xy(yaw, 0.0, float(error[1]))
+            if yaw:
+                c, s = math.cos(yaw), math.sin(yaw)
+                ex, ey, lx, ly = c * ex - s * ey, s * ex + c * ey, -s * ly, c * ly
+            x, y, z = feet[swing]
+            feet[swing] = (x + share * ex, y + share * ey, z + share * ez)
+            tx, ty = tx - lag * lx, ty - lag * ly
         if swing is None:
             self.touchdown.standing()
         elif self.stabiliser is not None and self._sensors is not None:
             fsr = self._sensors.fsr_left if swing is Side.LEFT else self._sensors.fsr_right
             down = self.motion.swing_travel(t_next) >= 1.0
             feet[swing] = self.touchdown.target(swing, feet[swing], sum(fsr), down)
-        return target, feet, corrections
+        return (tx, ty), feet, corrections
 
-    def _led(self, planned: Array, jerk: Array) -> Array:
-        """The planned state `command_lead_s` further on, this tick's jerk held (the stabiliser's;
-        none without it): the servos reach a target about a tick after it is sent."""
+    def _led(self, planned: list[list[float]], jx: float, jy: float) -> list[list[float]]:
+        """The planned state's rows `command_lead_s` further on, this tick's jerk held (the
+        stabiliser's; none without it): the servos reach a target about a tick after it is
+        sent."""
         if self.stabiliser is None:
             return planned
         ticks = round(self.stabiliser.config.command_lead_s / self.model.ts_s)
-        return self.model.step(planned, jerk, ticks) if ticks > 0 else planned
+        for _ in range(ticks):
+            planned = self.model.step_rows(planned, jx, jy)
+        return planned
 
     def _stance_error(self, stance: Side) -> Array:
         """(3,) how far the stance sole sits from where the last targets put it, in the torso
-        frame (the sensed pose's sole less the sent targets' sole), low-passed: the servos give
-        under the body's weight (the torso rides lower, and a swing foot placed from the plan
-        would land early and short) and lag behind its lateral sway. Zero without the
+        frame (the sensed pose's sole less the sent targets' sole), low-passed: the servos
+        give under the body's weight (the torso rides lower, and a swing foot placed from the
+        plan would land early and short) and lag behind its lateral sway. Zero without the
         stabiliser or with neither `swing_sag_compensation` nor `lateral_lag_feedback`."""
         sent = self.applied()
         if self.stabiliser is None or self._sensors is None or sent.targets is None:
@@ -321,15 +340,16 @@ class BodyControl:
             return None
         return {swing: self.floor.level_turn(self._sensors.torso_angle, share)}
 
-    def _stabilise(self, k: int, planned: Array) -> Corrections | None:
-        """The stabiliser's corrections for the next targets (None when it is off)."""
+    def _stabilise(self, k: int, planned: list[list[float]]) -> Corrections | None:
+        """The stabiliser's corrections for the next targets (None when it is off); `planned`:
+        the rows of X(k+1)."""
         if self.stabiliser is None or self._sensors is None:
             return None
         t = k * self.model.ts_s
         yaws = self.motion.feet_yaw(t)
         sx, sy = self._load_shift.tolist()  # the stabiliser works on the soles' ZMP
         ankles, feet_zmp = feet_points(self.feet(t), yaws, self.motion.gait.zmp_inset_m, (sx, sy))
-        (px, py), _, (ax, ay) = planned.tolist()
+        (px, py), _, (ax, ay) = planned
         tilt = -self.model.com_height_m / self.model.gravity_mps2  # p = x − (zc/g)·ẍ
         sensors = self._sensors
         return self.stabiliser.step(
@@ -385,6 +405,11 @@ class BodyControl:
         samples = self.motion.zmp_reference(np.arange(k, k + horizon_ticks), self.model.ts_s)
         state = self.observer.state
         self.controller = after_stop_tracker(self.controller, self.model, samples, k, state)
+
+
+def _floats3(xyz: Array) -> Vec3:
+    x, y, z = xyz.tolist()
+    return x, y, z
 
 
 def _unreachable(exc: KinematicsError, target: Array, feet: dict[Side, Array], support: str) -> str:
