@@ -138,12 +138,13 @@ def _first_sides_in_world(scenario: Scenario) -> list[float]:
         ("carry-s-curve", 0.08, True),
         ("carry-turn-45", 0.07, False),  # no in-phase walk at 0.09 m between the ankles
         ("carry-sideways", 0.07, True),
+        ("turn-90", 0.07, True),  # the robots alone, each about itself: in phase too
     ],
 )
-def test_a_carry_walks_with_both_robots_swaying_to_one_side(
+def test_a_pair_walks_with_both_robots_swaying_to_one_side(
     tmp_path, name: str, width_m: float, in_phase: bool
 ) -> None:  # type: ignore[no-untyped-def]
-    """A carry planned to a goal: both robots' first footsteps land on the same side of the
+    """A pair planned to a goal: both robots' first footsteps land on the same side of the
     world (their sways, alternating from there, in phase: the stretcher moves sideways with
     them rather than yawing) when such a lockstep walk exists at the stance; where none does
     (ankles 0.09 m apart through a turn: a trailing foot has no room to lead) the mirrored
@@ -161,18 +162,16 @@ def test_a_carry_walks_with_both_robots_swaying_to_one_side(
     ("goal", "together"),
     [((0.9, 0.0, 0.0), True), ((0.8, 0.05, 0.0), True), ((0.6, 0.0, 0.5), False)],
 )
-def test_a_carrying_pair_sways_in_phase_when_it_can(
+def test_a_pair_sways_in_phase_when_it_can(
     goal: tuple[float, float, float], together: bool
 ) -> None:
-    """With `sway_together`, facing robots walking ahead lead with opposite feet, so that every
-    landing's ZMP target is on the same side of the shared frame for both (the stretcher is
-    carried, not swung: as Eq. 17's mirrored footsteps); a turn about the pair's centre walks
-    each robot sideways to its own right, which only the same own foot leads: kept (the
-    fallback). Without `sway_together` the fewest steps win."""
+    """With `sway_together` (the default), facing robots walking ahead lead with opposite
+    feet, so that every landing's ZMP target is on the same side of the shared frame for both
+    (the stretcher is carried, not swung: as Eq. 17's mirrored footsteps); a turn about the
+    pair's centre walks each robot sideways to its own right, which only the same own foot
+    leads: kept (the fallback). Without `sway_together` the fewest steps win."""
     routes = _pair_routes(goal)
-    walks = lockstep_walks(
-        [routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11, sway_together=True
-    )
+    walks = lockstep_walks([routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11)
     leader, follower = walks
     sides = [
         np.sign(LEADER.to_world(a.point)[1] - LEADER.to_world(np.zeros(2))[1])
@@ -181,7 +180,9 @@ def test_a_carrying_pair_sways_in_phase_when_it_can(
         if abs(a.point[1]) > 0.02  # a landing off the walk's centre line
     ]
     assert sides and all(side == (1 if together else -1) for side in sides)
-    fewest = lockstep_walks([routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11)
+    fewest = lockstep_walks(
+        [routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11, sway_together=False
+    )
     assert len(fewest[0]) <= len(leader)
 
 
@@ -313,11 +314,11 @@ def test_the_lipm_world_turns_in_place_to_its_goal() -> None:
 
 
 # What the MuJoCo runs reach (docs/physics.md, Limits), each bound the reached value plus
-# about 15 %: pair x / y, then the worse robot's mid-single-support ZMP x / y. turn-90: 7.0 /
-# 6.0 and 6.2 / 8.2 mm; carry-turn-45: 4.7 / 2.1 and 3.7 / 5.1; carry-s-curve: 5.0 / 1.5 and
+# about 15 %: pair x / y, then the worse robot's mid-single-support ZMP x / y. turn-90: 2.9 /
+# 1.0 and 6.0 / 5.8 mm; carry-turn-45: 4.7 / 2.1 and 3.7 / 5.1; carry-s-curve: 5.0 / 1.5 and
 # 2.9 / 5.3.
 MUJOCO_TURNS = [
-    ("turn-90.toml", (0.0081, 0.0069), (0.0072, 0.0095)),
+    ("turn-90.toml", (0.0034, 0.0012), (0.0069, 0.0067)),
     ("carry-turn-45.toml", (0.0054, 0.0025), (0.0043, 0.0059)),
     ("carry-s-curve.toml", (0.0058, 0.0018), (0.0034, 0.0061)),
 ]

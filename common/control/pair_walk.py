@@ -17,11 +17,11 @@ support sole, or the same s again (the foot brought beside the other: how a side
 turning walk gets its trailing foot in). The walk ends when a step lands at s = 1; the gait's
 closing step (GaitPlan(..., close=True)) brings each robot's other foot beside its last, so
 both stand at their goals. Of the leading feet tried (each robot either foot) the plan with
-the fewest steps is kept; robots that carry something between them (`sway_together`) keep the
-fewest among those that sway in phase (every first swing foot on the same side of the shared
-frame: the stretcher is carried, not swung), any other only when none is found (a pair turning
-about its centre walks sideways in opposite directions, and each robot's lead foot must be the
-one on its side of travel).
+the fewest steps is kept among those whose robots sway in phase (`sway_together`, the
+default: every first swing foot on the same side of the shared frame, so that the formation
+holds through each step and a stretcher between them is carried, not swung), any other only
+when none is found (a pair turning about its centre walks sideways in opposite directions, and
+each robot's lead foot must be the one on its side of travel).
 """
 
 from __future__ import annotations
@@ -153,7 +153,7 @@ def lockstep_walks(
     zmp_inset_m: float = 0.0,
     limits: StepLimits | None = None,
     reach_m: float | None = None,
-    sway_together: bool = False,
+    sway_together: bool = True,
 ) -> list[list[Footstep]]:
     """Every robot's footsteps along its routes (module docstring; legs[j][i] is robot i's
     route of leg j, each leg starting where the one before ends), each list in that robot's

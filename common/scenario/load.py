@@ -224,7 +224,6 @@ def _walks(
         zmp_inset_m=g.zmp_inset_m,
         limits=stance_limits(g),
         reach_m=g.max_separation_m,
-        sway_together=settings.task.carry,
     )
     return walk(start, leader_steps), walk(follower_start, follower_steps)
 
