@@ -15,6 +15,7 @@ per walk) and the head's targets.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import logging
 import math
@@ -23,7 +24,7 @@ from typing import cast
 
 import numpy as np
 
-from common.control.footstep_planner import StepLimits, walk_to
+from common.control.footstep_planner import walk_to
 from common.control.formation import Pose2
 from common.control.gains import ControllerKind
 from common.control.lipm import Array
@@ -40,6 +41,7 @@ from common.robot.nao import HEAD_JOINTS, HEAD_LIMITS
 from common.robot.safety import StopKind, StopReason
 from common.robot.segment import Segment, walk_segment
 from common.scenario import Scenario
+from common.scenario.load import stance_limits
 
 log = logging.getLogger("tandem.approach")
 
@@ -90,11 +92,8 @@ class ApproachDriver:
         self._builder = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"{role}-walk")
         self._next: tuple[int, Future[Segment]] | None = None  # the walk's start, its body
         gait = scenario.settings.gait
-        self.limits = StepLimits(
-            min_separation_m=min(
-                StepLimits().min_separation_m, gait.stance_width_m + 2 * gait.zmp_inset_m
-            ),
-            max_separation_m=gait.max_separation_m,
+        self.limits = dataclasses.replace(
+            stance_limits(gait), max_separation_m=gait.max_separation_m
         )
 
     @property
