@@ -132,30 +132,46 @@ def _first_sides_in_world(scenario: Scenario) -> list[float]:
 
 
 @pytest.mark.parametrize(
-    ("name", "width_m", "in_phase"),
+    ("name", "width_m", "stands_m"),
     [
-        ("carry-turn-45", 0.08, True),
-        ("carry-s-curve", 0.08, True),
-        ("carry-turn-45", 0.07, False),  # no in-phase walk at 0.09 m between the ankles
-        ("carry-sideways", 0.07, True),
-        ("turn-90", 0.07, True),  # the robots alone, each about itself: in phase too
+        ("carry-turn-45", 0.08, 0.08),
+        ("carry-s-curve", 0.08, 0.08),
+        ("carry-turn-45", 0.07, 0.08),  # no in-phase walk at 0.09 m between the ankles
+        ("carry-turn-45", 0.06, 0.08),  # [gait]'s default stance
+        ("carry-sideways", 0.07, 0.07),
+        ("turn-90", 0.07, 0.07),  # the robots alone, each about itself: in phase too
     ],
 )
 def test_a_pair_walks_with_both_robots_swaying_to_one_side(
-    tmp_path, name: str, width_m: float, in_phase: bool
+    tmp_path, name: str, width_m: float, stands_m: float
 ) -> None:  # type: ignore[no-untyped-def]
     """A pair planned to a goal: both robots' first footsteps land on the same side of the
     world (their sways, alternating from there, in phase: the stretcher moves sideways with
-    them rather than yawing) when such a lockstep walk exists at the stance; where none does
-    (ankles 0.09 m apart through a turn: a trailing foot has no room to lead) the mirrored
-    walk is kept."""
+    them rather than yawing), at the scenario's stance when such a lockstep walk exists there,
+    else at WIDEST_STANCE_M (ankles 0.09 m apart through a turn: a trailing foot has no room to
+    lead; 0.10 m has it)."""
     text = (ROOT / "scenarios" / f"{name}.toml").read_text()
     text = re.sub(r"stance_width_m = [0-9.]+", f"stance_width_m = {width_m}", text)
     scenario = load_scenario(_write(tmp_path, text))
     leader, follower = _first_sides_in_world(scenario)
     assert abs(leader) > 0.01 and abs(follower) > 0.01
-    assert (leader * follower > 0) == in_phase
+    assert leader * follower > 0
+    for gait in (scenario.leader_gait, scenario.follower_gait):
+        assert gait.stance_width_m == pytest.approx(stands_m, abs=1e-9)
     assert len(scenario.leader_gait.footsteps) <= 44
+
+
+def test_a_pair_with_no_in_phase_walk_keeps_the_mirrored_one(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Where no stance up to WIDEST_STANCE_M gives an in-phase walk the mirrored walk at the
+    scenario's own stance is kept, not refused."""
+    text = (ROOT / "scenarios" / "carry-turn-45.toml").read_text()
+    text = re.sub(r"stance_width_m = [0-9.]+", "stance_width_m = 0.07", text)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr("common.scenario.load.WIDEST_STANCE_M", 0.07)
+        scenario = load_scenario(_write(tmp_path, text))
+    leader, follower = _first_sides_in_world(scenario)
+    assert leader * follower < 0
+    assert scenario.leader_gait.stance_width_m == 0.07
 
 
 @pytest.mark.parametrize(

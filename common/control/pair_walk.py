@@ -186,6 +186,12 @@ def lockstep_walks(
     ]
 
 
+def sway_in_phase(routes: Sequence[Route], walks: Sequence[Sequence[Footstep]]) -> bool:
+    """Whether lockstep walks along `routes` (as `lockstep_walks` gives them) sway their robots
+    in phase (`_in_phase` of their first swing feet)."""
+    return all(walks) and _in_phase(routes, [walk[0].foot for walk in walks])
+
+
 def _in_phase(routes: Sequence[Route], firsts: Sequence[Foot]) -> bool:
     """Whether every robot's first swing foot is on the first robot's side in the shared frame,
     so that the robots sway as one body and the formation holds through each step, as Eq. 17's

@@ -8,6 +8,7 @@ file and every field at fault. The format is documented in docs/scenarios.md.
 
 from __future__ import annotations
 
+import logging
 import math
 import tomllib
 from dataclasses import dataclass
@@ -22,7 +23,7 @@ from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import PreviewWeights, preview_steps
 from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming, lateral_offset_m
 from common.control.lipm import CartTableModel
-from common.control.pair_walk import Route, body_start, lockstep_walks
+from common.control.pair_walk import Route, body_start, lockstep_walks, sway_in_phase
 from common.control.preview import LoopMode
 from common.control.step_limits import StepLimits, walk_problems
 from common.errors import ControlError, ScenarioError
@@ -40,6 +41,12 @@ from common.transport.impairment import (
 )
 
 LINKS = ("leader_to_follower", "follower_to_leader")
+
+log = logging.getLogger("tandem.scenario")
+
+WIDEST_STANCE_M = 0.08
+"""How wide a pair's walk to a goal may stand (the ankles 0.10 m apart with the 1 cm inset) to
+find one whose robots sway in phase: a turn about the pair's centre needs it (docs/footsteps.md)."""
 
 
 @dataclass(frozen=True)
@@ -204,9 +211,10 @@ def _walks(
     (common/control/pair_walk.py). ControlError when a walk breaks NAO's step limits."""
     g = settings.gait
     start = np.array(g.start_zmp_m, dtype=float)
+    width = g.stance_width_m
 
     def walk(origin: np.ndarray, steps: list[Footstep]) -> GaitPlan:
-        return GaitPlan(origin, steps, timing, g.stance_width_m, g.zmp_inset_m, g.close)
+        return GaitPlan(origin, steps, timing, width, g.zmp_inset_m, g.close)
 
     if g.goal is None:
         cleared = clear_footsteps(start, footsteps, g.stance_width_m, g.zmp_inset_m)
@@ -218,14 +226,46 @@ def _walks(
             _check_limits({"leader": leader, "follower": follower}, g)
         return leader, follower
     follower_start = pose.to_local(start + formation.position_offset_m)
-    leader_steps, follower_steps = lockstep_walks(
-        _goal_legs(g, [*g.waypoints, g.goal], start, follower_start, pose),
-        stance_width_m=g.stance_width_m,
-        zmp_inset_m=g.zmp_inset_m,
-        limits=stance_limits(g),
-        reach_m=g.max_separation_m,
-    )
+    legs = _goal_legs(g, [*g.waypoints, g.goal], start, follower_start, pose)
+    width, (leader_steps, follower_steps) = _goal_walks(g, legs)
     return walk(start, leader_steps), walk(follower_start, follower_steps)
+
+
+def _goal_walks(
+    g: schema.GaitSettings, legs: list[list[Route]]
+) -> tuple[float, list[list[Footstep]]]:
+    """The lockstep walks along the legs and the stance they stand at: the scenario's, or, when
+    no walk at it sways both robots in phase, WIDEST_STANCE_M's if one does there (a narrower
+    in-phase walk can take half as many steps again: carry-turn-45 64 footsteps at 0.075 m,
+    43 at 0.08); failing that, the scenario's mirrored walk. ControlError when none is found at
+    the scenario's stance."""
+    widths = [g.stance_width_m] + ([WIDEST_STANCE_M] if g.stance_width_m < WIDEST_STANCE_M else [])
+    mirrored = None
+    for width in widths:
+        try:
+            walks = lockstep_walks(
+                legs,
+                stance_width_m=width,
+                zmp_inset_m=g.zmp_inset_m,
+                limits=stance_limits(g, width),
+                reach_m=g.max_separation_m,
+            )
+        except ControlError:
+            if mirrored is None:
+                raise
+            continue
+        if sway_in_phase(legs[0], walks):
+            if width != g.stance_width_m:
+                log.info(
+                    "gait: the walk to the goal stands %.3f m wide (stance_width_m %.3f), where "
+                    "both robots sway in phase",
+                    width,
+                    g.stance_width_m,
+                )
+            return width, walks
+        mirrored = mirrored or (width, walks)
+    assert mirrored is not None
+    return mirrored
 
 
 def _goal_legs(
@@ -265,11 +305,13 @@ def _goal_legs(
     return legs
 
 
-def stance_limits(gait: schema.GaitSettings) -> StepLimits:
-    """NAO's step limits for a walk of this stance: the minimum ankle separation relaxed to
-    the stance's own (`stance_width_m` + 2 `zmp_inset_m`) when that is narrower, so that a walk
-    planned to a goal stands as one given as footsteps does (the paper's 0.08 m)."""
-    separation = gait.stance_width_m + 2 * gait.zmp_inset_m
+def stance_limits(gait: schema.GaitSettings, stance_width_m: float | None = None) -> StepLimits:
+    """NAO's step limits for a walk of this stance (`stance_width_m`, else the scenario's): the
+    minimum ankle separation relaxed to the stance's own (+ 2 `zmp_inset_m`) when that is
+    narrower, so that a walk planned to a goal stands as one given as footsteps does (the
+    paper's 0.08 m)."""
+    width = gait.stance_width_m if stance_width_m is None else stance_width_m
+    separation = width + 2 * gait.zmp_inset_m
     return StepLimits(min_separation_m=min(StepLimits().min_separation_m, separation))
 
 
