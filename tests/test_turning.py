@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 
 import numpy as np
 import pytest
@@ -118,22 +119,75 @@ def test_lockstep_walks_keep_every_limit_and_end_at_both_goals(
         assert abs(math.remainder(yaw - route.goal.theta_rad, 2 * math.pi)) <= math.radians(1)
 
 
+def _first_sides_in_world(scenario: Scenario) -> list[float]:
+    """Each robot's first footstep's side of its start ZMP along the leader's lateral axis in
+    the shared frame (> 0: the leader's left), from the footsteps' own-frame points."""
+    sides = []
+    for role, frame in (("leader", LEADER), ("follower", scenario.follower_pose)):
+        gait = scenario.gait_of(role)
+        first = gait.footsteps[0]
+        lateral = np.array([first.x_m, first.y_m]) - np.asarray(gait.start_zmp_m)
+        sides.append(float((frame.rotation @ lateral)[1]))
+    return sides
+
+
+@pytest.mark.parametrize(
+    ("name", "width_m", "stands_m"),
+    [
+        ("carry-turn-45", 0.08, 0.08),
+        ("carry-s-curve", 0.08, 0.08),
+        ("carry-turn-45", 0.07, 0.08),  # no in-phase walk at 0.09 m between the ankles
+        ("carry-turn-45", 0.06, 0.08),  # [gait]'s default stance
+        ("carry-sideways", 0.07, 0.07),
+        ("turn-90", 0.07, 0.07),  # the robots alone, each about itself: in phase too
+    ],
+)
+def test_a_pair_walks_with_both_robots_swaying_to_one_side(
+    tmp_path, name: str, width_m: float, stands_m: float
+) -> None:  # type: ignore[no-untyped-def]
+    """A pair planned to a goal: both robots' first footsteps land on the same side of the
+    world (their sways, alternating from there, in phase: the stretcher moves sideways with
+    them rather than yawing), at the scenario's stance when such a lockstep walk exists there,
+    else at WIDEST_STANCE_M (ankles 0.09 m apart through a turn: a trailing foot has no room to
+    lead; 0.10 m has it)."""
+    text = (ROOT / "scenarios" / f"{name}.toml").read_text()
+    text = re.sub(r"stance_width_m = [0-9.]+", f"stance_width_m = {width_m}", text)
+    scenario = load_scenario(_write(tmp_path, text))
+    leader, follower = _first_sides_in_world(scenario)
+    assert abs(leader) > 0.01 and abs(follower) > 0.01
+    assert leader * follower > 0
+    for gait in (scenario.leader_gait, scenario.follower_gait):
+        assert gait.stance_width_m == pytest.approx(stands_m, abs=1e-9)
+    assert len(scenario.leader_gait.footsteps) <= 44
+
+
+def test_a_pair_with_no_in_phase_walk_keeps_the_mirrored_one(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Where no stance up to WIDEST_STANCE_M gives an in-phase walk the mirrored walk at the
+    scenario's own stance is kept, not refused."""
+    text = (ROOT / "scenarios" / "carry-turn-45.toml").read_text()
+    text = re.sub(r"stance_width_m = [0-9.]+", "stance_width_m = 0.07", text)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr("common.scenario.load.WIDEST_STANCE_M", 0.07)
+        scenario = load_scenario(_write(tmp_path, text))
+    leader, follower = _first_sides_in_world(scenario)
+    assert leader * follower < 0
+    assert scenario.leader_gait.stance_width_m == 0.07
+
+
 @pytest.mark.parametrize(
     ("goal", "together"),
     [((0.9, 0.0, 0.0), True), ((0.8, 0.05, 0.0), True), ((0.6, 0.0, 0.5), False)],
 )
-def test_a_carrying_pair_sways_in_phase_when_it_can(
+def test_a_pair_sways_in_phase_when_it_can(
     goal: tuple[float, float, float], together: bool
 ) -> None:
-    """With `sway_together`, facing robots walking ahead lead with opposite feet, so that every
-    landing's ZMP target is on the same side of the shared frame for both (the stretcher is
-    carried, not swung: as Eq. 17's mirrored footsteps); a turn about the pair's centre walks
-    each robot sideways to its own right, which only the same own foot leads: kept (the
-    fallback). Without `sway_together` the fewest steps win."""
+    """With `sway_together` (the default), facing robots walking ahead lead with opposite
+    feet, so that every landing's ZMP target is on the same side of the shared frame for both
+    (the stretcher is carried, not swung: as Eq. 17's mirrored footsteps); a turn about the
+    pair's centre walks each robot sideways to its own right, which only the same own foot
+    leads: kept (the fallback). Without `sway_together` the fewest steps win."""
     routes = _pair_routes(goal)
-    walks = lockstep_walks(
-        [routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11, sway_together=True
-    )
+    walks = lockstep_walks([routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11)
     leader, follower = walks
     sides = [
         np.sign(LEADER.to_world(a.point)[1] - LEADER.to_world(np.zeros(2))[1])
@@ -142,18 +196,24 @@ def test_a_carrying_pair_sways_in_phase_when_it_can(
         if abs(a.point[1]) > 0.02  # a landing off the walk's centre line
     ]
     assert sides and all(side == (1 if together else -1) for side in sides)
-    fewest = lockstep_walks([routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11)
+    fewest = lockstep_walks(
+        [routes], stance_width_m=STANCE_M, zmp_inset_m=INSET_M, reach_m=0.11, sway_together=False
+    )
     assert len(fewest[0]) <= len(leader)
 
 
 def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no-untyped-def]
     """[x, y, heading_deg] footsteps turn the feet; the two-number form is heading 0; a goal
-    plans both walks; footsteps and a goal together, a foot on the wrong side, and a turning
-    walk beyond the step limits are refused naming the field."""
+    plans both walks; footsteps and a goal together, a foot on the wrong side, a turning
+    walk beyond the step limits and robots turning each about itself while they carry are
+    refused naming the field."""
     text = (
         '[gait]\nstance_width_m = 0.07\npivot = "self"\n'
         "footsteps_m = [[0.02, 0.045, 5.0], [0.02, -0.045, 5.0], [0.02, 0.045]]\n"
     )
+    with pytest.raises(ScenarioError, match=r'gait\.pivot: "self" turns each robot'):
+        load_scenario(_write(tmp_path, text))  # carrying the stretcher: it cannot turn so
+    text += "[task]\ncarry = false\n"
     scenario = load_scenario(_write(tmp_path, text))
     headings = [s.heading_rad for s in scenario.leader_gait.given_footsteps]
     assert headings == [math.radians(5.0), math.radians(5.0), 0.0]
@@ -267,3 +327,40 @@ def test_the_lipm_world_turns_in_place_to_its_goal() -> None:
         assert goal["position_error_m"] <= 0.02 and abs(goal["heading_error_deg"]) <= 3.0
     pair = metrics["pair"]["displacement_error_max_m"]
     assert max(pair["x"], pair["y"]) <= 0.002
+
+
+# What the MuJoCo runs reach (docs/physics.md, Limits), each bound the reached value plus
+# about 15 %: pair x / y, then the worse robot's mid-single-support ZMP x / y. turn-90: 2.9 /
+# 1.0 and 6.0 / 5.8 mm; carry-turn-45: 4.7 / 2.1 and 3.7 / 5.1; carry-s-curve: 5.0 / 1.5 and
+# 2.9 / 5.3.
+MUJOCO_TURNS = [
+    ("turn-90.toml", (0.0034, 0.0012), (0.0069, 0.0067)),
+    ("carry-turn-45.toml", (0.0054, 0.0025), (0.0043, 0.0059)),
+    ("carry-s-curve.toml", (0.0058, 0.0018), (0.0034, 0.0061)),
+]
+
+
+@pytest.mark.slow  # a MuJoCo run: 8–30 s
+@pytest.mark.parametrize(("name", "pair_max_m", "zmp_max_m"), MUJOCO_TURNS)
+def test_the_mujoco_world_turns_to_its_goal(
+    name: str, pair_max_m: tuple[float, float], zmp_max_m: tuple[float, float]
+) -> None:
+    """A turning walk in MuJoCo (world and robots as threads, the three-process run tick for
+    tick): no stop or fall, each robot within 2 cm and 3° of its walk's end by the world's
+    truth, the ZMP in mid single support within the issue's 1 cm, and the pair's and the ZMP's
+    worst errors within what the turn reaches (MUJOCO_TURNS)."""
+    from deploy.inprocess import run_in_process
+    from simhost.process import WorldOptions
+
+    result = run_in_process(load_scenario(ROOT / "scenarios" / name), world=WorldOptions("mujoco"))
+    metrics = result.metrics
+    assert result.status == {"follower": 0, "leader": 0}
+    for role in ("leader", "follower"):
+        goal = metrics["goal"][role]
+        assert goal["position_error_m"] <= 0.02 and abs(goal["heading_error_deg"]) <= 3.0
+        assert metrics["robots"][role]["fell_at_tick"] is None
+        zmp = metrics[role]["zmp_mid_single_support_max_m"]
+        assert max(zmp["x"], zmp["y"]) <= 0.01
+        assert zmp["x"] <= zmp_max_m[0] and zmp["y"] <= zmp_max_m[1], (role, zmp)
+    pair = metrics["pair"]["displacement_error_max_m"]
+    assert pair["x"] <= pair_max_m[0] and pair["y"] <= pair_max_m[1], pair

@@ -39,14 +39,14 @@ def _sites(side: Side, yaw_rad: float) -> tuple[tuple[float, float], ...]:
 
 
 def soles_zmp(
-    sensors: Sensors, feet: Mapping[Side, Array], yaws: Mapping[Side, float]
+    sensors: Sensors, feet: Mapping[Side, Sequence[float]], yaws: Mapping[Side, float]
 ) -> Array | None:
     """The ZMP the soles measure: Σ fᵢ·rᵢ / Σ fᵢ over every FSR, each sole's sensors where
     its foot stood (ankle (x, y), yaw) at the FSRs' tick; None when the soles carry less
     than AIRBORNE_N."""
     total = mx = my = 0.0
     for side, forces in ((Side.LEFT, sensors.fsr_left), (Side.RIGHT, sensors.fsr_right)):
-        ax, ay, _ = feet[side].tolist()
+        ax, ay, _ = feet[side]
         for (sx, sy), force in zip(_sites(side, yaws[side]), forces, strict=True):
             f = force if force > 0.0 else 0.0
             total += f
@@ -57,22 +57,33 @@ def soles_zmp(
     return np.array([mx / total, my / total])
 
 
-def load_zmp_shift(pose: BodyPose, load_kg: float, com_in_torso: Array) -> Array:
+def load_zmp_shift(
+    pose: BodyPose, load_kg: float, com_in_torso: Array, torso_yaw_rad: float = 0.0
+) -> Array:
     """(2,) how far a load held in the hands (load_kg shared by both, hanging still) moves the
-    ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright (a negative
-    load: the hands pushed up, the shift points back)."""
+    ZMP from the body's own: m_L·(x_hands − x_CoM) / (M + m_L), torso upright, in the robot's
+    frame: the torso-frame lever turned by the torso's yaw in it (the yawed IK's); a
+    negative load: the hands pushed up, the shift points back."""
     if load_kg == 0:
         return np.zeros(2)
     (lx, ly, _), (rx, ry, _) = (pose.hand(side).tolist() for side in SIDES)
     cx, cy, _ = com_in_torso.tolist()
     share = load_kg / (pose.total_mass_kg + load_kg)
-    return np.array([share * ((lx + rx) / 2 - cx), share * ((ly + ry) / 2 - cy)])
+    return turned_xy(torso_yaw_rad, share * ((lx + rx) / 2 - cx), share * ((ly + ry) / 2 - cy))
+
+
+def turned_xy(yaw_rad: float, x: float, y: float) -> Array:
+    """(2,) the vector (x, y) turned by yaw_rad about z."""
+    if not yaw_rad:
+        return np.array([x, y])
+    c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array([c * x - s * y, s * x + c * y])
 
 
 def com_from_soles(
     pose: BodyPose,
     com_in_torso: Array,
-    feet: Mapping[Side, Array],
+    feet: Mapping[Side, Sequence[float]],
     yaws: Mapping[Side, float],
     loads: Mapping[Side, float],
     stance: Side,
@@ -98,7 +109,7 @@ def com_from_soles(
                 c, s = math.cos(yaws[side]), math.sin(yaws[side])
                 lx, ly = c * lx - s * ly, s * lx + c * ly
             share = weight / total
-            fx, fy, _ = feet[side].tolist()
+            fx, fy, _ = feet[side]
             x += share * (fx + lx)
             y += share * (fy + ly)
     return np.array([x, y])
@@ -150,7 +161,7 @@ def low_passed(value: Array, sample: Array, ts_s: float, filter_s: float) -> Arr
 
 
 def feet_points(
-    feet: Mapping[Side, Array],
+    feet: Mapping[Side, Sequence[float]],
     yaws: Mapping[Side, float],
     inset_m: float,
     load_shift: tuple[float, float],
@@ -161,7 +172,7 @@ def feet_points(
     ankles: dict[Side, tuple[float, float]] = {}
     feet_zmp: dict[Side, tuple[float, float]] = {}
     for side in SIDES:
-        x, y, _ = feet[side].tolist()
+        x, y, _ = feet[side]
         ankles[side] = (x, y)
         if yaws[side]:
             ix, iy = lateral_offset_m(yaws[side], side.sign * inset_m).tolist()

@@ -9,7 +9,7 @@ model — so the soles' deviation from the model is low-passed (time constant `f
 the model supplies the fast part: a complementary estimate of p(k) (docs/decisions/0010).
 While the robot stands (before its walk, in its final stand) the lateral deviation is
 low-passed over `standing_y_filter_s` instead: a standing body has no sway to keep out of the
-sum, and what the filter held of the walk's sway must not linger in the stand (decision 0018).
+sum, and what the filter held of the walk's sway must not linger in the stand (decision 0020).
 
 The follower tracks the leader's ZMP as the leader's own law sees it (LeaderZmp): rebuilt from
 the leader's published CoM estimate and soles' ZMP and the links' ZMP of the leader's plan,
