@@ -232,3 +232,23 @@ def test_the_held_load_follows_the_plan_lift_and_place(paper: Scenario) -> None:
     assert motion.load_kg(at["walk"]) == pytest.approx(0.3)
     assert motion.load_kg(at["place"] - 0.01) == pytest.approx(0.3)
     assert motion.load_kg(at["place"] + timing.place_s) == pytest.approx(0.0)
+
+
+def test_a_robot_has_walked_from_its_walks_final_stand_on(paper: Scenario) -> None:
+    """Motion.walked (what Eq. 13's standing share keys on, docs/decisions/0020): never
+    before the walk's action, nor through the walk, nor with no walk scheduled; from the
+    final stand's start (the walk's action plus the gait's `walk_end_s`) on."""
+    from common.clock import from_datetime
+    from common.robot.motion import Motion
+    from common.robot.task import task_actions
+
+    motion = Motion(paper.leader_gait, 0)
+    assert not motion.walked(0.0) and motion.standing(0.0)  # no walk scheduled yet
+    actions = task_actions(0, paper.task, paper.leader_gait, 0.3)
+    motion.schedule(actions)
+    walk = next(a for a in actions if a.command == "walk")
+    start = motion.seconds(from_datetime(walk.execute_at))
+    end = start + paper.leader_gait.walk_end_s
+    assert motion.standing(start - 0.01) and not motion.walked(start - 0.01)
+    assert not motion.walked(start + 0.01) and not motion.walked(end - 0.01)
+    assert motion.walked(end + 0.01) and motion.standing(end + 0.01)

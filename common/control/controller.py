@@ -40,7 +40,7 @@ class LeaderSample:
 @dataclass(frozen=True)
 class LawOptions:
     """How a robot's body bends the paper's law: how much of each axis's error the cumulative
-    term sums (1, 1 is Eq. 13) while the robot walks and while it stands (None: as walking;
+    term sums (1, 1 is Eq. 13) until and after the walk (its final stand; None: as before;
     `Measurement.standing` says which), and the links' own ZMP (n, 2) taken off the preview
     (the multibody feedforward; None: none)."""
 

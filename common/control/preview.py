@@ -26,7 +26,7 @@ class Measurement:
     com_state: Array  # (3, 2): [x, ẋ, ẍ] per axis
     zmp_m: Array  # (2,)
     zmp_tick: int | None = None  # the tick the ZMP belongs to, when sensing lags (else: now)
-    standing: bool = False  # the robot's plan has it standing (before its walk, its final stand)
+    standing: bool = False  # in the final stand after its walk (Motion.walked): the sum's share
 
 
 class ReferenceTrack:

@@ -107,7 +107,7 @@ def build_body(
         options = LawOptions(share, offset, standing_share)
         if role == "follower":
             leader_links = links_zmp(scenario, leader_motion, len(ticks), kind, config)
-            leader_standing = np.array([leader_motion.standing(k * model.ts_s) for k in ticks])
+            leader_standing = np.array([leader_motion.walked(k * model.ts_s) for k in ticks])
     own_plan = heading = None
     if scenario.turns:
         own_plan = ReferenceTrack(own.zmp_reference(ticks, model.ts_s), n_preview)

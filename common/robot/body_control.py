@@ -200,7 +200,7 @@ class BodyControl:
         torso_yaw = self.torso_yaw.yaw_rad  # the lever turned into the robot frame
         self._load_shift = load_zmp_shift(self.measured, held, com_in_torso, torso_yaw)
         body_zmp: Array = zmp - self._load_shift
-        standing = self.motion.standing(t)
+        standing = self.motion.walked(t)
         if self.zmp_estimate is not None:
             links = self.controller.offset_at(sensors.fsr_tick)
             body_zmp = self.zmp_estimate.update(state, body_zmp, links, standing)

@@ -120,6 +120,12 @@ class Motion:
         last = self.gait.phases[-1]
         return gait_t < 0 or gait_t >= last.t0_s
 
+    def walked(self, t_s: float) -> bool:
+        """In the final stand of a walk it has made (not before its walk, nor never walking)."""
+        if self.walk_start_s is None:
+            return False
+        return self.gait_time(t_s) >= self.gait.phases[-1].t0_s
+
     def zmp_reference(self, ticks: npt.NDArray[np.integer[Any]], ts_s: float) -> Array:
         """The ZMP reference (n, 2) at ticks (sim time k·Ts)."""
         return self.gait.zmp_reference(np.array([self.gait_time(k * ts_s) for k in ticks]))

@@ -61,8 +61,8 @@ class StabiliserConfig:
     observer_pole: float = 0.5  # CoM observer: error poles from p per tick (CoMObserver)
     cumulative_error_y_share: float = 1.0  # of the y ZMP error the cumulative term sums
     zmp_bias_filter_s: float = 1.0  # the soles' deviation from the model, low-passed (Eq. 13)
-    standing_error_y_share: float = 1.0  # of the y ZMP error summed while the robot stands
-    standing_y_filter_s: float = 1.0  # the soles' y deviation low-passed while it stands
+    standing_error_y_share: float = 1.0  # of the y ZMP error summed after the walk
+    standing_y_filter_s: float = 1.0  # the soles' y deviation low-passed after the walk
     follower_reference_filter_s: float = 0.0  # low-pass of the leader's deviation (Eq. 17)
     follower_lateral_filter_s: float = 0.0  # the same in y, reference and preview (0: as x)
 

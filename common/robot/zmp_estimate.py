@@ -7,7 +7,7 @@ cumulative error of Eq. 13 sums all of it, and every such transient then moves t
 law integrates it). What the sum exists for is the persistent part — a slope, a CoM off its
 model — so the soles' deviation from the model is low-passed (time constant `filter_s`) and
 the model supplies the fast part: a complementary estimate of p(k) (docs/decisions/0010).
-While the robot stands (before its walk, in its final stand) the lateral deviation is
+In the final stand after its walk the lateral deviation is
 low-passed over `standing_y_filter_s` instead: a standing body has no sway to keep out of the
 sum, and what the filter held of the walk's sway must not linger in the stand (decision 0020).
 

@@ -196,8 +196,8 @@ class EstimatorSettings(Table, frozen=True):
     load_sensing: bool = True  # the held load read from the arms' servos
     cumulative_error_y_share: Fraction = 0.1  # of the lateral ZMP error Eq. 13's sum takes
     zmp_bias_filter_s: Positive = 1.0  # Eq. 13 sums the soles' deviation from the model this slow
-    standing_error_y_share: Fraction = 1.0  # … of the lateral error while the robot stands
-    standing_y_filter_s: Positive = 0.1  # … and the lateral deviation this slow while it stands
+    standing_error_y_share: Fraction = 1.0  # … of the lateral error after the walk
+    standing_y_filter_s: Positive = 0.1  # … and the lateral deviation this slow then
 
 
 class FeedforwardSettings(Table, frozen=True):
