@@ -21,7 +21,7 @@ from __future__ import annotations
 import faulthandler
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -81,10 +81,13 @@ class _StallDump:
             self._armed_at, self._wait_s = now, wait_s
 
 
-def world_outcome(robots: dict[str, dict[str, Any]]) -> tuple[int, str | None]:
-    """The world's exit status from its robots' reports (`LockstepLoop._robots_report`): 0
-    when both finished the task, else 3 and why, robot by robot (the robots' own status for a
-    stop: docs/robots.md)."""
+def world_outcome(
+    robots: dict[str, dict[str, Any]],
+    gone: Collection[str] = (),
+) -> tuple[int, str | None]:
+    """The world's exit status from its robots' reports (`LockstepLoop._robots_report`) and
+    the robots whose liveliness went (`gone`): 0 when both finished the task, else 3 and why,
+    robot by robot (the robots' own status for a stop: docs/robots.md)."""
     why = []
     for role, robot in robots.items():
         if robot.get("fell_at_tick") is not None:
@@ -93,8 +96,8 @@ def world_outcome(robots: dict[str, dict[str, Any]]) -> tuple[int, str | None]:
             continue
         elif robot["last_command_tick"] < 0:
             why.append(f"the {role} never sent a command")
-        elif robot["gone"] or not robot["responsive"]:
-            lost = "went away" if robot["gone"] else "stopped answering"
+        elif role in gone or not robot["responsive"]:
+            lost = "went away" if role in gone else "stopped answering"
             why.append(f"the {role} {lost} after tick {robot['last_command_tick']}")
         else:
             why.append(f"the {role} did not finish the task")
@@ -456,7 +459,9 @@ class LockstepLoop:
             import json
 
             self.options.metrics_out.write_text(json.dumps(metrics, indent=2))
-        status, reason = world_outcome(metrics["robots"])
+        gone = {role for role, link in self.links.items() if link.port.gone}
+        status, reason = world_outcome(metrics["robots"], gone)
+        metrics["outcome"] = {"status": status, "reason": reason}
         if reason is not None:
             log.error("the task was not completed: %s", reason)
         emit(Summary(role="simhost", status=status, tick=stepped, reason=reason, metrics=metrics))
@@ -475,7 +480,6 @@ class LockstepLoop:
             robots[role] = {
                 "finished": link.finished(),
                 "responsive": port.responsive,
-                "gone": port.gone,
                 "missed_ticks": port.missed,
                 "last_command_tick": port.last_command_tick,
                 "malformed_commands": port.malformed,

@@ -17,7 +17,7 @@ from common.transport.session import Bus, ZenohSession
 from common.viz.events import EventLogHandler
 from common.viz.recorder import RunRecorder
 from simhost.goal import GoalMetrics, planned_end
-from simhost.lockstep import LockstepLoop, LockstepOptions, world_outcome
+from simhost.lockstep import LockstepLoop, LockstepOptions
 from simhost.observers import BodiesTrack, Observer, PaperMetrics, ProgressReport, Trace
 from simhost.physics.track import PhysicsTrack
 from simhost.recording import WorldRecording
@@ -126,10 +126,11 @@ def run_simhost(
     recorder: RunRecorder,
 ) -> int:
     """`tandem simhost`: the world built, then its run over Zenoh (the session closed however
-    it ends). Exit status 0 when both robots finished the task, 3 when not (`world_outcome`)."""
+    it ends). Exit status 0 when both robots finished the task, 3 when not (lockstep.py
+    `world_outcome`)."""
     world = build_world(scenario, world_options)
     keys = RunKeys(options.run)
     with ZenohSession(config) as session:
         session.liveliness_token(keys.alive("simhost"))
         metrics = run_world(world, session, options, recorder)
-    return world_outcome(metrics["robots"])[0]
+    return int(metrics["outcome"]["status"])

@@ -11,7 +11,7 @@ from simhost.lockstep import world_outcome
 
 def _robot(**fields: Any) -> dict[str, Any]:
     """A robot's report as `LockstepLoop._robots_report` gives it: finished, by default."""
-    report = {"finished": True, "responsive": True, "gone": False, "last_command_tick": 1740}
+    report = {"finished": True, "responsive": True, "last_command_tick": 1740}
     return {**report, "fell_at_tick": None, **fields}
 
 
@@ -25,8 +25,6 @@ def test_both_robots_finished_is_status_0() -> None:
         (_robot(finished=False, last_command_tick=-1), "the follower never sent a command"),
         (_robot(finished=False, responsive=False, last_command_tick=600),
          "the follower stopped answering after tick 600"),
-        (_robot(finished=False, gone=True, last_command_tick=600),
-         "the follower went away after tick 600"),
         (_robot(finished=False), "the follower did not finish the task"),
         (_robot(fell_at_tick=906), "the follower fell at tick 906"),  # even if it 'finished'
     ],
@@ -35,6 +33,17 @@ def test_a_robot_that_did_not_finish_is_status_3_and_named(
     report: dict[str, Any], why: str
 ) -> None:
     assert world_outcome({"leader": _robot(), "follower": report}) == (3, why)
+
+
+def test_a_robot_whose_liveliness_went_went_away() -> None:
+    """Gone before it finished: 'went away'; gone after it finished (it exits at its end):
+    nothing to say."""
+    lost = _robot(finished=False, last_command_tick=600)
+    assert world_outcome({"leader": _robot(), "follower": lost}, {"follower"}) == (
+        3,
+        "the follower went away after tick 600",
+    )
+    assert world_outcome({"leader": _robot(), "follower": _robot()}, {"follower"}) == (0, None)
 
 
 def test_every_robot_that_did_not_finish_is_named() -> None:
