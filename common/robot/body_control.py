@@ -8,7 +8,6 @@ for the sensed angles, one per IK round, one for the targets sent.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,7 +26,6 @@ from common.robot.body_estimates import (
     extrapolated,
     feet_points,
     load_zmp_shift,
-    low_passed,
     soles_zmp,
 )
 from common.robot.floor_tilt import FloorTilt
@@ -37,11 +35,10 @@ from common.robot.motion import Motion
 from common.robot.nao import SIDES, Side
 from common.robot.odometry import FootOdometry
 from common.robot.stabiliser import Corrections, Stabiliser, StabiliserConfig
-from common.robot.touchdown import EarlyTouchdown
+from common.robot.swing_aims import SentPose, SwingAims
 from common.robot.zmp_estimate import ZmpEstimate
 from common.timing import TickProfile
 
-SAG_FILTER_S = 0.03  # low-pass of the stance leg's sag
 STOP_HORIZON_S = 10.0  # a stopped robot's own walk is tracked this far ahead
 
 
@@ -53,31 +50,6 @@ class TickResult:
     zmp_tick: int
     joint_targets: list[float]
     load_shift: Array  # how far the held load moves the soles' ZMP from the body's own
-
-
-class SentPose:
-    """The pose of targets sent, its frames computed when first read (only the stance error
-    reads them, in single support: most ticks never do)."""
-
-    def __init__(self) -> None:
-        self._pose = BodyPose()
-        self._targets: list[float] | None = None
-        self._posed = True
-
-    def send(self, targets: list[float]) -> None:
-        self._targets, self._posed = targets, False
-
-    @property
-    def targets(self) -> list[float] | None:
-        """The targets sent (None before the first)."""
-        return self._targets
-
-    def pose(self) -> BodyPose:
-        """The targets' pose (frames; no CoM)."""
-        if not self._posed and self._targets is not None:
-            self._pose.set(self._targets, com=False)
-            self._posed = True
-        return self._pose
 
 
 class BodyControl:
@@ -110,7 +82,6 @@ class BodyControl:
         self.floor = FloorTilt(model.ts_s)  # what the swing sole is levelled against
         self._zmp: Array = np.zeros(2)  # the soles' ZMP
         self._load_shift: Array = np.zeros(2)
-        self._sag: Array = np.zeros(3)
         sensing = stabiliser is not None and stabiliser.load_sensing > 0
         self.held_load = HeldLoad(model.ts_s) if sensing else None  # None: the plan's load
         self._last_jerk: Array = np.zeros(2)
@@ -122,7 +93,7 @@ class BodyControl:
         self._offsets: list[tuple[float, float, float]] = []  # the IK's last three offsets
         self._newton = whole_body.OffsetNewton()
         self.torso_yaw = whole_body.TorsoYaw()  # the yawed IK's warm start
-        self.touchdown = EarlyTouchdown()  # a swing foot held where it meets the floor
+        self.swing = SwingAims(model.ts_s)  # the swing leg's aims (sag, touchdown)
         odometry = stabiliser is not None and stabiliser.leg_odometry > 0
         self.odometry = FootOdometry() if odometry else None  # None: the plan's feet
         self._feet: dict[float, dict[Side, Vec3]] = {}  # feet(t) until the odometry moves
@@ -256,12 +227,8 @@ class BodyControl:
         self, k: int, output: ControlOutput
     ) -> tuple[Array, dict[Side, Array], Corrections | None]:
         """What the IK aims at for tick k+1: the CoM (x, y) and each ankle (x, y, z), with the
-        stabiliser's corrections (also returned: the ankles' turns). In single support the
-        swing foot rides the stance leg's measured error (`swing_sag_compensation`) and the
-        CoM moves against its lateral part, along the torso's y (`lateral_lag_feedback`), both
-        turned from the torso frame into the robot frame by the torso's yaw in it (the yawed
-        IK's; 0 on a straight walk); a swing foot that meets the floor before its plan lands it
-        is held there (EarlyTouchdown)."""
+        stabiliser's corrections (also returned: the ankles' turns) and in single support the
+        swing leg's (common/robot/swing_aims.py)."""
         target, feet, corrections = self._aims(k, output)
         return np.array(target), {side: np.array(xyz) for side, xyz in feet.items()}, corrections
 
@@ -284,23 +251,15 @@ class BodyControl:
             feet = {side: (x + 0.0, y + 0.0, z + lifts[side]) for side, (x, y, z) in feet.items()}
         swing = self.motion.swing_side(t_next)
         if swing is not None and self.stabiliser is not None:
+            error = self._stance_error(swing.other).tolist()  # torso frame
+            yaw = self.torso_yaw.yaw_rad
             config = self.stabiliser.config
-            ex, ey, ez = self._stance_error(swing.other).tolist()  # torso frame
-            share, lag = config.swing_sag_compensation, config.lateral_lag_feedback
-            lx, ly = 0.0, ey  # its lateral part, along the torso's y
-            yaw = self.torso_yaw.yaw_rad  # into the robot frame the targets are in
-            if yaw:
-                c, s = math.cos(yaw), math.sin(yaw)
-                ex, ey, lx, ly = c * ex - s * ey, s * ex + c * ey, -s * ly, c * ly
-            x, y, z = feet[swing]
-            feet[swing] = (x + share * ex, y + share * ey, z + share * ez)
-            tx, ty = tx - lag * lx, ty - lag * ly
+            feet[swing], (tx, ty) = self.swing.follow(config, error, yaw, feet[swing], (tx, ty))
         if swing is None:
-            self.touchdown.standing()
+            self.swing.touchdown.standing()
         elif self.stabiliser is not None and self._sensors is not None:
-            fsr = self._sensors.fsr_left if swing is Side.LEFT else self._sensors.fsr_right
             down = self.motion.swing_travel(t_next) >= 1.0
-            feet[swing] = self.touchdown.target(swing, feet[swing], sum(fsr), down)
+            feet[swing] = self.swing.land(swing, feet[swing], self._sensors, down)
         return (tx, ty), feet, corrections
 
     def _led(self, planned: list[list[float]], jx: float, jy: float) -> list[list[float]]:
@@ -315,33 +274,19 @@ class BodyControl:
         return planned
 
     def _stance_error(self, stance: Side) -> Array:
-        """(3,) how far the stance sole sits from where the last targets put it, in the torso
-        frame (the sensed pose's sole less the sent targets' sole), low-passed: the servos
-        give under the body's weight (the torso rides lower, and a swing foot placed from the
-        plan would land early and short) and lag behind its lateral sway. Zero without the
-        stabiliser or with neither `swing_sag_compensation` nor `lateral_lag_feedback`."""
+        """(3,) the stance sole's error in the torso frame (SwingAims.stance_error); zero
+        without the stabiliser, a sample or targets sent."""
         sent = self.applied()
         if self.stabiliser is None or self._sensors is None or sent.targets is None:
             return np.zeros(3)
-        config = self.stabiliser.config
-        if config.swing_sag_compensation <= 0 and config.lateral_lag_feedback <= 0:
-            return np.zeros(3)
-        measured = self.measured.sole(stance)[1]
-        commanded = sent.pose().sole(stance)[1]
-        self._sag = low_passed(self._sag, measured - commanded, self.model.ts_s, SAG_FILTER_S)
-        return self._sag
+        return self.swing.stance_error(self.stabiliser.config, self.measured, sent, stance)
 
     def _level(self, t_s: float) -> dict[Side, Mat3] | None:
-        """The swing sole's turn in the torso frame that keeps it parallel to the floor under
-        the torso's measured tilt against it (stabiliser `swing_level`; FloorTilt); None in
-        double support or when off."""
+        """The swing sole's turn keeping it parallel to the floor (SwingAims.level)."""
         if self.stabiliser is None or self._sensors is None:
             return None
         share = self.stabiliser.config.swing_level
-        swing = self.motion.swing_side(t_s)
-        if share <= 0 or swing is None:
-            return None
-        return {swing: self.floor.level_turn(self._sensors.torso_angle, share)}
+        return self.swing.level(self.floor, self._sensors, share, self.motion.swing_side(t_s))
 
     def _stabilise(self, k: int, planned: list[list[float]]) -> Corrections | None:
         """The stabiliser's corrections for the next targets (None when it is off); `planned`:
@@ -386,14 +331,11 @@ class BodyControl:
         starts (common/robot/segment.py): what it has learnt that does not depend on its
         frame — the stabiliser's corrections, the servos' sag, the floor's tilt, the IK's warm
         starts, the hands' load, the last targets and angles."""
-        self.stabiliser, self._sag, self.floor = before.stabiliser, before._sag, before.floor
-        self.held_load, self._com_in_torso = before.held_load, before._com_in_torso
-        self._offsets, self._newton = list(before._offsets), before._newton
-        self.torso_yaw, self.sent, self.sent_before = (
-            before.torso_yaw,
-            before.sent,
-            before.sent_before,
-        )
+        self.stabiliser, self.floor = before.stabiliser, before.floor
+        self.swing.sag, self.held_load = before.swing.sag, before.held_load
+        self._com_in_torso, self._offsets = before._com_in_torso, list(before._offsets)
+        self._newton, self.torso_yaw = before._newton, before.torso_yaw
+        self.sent, self.sent_before = before.sent, before.sent_before
 
     def stop(self, k: int) -> None:
         """A safety stop at tick k: the walk brought to a stand as soon as it safely can, the
