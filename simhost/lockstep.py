@@ -455,15 +455,15 @@ class LockstepLoop:
         self.profile.write()
         metrics.update(self._robots_report())
         metrics["loop"] = loop
-        if self.options.metrics_out is not None:
-            import json
-
-            self.options.metrics_out.write_text(json.dumps(metrics, indent=2))
         gone = {role for role, link in self.links.items() if link.port.gone}
         status, reason = world_outcome(metrics["robots"], gone)
         metrics["outcome"] = {"status": status, "reason": reason}
         if reason is not None:
             log.error("the task was not completed: %s", reason)
+        if self.options.metrics_out is not None:
+            import json
+
+            self.options.metrics_out.write_text(json.dumps(metrics, indent=2))
         emit(Summary(role="simhost", status=status, tick=stepped, reason=reason, metrics=metrics))
         return metrics
 

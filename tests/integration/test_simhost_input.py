@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import json
 import math
 import uuid
 from pathlib import Path
@@ -54,6 +55,8 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
         "1.0",
         "--key",
         str(key_file),
+        "--metrics-out",
+        str(tmp_path / "world.json"),
     )
     async with world:
         await world.wait_for("ready")
@@ -110,6 +113,8 @@ async def test_simhost_refuses_or_clamps_bad_commands(tmp_path: Path) -> None:
         "the leader stopped answering after tick 0; the follower stopped answering after tick 0"
     )
     summary = ended["metrics"]
+    written = json.loads((tmp_path / "world.json").read_text())  # the file says it too
+    assert written["outcome"] == {"status": 3, "reason": ended["reason"]}
     leader_report = summary["robots"]["leader"]
     assert leader_report["malformed_commands"] == 1
     assert leader_report["clamped_commands"] == 1
