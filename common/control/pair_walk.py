@@ -170,9 +170,10 @@ def lockstep_walks(
     best_key: tuple[bool, int] | None = None
     for firsts in itertools.product(*map(_leading_feet, first_leg)):
         steps = _lockstep(legs, firsts, separation, limits, reach)
-        apart = sway_together and not _in_phase(first_leg, firsts)
-        key = (apart, 0 if steps is None else len(steps[0]))
-        if steps is not None and (best_key is None or key < best_key):
+        if steps is None:
+            continue
+        key = (sway_together and not _in_phase(first_leg, firsts), len(steps[0]))
+        if best_key is None or key < best_key:
             best, best_key = steps, key
     if best is None:
         goals = "; ".join(

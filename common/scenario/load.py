@@ -211,14 +211,13 @@ def _walks(
     (common/control/pair_walk.py). ControlError when a walk breaks NAO's step limits."""
     g = settings.gait
     start = np.array(g.start_zmp_m, dtype=float)
-    width = g.stance_width_m
 
-    def walk(origin: np.ndarray, steps: list[Footstep]) -> GaitPlan:
+    def walk(origin: np.ndarray, steps: list[Footstep], width: float) -> GaitPlan:
         return GaitPlan(origin, steps, timing, width, g.zmp_inset_m, g.close)
 
     if g.goal is None:
         cleared = clear_footsteps(start, footsteps, g.stance_width_m, g.zmp_inset_m)
-        leader = walk(start, cleared)
+        leader = walk(start, cleared, g.stance_width_m)
         follower = leader.transformed(
             pose, formation.position_offset_m, offset_turns=g.pivot == "pair"
         )
@@ -228,7 +227,7 @@ def _walks(
     follower_start = pose.to_local(start + formation.position_offset_m)
     legs = _goal_legs(g, [*g.waypoints, g.goal], start, follower_start, pose)
     width, (leader_steps, follower_steps) = _goal_walks(g, legs)
-    return walk(start, leader_steps), walk(follower_start, follower_steps)
+    return walk(start, leader_steps, width), walk(follower_start, follower_steps, width)
 
 
 def _goal_walks(
@@ -239,33 +238,32 @@ def _goal_walks(
     in-phase walk can take half as many steps again: carry-turn-45 64 footsteps at 0.075 m,
     43 at 0.08); failing that, the scenario's mirrored walk. ControlError when none is found at
     the scenario's stance."""
-    widths = [g.stance_width_m] + ([WIDEST_STANCE_M] if g.stance_width_m < WIDEST_STANCE_M else [])
-    mirrored = None
-    for width in widths:
-        try:
-            walks = lockstep_walks(
-                legs,
-                stance_width_m=width,
-                zmp_inset_m=g.zmp_inset_m,
-                limits=stance_limits(g, width),
-                reach_m=g.max_separation_m,
-            )
-        except ControlError:
-            if mirrored is None:
-                raise
-            continue
-        if sway_in_phase(legs[0], walks):
-            if width != g.stance_width_m:
-                log.info(
-                    "gait: the walk to the goal stands %.3f m wide (stance_width_m %.3f), where "
-                    "both robots sway in phase",
-                    width,
-                    g.stance_width_m,
-                )
-            return width, walks
-        mirrored = mirrored or (width, walks)
-    assert mirrored is not None
-    return mirrored
+
+    def planned(width: float) -> list[list[Footstep]]:
+        return lockstep_walks(
+            legs,
+            stance_width_m=width,
+            zmp_inset_m=g.zmp_inset_m,
+            limits=stance_limits(g, width),
+            reach_m=g.max_separation_m,
+        )
+
+    own = planned(g.stance_width_m)
+    if sway_in_phase(legs[0], own) or g.stance_width_m >= WIDEST_STANCE_M:
+        return g.stance_width_m, own
+    try:
+        wider = planned(WIDEST_STANCE_M)
+    except ControlError:
+        return g.stance_width_m, own
+    if not sway_in_phase(legs[0], wider):
+        return g.stance_width_m, own
+    log.info(
+        "gait: the walk to the goal stands %.3f m wide (stance_width_m %.3f), where both robots "
+        "sway in phase",
+        WIDEST_STANCE_M,
+        g.stance_width_m,
+    )
+    return WIDEST_STANCE_M, wider
 
 
 def _goal_legs(
