@@ -21,12 +21,23 @@ from common.robot.camera import BOTTOM_CAMERA
 from simhost.floor import MUJOCO_GRAVITY_MPS2
 
 TIMESTEP_S = 0.001
+# friction constraints 10x stiffer than the normal ones (elliptic cones): a sole loaded below
+# its friction limit creeps 0.016 mm/s at 0.3 mu N instead of 0.16, and slides as Coulomb's
+# law says above it (docs/decisions/0021-soles-that-hold.md)
+FRICTION_IMPEDANCE_RATIO = 10
 OFFSCREEN_SIZE_PX = BOTTOM_CAMERA.native_size_px  # the largest image a camera renders
 
 # collision groups: robots 1 (body_mjcf.ROBOT_BITS), stretcher 2, stands 4; the floor meets all
 STRETCHER_BITS, STAND_BITS = 2, 4
 
-__all__ = ["RobotPlacement", "StretcherSpec", "WorldSpec", "grip_geom_name", "world_xml"]
+__all__ = [
+    "RobotPlacement",
+    "StretcherSpec",
+    "WorldSpec",
+    "contact_physics",
+    "grip_geom_name",
+    "world_xml",
+]
 
 
 @dataclass(frozen=True)
@@ -142,6 +153,14 @@ def _stretcher(spec: StretcherSpec) -> str:
     return stands + body
 
 
+def contact_physics(gravity_mps2: tuple[float, float, float], friction: float) -> str:
+    """The world's <option> and geom <default>: the step, the integrator and how contacts
+    hold (elliptic friction cones, FRICTION_IMPEDANCE_RATIO, a 4 ms contact time constant)."""
+    return f"""<option timestep="{TIMESTEP_S}" gravity="{fmt(gravity_mps2)}"
+          integrator="implicitfast" cone="elliptic" impratio="{FRICTION_IMPEDANCE_RATIO}"/>
+  <default><geom friction="{friction} 0.005 0.0001" solref="0.004 1"/></default>"""
+
+
 def world_xml(spec: WorldSpec) -> str:
     """The whole world as an MJCF document."""
     robots = "".join(robot_xml(r) for r in spec.robots)
@@ -150,10 +169,8 @@ def world_xml(spec: WorldSpec) -> str:
     all_bits = ROBOT_BITS | STRETCHER_BITS | STAND_BITS
     return f"""<mujoco model="tandem">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{TIMESTEP_S}" gravity="{fmt(spec.gravity_mps2)}" integrator="implicitfast"
-          cone="elliptic"/>
+  {contact_physics(spec.gravity_mps2, spec.friction)}
   <visual><global offwidth="{OFFSCREEN_SIZE_PX[0]}" offheight="{OFFSCREEN_SIZE_PX[1]}"/></visual>
-  <default><geom friction="{spec.friction} 0.005 0.0001" solref="0.004 1"/></default>
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1"/>
     <geom name="floor" type="plane" size="5 5 0.1" contype="{all_bits}" conaffinity="{all_bits}"/>
