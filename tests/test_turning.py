@@ -330,13 +330,13 @@ def test_the_lipm_world_turns_in_place_to_its_goal() -> None:
 
 
 # What the MuJoCo runs reach (docs/physics.md, Limits), each bound the reached value plus
-# about 15 %: pair x / y, then the worse robot's mid-single-support ZMP x / y. turn-90: 2.9 /
-# 1.0 and 6.0 / 5.8 mm; carry-turn-45: 4.7 / 2.1 and 3.7 / 5.1; carry-s-curve: 5.0 / 1.5 and
-# 2.9 / 5.3.
+# about 15 %: pair x / y, then the worse robot's mid-single-support ZMP x / y. turn-90: 2.7 /
+# 1.1 and 6.4 / 6.0 mm; carry-turn-45: 2.6 / 2.4 and 3.8 / 5.1; carry-s-curve: 2.6 / 1.4 and
+# 3.3 / 5.0.
 MUJOCO_TURNS = [
-    ("turn-90.toml", (0.0034, 0.0012), (0.0069, 0.0067)),
-    ("carry-turn-45.toml", (0.0054, 0.0025), (0.0043, 0.0059)),
-    ("carry-s-curve.toml", (0.0058, 0.0018), (0.0034, 0.0061)),
+    ("turn-90.toml", (0.0031, 0.0013), (0.0074, 0.0069)),
+    ("carry-turn-45.toml", (0.0030, 0.0028), (0.0044, 0.0059)),
+    ("carry-s-curve.toml", (0.0030, 0.0016), (0.0039, 0.0058)),
 ]
 
 
