@@ -29,7 +29,7 @@ from common.robot.model import BodyPose
 from common.robot.nao import Side
 from common.robot.task import walk_disagreements, walk_of
 from common.scenario import Scenario, load_scenario
-from common.scenario.load import stance_limits
+from common.scenario.goal_walk import stance_limits
 from follower.controller import FollowerController
 from tests.conftest import DEFAULT_TIMING, ROOT
 
@@ -167,7 +167,7 @@ def test_a_pair_with_no_in_phase_walk_keeps_the_mirrored_one(tmp_path) -> None: 
     text = (ROOT / "scenarios" / "carry-turn-45.toml").read_text()
     text = re.sub(r"stance_width_m = [0-9.]+", "stance_width_m = 0.07", text)
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr("common.scenario.load.WIDEST_STANCE_M", 0.07)
+        patch.setattr("common.scenario.goal_walk.WIDEST_STANCE_M", 0.07)
         scenario = load_scenario(_write(tmp_path, text))
     leader, follower = _first_sides_in_world(scenario)
     assert leader * follower < 0
@@ -229,6 +229,19 @@ def test_scenarios_take_headings_and_goals(tmp_path) -> None:  # type: ignore[no
             load_scenario(_write(tmp_path, f"[gait]\nstance_width_m = 0.07\n{bad}\n"))
 
 
+def _assert_keeps_limits_and_ends_at(
+    scenario: Scenario, limits: StepLimits, goal: tuple[float, float, float]
+) -> None:
+    """Both walks keep the limits and the stretcher's centre ends within 5 mm of the goal
+    (each robot's last stance midway between its feet)."""
+    for walk in (scenario.leader_gait, scenario.follower_gait):
+        assert walk_problems(walk, limits) == []
+    leader = np.mean([s.point for s in scenario.leader_gait.footsteps[-2:]], axis=0)
+    follower = np.mean([s.point for s in scenario.follower_gait.footsteps[-2:]], axis=0)
+    centre = 0.5 * (leader + np.asarray(scenario.follower_pose.to_world(follower)))
+    assert np.linalg.norm(centre - goal[:2]) <= 0.005
+
+
 @pytest.mark.parametrize("goal", [(0.95, 0.0, 0.0), (0.8, 0.1, 20.0)])
 def test_a_goal_walk_stands_as_wide_as_its_stance(tmp_path, goal) -> None:  # type: ignore[no-untyped-def]
     """A goal with `[gait]`'s default stance (the paper's ankles 0.08 m apart, narrower than
@@ -239,12 +252,32 @@ def test_a_goal_walk_stands_as_wide_as_its_stance(tmp_path, goal) -> None:  # ty
     scenario = load_scenario(_write(tmp_path, text))
     limits = StepLimits(min_separation_m=0.08)
     assert stance_limits(scenario.settings.gait) == limits
-    for walk in (scenario.leader_gait, scenario.follower_gait):
-        assert walk_problems(walk, limits) == []
-    leader = np.mean([s.point for s in scenario.leader_gait.footsteps[-2:]], axis=0)
-    follower = np.mean([s.point for s in scenario.follower_gait.footsteps[-2:]], axis=0)
-    centre = 0.5 * (leader + np.asarray(scenario.follower_pose.to_world(follower)))
-    assert np.linalg.norm(centre - goal[:2]) <= 0.005
+    _assert_keeps_limits_and_ends_at(scenario, limits, goal)
+
+
+def test_a_goal_no_single_leg_reaches_is_walked_in_parts(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A 60° carry about the pair's centre (flat.toml's pair, the ankles 0.10 m apart), given as
+    a goal alone: no lockstep walk takes it in one leg (refused so with MAX_LEG_PARTS = 1),
+    so the leg is walked in equal parts along its straight path; every step keeps the limits,
+    the stretcher's centre ends within 5 mm of the goal and both robots' last feet are turned
+    by the goal's heading to 1e-9 rad."""
+    goal = (0.7598, 0.15, 60.0)
+    text = (
+        f'[scenario]\nextends = "{ROOT / "scenarios" / "suite" / "flat.toml"}"\n'
+        "[gait]\nfootsteps_m = []\nstance_width_m = 0.08\n"
+        f"goal = [{goal[0]}, {goal[1]}, {goal[2]}]\n"
+    )
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr("common.scenario.goal_walk.MAX_LEG_PARTS", 1)
+        with pytest.raises(ScenarioError, match="no lockstep walk within the step limits"):
+            load_scenario(_write(tmp_path, text))
+    scenario = load_scenario(_write(tmp_path, text))
+    limits = stance_limits(scenario.settings.gait)
+    _assert_keeps_limits_and_ends_at(scenario, limits, goal)
+    for step in scenario.leader_gait.footsteps[-2:]:
+        assert step.heading_rad == pytest.approx(math.radians(goal[2]), abs=1e-9)
+    for step in scenario.follower_gait.footsteps[-2:]:
+        assert step.heading_rad == pytest.approx(math.radians(goal[2]), abs=1e-9)
 
 
 def test_the_plan_carries_both_walks_and_the_follower_checks_them() -> None:

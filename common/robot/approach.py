@@ -41,7 +41,7 @@ from common.robot.nao import HEAD_JOINTS, HEAD_LIMITS
 from common.robot.safety import StopKind, StopReason
 from common.robot.segment import Segment, walk_segment
 from common.scenario import Scenario
-from common.scenario.load import stance_limits
+from common.scenario.goal_walk import stance_limits
 
 log = logging.getLogger("tandem.approach")
 

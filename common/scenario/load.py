@@ -8,7 +8,6 @@ file and every field at fault. The format is documented in docs/scenarios.md.
 
 from __future__ import annotations
 
-import logging
 import math
 import tomllib
 from dataclasses import dataclass
@@ -23,13 +22,13 @@ from common.control.formation import FormationMatrix, Pose2
 from common.control.gains import PreviewWeights, preview_steps
 from common.control.gait import Foot, Footstep, GaitPlan, GaitTiming, lateral_offset_m
 from common.control.lipm import CartTableModel
-from common.control.pair_walk import Route, body_start, lockstep_walks, sway_in_phase
 from common.control.preview import LoopMode
-from common.control.step_limits import StepLimits, walk_problems
+from common.control.step_limits import walk_problems
 from common.errors import ControlError, ScenarioError
 from common.protocol.messages import PlanAction
 from common.robot.task import approach_actions, task_actions
 from common.scenario import schema
+from common.scenario.goal_walk import goal_walks, stance_limits
 from common.scenario.validate import decode_table
 from common.transport.impairment import (
     ImpairmentConfig,
@@ -42,9 +41,7 @@ from common.transport.impairment import (
 
 LINKS = ("leader_to_follower", "follower_to_leader")
 
-log = logging.getLogger("tandem.scenario")
 
-WIDEST_STANCE_M = 0.08
 """How wide a pair's walk to a goal may stand (the ankles 0.10 m apart with the 1 cm inset) to
 find one whose robots sway in phase: a turn about the pair's centre needs it (docs/footsteps.md)."""
 
@@ -225,92 +222,8 @@ def _walks(
             _check_limits({"leader": leader, "follower": follower}, g)
         return leader, follower
     follower_start = pose.to_local(start + formation.position_offset_m)
-    legs = _goal_legs(g, [*g.waypoints, g.goal], start, follower_start, pose)
-    width, (leader_steps, follower_steps) = _goal_walks(g, legs)
+    width, (leader_steps, follower_steps) = goal_walks(g, start, follower_start, pose)
     return walk(start, leader_steps, width), walk(follower_start, follower_steps, width)
-
-
-def _goal_walks(
-    g: schema.GaitSettings, legs: list[list[Route]]
-) -> tuple[float, list[list[Footstep]]]:
-    """The lockstep walks along the legs and the stance they stand at: the scenario's, or, when
-    no walk at it sways both robots in phase, WIDEST_STANCE_M's if one does there (a narrower
-    in-phase walk can take half as many steps again: carry-turn-45 64 footsteps at 0.075 m,
-    43 at 0.08); failing that, the scenario's mirrored walk. ControlError when none is found at
-    the scenario's stance."""
-
-    def planned(width: float) -> list[list[Footstep]]:
-        return lockstep_walks(
-            legs,
-            stance_width_m=width,
-            zmp_inset_m=g.zmp_inset_m,
-            limits=stance_limits(g, width),
-            reach_m=g.max_separation_m,
-        )
-
-    own = planned(g.stance_width_m)
-    if sway_in_phase(legs[0], own) or g.stance_width_m >= WIDEST_STANCE_M:
-        return g.stance_width_m, own
-    try:
-        wider = planned(WIDEST_STANCE_M)
-    except ControlError:
-        return g.stance_width_m, own
-    if not sway_in_phase(legs[0], wider):
-        return g.stance_width_m, own
-    log.info(
-        "gait: the walk to the goal stands %.3f m wide (stance_width_m %.3f), where both robots "
-        "sway in phase",
-        WIDEST_STANCE_M,
-        g.stance_width_m,
-    )
-    return WIDEST_STANCE_M, wider
-
-
-def _goal_legs(
-    g: schema.GaitSettings,
-    targets: list[tuple[float, float, float]],
-    start: np.ndarray,
-    follower_start: np.ndarray,
-    pose: Pose2,
-) -> list[list[Route]]:
-    """The pair's routes through the targets (x, y, heading°), one leg per target: about the
-    pair's centre (`pivot = "pair"`) or each robot moved as the leader is."""
-    shared = Pose2(0.0, 0.0, 0.0)
-    starts = {"leader": body_start(start, shared), "follower": body_start(follower_start, pose)}
-    frames = {"leader": shared, "follower": pose}
-    legs, here = [], dict(starts)
-    for gx, gy, heading_deg in targets:
-        pivots: dict[str, tuple[np.ndarray, np.ndarray]]
-        if g.pivot == "pair":
-            centre = 0.5 * (here["leader"].origin + here["follower"].origin)
-            pivots = {role: (centre, np.array([gx, gy])) for role in here}
-        else:
-            moved = np.array([gx, gy]) - here["leader"].origin
-            pivots = {role: (b.origin, b.origin + moved) for role, b in here.items()}
-        turn = math.radians(heading_deg) - here["leader"].theta_rad
-        routes = [
-            Route(
-                here[role],
-                (float(pivots[role][0][0]), float(pivots[role][0][1])),
-                (float(pivots[role][1][0]), float(pivots[role][1][1])),
-                turn,
-                frames[role],
-            )
-            for role in ("leader", "follower")
-        ]
-        legs.append(routes)
-        here = dict(zip(("leader", "follower"), (r.goal for r in routes), strict=True))
-    return legs
-
-
-def stance_limits(gait: schema.GaitSettings, stance_width_m: float | None = None) -> StepLimits:
-    """NAO's step limits for a walk of this stance (`stance_width_m`, else the scenario's): the
-    minimum ankle separation relaxed to the stance's own (+ 2 `zmp_inset_m`) when that is
-    narrower, so that a walk planned to a goal stands as one given as footsteps does (the
-    paper's 0.08 m)."""
-    width = gait.stance_width_m if stance_width_m is None else stance_width_m
-    separation = width + 2 * gait.zmp_inset_m
-    return StepLimits(min_separation_m=min(StepLimits().min_separation_m, separation))
 
 
 def _check_limits(walks: dict[str, GaitPlan], gait: schema.GaitSettings) -> None:
