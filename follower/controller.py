@@ -110,7 +110,11 @@ class FollowerController(PreviewController):
         ):
             if value < 0:
                 raise ControlError(f"the {name} filter must be ≥ 0 s, got {value}")
-        super().__init__(model, gains, leader_plan, mode, initial_state, options)
+        ahead = own_plan
+        if ahead is None:  # the preview looks ahead on the leader's plan, in this frame
+            local = follower_reference(leader_plan.samples, pose, formation)
+            ahead = ReferenceTrack(local, leader_plan.preview_steps, leader_plan.first_tick)
+        super().__init__(model, gains, leader_plan, mode, initial_state, options, ahead)
         self.pose = pose
         self.formation = formation
         self._leader_weight = float(ADJACENCY[FOLLOWER_NODE][LEADER_NODE])
@@ -167,15 +171,19 @@ class FollowerController(PreviewController):
         (px, py), (dx, dy) = self.reference.at(k).tolist(), deviation.tolist()
         return np.array(follower_point((px + dx, py + dy), self.pose, self.formation))
 
-    def _predicted(self, k: int, leader: LeaderSample) -> Array:
-        """The follower's preview window in its own frame: the plan's future plus the leader's
-        deviation low-passed, through Eq. 17."""
+    def _preview_sum(self, k: int, leader: LeaderSample) -> Array:
+        """The preview's term of Eq. 22 (2,), its window in the follower's frame being the
+        plan's future plus the leader's deviation low-passed, through Eq. 17: the plan's term
+        (PreviewSums, once per plan) plus Σ Gp(j) times the deviation, turned into this frame."""
         if self.own_plan is not None:
             along = self._along_leader(self._deviation(leader), leader.tick)
-            deviation = self._turn(k) @ self._preview_filter.update(leader.tick, along)
-            return self.own_plan.window(k) + deviation @ self.pose.rotation
-        predicted = self.reference.window(k) + self._filtered_deviation(leader)
-        return follower_reference(predicted, self.pose, self.formation)
+            deviation: Array = self._turn(k) @ self._preview_filter.update(leader.tick, along)
+        else:
+            deviation = self._filtered_deviation(leader)
+        dx, dy = (deviation @ self.pose.rotation).tolist()
+        sums = self.preview_sums
+        (px, py), total = sums.at(k).tolist(), sums.total
+        return np.array([px + total * dx, py + total * dy])
 
     def step(
         self, k: int, leader: LeaderSample, measured: Measurement | None = None
@@ -184,8 +192,7 @@ class FollowerController(PreviewController):
         state, zmp, zmp_tick = self._observe(k, measured)
         reference = self.reference_now(zmp_tick, leader)
         error = self._formation_error(zmp, reference)
-        preview = self._preview(k, self._predicted(k, leader))
-        return self._act(state, error, reference, preview)
+        return self._act(state, error, reference, self._preview_sum(k, leader))
 
     def control(
         self, k: int, measured: Measurement | None, leader: LeaderSample | None

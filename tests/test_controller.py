@@ -19,7 +19,7 @@ from common.control.gains import (
 )
 from common.control.leader import LeaderController, after_stop_tracker
 from common.control.lipm import CartTableModel, rest_state
-from common.control.preview import LoopMode, Measurement, ReferenceTrack
+from common.control.preview import LoopMode, Measurement, PreviewSums, ReferenceTrack
 from common.errors import ControlError
 from common.plant import LipmPlant
 from common.scenario.schema import BodySettings, WorldSettings
@@ -163,6 +163,37 @@ def test_reference_track_holds_its_last_sample(nao_model: CartTableModel) -> Non
     np.testing.assert_array_equal(track.at(99), [0.3, 0.4])
     with pytest.raises(ControlError, match="shape"):
         ReferenceTrack(np.zeros((3, 3)), 4)
+
+
+def test_preview_sums_are_eq13s_preview_term_at_every_tick() -> None:
+    """PreviewSums.at(k) = Σ_{j=1..N} Gp(j)·(p_ref(k+j) − p_links(k+j)), summed here term by
+    term from the track's definition (held at its first and last sample, starting at tick 5)
+    and the links' table (from tick 0, zero past its end), before, across and past both ends,
+    and again after the track's tail is replaced (to 1e-12 of terms ≈ 0.1)."""
+    rng = np.random.default_rng(16)
+    steps, first = 7, 5
+    samples, links = rng.normal(0, 0.05, (20, 2)), rng.normal(0, 0.01, (30, 2))
+    gp = rng.normal(0, 1.0, steps)
+    track = ReferenceTrack(samples, steps, first_tick=first)
+    sums = PreviewSums(gp, track, links)
+
+    def expected(k: int, rows: np.ndarray) -> np.ndarray:
+        total = np.zeros(2)
+        for j in range(1, steps + 1):
+            ref = rows[min(max(k + j - first, 0), len(rows) - 1)]
+            off = links[k + j] if k + j < len(links) else np.zeros(2)
+            total += gp[j - 1] * (ref - off)
+        return total
+
+    for k in range(first, 60):
+        np.testing.assert_allclose(sums.at(k), expected(k, samples), rtol=0, atol=1e-12)
+    tail = rng.normal(0, 0.05, (4, 2))
+    track.replace_from(first + 10, tail)
+    replaced = np.vstack([samples[:10], tail])
+    for k in range(first, 60):
+        np.testing.assert_allclose(sums.at(k), expected(k, replaced), rtol=0, atol=1e-12)
+    with pytest.raises(ControlError, match="before the reference starts"):
+        sums.at(first - 1)
 
 
 def _lateral_bias_errors(

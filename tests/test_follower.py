@@ -55,6 +55,24 @@ def test_a_newer_sample_is_carried_back_along_the_plan(nao_model: CartTableModel
     np.testing.assert_allclose(ref, -(plan[3] + [0.002, 0.0]), atol=1e-15)
 
 
+def test_the_preview_looks_ahead_on_the_plan_moved_by_the_deviation(
+    nao_model: CartTableModel,
+) -> None:
+    """Eq. 22's jerk −(Gi·Σe + Gx·X + Σ_j Gp(j)·p_ref(k+j)) with the preview window Eq. 17 of
+    the leader's plan ahead plus its deviation (the first sample: the filter starts at it),
+    p_ref(k+j) = −(plan(k+j) + d) facing the leader, summed here window by window (open loop
+    from rest: X = 0; to 1e-9 of a jerk ≈ 10² m/s³)."""
+    plan = np.outer(np.arange(100) * 0.01, [0.1, 0.02])
+    follower = _follower(nao_model, plan)
+    deviation = np.array([0.004, -0.002])
+    out = follower.step(30, LeaderSample(20, plan[20] + deviation))
+    gains = follower.law.gains
+    window = -(plan[31 : 31 + gains.preview_steps] + deviation)
+    expected = -(gains.gi * out.error_m + gains.gp @ window)
+    np.testing.assert_allclose(out.jerk, expected, rtol=0, atol=1e-9)
+    assert np.all(np.abs(expected) > 1.0)  # the preview's term is what the jerk is made of
+
+
 def test_lateral_deviation_is_filtered_on_its_own_time_constant(nao_model: CartTableModel) -> None:
     """Reference filters 0.3 s and 3 s (lateral): a step in the leader's deviation reaches the
     reference as the discrete first-order response d·(1 − (1 − α)^n), α = Ts/(τ + Ts), per

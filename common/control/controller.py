@@ -10,7 +10,13 @@ import numpy as np
 
 from common.control.gains import PreviewGains
 from common.control.lipm import Array, CartTableModel
-from common.control.preview import LoopMode, Measurement, PreviewLaw, ReferenceTrack
+from common.control.preview import (
+    LoopMode,
+    Measurement,
+    PreviewLaw,
+    PreviewSums,
+    ReferenceTrack,
+)
 from common.errors import ControlError
 
 
@@ -83,7 +89,10 @@ class PreviewController:
         mode: LoopMode,
         initial_state: Array,
         options: LawOptions = NO_OPTIONS,
+        preview_track: ReferenceTrack | None = None,
     ) -> None:
+        """`preview_track`: what the preview looks ahead on when it is not `reference` (a
+        follower's: the leader's plan in its own frame)."""
         if reference.preview_steps != gains.preview_steps:
             raise ControlError(
                 f"reference previews {reference.preview_steps} steps, gains {gains.preview_steps}"
@@ -99,10 +108,8 @@ class PreviewController:
         self._standing_share = self._walking_share if standing is None else np.asarray(standing)
         self._error_share = self._walking_share  # this tick's (_observe)
         self._offset = options.preview_offset
-        self._padded_offset: Array | None = None
-        if options.preview_offset is not None:  # zeros beyond its end: windows are views
-            tail = np.zeros((gains.preview_steps + 1, 2))
-            self._padded_offset = np.vstack([options.preview_offset, tail])
+        ahead = reference if preview_track is None else preview_track
+        self.preview_sums = PreviewSums(gains.gp, ahead, options.preview_offset)
 
     def offset_window(self, k: int) -> Array:
         """preview_offset(k+1 … k+N_L) (N_L, 2); zero where none is given."""
@@ -117,15 +124,6 @@ class PreviewController:
         """The links' own ZMP (2,) planned for tick k (zero where none is given)."""
         return links_zmp_at(self._offset, k)
 
-    def _preview(self, k: int, window: Array) -> Array:
-        """The previewed reference with the links' own ZMP taken off (when given)."""
-        padded = self._padded_offset
-        if padded is None:
-            return window
-        steps = self.law.gains.preview_steps
-        start = min(k + 1, len(padded) - steps)
-        return window - padded[start : start + steps]
-
     def _observe(self, k: int, measured: Measurement | None) -> tuple[Array, Array, int]:
         """(X(k), p, the tick p belongs to): the model's in open loop, measured in closed
         (which also says the error share _act sums: standing or walking)."""
@@ -137,11 +135,13 @@ class PreviewController:
         zmp_tick = k if measured.zmp_tick is None else measured.zmp_tick
         return measured.com_state, measured.zmp_m, zmp_tick
 
-    def _act(self, state: Array, error: Array, reference: Array, preview: Array) -> ControlOutput:
-        """Apply the law (the error weighted per axis by the error share); in open loop advance
-        the controller's own model."""
+    def _act(
+        self, state: Array, error: Array, reference: Array, preview_sum: Array
+    ) -> ControlOutput:
+        """Apply the law (the error weighted per axis by the error share) with the preview's
+        term (PreviewSums); in open loop advance the controller's own model."""
         error = error * self._error_share
-        jerk = self.law.step(state, error, preview)
+        jerk = self.law.step_summed(state, error, preview_sum)
         if self.mode is LoopMode.OPEN:
             self._model_state = self.model.step(state, jerk)
         return ControlOutput(jerk, error, reference, state)

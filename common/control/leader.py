@@ -23,8 +23,7 @@ class LeaderController(PreviewController):
         """Control for tick k: e = p − p_ref at the tick the measured ZMP belongs to."""
         state, zmp, zmp_tick = self._observe(k, measured)
         reference = self.reference.at(zmp_tick)
-        preview = self._preview(k, self.reference.window(k))
-        return self._act(state, zmp - reference, reference, preview)
+        return self._act(state, zmp - reference, reference, self.preview_sums.at(k))
 
     def control(
         self, k: int, measured: Measurement | None, leader: LeaderSample | None

@@ -39,12 +39,14 @@ class ReferenceTrack:
             raise ControlError(f"a reference is (n, 2) samples, got shape {samples.shape}")
         self.preview_steps = preview_steps
         self.first_tick = first_tick
+        self.version = 0  # counts the changes of its samples (PreviewSums rebuilds on one)
         self._set(samples)
 
     def _set(self, samples: Array) -> None:
         tail = np.repeat(samples[-1:], self.preview_steps + 1, axis=0)
         self._padded = np.vstack([samples, tail])
         self.length = samples.shape[0]
+        self.version += 1
 
     def replace_from(self, k: int, samples: Array) -> None:
         """From tick k on, the reference is `samples` (held at its last value after)."""
@@ -84,5 +86,48 @@ class PreviewLaw:
 
     def step(self, state: Array, error: Array, preview: Array) -> Array:
         """Jerk (2,) for a (3, 2) state, this tick's error (2,) and the (N_L, 2) preview."""
+        return self.step_summed(state, error, np.dot(self._gp, preview))
+
+    def step_summed(self, state: Array, error: Array, preview_sum: Array) -> Array:
+        """step() given the preview's term Σ_j Gp(j)·p_ref(k+j) (2,) (PreviewSums)."""
         self.error_sum += error
-        return -(self._gi * self.error_sum + np.dot(self._gx, state) + np.dot(self._gp, preview))
+        return -(self._gi * self.error_sum + np.dot(self._gx, state) + preview_sum)
+
+
+class PreviewSums:
+    """The preview's term of Eq. 13, Σ_{j=1..N_L} Gp(j)·(p_ref(k+j) − p_links(k+j)) (2,), for
+    every tick k of a reference, computed once per reference (and again when its samples
+    change): it depends on the plan and k alone. `links` (n, 2): the links' own ZMP from tick 0
+    on, taken off the preview (zero beyond its end; None: none). Each row is the dot product
+    the law would take of that tick's window, to the bit."""
+
+    def __init__(self, gp: Array, track: ReferenceTrack, links: Array | None = None) -> None:
+        self._gp = np.ascontiguousarray(gp)
+        self.total = float(np.sum(self._gp))  # Σ Gp(j): what a shift of the whole window adds
+        self._track = track
+        steps = track.preview_steps
+        self._links = None if links is None else np.vstack([links, np.zeros((steps + 1, 2))])
+        self._build()
+
+    def _build(self) -> None:
+        track, links, steps = self._track, self._links, self._track.preview_steps
+        n_links = 0 if links is None else len(links) - steps - 1
+        rows = []  # beyond the last row every window is the held tail
+        for k in range(track.first_tick, max(track.first_tick + track.length, n_links) + 1):
+            window = track.window(k)
+            if links is not None:
+                start = min(k + 1, len(links) - steps)
+                window = window - links[start : start + steps]
+            rows.append(np.dot(self._gp, window))
+        self._rows = rows
+        self._version = track.version
+
+    def at(self, k: int) -> Array:
+        """The term (2,) at tick k (a shared array: never change it)."""
+        track = self._track
+        if track.version != self._version:
+            self._build()
+        if k < track.first_tick:
+            raise ControlError(f"tick {k} is before the reference starts")
+        rows = self._rows
+        return rows[min(k - track.first_tick, len(rows) - 1)]
