@@ -101,19 +101,17 @@ class BodyControl:
 
     def feet(self, t_s: float) -> dict[Side, Vec3]:
         """Where the feet stand and swing at t, (x, y, z) each: the plan's, placed by the leg
-        odometry when it runs (FootOdometry). Kept until the odometry next learns something (a
-        new dict each call)."""
+        odometry when it runs (FootOdometry). Kept until the odometry next learns something
+        (shared: never change it)."""
         found = self._feet.get(t_s)
         if found is None:
-            planned = self.motion.feet(t_s)
+            at = self.motion.at(t_s)
             if self.odometry is None:
-                found = {side: _floats3(xyz) for side, xyz in planned.items()}
+                found = {side: _floats3(xyz) for side, xyz in at.feet.items()}
             else:
-                swing = self.motion.swing_side(t_s)
-                travel = self.motion.swing_travel(t_s)
-                found = self.odometry.feet(planned, swing, travel)
+                found = self.odometry.feet(at.feet, at.swing, at.travel)
             self._feet[t_s] = found
-        return dict(found)
+        return found
 
     # --- estimation ---------------------------------------------------------------------
     def measure(self, k: int, sensors: Sensors) -> Measurement:
@@ -132,27 +130,20 @@ class BodyControl:
         left, right = sensors.fsr_left, sensors.fsr_right
         loads = {Side.LEFT: left[0] + left[1] + left[2] + left[3]}
         loads[Side.RIGHT] = right[0] + right[1] + right[2] + right[3]
-        support = self.motion.support(t)
+        motion = self.motion
+        now = motion.at(t)
+        support = now.support
         if self.odometry is not None:
-            self.odometry.update(
-                support,
-                self.motion.feet(t),
-                self.measured,
-                loads,
-                sensors.gyro[2],
-                ts,
-            )
+            self.odometry.update(support, now.feet, self.measured, loads, sensors.gyro[2], ts)
         self._feet.clear()  # the feet as the odometry now places them
         stance = Side.RIGHT if support == "right" else Side.LEFT
-        com = com_from_soles(
-            self.measured, com_in_torso, self.feet(t), self.motion.feet_yaw(t), loads, stance
-        )
+        com = com_from_soles(self.measured, com_in_torso, self.feet(t), now.yaws, loads, stance)
         state = self.observer.update(self._last_jerk if self._started and not lag else None, com)
         self._started = True
         if lag:
             state = self.observer.predict(self._last_jerk)
         t_fsr = sensors.fsr_tick * ts
-        zmp = soles_zmp(sensors, self.feet(t_fsr), self.motion.feet_yaw(t_fsr))
+        zmp = soles_zmp(sensors, self.feet(t_fsr), motion.at(t_fsr).yaws)
         if zmp is None:
             # no weight on the soles (a fall, or a world still settling): the model's ZMP
             # stands in, and the robot stops if it lasts
@@ -163,7 +154,7 @@ class BodyControl:
         self._sensors, self._zmp = sensors, zmp
         if self.stabiliser is not None and self.stabiliser.config.swing_level > 0:
             self.floor.update(sensors.torso_angle, self.measured, loads)  # for _level
-        planned_kg = self.motion.load_kg(t)  # the lift's load, ramped over the lift and place
+        planned_kg = motion.load_kg(t)  # the lift's load, ramped over the lift and place
         held = planned_kg
         if self.held_load is not None:  # read from the arms' servos (`load_sensing`)
             targets = self.applied().targets
@@ -171,7 +162,7 @@ class BodyControl:
         torso_yaw = self.torso_yaw.yaw_rad  # the lever turned into the robot frame
         self._load_shift = load_zmp_shift(self.measured, held, com_in_torso, torso_yaw)
         body_zmp: Array = zmp - self._load_shift
-        standing = self.motion.walked(t)
+        standing = motion.walked(t)
         if self.zmp_estimate is not None:
             links = self.controller.offset_at(sensors.fsr_tick)
             body_zmp = self.zmp_estimate.update(state, body_zmp, links, standing)
@@ -183,7 +174,7 @@ class BodyControl:
         reach it, the last targets are held and `ik_failure` says why (the caller stops)."""
         t_next = (k + 1) * self.model.ts_s
         target, feet, corrections = self._aims(k, output)
-        swing = self.motion.swing_side(t_next)
+        then = self.motion.at(t_next)
         arms = {side: a.tolist() for side, a in self.motion.arm_angles(t_next).items()}
         try:
             legs, offset = whole_body.solve(
@@ -192,19 +183,18 @@ class BodyControl:
                 self.model.com_height_m,
                 feet,
                 arms,
-                sole_rotations=self._level(t_next),
+                sole_rotations=self._level(then.swing),
                 start_offset=extrapolated(self._offsets, self._com_in_torso),
-                swing=swing,
+                swing=then.swing,
                 newton=self._newton,
-                yaws=self.motion.feet_yaw(t_next),
+                yaws=then.yaws,
                 torso_yaw=self.torso_yaw,
             )
             self._com_in_torso = offset
             self._offsets = [*self._offsets[-2:], offset]
         except KinematicsError as exc:
             placed = {side: np.array(xyz) for side, xyz in feet.items()}
-            support = self.motion.support(t_next)
-            self.ik_failure = _unreachable(exc, np.array(target), placed, support)
+            self.ik_failure = _unreachable(exc, np.array(target), placed, then.support)
             if self.last_targets is None:
                 raise
             return self.last_targets
@@ -240,7 +230,8 @@ class BodyControl:
         jx, jy = output.jerk.tolist()
         planned = self.model.step_rows(output.state.tolist(), jx, jy)  # X(k+1) (Eq. 10)
         tx, ty = self._led(planned, jx, jy)[0]
-        feet = self.feet(t_next)
+        then = self.motion.at(t_next)
+        feet = dict(self.feet(t_next))
         self.profile.mark("control")
         corrections = self._stabilise(k, planned)
         self.profile.mark("stabiliser")
@@ -249,7 +240,7 @@ class BodyControl:
             tx, ty = tx + cx, ty + cy
             lifts = corrections.sole_z_m
             feet = {side: (x + 0.0, y + 0.0, z + lifts[side]) for side, (x, y, z) in feet.items()}
-        swing = self.motion.swing_side(t_next)
+        swing = then.swing
         if swing is not None and self.stabiliser is not None:
             error = self._stance_error(swing.other).tolist()  # torso frame
             yaw = self.torso_yaw.yaw_rad
@@ -258,7 +249,7 @@ class BodyControl:
         if swing is None:
             self.swing.touchdown.standing()
         elif self.stabiliser is not None and self._sensors is not None:
-            down = self.motion.swing_travel(t_next) >= 1.0
+            down = then.travel >= 1.0
             feet[swing] = self.swing.land(swing, feet[swing], self._sensors, down)
         return (tx, ty), feet, corrections
 
@@ -281,12 +272,12 @@ class BodyControl:
             return np.zeros(3)
         return self.swing.stance_error(self.stabiliser.config, self.measured, sent, stance)
 
-    def _level(self, t_s: float) -> dict[Side, Mat3] | None:
-        """The swing sole's turn keeping it parallel to the floor (SwingAims.level)."""
+    def _level(self, swing: Side | None) -> dict[Side, Mat3] | None:
+        """The `swing` sole's turn keeping it parallel to the floor (SwingAims.level)."""
         if self.stabiliser is None or self._sensors is None:
             return None
         share = self.stabiliser.config.swing_level
-        return self.swing.level(self.floor, self._sensors, share, self.motion.swing_side(t_s))
+        return self.swing.level(self.floor, self._sensors, share, swing)
 
     def _stabilise(self, k: int, planned: list[list[float]]) -> Corrections | None:
         """The stabiliser's corrections for the next targets (None when it is off); `planned`:
@@ -294,21 +285,22 @@ class BodyControl:
         if self.stabiliser is None or self._sensors is None:
             return None
         t = k * self.model.ts_s
-        yaws = self.motion.feet_yaw(t)
+        now = self.motion.at(t)
         sx, sy = self._load_shift.tolist()  # the stabiliser works on the soles' ZMP
-        ankles, feet_zmp = feet_points(self.feet(t), yaws, self.motion.gait.zmp_inset_m, (sx, sy))
+        inset = self.motion.gait.zmp_inset_m
+        ankles, feet_zmp = feet_points(self.feet(t), now.yaws, inset, (sx, sy))
         (px, py), _, (ax, ay) = planned
         tilt = -self.model.com_height_m / self.model.gravity_mps2  # p = x − (zc/g)·ẍ
         sensors = self._sensors
         return self.stabiliser.step(
             (px + tilt * ax + sx, py + tilt * ay + sy),
             self._zmp.tolist(),
-            self.motion.support(t),
+            now.support,
             ankles,
             feet_zmp,
             {Side.LEFT: sensors.fsr_left, Side.RIGHT: sensors.fsr_right},
             sensors.gyro,
-            yaws,
+            now.yaws,
             self._lag,
         )
 

@@ -3,9 +3,8 @@ reference its controller tracks, where its feet go, what its arms do, and the st
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -19,7 +18,6 @@ from common.robot.nao import SIDE_NAMED, Side
 
 _NS = 1_000_000_000
 SIDE_OF = {Foot.LEFT: Side.LEFT, Foot.RIGHT: Side.RIGHT}
-T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -36,6 +34,20 @@ class LoadShare:
         return self.start + move_share(t_s, self.t0_s, self.duration_s) * (self.end - self.start)
 
 
+@dataclass(frozen=True, slots=True)
+class MotionAt:
+    """What the walk gives at one time: the support ("left", "right": the foot standing alone;
+    "double"), the foot in the air (None in double support), both feet's ankles (x, y, height
+    above ground; shared arrays: never change them) and yaws (rad, own frame), and how far the
+    swinging foot has travelled (0 → 1; 1 when none swings). Shared: never change its dicts."""
+
+    support: str
+    swing: Side | None
+    feet: dict[Side, Array]
+    yaws: dict[Side, float]
+    travel: float
+
+
 class Motion:
     """The body's targets over time. Times are seconds since the run's epoch (sim time 0)."""
 
@@ -47,14 +59,10 @@ class Motion:
         self.loads: list[LoadShare] = []  # in the order the actions came
         self.grasp = grasp_pose(0.0)  # the arms at the handles (schedule: the plan's lift)
         self.stopped_at_s: float | None = None
-        # what the walk and the arms give at a time, kept: a tick asks for the same few times
-        # again and again (feet, support, travel: until the walk changes; arms: an action)
-        self._yaw_cache: dict[float, dict[Side, float]] = {}
-        self._feet_cache: dict[float, dict[Side, Array]] = {}
-        self._travel_cache: dict[float, float] = {}
-        self._support_cache: dict[float, str] = {}
-        self._swing_cache: dict[float, Side | None] = {}
-        self._arms_cache: dict[float, dict[Side, Array]] = {}  # by the move's share
+        # what the walk gives at a time (MotionAt) and the arms by their move's share, kept:
+        # a tick asks for the same two times again and again (until the walk changes)
+        self._at_cache: dict[float, MotionAt] = {}
+        self._arms_cache: dict[float, dict[Side, Array]] = {}
 
     def seconds(self, t_ns: int) -> float:
         return (t_ns - self.epoch_ns) / _NS
@@ -136,63 +144,44 @@ class Motion:
         return np.array([gait.heading_at(max(self.gait_time(k * ts_s), 0.0)) for k in ticks])
 
     def _walk_changed(self) -> None:
-        """The walk's caches emptied (its start or its gait changed)."""
-        self._yaw_cache.clear()
-        self._feet_cache.clear()
-        self._travel_cache.clear()
-        self._support_cache.clear()
-        self._swing_cache.clear()
+        """The walk's cache emptied (its start or its gait changed)."""
+        self._at_cache.clear()
 
-    def _walk(self, cache: dict[float, T], t_s: float, compute: Callable[[float], T]) -> T:
-        """`compute` of the gait's time at t, kept in `cache` until the walk changes."""
-        value = cache.get(t_s)
-        if value is None:
-            value = cache[t_s] = compute(self.gait_time(t_s))
-        return value
+    def at(self, t_s: float) -> MotionAt:
+        """What the walk gives at t, from one look per time (kept until the walk changes)."""
+        found = self._at_cache.get(t_s)
+        if found is None:
+            gait, gait_t = self.gait, self.gait_time(t_s)
+            poses = gait.feet_poses_at(max(gait_t, 0.0))
+            support = str(gait.support_at(gait_t))
+            found = self._at_cache[t_s] = MotionAt(
+                support,
+                None if support == "double" else SIDE_NAMED[support].other,
+                {SIDE_OF[f]: xyz for f, (xyz, _) in poses.items()},
+                {SIDE_OF[f]: yaw for f, (_, yaw) in poses.items()},
+                1.0 if gait_t < 0 else float(gait.swing_travel(gait_t)),
+            )
+        return found
 
     def feet_yaw(self, t_s: float) -> dict[Side, float]:
-        """Both feet's yaw (rad, own frame) at t."""
-        found = self._yaw_cache.get(t_s)
-        if found is None:
-            found = self._poses(t_s)[1]
-        return dict(found)
+        """Both feet's yaw (rad, own frame) at t (a new dict)."""
+        return dict(self.at(t_s).yaws)
 
     def feet(self, t_s: float) -> dict[Side, Array]:
         """Ankle (x, y, height above ground) of both feet (a new dict; the arrays are shared:
         never change them in place)."""
-        found = self._feet_cache.get(t_s)
-        if found is None:
-            found = self._poses(t_s)[0]
-        return dict(found)
-
-    def _poses(self, t_s: float) -> tuple[dict[Side, Array], dict[Side, float]]:
-        """Both feet's ankles and yaws at t, from one look at the gait, kept."""
-        poses = self.gait.feet_poses_at(max(self.gait_time(t_s), 0.0))
-        feet = self._feet_cache[t_s] = {SIDE_OF[f]: xyz for f, (xyz, _) in poses.items()}
-        yaws = self._yaw_cache[t_s] = {SIDE_OF[f]: yaw for f, (_, yaw) in poses.items()}
-        return feet, yaws
+        return dict(self.at(t_s).feet)
 
     def swing_travel(self, t_s: float) -> float:
         """How far the swinging foot has travelled at t (0 → 1; 1 when none swings)."""
-        return self._walk(self._travel_cache, t_s, self._travel)
-
-    def _travel(self, gait_t: float) -> float:
-        return 1.0 if gait_t < 0 else float(self.gait.swing_travel(gait_t))
+        return self.at(t_s).travel
 
     def support(self, t_s: float) -> str:
-        found = self._support_cache.get(t_s)
-        return found if found is not None else self._walk(self._support_cache, t_s, self._support)
-
-    def _support(self, gait_t: float) -> str:
-        return str(self.gait.support_at(gait_t))
+        return self.at(t_s).support
 
     def swing_side(self, t_s: float) -> Side | None:
         """The foot in the air at t (None in double support)."""
-        if t_s in self._swing_cache:
-            return self._swing_cache[t_s]
-        support = self.support(t_s)
-        swing = self._swing_cache[t_s] = None if support == "double" else SIDE_NAMED[support].other
-        return swing
+        return self.at(t_s).swing
 
     def arm_angles(self, t_s: float) -> dict[Side, Array]:
         """Both arms' five angles at t (a new dict; the arrays are shared)."""
