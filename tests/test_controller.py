@@ -19,7 +19,13 @@ from common.control.gains import (
 )
 from common.control.leader import LeaderController, after_stop_tracker
 from common.control.lipm import CartTableModel, rest_state
-from common.control.preview import LoopMode, Measurement, PreviewSums, ReferenceTrack
+from common.control.preview import (
+    LoopMode,
+    Measurement,
+    PreviewLaw,
+    PreviewSums,
+    ReferenceTrack,
+)
 from common.errors import ControlError
 from common.plant import LipmPlant
 from common.scenario.schema import BodySettings, WorldSettings
@@ -163,6 +169,28 @@ def test_reference_track_holds_its_last_sample(nao_model: CartTableModel) -> Non
     np.testing.assert_array_equal(track.at(99), [0.3, 0.4])
     with pytest.raises(ControlError, match="shape"):
         ReferenceTrack(np.zeros((3, 3)), 4)
+
+
+def test_the_law_is_eq13_with_its_running_sum(nao_model: CartTableModel) -> None:
+    """PreviewLaw.step over three ticks of random states, errors and windows equals Eq. 13 as
+    printed, u(k) = −Gi·Σ_{i≤k} e(i) − Gx·X(k) − Σ_j Gp(j)·p_ref(k+j), per axis, with the
+    sum kept between ticks (to 1e-9 of a jerk ≈ 10–10³ m/s³)."""
+    rng = np.random.default_rng(13)
+    gains = improved_gains(nao_model, PreviewWeights(), 20)
+    law = PreviewLaw(gains)
+    total = np.zeros(2)
+    for _ in range(3):
+        state, error = rng.normal(0, 0.05, (3, 2)), rng.normal(0, 0.01, 2)
+        window = rng.normal(0, 0.05, (20, 2))
+        total = total + error
+        expected = [
+            -gains.gi * total[axis]
+            - sum(gains.gx[i] * state[i, axis] for i in range(3))
+            - sum(gains.gp[j] * window[j, axis] for j in range(20))
+            for axis in range(2)
+        ]
+        np.testing.assert_allclose(law.step(state, error, window), expected, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(law.error_sum, total, rtol=0, atol=1e-15)
 
 
 def test_preview_sums_are_eq13s_preview_term_at_every_tick() -> None:

@@ -140,7 +140,8 @@ class PreviewController:
     ) -> ControlOutput:
         """Apply the law (the error weighted per axis by the error share) with the preview's
         term (PreviewSums); in open loop advance the controller's own model."""
-        error = error * self._error_share
+        (ex, ey), (wx, wy) = error.tolist(), self._error_share.tolist()
+        error = np.array([ex * wx, ey * wy])
         jerk = self.law.step_summed(state, error, preview_sum)
         if self.mode is LoopMode.OPEN:
             self._model_state = self.model.step(state, jerk)

@@ -82,6 +82,7 @@ class PreviewLaw:
         self._gi = gains.gi
         self._gx = np.ascontiguousarray(gains.gx)
         self._gp = np.ascontiguousarray(gains.gp)
+        self._gx_floats = [float(g) for g in self._gx]
         self.error_sum = np.zeros(2)
 
     def step(self, state: Array, error: Array, preview: Array) -> Array:
@@ -89,9 +90,22 @@ class PreviewLaw:
         return self.step_summed(state, error, np.dot(self._gp, preview))
 
     def step_summed(self, state: Array, error: Array, preview_sum: Array) -> Array:
-        """step() given the preview's term Σ_j Gp(j)·p_ref(k+j) (2,) (PreviewSums)."""
-        self.error_sum += error
-        return -(self._gi * self.error_sum + np.dot(self._gx, state) + preview_sum)
+        """step() given the preview's term Σ_j Gp(j)·p_ref(k+j) (2,) (PreviewSums), on plain
+        floats (Gx·X as three products and two sums per axis)."""
+        (ex, ey), (px, py) = error.tolist(), preview_sum.tolist()
+        total = self.error_sum
+        sx, sy = total.tolist()
+        sx, sy = sx + ex, sy + ey
+        total[0], total[1] = sx, sy
+        (x0, y0), (x1, y1), (x2, y2) = state.tolist()
+        g0, g1, g2 = self._gx_floats
+        gi = self._gi
+        return np.array(
+            [
+                -(gi * sx + (g0 * x0 + g1 * x1 + g2 * x2) + px),
+                -(gi * sy + (g0 * y0 + g1 * y1 + g2 * y2) + py),
+            ]
+        )
 
 
 class PreviewSums:
