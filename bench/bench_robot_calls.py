@@ -2,20 +2,23 @@
 calls per tick of the tick's pieces, the world and both robots as threads of one process.
 
 Run by hand: `python bench/bench_robot_calls.py [--scenario F] [--world mujoco|lipm]
-[--function module:Qualified.name ...]`. The run is deploy/inprocess.py's, pinned to one core
-(taskset) as bench/bench_robot_step.py's; each named function is wrapped to charge the CPU of
-the thread that calls it (time.thread_time_ns), inclusive of what it calls, counted from each
-robot's first tick (the start-up's dry runs call some of the same functions). A sampling
-profiler resolves a 0.4 ms step poorly (py-spy at 500–2000 Hz takes a few hundred samples of
-a run's steps); this counts every call. A wrapper costs about a microsecond a call, charged to
-its callers: compare a function's figure with its own callers', not with bench_robot_step's
-groups.
+[--function module:Qualified.name ...] [--step-only]`. The run is deploy/inprocess.py's,
+pinned to one core (taskset) as bench/bench_robot_step.py's; each named function is wrapped
+to charge the CPU of the thread that calls it (time.thread_time_ns), inclusive of what it
+calls, counted from each robot's first tick (the start-up's dry runs call some of the same
+functions). A sampling profiler resolves a 0.4 ms step poorly (py-spy at 500–2000 Hz takes a
+few hundred samples of a run's steps); this counts every call. A wrapper costs about a
+microsecond a call, charged to its callers: compare a function's figure with its own
+callers', not with bench_robot_step's groups. Each robot's step (Segment.step) is also given
+per tick: its median, mean and 90th percentile; `--step-only` wraps nothing else, so that no
+other wrapper is in them (another tree's: run it with that tree first on PYTHONPATH).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import statistics
 import subprocess
 import sys
 import threading
@@ -62,6 +65,7 @@ class Counts:
             lambda: defaultdict(lambda: [0, 0])
         )
         self.ticking: set[str] = set()
+        self.steps: defaultdict[str, list[int]] = defaultdict(list)  # each step's CPU (ns)
 
     def wrapped(self, name: str, function: Callable[..., Any]) -> Callable[..., Any]:
         """`function` charging its thread's CPU to `name`."""
@@ -75,9 +79,12 @@ class Counts:
             try:
                 return function(*args, **kwargs)
             finally:
+                spent = time.thread_time_ns() - start
                 entry = self.cpu[thread][name]
-                entry[0] += time.thread_time_ns() - start
+                entry[0] += spent
                 entry[1] += 1
+                if name == FIRST_TICK:
+                    self.steps[thread].append(spent)
 
         return counted
 
@@ -115,7 +122,12 @@ def child(scenario: Path, world: str, targets: list[str]) -> None:
     for robot in ROBOTS:
         rows = counts.cpu[robot]
         ticks = max(rows[FIRST_TICK][1], 1)
-        print(f"\n{robot}: {ticks} ticks; µs CPU per tick (inclusive), calls per tick")
+        steps = sorted(counts.steps[robot]) or [0]
+        median, mean = statistics.median(steps) / 1e3, statistics.mean(steps) / 1e3
+        tail = steps[int(0.9 * (len(steps) - 1))] / 1e3
+        print(f"\n{robot}: {ticks} ticks; its step per tick: median {median:.1f}, mean {mean:.1f},")
+        print(f"90th percentile {tail:.1f} µs CPU")
+        print("µs CPU per tick (inclusive), calls per tick")
         for name, (ns, calls) in sorted(rows.items(), key=lambda row: -row[1][0]):
             print(f"{ns / ticks / 1e3:9.1f} {calls / ticks:6.2f}  {name}")
 
@@ -125,15 +137,17 @@ def main() -> None:
     parser.add_argument("--scenario", type=Path, default=PAPER)
     parser.add_argument("--world", choices=["mujoco", "lipm"], default="mujoco")
     parser.add_argument("--function", action="append", default=[], metavar="MODULE:NAME")
+    parser.add_argument("--step-only", action="store_true", help="wrap the step alone")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    targets = [*TICK_PIECES, *args.function]
+    targets = [FIRST_TICK] if args.step_only else [*TICK_PIECES, *args.function]
     if args.child:
         child(args.scenario.resolve(), args.world, targets)
         return
     argv = ["taskset", "-c", "1", sys.executable, __file__, "--child"]
     argv += ["--scenario", str(args.scenario.resolve()), "--world", args.world]
     argv += [f"--function={name}" for name in args.function]
+    argv += ["--step-only"] if args.step_only else []
     result = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True)
     if result.returncode != 0:
         raise SystemExit(f"the counted run failed:\n{result.stderr[-2000:]}")
