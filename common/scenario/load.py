@@ -378,6 +378,8 @@ def _read(path: Path) -> dict[str, Any]:
         raise ScenarioError(str(path), [f"cannot read the file: {exc.strerror}"]) from exc
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(str(path), [f"not valid TOML: {exc}"]) from exc
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(str(path), [f"not a TOML text (not UTF-8: {exc.reason})"]) from exc
 
 
 def read_document(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
@@ -395,8 +397,9 @@ def read_document(path: Path, seen: tuple[Path, ...] = ()) -> dict[str, Any]:
     if not isinstance(parent, str):
         raise ScenarioError(str(path), [f"scenario.extends: expected a file name, got {parent!r}"])
     base_path = path.parent / parent
-    if not base_path.exists():
-        raise ScenarioError(str(path), [f"scenario.extends: no file {base_path}"])
+    if not base_path.is_file():
+        what = f"{base_path} is a directory" if base_path.is_dir() else f"no file {base_path}"
+        raise ScenarioError(str(path), [f"scenario.extends: {what}"])
     base = read_document(base_path, (*seen, resolved))
     base.get("scenario", {}).pop("name", None)  # a name is the file's own
     merged = _merge(base, data)

@@ -2,11 +2,14 @@
 
 msgspec stops at a document's first bad value; a user fixing a file wants them all. So each
 field of each table is converted on its own (msgspec checks its type and constraints), tables
-recursing, and every problem is collected as `table.field: what is wrong`.
+recursing, and every problem is collected as `table.field: what is wrong`. A number must be
+finite wherever it is read (msgspec takes nan and inf for a float): no field means anything by
+them.
 """
 
 from __future__ import annotations
 
+import math
 import types
 import typing
 from typing import Any, TypeVar
@@ -38,6 +41,20 @@ def _reason(error: msgspec.ValidationError, annotation: Any) -> str:
     return f"{text} (at {path.rstrip('`')})" if path else text
 
 
+def _non_finite(value: Any, at: str = "") -> str | None:
+    """Where in a TOML value a nan or an infinity is (" (at [1])", "" for the value itself),
+    or None when every number in it is finite."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return f" (at {at})" if at else ""
+    if isinstance(value, dict | list):
+        for key, item in value.items() if isinstance(value, dict) else enumerate(value):
+            inner = f"{at}[{key}]" if isinstance(key, int) else f"{at}.{key}"
+            found = _non_finite(item, inner)
+            if found is not None:
+                return found
+    return None
+
+
 def decode_table(data: Any, kind: type[T], where: str, problems: list[str]) -> T | None:
     """`data` as a `kind`, or None with every problem appended (`where` prefixes field names)."""
     if not isinstance(data, dict):
@@ -59,6 +76,10 @@ def decode_table(data: Any, kind: type[T], where: str, problems: list[str]) -> T
         table = table_type(hints[info.name])
         if table is not None and isinstance(value, dict):
             values[info.name] = decode_table(value, table, f"{path}.", problems)
+            continue
+        bad = _non_finite(value)
+        if bad is not None:
+            problems.append(f"{path}: must be a finite number{bad} (got {value!r})")
             continue
         try:
             values[info.name] = msgspec.convert(value, hints[info.name], strict=True)

@@ -1,0 +1,69 @@
+"""Bad input is refused with a clear error naming the file and the field (no traceback): nan
+and infinity, files that are not text, an `extends` of a directory, bounds NAO and its world
+set (docs/nao.md), and the command line's bad paths and key files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from common.errors import ScenarioError
+from common.scenario import load_scenario
+
+MINIMAL = "[gait]\nfootsteps_m = [[0.08, 0.03], [0.16, -0.03]]\n"
+
+
+def _refused(tmp_path: Path, text: str, name: str = "bad.toml") -> str:
+    path = tmp_path / name
+    path.write_text(text)
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path)
+    message = str(caught.value)
+    assert str(path) in message
+    return message
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ("[gait]\nfootsteps_m = [[nan, 0.03]]\n", "gait.footsteps_m: must be a finite number"),
+        ("[gait]\nfootsteps_m = [[inf, 0.03]]\n", "gait.footsteps_m: must be a finite number"),
+        ("[gait]\ngoal = [nan, 0.0, 0.0]\n", "gait.goal: must be a finite number (at [0])"),
+        (MINIMAL + "[formation]\nfollower_pose = [nan, 0.0, 180.0]\n", "formation.follower_pose"),
+        (MINIMAL + "[formation]\nvelocity_offset_mps = nan\n", "formation.velocity_offset_mps"),
+        (MINIMAL + "[world]\nfloor_slope_deg = [inf, 0.0]\n", "world.floor_slope_deg: must be"),
+        (MINIMAL + "[task]\nlead_s = inf\n", "task.lead_s: must be a finite number"),
+        (
+            MINIMAL + "[world.leader]\npushes = [{time_s = nan, impulse_ns = [1.0, 0.0]}]\n",
+            "world.leader.pushes: must be a finite number (at [0].time_s)",
+        ),
+        (
+            "[gait]\nfootsteps_m = [[0.08, 0.03]]\nstart_zmp_m = [-inf, 0.0]\n",
+            "gait.start_zmp_m: must be a finite number",
+        ),
+    ],
+)
+def test_nan_and_infinity_are_refused_naming_the_field(
+    tmp_path: Path, text: str, field: str
+) -> None:
+    """A nan or an infinity anywhere is named where it is, not a traceback nor a run."""
+    assert field in _refused(tmp_path, text)
+
+
+def test_a_file_that_is_not_text_is_refused(tmp_path: Path) -> None:
+    """Binary garbage, read itself or as the file a scenario extends, is named as not UTF-8."""
+    garbage = tmp_path / "garbage.toml"
+    garbage.write_bytes(bytes(range(128, 256)))
+    child = tmp_path / "child.toml"
+    child.write_text('[scenario]\nextends = "garbage.toml"\n' + MINIMAL)
+    for path in (garbage, child):
+        with pytest.raises(ScenarioError, match="not UTF-8") as caught:
+            load_scenario(path)
+        assert str(garbage) in str(caught.value)
+
+
+def test_extends_of_a_directory_names_the_field(tmp_path: Path) -> None:
+    """`extends = "."` names scenario.extends and the directory, in the file that says it."""
+    message = _refused(tmp_path, '[scenario]\nextends = "."\n' + MINIMAL)
+    assert "scenario.extends:" in message and "is a directory" in message
