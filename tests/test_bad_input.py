@@ -11,6 +11,8 @@ import pytest
 from common.errors import ScenarioError
 from common.scenario import load_scenario
 
+from .conftest import ROOT
+
 MINIMAL = "[gait]\nfootsteps_m = [[0.08, 0.03], [0.16, -0.03]]\n"
 
 
@@ -67,3 +69,42 @@ def test_extends_of_a_directory_names_the_field(tmp_path: Path) -> None:
     """`extends = "."` names scenario.extends and the directory, in the file that says it."""
     message = _refused(tmp_path, '[scenario]\nextends = "."\n' + MINIMAL)
     assert "scenario.extends:" in message and "is a directory" in message
+
+
+PUSH = "[world.leader]\npushes = [{{time_s = {t}, impulse_ns = [1.0, 0.0]}}]\n"
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ("[gait]\ngoal = [0.3, 0.0, 720.0]\n", "gait.goal: a heading must lie in -180 … 180°"),
+        (
+            "[gait]\nfootsteps_m = [[0.08, 0.03, 720.0]]\n",
+            "gait.footsteps_m[0]: a heading must lie in -180 … 180°",
+        ),
+        (MINIMAL + "[formation]\nfollower_pose = [1.0, 0.0, 540.0]\n", "formation.follower_pose"),
+        ("[gait]\ngoal = [10.0, 0.0, 0.0]\n", "gait.goal: no lockstep walk"),
+        (MINIMAL.replace("]]\n", "]]\nstance_width_m = 5.0\n"), "gait.stance_width_m: the ankles"),
+        (MINIMAL.replace("]]\n", "]]\nmax_separation_m = 1.0\n"), "gait.max_separation_m: NAO's"),
+        (MINIMAL.replace("]]\n", "]]\nswing_height_m = 0.5\n"), "gait.swing_height_m: NAO's"),
+        (MINIMAL + "[world]\nfloor_slope_deg = [45.0, 0.0]\n", "at most 22.8° (AnkleRoll's"),
+        (MINIMAL + "[world]\nfloor_slope_deg = [0.0, 135.0]\n", "the floor tilts 90.0°"),
+        (MINIMAL + "[world]\nfloor_slope_deg = [17.0, 17.0]\n", "the floor tilts 23.4°"),
+        (MINIMAL + "[world]\nzmp_noise_std_m = 1.0\n", "world.zmp_noise_std_m: an FSR centre"),
+        (MINIMAL + "[formation]\nfollower_pose = [0.0, 0.0, 180.0]\n", "their soles overlap"),
+        (MINIMAL + "[formation]\noffset_m = [-0.1, 0.0]\n", "formation.offset_m: the robots"),
+        (MINIMAL + "[task]\nlead_s = 1e9\n", "task: the plan lasts 1000000011 s"),
+        (MINIMAL.replace("]]\n", "]]\nstep_s = 1e9\n"), "NAO's battery lasts 3600 s"),
+        (MINIMAL + PUSH.format(t=-100.0), "world.leader.pushes[0].time_s: the run spans -5.10"),
+        (MINIMAL + PUSH.format(t=1000.0), "world.leader.pushes[0].time_s: the run spans"),
+    ],
+)
+def test_what_nao_and_its_world_cannot_do_is_refused(tmp_path: Path, text: str, field: str) -> None:
+    """A bound from docs/nao.md (or the run's own span) broken is named with what is allowed."""
+    assert field in _refused(tmp_path, text)
+
+
+def test_the_bounds_hold_every_shipped_scenario() -> None:
+    """The shipped scenarios stay within the bounds (the suite's slopes, noise, formation)."""
+    for path in sorted((ROOT / "scenarios").rglob("*.toml")):
+        load_scenario(path)

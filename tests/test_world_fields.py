@@ -233,17 +233,14 @@ def test_offline_stands_until_the_walk_and_plays_a_push_before_it(flat: Scenario
     """Offline the robots stand from the task's start to the walk, as in the worlds (5.1 s
     here): a push 4 s before the walk (in the worlds: during the grasp) acts — the recorded run
     is not the same, though 4 s of control all but undo it by the walk (≈ 1e-11 m) — and a
-    push before the task's start does not (the same run, bit for bit)."""
+    push before the task's start, which no world could play, is refused by name."""
     base = run_offline(flat, ControllerKind.IMPROVED)
-    moved = {}
-    for time_s in (-4.0, -6.0):
-        pushes = [Push(time_s=time_s, impulse_ns=(0.0, 0.5))]
-        run = run_offline(
-            _bodies(flat, leader=BodySettings(pushes=pushes)), ControllerKind.IMPROVED
-        )
-        moved[time_s] = np.abs(run.leader.com_state[:, 0] - base.leader.com_state[:, 0]).max()
-    assert moved[-4.0] > 0.0
-    assert moved[-6.0] == 0.0
+    pushes = [Push(time_s=-4.0, impulse_ns=(0.0, 0.5))]
+    run = run_offline(_bodies(flat, leader=BodySettings(pushes=pushes)), ControllerKind.IMPROVED)
+    assert np.abs(run.leader.com_state[:, 0] - base.leader.com_state[:, 0]).max() > 0.0
+    early = [Push(time_s=-6.0, impulse_ns=(0.0, 0.5))]
+    with pytest.raises(ScenarioError, match=r"world\.leader\.pushes\[0\]\.time_s: the run spans"):
+        _bodies(flat, leader=BodySettings(pushes=early))
 
 
 def test_the_pre_roll_is_the_tasks_stand_not_a_field_of_its_own(tmp_path: Path) -> None:

@@ -28,6 +28,7 @@ from common.errors import ControlError, ScenarioError
 from common.protocol.messages import PlanAction
 from common.robot.task import approach_actions, task_actions
 from common.scenario import schema
+from common.scenario.bounds import plan_problems, settings_problems
 from common.scenario.goal_walk import goal_walks, stance_limits
 from common.scenario.validate import decode_table
 from common.transport.impairment import (
@@ -222,7 +223,10 @@ def _walks(
             _check_limits({"leader": leader, "follower": follower}, g)
         return leader, follower
     follower_start = pose.to_local(start + formation.position_offset_m)
-    width, (leader_steps, follower_steps) = goal_walks(g, start, follower_start, pose)
+    try:
+        width, (leader_steps, follower_steps) = goal_walks(g, start, follower_start, pose)
+    except ControlError as exc:
+        raise ControlError(f"gait.goal: {exc}") from exc
     return walk(start, leader_steps, width), walk(follower_start, follower_steps, width)
 
 
@@ -318,6 +322,7 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
     _check_safety(settings.safety, problems)
     _check_approach(settings, problems)
     _check_pivot(settings, footsteps, problems)
+    problems += settings_problems(settings)
     if problems:
         raise ScenarioError(source, problems)
     m, c, f, g = settings.model, settings.controller, settings.formation, settings.gait
@@ -334,7 +339,7 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
         gait, follower_gait = _walks(settings, footsteps, pose, formation, timing)
     except ControlError as exc:
         raise ScenarioError(source, [str(exc)]) from exc
-    return Scenario(
+    scenario = Scenario(
         name=settings.scenario.name or Path(source).stem,
         description=settings.scenario.description,
         source=source,
@@ -347,6 +352,10 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
         follower_gait=follower_gait,
         links=links,
     )
+    problems = plan_problems(scenario)
+    if problems:
+        raise ScenarioError(source, problems)
+    return scenario
 
 
 def parse_scenario(data: dict[str, Any], source: str) -> Scenario:
