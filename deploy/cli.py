@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from common.errors import TandemError
@@ -98,12 +99,12 @@ def _add_pipelined(p: argparse.ArgumentParser) -> None:
 
 def _add_link_impairments(p: argparse.ArgumentParser) -> None:
     """The leader → follower link's injected impairments (the scenario's, overridden)."""
-    p.add_argument("--delay", type=float, help="leader→follower one-way delay [s]")
-    p.add_argument("--jitter", type=float, help="leader→follower jitter, uniform ± [s]")
-    p.add_argument("--loss", type=float, help="leader→follower Bernoulli loss [0-1]")
+    p.add_argument("--delay", type=_delay, help="leader→follower one-way delay [s]")
+    p.add_argument("--jitter", type=_delay, help="leader→follower jitter, uniform ± [s]")
+    p.add_argument("--loss", type=_probability, help="leader→follower Bernoulli loss [0-1]")
     p.add_argument(
         "--burst",
-        type=float,
+        type=_number("messages", 1.0),
         metavar="MESSAGES",
         help="lose --loss of the messages in bursts this long on average (Gilbert-Elliott)",
     )
@@ -125,15 +126,37 @@ def _add_tls(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _seconds(text: str) -> float:
-    """A wall-time window in seconds, > 0 (argparse's type: a clear error, exit 2)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected seconds, got {text!r}") from None
-    if not value > 0:  # also refuses nan
-        raise argparse.ArgumentTypeError(f"expected seconds > 0, got {text}")
-    return value
+def _number(
+    what: str, low: float, high: float = math.inf, above: bool = False
+) -> Callable[[str], float]:
+    """argparse's type for a finite number in [low, high] (`above`: low itself refused): a
+    clear error and exit status 2 for anything else, nan and inf included."""
+    bounds = f"> {low:g}" if above else f">= {low:g}"
+    bounds += f" and <= {high:g}" if math.isfinite(high) else ""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        inside = (value > low if above else value >= low) and value <= high
+        if not (math.isfinite(value) and inside):
+            raise argparse.ArgumentTypeError(f"expected {what} {bounds}, got {text}")
+        return value
+
+    return parse
+
+
+def _messages(text: str) -> int:
+    """argparse's type for a count of messages, at least one."""
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected a count of messages >= 1, got {text!r}")
+    return int(text)
+
+
+_seconds = _number("seconds", 0.0, above=True)  # a wall-time window
+_delay = _number("seconds", 0.0)
+_probability = _number("a probability", 0.0, 1.0)
 
 
 def _add_robot(sub: argparse._SubParsersAction[argparse.ArgumentParser], role: str) -> None:
@@ -181,7 +204,7 @@ def _add_simhost(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         help="MuJoCo physics with the stretcher (default), or the fast kinematic LIPM world",
     )
     p.add_argument("--metrics-out", metavar="FILE", help="write the run's metrics (JSON)")
-    p.add_argument("--max-sim-s", type=float, help="stop after this much sim time")
+    p.add_argument("--max-sim-s", type=_seconds, help="stop after this much sim time")
     p.add_argument(
         "--grasp",
         action=argparse.BooleanOptionalAction,
@@ -190,7 +213,9 @@ def _add_simhost(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "--no-grasp leaves it on its stands)",
     )
     p.add_argument(
-        "--friction", type=float, help="floor friction coefficient (default: the scenario's)"
+        "--friction",
+        type=_number("a friction coefficient", 0.0, above=True),
+        help="floor friction coefficient (default: the scenario's)",
     )
     p.add_argument("--real-time", action="store_true", help="pace the ticks to the wall clock")
     _add_pipelined(p)
@@ -204,7 +229,7 @@ def _add_simhost(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     )
     p.add_argument(
         "--command-timeout-s",
-        type=float,
+        type=_seconds,
         help="wall time to wait for a robot's command before holding its last "
         "(default: the scenario's safety.command_timeout_s)",
     )
@@ -284,7 +309,7 @@ def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--runs-dir", default="runs", help="where runs/<id>/ goes")
     p.add_argument("--router", action="store_true", help="route through a separate router")
     p.add_argument(
-        "--timeout-s", type=float, default=900.0, help="wall-time limit of the whole run"
+        "--timeout-s", type=_seconds, default=900.0, help="wall-time limit of the whole run"
     )
 
 
@@ -351,7 +376,7 @@ def _add_topics(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
         "prints once after --duration.",
     )
     _add_inspect_options(p)
-    p.add_argument("--duration", type=float, metavar="S", help="watch S seconds, print, exit")
+    p.add_argument("--duration", type=_seconds, metavar="S", help="watch S seconds, print, exit")
 
 
 def _add_echo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -363,9 +388,9 @@ def _add_echo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("key_expr", metavar="KEY")
     _add_inspect_options(p)
-    p.add_argument("--count", type=int, metavar="N", help="stop after N messages")
+    p.add_argument("--count", type=_messages, metavar="N", help="stop after N messages")
     p.add_argument(
-        "--timeout", type=float, metavar="S", help="exit 1 when nothing comes within S seconds"
+        "--timeout", type=_seconds, metavar="S", help="exit 1 when nothing comes within S seconds"
     )
 
 
@@ -430,7 +455,7 @@ def _add_sweep(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     p.add_argument("grid", help="grid file (TOML [sweep] table; deploy/sweeps/)")
     p.add_argument("--out", required=True, help="the sweep's folder (results.csv, report.md)")
     p.add_argument("--jobs", type=int, help="runs at a time (default: half the cores, at least 1)")
-    p.add_argument("--timeout-s", type=float, default=600.0, help="wall-time limit per run")
+    p.add_argument("--timeout-s", type=_seconds, default=600.0, help="wall-time limit per run")
 
 
 def _add_suite(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -449,7 +474,7 @@ def _add_suite(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument("--jobs", type=int, default=1, help="runs at a time (each is three processes)")
     p.add_argument("--out", help="the suite's folder (default runs/suite-<world>)")
-    p.add_argument("--timeout-s", type=float, default=600.0, help="wall-time limit per run")
+    p.add_argument("--timeout-s", type=_seconds, default=600.0, help="wall-time limit per run")
     p.add_argument(
         "--figures", action="store_true", help="draw the worst runs' figures into report.md"
     )
@@ -493,6 +518,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _run_key(path: str | None) -> bytes:
+    """The run key of --key FILE (else $TANDEM_RUN_KEY): a file that is not text is named as
+    not a run key, as one of the wrong length is."""
+    from common.protocol.auth import load_run_key
+
+    try:
+        return load_run_key(path)
+    except UnicodeDecodeError:
+        raise TandemError(f"{path} is not a run key: it is not text (tandem keygen)") from None
+
+
 def _session(args: argparse.Namespace) -> SessionConfig:
     from common.transport.config import Mode, SessionConfig, mode_in_file
 
@@ -503,9 +539,9 @@ def _session(args: argparse.Namespace) -> SessionConfig:
     mode = mode or args.default_mode
     auth = None
     if hasattr(args, "key"):  # a process of a run: its messages are tagged and checked
-        from common.protocol.auth import RunAuth, load_run_key
+        from common.protocol.auth import RunAuth
 
-        auth = RunAuth(load_run_key(args.key), args.run, role)
+        auth = RunAuth(_run_key(args.key), args.run, role)
     return SessionConfig(
         Mode(mode),
         tuple(args.listen),
@@ -627,11 +663,11 @@ def _run_router(args: argparse.Namespace) -> int:
         import tempfile
         from pathlib import Path
 
-        from common.protocol.auth import RunAuth, load_run_key
+        from common.protocol.auth import RunAuth
         from common.protocol.keys import ANY_RUN
         from common.transport.security import write_credentials
 
-        run_key = load_run_key(args.key)
+        run_key = _run_key(args.key)
         auth = RunAuth(run_key, ANY_RUN, "router")
         directory = tempfile.TemporaryDirectory(prefix="tandem-router-")
         credentials = write_credentials(run_key, Path(directory.name) / "logins")
@@ -724,11 +760,11 @@ def _inspect_run_key(args: argparse.Namespace) -> bytes | None:
     """The run key to check tags with: --key FILE, else $TANDEM_RUN_KEY, else none."""
     import os
 
-    from common.protocol.auth import RUN_KEY_ENV, load_run_key
+    from common.protocol.auth import RUN_KEY_ENV
 
     if args.key is None and RUN_KEY_ENV not in os.environ:
         return None
-    return load_run_key(args.key)
+    return _run_key(args.key)
 
 
 def _run_topics(args: argparse.Namespace) -> int:
@@ -761,9 +797,7 @@ def _run_zenoh_config(args: argparse.Namespace) -> int:
     mode = "router" if args.role == "router" else "client"
     run_key, credentials = None, None
     if args.key is not None:
-        from common.protocol.auth import load_run_key
-
-        run_key = load_run_key(args.key)
+        run_key = _run_key(args.key)
         if mode == "router":
             if args.credentials is None:
                 raise TandemError("a router's logins need --credentials FILE to be written to")
@@ -930,6 +964,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return handlers[args.command](args)
     except TandemError as exc:
         print(f"tandem {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a path given that cannot be used: a file where a folder goes, …
+        if exc.filename is None:
+            raise
+        print(f"tandem {args.command}: {exc.filename}: {exc.strerror}", file=sys.stderr)
         return 2
 
 

@@ -18,12 +18,14 @@ import shlex
 import signal
 import sys
 import time
+import zipfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from common.errors import TandemError
 from common.protocol.auth import write_run_key
+from common.protocol.keys import RunKeys
 from common.scenario import Scenario, load_scenario
 from common.viz.recorder import merge_recordings, parse_target
 from common.viz.viewer import spawn_viewer
@@ -221,6 +223,7 @@ async def run_once(options: DemoOptions, view: ProgressView) -> RunOutcome:
     scenario = load_scenario(options.scenario)  # a bad file stops here, before any process
     target = parse_target(options.rerun)
     run_id = options.run or _new_run_id()
+    RunKeys(run_id)  # a run id its processes refuse (`../x`, say) makes no directory either
     directory = options.runs_dir / run_id
     if directory.exists():
         raise DemoError(f"{directory} exists already: give another --run")
@@ -317,11 +320,20 @@ def draw_figures(directory: Path) -> list[Path]:
         raise DemoError(f"{directory} holds no metrics.json: is it a run directory?")
     from deploy.reports.run_figures import write_all_figures
 
-    metrics = json.loads(metrics_file.read_text())
+    try:
+        metrics = json.loads(metrics_file.read_text())
+    except json.JSONDecodeError as exc:
+        raise DemoError(f"{metrics_file} is not whole JSON ({exc}): did the run end?") from None
     scenario_file = Path(metrics.get("scenario_file", ""))
     if not scenario_file.is_file():
         raise DemoError(f"the run's scenario {scenario_file} is gone: its figures need it")
     scenario = load_scenario(scenario_file)
-    figures = write_all_figures(directory, scenario.model.ts_s, scenario.formation, metrics)
+    try:
+        figures = write_all_figures(directory, scenario.model.ts_s, scenario.formation, metrics)
+    except KeyError as exc:
+        raise DemoError(f"{metrics_file} has no {exc}: not a finished run's metrics") from None
+    except zipfile.BadZipFile as exc:
+        trace = directory / "world.trace.npz"
+        raise DemoError(f"{trace} is not whole ({exc}): did the run end?") from None
     rewrite_report(directory, figures)
     return figures

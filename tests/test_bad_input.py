@@ -10,6 +10,7 @@ import pytest
 
 from common.errors import ScenarioError
 from common.scenario import load_scenario
+from deploy.cli import main
 
 from .conftest import ROOT
 
@@ -108,3 +109,82 @@ def test_the_bounds_hold_every_shipped_scenario() -> None:
     """The shipped scenarios stay within the bounds (the suite's slopes, noise, formation)."""
     for path in sorted((ROOT / "scenarios").rglob("*.toml")):
         load_scenario(path)
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["demo", "--delay", "nan"],
+        ["demo", "--delay", "-1"],
+        ["demo", "--loss", "2"],
+        ["demo", "--burst", "0.5"],
+        ["demo", "--timeout-s", "-1"],
+        ["follower", "s.toml", "--jitter", "inf"],
+        ["simhost", "s.toml", "--max-sim-s", "-5"],
+        ["simhost", "s.toml", "--friction", "0"],
+        ["suite", "--timeout-s", "0"],
+        ["echo", "leader/state", "--count", "-1"],
+        ["topics", "--duration", "nan"],
+    ],
+)
+def test_bad_numbers_on_the_command_line_stop_it_before_anything_starts(
+    argv: list[str], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A negative, out-of-range or non-finite number is argparse's error (exit 2, the option
+    named): no process is started to fail later (a demo's leader waited 39 s for its ack)."""
+    with pytest.raises(SystemExit) as caught:
+        main(argv)
+    assert caught.value.code == 2
+    assert f"argument {argv[-2]}" in capsys.readouterr().err
+
+
+def test_a_key_file_that_is_not_text_is_named(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Binary garbage as --key is not a run key (exit 2), not a UnicodeDecodeError."""
+    key = tmp_path / "garbage.key"
+    key.write_bytes(bytes(range(128, 256)))
+    assert main(["topics", "--key", str(key), "--duration", "1"]) == 2
+    assert f"{key} is not a run key: it is not text" in capsys.readouterr().err
+
+
+def test_a_path_that_cannot_be_a_folder_is_named(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A file given where a folder goes (offline's --plots) is named with the reason, exit 2."""
+    scenario, taken = tmp_path / "s.toml", tmp_path / "taken"
+    scenario.write_text(MINIMAL)
+    taken.write_text("")
+    assert main(["offline", str(scenario), "--plots", str(taken)]) == 2
+    assert f"{taken}: File exists" in capsys.readouterr().err
+
+
+def test_figures_of_a_half_written_run_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A run cut short mid-write (metrics.json not whole) is named, exit 2."""
+    (tmp_path / "metrics.json").write_text('{"scenario_file":')
+    assert main(["figures", str(tmp_path)]) == 2
+    assert "metrics.json is not whole JSON" in capsys.readouterr().err
+
+
+def test_figures_of_metrics_without_a_runs_fields_are_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """metrics.json that is JSON but not a finished run's is named, exit 2 (not a KeyError)."""
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(MINIMAL)
+    (tmp_path / "metrics.json").write_text(f'{{"scenario_file": "{scenario}"}}')
+    assert main(["figures", str(tmp_path)]) == 2
+    assert "has no 'network': not a finished run's metrics" in capsys.readouterr().err
+
+
+def test_a_run_id_its_processes_refuse_makes_no_directory(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """`--run ../x` is refused before the demo makes a folder outside --runs-dir."""
+    runs = tmp_path / "runs"
+    argv = ["demo", "--world", "lipm", "--run", "../x", "--runs-dir", str(runs)]
+    assert main(argv) == 2
+    assert "run id '../x' must be" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists() and not runs.exists()
