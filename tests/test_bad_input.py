@@ -94,6 +94,11 @@ PUSH = "[world.leader]\npushes = [{{time_s = {t}, impulse_ns = [1.0, 0.0]}}]\n"
         (MINIMAL + "[world]\nzmp_noise_std_m = 1.0\n", "world.zmp_noise_std_m: an FSR centre"),
         (MINIMAL + "[formation]\nfollower_pose = [0.0, 0.0, 180.0]\n", "their soles overlap"),
         (MINIMAL + "[formation]\noffset_m = [-0.1, 0.0]\n", "formation.offset_m: the robots"),
+        (
+            "[gait]\nfootsteps_m = [[5.0, 0.03], [5.08, -0.03]]\n",
+            "gait.footsteps_m: the leader's step 0 (left) puts the ankles 5.001 m apart",
+        ),
+        ("[gait]\nfootsteps_m = [[0.08, 3.0]]\n", "the leader's step 0 (left) puts the ankles"),
         (MINIMAL + "[task]\nlead_s = 1e9\n", "task: the plan lasts 1000000011 s"),
         (MINIMAL.replace("]]\n", "]]\nstep_s = 1e9\n"), "NAO's battery lasts 3600 s"),
         (MINIMAL + PUSH.format(t=-100.0), "world.leader.pushes[0].time_s: the run spans -5.10"),

@@ -7,6 +7,7 @@ import math
 from typing import TYPE_CHECKING
 
 from common.clock import from_datetime
+from common.control.gait import GaitPlan, ankle_xy_m
 from common.control.step_limits import StepLimits
 from common.robot import nao
 from common.robot.task import task_end_ns
@@ -32,6 +33,11 @@ FSR_SPAN_M = min(
 )
 """The FSRs' narrower span (lateral, 0.053 m): a centre of pressure read from them lies
 between them, so its error is never wider than that."""
+
+LEG_SPAN_M = 2 * (nao.THIGH_LENGTH + nao.TIBIA_LENGTH) + 2 * nao.HIP_OFFSET_Y
+"""The farthest two NAO ankles can be apart (0.506 m): both legs straight out from hips
+0.1 m apart. A straight walk is not held to NAOqi's step limits (the suite walks 9 cm steps),
+but no step of a NAO is longer than this."""
 
 BATTERY_S = 60 * 60.0
 """NAO's autonomy in active use, 60 min (docs/nao.md, Battery): a plan longer than this
@@ -116,10 +122,15 @@ def _formation_problems(f: schema.FormationSettings, g: schema.GaitSettings) -> 
 
 
 def plan_problems(scenario: Scenario) -> list[str]:
-    """Bounds of the whole plan: its length against NAO's battery, each push within it."""
+    """Bounds of the whole plan: each step within the legs' span, its length against NAO's
+    battery, each push within it."""
+    problems = [
+        f"gait.footsteps_m: the {role}'s {p}"
+        for role in ("leader", "follower")
+        for p in _span_problems(scenario.gait_of(role))
+    ]
     actions = scenario.task_actions(0)
     end_s = task_end_ns(actions) / 1e9
-    problems = []
     if end_s > BATTERY_S:
         problems.append(
             f"task: the plan lasts {end_s:.0f} s (its stands, actions and the gait's walk); "
@@ -133,4 +144,19 @@ def plan_problems(scenario: Scenario) -> list[str]:
                     f"world.{role}.pushes[{i}].time_s: the run spans {-walk_s:.2f} … "
                     f"{end_s - walk_s:.2f} s of the walk's start; got {push.time_s}"
                 )
+    return problems
+
+
+def _span_problems(gait: GaitPlan) -> list[str]:
+    """Each step (the closing one too) whose ankles land further apart than LEG_SPAN_M."""
+    feet = {f: ankle_xy_m(f, p, 0.0, gait.zmp_inset_m) for f, p in gait.initial_feet_zmp.items()}
+    problems = []
+    for i, step in enumerate(gait.footsteps):
+        feet[step.foot] = ankle_xy_m(step.foot, step.point, step.heading_rad, gait.zmp_inset_m)
+        apart = float(math.dist(feet[step.foot], feet[step.foot.other]))
+        if apart > LEG_SPAN_M:
+            problems.append(
+                f"step {i} ({step.foot}) puts the ankles {apart:.3f} m apart; a NAO's legs "
+                f"span at most {LEG_SPAN_M:.3f} m"
+            )
     return problems
