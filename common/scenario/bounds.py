@@ -39,6 +39,10 @@ LEG_SPAN_M = 2 * (nao.THIGH_LENGTH + nao.TIBIA_LENGTH) + 2 * nao.HIP_OFFSET_Y
 0.1 m apart. A straight walk is not held to NAOqi's step limits (the suite walks 9 cm steps),
 but no step of a NAO is longer than this."""
 
+DCM_CYCLE_S = 0.01
+"""NAO's DCM reads its sensors and takes commands every 10 ms (docs/nao.md, Hardware timing):
+no control period of a NAO is shorter."""
+
 BATTERY_S = 60 * 60.0
 """NAO's autonomy in active use, 60 min (docs/nao.md, Battery): a plan longer than this
 outlasts the robots."""
@@ -52,7 +56,14 @@ def settings_problems(settings: schema.ScenarioFile) -> list[str]:
         *_stance_problems(settings.gait),
         *_floor_problems(settings.world),
         *_formation_problems(settings.formation, settings.gait),
+        *_period_problems(settings.model),
     ]
+
+
+def _period_problems(model: schema.ModelSettings) -> list[str]:
+    if model.ts_s >= DCM_CYCLE_S:
+        return []
+    return [f"model.ts_s: NAO's DCM cycle is {DCM_CYCLE_S} s, no period shorter; got {model.ts_s}"]
 
 
 def _heading_problems(g: schema.GaitSettings, f: schema.FormationSettings) -> list[str]:
@@ -131,6 +142,11 @@ def plan_problems(scenario: Scenario) -> list[str]:
     ]
     actions = scenario.task_actions(0)
     end_s = task_end_ns(actions) / 1e9
+    if scenario.controller.preview_s > end_s:
+        problems.append(
+            f"controller.preview_s: {scenario.controller.preview_s} s looks past the whole "
+            f"plan's {end_s:.1f} s"
+        )
     if end_s > BATTERY_S:
         problems.append(
             f"task: the plan lasts {end_s:.0f} s (its stands, actions and the gait's walk); "
