@@ -34,13 +34,15 @@ def _add_gains(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         help="print preview gains Gi, Gx, Gp of Eq. 13",
         description="Preview gains from the DARE of the augmented system (Katayama 1985).",
     )
-    p.add_argument("--ts", type=float, default=0.01, help="sampling period Ts [s]")
-    p.add_argument("--zc", type=float, default=0.26, help="CoM height zc [m]")
-    p.add_argument("--preview", type=float, default=1.6, help="preview horizon [s]")
+    p.add_argument("--ts", type=_seconds, default=0.01, help="sampling period Ts [s]")
+    p.add_argument("--zc", type=_metres, default=0.26, help="CoM height zc [m]")
+    p.add_argument("--preview", type=_seconds, default=1.6, help="preview horizon [s]")
     p.add_argument("--qe", type=float, default=1.0, help="weight on the ZMP error")
     p.add_argument("--qx", type=float, default=0.0, help="weight on the state increment (× I₃)")
     p.add_argument("--r", type=float, default=1e-6, help="weight on the input increment")
-    p.add_argument("--g", type=float, default=None, help="gravity [m/s²] (default 9.80665)")
+    p.add_argument(
+        "--g", type=_number("m/s²", 0.0, above=True), help="gravity [m/s²] (default 9.80665)"
+    )
     p.add_argument(
         "--kind", choices=["improved", "baseline"], default="improved", help="which controller"
     )
@@ -155,6 +157,7 @@ def _messages(text: str) -> int:
 
 
 _seconds = _number("seconds", 0.0, above=True)  # a wall-time window
+_metres = _number("metres", 0.0, above=True)
 _delay = _number("seconds", 0.0)
 _probability = _number("a probability", 0.0, 1.0)
 

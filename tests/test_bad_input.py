@@ -132,6 +132,8 @@ def test_the_bounds_hold_every_shipped_scenario() -> None:
         ["suite", "--timeout-s", "0"],
         ["echo", "leader/state", "--count", "-1"],
         ["topics", "--duration", "nan"],
+        ["gains", "--preview", "nan"],
+        ["gains", "--zc", "-0.26"],
     ],
 )
 def test_bad_numbers_on_the_command_line_stop_it_before_anything_starts(
