@@ -99,6 +99,10 @@ PUSH = "[world.leader]\npushes = [{{time_s = {t}, impulse_ns = [1.0, 0.0]}}]\n"
             "gait.footsteps_m: the leader's step 0 (left) puts the ankles 5.001 m apart",
         ),
         ("[gait]\nfootsteps_m = [[0.08, 3.0]]\n", "the leader's step 0 (left) puts the ankles"),
+        (
+            "[gait]\nfootsteps_m = [[0.08, 0.2], [0.16, -0.03]]\n",
+            "the leader's step 0 (left) puts the ankles 0.250 m apart sideways; NAO's feet",
+        ),
         (MINIMAL + "[model]\nts_s = 1e-9\n", "model.ts_s: NAO's DCM cycle is 0.01 s"),
         (MINIMAL + "[controller]\npreview_s = 1e6\n", "controller.preview_s: 1000000.0 s looks"),
         (MINIMAL + "[task]\nlead_s = 1e9\n", "task: the plan lasts 1000000011 s"),
