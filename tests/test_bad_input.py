@@ -104,6 +104,8 @@ PUSH = "[world.leader]\npushes = [{{time_s = {t}, impulse_ns = [1.0, 0.0]}}]\n"
             "the leader's step 0 (left) puts the ankles 0.250 m apart sideways; NAO's feet",
         ),
         (MINIMAL + "[model]\nts_s = 1e-9\n", "model.ts_s: NAO's DCM cycle is 0.01 s"),
+        (MINIMAL + "[model]\ncom_height_m = 10.0\n", "model.com_height_m: NAO's CoM is at most"),
+        (MINIMAL + "[model]\nts_s = 10.0\n", "controller.preview_s: preview 1.6 s is shorter"),
         (MINIMAL + "[controller]\npreview_s = 1e6\n", "controller.preview_s: 1000000.0 s looks"),
         (MINIMAL + "[task]\nlead_s = 1e9\n", "task: the plan lasts 1000000011 s"),
         (MINIMAL.replace("]]\n", "]]\nstep_s = 1e9\n"), "NAO's battery lasts 3600 s"),

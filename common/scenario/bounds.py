@@ -12,6 +12,7 @@ from common.clock import from_datetime
 from common.control.gait import GaitPlan, ankle_xy_m, lateral_offset_m
 from common.control.step_limits import LIMIT_TOLERANCE, StepLimits
 from common.robot import nao
+from common.robot.body import COM_IN_TORSO
 from common.robot.task import task_end_ns
 from common.scenario import schema
 
@@ -45,6 +46,12 @@ DCM_CYCLE_S = 0.01
 """NAO's DCM reads its sensors and takes commands every 10 ms (docs/nao.md, Hardware timing):
 no control period of a NAO is shorter."""
 
+STRAIGHT_COM_HEIGHT_M = (
+    nao.FOOT_HEIGHT + nao.TIBIA_LENGTH + nao.THIGH_LENGTH + nao.HIP_OFFSET_Z + COM_IN_TORSO[2]
+)
+"""NAO's CoM height with straight legs (0.2976 m, docs/nao.md): the highest a model's CoM
+can be put."""
+
 BATTERY_S = 60 * 60.0
 """NAO's autonomy in active use, 60 min (docs/nao.md, Battery): a plan longer than this
 outlasts the robots."""
@@ -58,14 +65,22 @@ def settings_problems(settings: schema.ScenarioFile) -> list[str]:
         *_stance_problems(settings.gait),
         *_floor_problems(settings.world),
         *_formation_problems(settings.formation, settings.gait),
-        *_period_problems(settings.model),
+        *_model_problems(settings.model),
     ]
 
 
-def _period_problems(model: schema.ModelSettings) -> list[str]:
-    if model.ts_s >= DCM_CYCLE_S:
-        return []
-    return [f"model.ts_s: NAO's DCM cycle is {DCM_CYCLE_S} s, no period shorter; got {model.ts_s}"]
+def _model_problems(model: schema.ModelSettings) -> list[str]:
+    problems = []
+    if model.ts_s < DCM_CYCLE_S:
+        problems.append(
+            f"model.ts_s: NAO's DCM cycle is {DCM_CYCLE_S} s, no period shorter; got {model.ts_s}"
+        )
+    if model.com_height_m > STRAIGHT_COM_HEIGHT_M:
+        problems.append(
+            f"model.com_height_m: NAO's CoM is at most {STRAIGHT_COM_HEIGHT_M:.4f} m high (its "
+            f"legs straight); got {model.com_height_m}"
+        )
+    return problems
 
 
 def _heading_problems(g: schema.GaitSettings, f: schema.FormationSettings) -> list[str]:

@@ -331,7 +331,10 @@ def build_scenario(settings: schema.ScenarioFile, source: str) -> Scenario:
         controller = ControllerConfig(
             c.preview_s, PreviewWeights(c.qe, c.qx, c.r), LoopMode(c.loop), c.deviation_filter_s
         )
-        controller.preview_steps(m.ts_s)
+        try:
+            controller.preview_steps(m.ts_s)
+        except ControlError as exc:
+            raise ControlError(f"controller.preview_s: {exc} (model.ts_s)") from exc
         pose = Pose2(f.follower_pose[0], f.follower_pose[1], math.radians(f.follower_pose[2]))
         dx, dy = f.offset_m if f.offset_m is not None else (pose.x_m, pose.y_m)
         formation = FormationMatrix(dx, dy, f.velocity_offset_mps, f.acceleration_offset_mps2)
