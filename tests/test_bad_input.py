@@ -108,7 +108,7 @@ PUSH = "[world.leader]\npushes = [{{time_s = {t}, impulse_ns = [1.0, 0.0]}}]\n"
         (MINIMAL + "[model]\nts_s = 10.0\n", "controller.preview_s: preview 1.6 s is shorter"),
         (MINIMAL + "[controller]\npreview_s = 1e6\n", "controller.preview_s: 1000000.0 s looks"),
         (MINIMAL + "[task]\nlead_s = 1e9\n", "task: the plan lasts 1000000011 s"),
-        (MINIMAL.replace("]]\n", "]]\nstep_s = 1e9\n"), "NAO's battery lasts 3600 s"),
+        (MINIMAL.replace("]]\n", "]]\nstep_s = 1e9\n"), "NAO's battery lasts 5400 s"),
         (MINIMAL + PUSH.format(t=-100.0), "world.leader.pushes[0].time_s: the run spans -5.10"),
         (MINIMAL + PUSH.format(t=1000.0), "world.leader.pushes[0].time_s: the run spans"),
     ],

@@ -52,8 +52,8 @@ STRAIGHT_COM_HEIGHT_M = (
 """NAO's CoM height with straight legs (0.2976 m, docs/nao.md): the highest a model's CoM
 can be put."""
 
-BATTERY_S = 60 * 60.0
-"""NAO's autonomy in active use, 60 min (docs/nao.md, Battery): a plan longer than this
+BATTERY_S = 90 * 60.0
+"""NAO's autonomy in active use, 90 min (docs/nao.md, Battery): a plan longer than this
 outlasts the robots."""
 
 
