@@ -109,6 +109,11 @@ PUSH = "[world.leader]\npushes = [{{time_s = {t}, impulse_ns = [1.0, 0.0]}}]\n"
         (MINIMAL + "[controller]\npreview_s = 1e6\n", "controller.preview_s: 1000000.0 s looks"),
         (MINIMAL + "[task]\nlead_s = 1e9\n", "task: the plan lasts 1000000011 s"),
         (MINIMAL.replace("]]\n", "]]\nstep_s = 1e9\n"), "NAO's battery lasts 5400 s"),
+        (MINIMAL + "[safety]\ndeadline_ticks = 1000000000\n", "safety.deadline_ticks: 10000"),
+        (
+            MINIMAL + "[safety]\nmax_age_ticks = 161\n",
+            "longer than a stride (2 gait.step_s = 1.6 s)",
+        ),
         (MINIMAL + PUSH.format(t=-100.0), "world.leader.pushes[0].time_s: the run spans -5.10"),
         (MINIMAL + PUSH.format(t=1000.0), "world.leader.pushes[0].time_s: the run spans"),
     ],

@@ -66,6 +66,28 @@ def settings_problems(settings: schema.ScenarioFile) -> list[str]:
         *_floor_problems(settings.world),
         *_formation_problems(settings.formation, settings.gait),
         *_model_problems(settings.model),
+        *_safety_problems(settings.safety, settings.gait, settings.model),
+    ]
+
+
+def _safety_problems(
+    safety: schema.SafetySettings, g: schema.GaitSettings, model: schema.ModelSettings
+) -> list[str]:
+    """A peer silent, or its newest state old, for longer than a stride (two steps: each robot
+    has moved both feet) is caught within it: the pair walks in lockstep, and past that the
+    other robot walks on alone with the stretcher, away from a partner that no longer follows."""
+    stride_ticks = 2 * g.step_s / model.ts_s
+    if stride_ticks < 1:  # a tick longer than a stride: refused with the preview (plan_problems)
+        return []
+    return [
+        f"safety.{name}: {ticks} ticks is {ticks * model.ts_s:g} s, longer than a stride "
+        f"(2 gait.step_s = {2 * g.step_s:g} s): a robot would walk on alone; at most "
+        f"{math.floor(stride_ticks + 1e-9)}"
+        for name, ticks in (
+            ("deadline_ticks", safety.deadline_ticks),
+            ("max_age_ticks", safety.max_age_ticks),
+        )
+        if ticks > stride_ticks + 1e-9
     ]
 
 
