@@ -144,11 +144,14 @@ class DemoRun:
             return_exceptions=True,
         )
         for child, result in zip(running, results, strict=True):
-            if isinstance(result, BaseException):  # stopping one must not leave others
+            if not isinstance(result, BaseException):
+                continue
+            assert child.process is not None  # stopping one must not leave others
+            if child.process.returncode is None:
+                child.process.kill()
+                log.error("stopping the %s failed (%r): killed", child.name, result)
+            elif not isinstance(result, asyncio.CancelledError):  # a stop cut short, yet done
                 log.error("stopping the %s failed: %r", child.name, result)
-                assert child.process is not None
-                if child.process.returncode is None:
-                    child.process.kill()
 
     def merge(self) -> Path | None:
         if parse_target(self.options.rerun).kind == "off":
