@@ -233,24 +233,42 @@ def _clear_turn(foot: Foot, x_m: float, y_m: float, turn_rad: float, limits: Ste
     return clear
 
 
-def walk_problems(gait: GaitPlan, limits: StepLimits | None = None) -> list[str]:
-    """Every footstep of a walk (the closing step too) that breaks a step limit or whose swing
-    comes within sole_clearance_m of the support sole, from the robot standing on both feet:
-    "step i (foot): problem"; empty when all are within."""
-    limits = limits or StepLimits()
+class WalkStep(NamedTuple):
+    """One footstep of a walk as the legs take it: its foot and ankle poses (robot frame)."""
+
+    number: int  # its place in the walk
+    foot: Foot
+    support: Pose2  # the other foot's ankle
+    lift_off: Pose2  # the swing foot's ankle where it leaves
+    swing: Pose2  # … and where it lands
+
+
+def walk_steps(gait: GaitPlan) -> list[WalkStep]:
+    """Every footstep of a walk (the closing step too), from the robot standing on both feet."""
     feet = {f: _ankle_pose(f, p, 0.0, gait.zmp_inset_m) for f, p in gait.initial_feet_zmp.items()}
-    problems = []
+    steps = []
     for i, footstep in enumerate(gait.footsteps):
         foot = footstep.foot
         swing = _ankle_pose(foot, footstep.point, footstep.heading_rad, gait.zmp_inset_m)
-        step = step_between(foot, feet[foot.other], swing)
+        steps.append(WalkStep(i, foot, feet[foot.other], feet[foot], swing))
+        feet[foot] = swing
+    return steps
+
+
+def walk_problems(gait: GaitPlan, limits: StepLimits | None = None) -> list[str]:
+    """Every footstep of a walk (walk_steps) that breaks a step limit or whose swing comes
+    within sole_clearance_m of the support sole: "step i (foot): problem"; empty when all are
+    within."""
+    limits = limits or StepLimits()
+    problems = []
+    for i, foot, support, lift_off_pose, swing in walk_steps(gait):
+        step = step_between(foot, support, swing)
         found = step_problems(foot, step, limits)
-        lift_off = step_between(foot, feet[foot.other], feet[foot])
+        lift_off = step_between(foot, support, lift_off_pose)
         if not swing_clears(foot, lift_off, step, limits):
             gap = swing_gap_m(foot, lift_off, step, limits)
             found.append(f"the swing passes {gap * 1000:+.1f} mm from the support sole")
         problems += [f"step {i} ({foot}): {p}" for p in found]
-        feet[foot] = swing
     return problems
 
 

@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from common.clock import from_datetime
-from common.control.gait import GaitPlan, ankle_xy_m, lateral_offset_m
-from common.control.step_limits import LIMIT_TOLERANCE, StepLimits
+from common.control.gait import GaitPlan
+from common.control.step_limits import LIMIT_TOLERANCE, StepLimits, step_between, walk_steps
 from common.robot import nao
 from common.robot.body import COM_IN_TORSO
 from common.robot.task import task_end_ns
@@ -203,26 +203,21 @@ def plan_problems(scenario: Scenario) -> list[str]:
 
 
 def _span_problems(gait: GaitPlan) -> list[str]:
-    """Each step (the closing one too) whose ankles land further apart than LEG_SPAN_M, or
-    wider than NAO's widest separation along the support foot's lateral axis."""
+    """Each step (walk_steps: the closing one too) whose ankles land further apart than
+    LEG_SPAN_M, or wider than NAO's widest separation along the support foot's lateral axis."""
     widest = StepLimits().max_separation_m
-    feet = {f: ankle_xy_m(f, p, 0.0, gait.zmp_inset_m) for f, p in gait.initial_feet_zmp.items()}
-    headings = dict.fromkeys(feet, 0.0)
     problems = []
-    for i, step in enumerate(gait.footsteps):
-        feet[step.foot] = ankle_xy_m(step.foot, step.point, step.heading_rad, gait.zmp_inset_m)
-        headings[step.foot] = step.heading_rad
-        gap = feet[step.foot] - feet[step.foot.other]
-        apart = float(np.hypot(*gap))
-        wide = abs(float(np.dot(gap, lateral_offset_m(headings[step.foot.other], 1.0))))
+    for i, foot, support, _, swing in walk_steps(gait):
+        apart = float(np.hypot(*(swing.origin - support.origin)))
+        wide = abs(step_between(foot, support, swing).y_m)
         if apart > LEG_SPAN_M:
             problems.append(
-                f"step {i} ({step.foot}) puts the ankles {apart:.3f} m apart; a NAO's legs "
+                f"step {i} ({foot}) puts the ankles {apart:.3f} m apart; a NAO's legs "
                 f"span at most {LEG_SPAN_M:.3f} m"
             )
         elif wide > widest + LIMIT_TOLERANCE:
             problems.append(
-                f"step {i} ({step.foot}) puts the ankles {wide:.3f} m apart sideways; NAO's "
+                f"step {i} ({foot}) puts the ankles {wide:.3f} m apart sideways; NAO's "
                 f"feet are at most {widest} m apart"
             )
     return problems
