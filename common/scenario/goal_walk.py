@@ -20,6 +20,9 @@ from common.scenario import schema
 log = logging.getLogger("tandem.scenario")
 
 WIDEST_STANCE_M = 0.08
+"""How wide a pair's walk to a goal may stand (the ankles 0.10 m apart with the 1 cm inset) to
+find one whose robots sway in phase: a turn about the pair's centre needs it (docs/footsteps.md)."""
+
 MAX_LEG_PARTS = 4  # a leg walked in up to this many equal parts when it cannot be in one
 
 Target = tuple[float, float, float]  # x m, y m, heading ° in the leader's frame

@@ -43,10 +43,6 @@ from common.transport.impairment import (
 LINKS = ("leader_to_follower", "follower_to_leader")
 
 
-"""How wide a pair's walk to a goal may stand (the ankles 0.10 m apart with the 1 cm inset) to
-find one whose robots sway in phase: a turn about the pair's centre needs it (docs/footsteps.md)."""
-
-
 @dataclass(frozen=True)
 class ControllerConfig:
     """Preview horizon, weights of Eq. 12 and the loop mode."""
