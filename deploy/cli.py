@@ -521,17 +521,6 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _run_key(path: str | None) -> bytes:
-    """The run key of --key FILE (else $TANDEM_RUN_KEY): a file that is not text is named as
-    not a run key, as one of the wrong length is."""
-    from common.protocol.auth import load_run_key
-
-    try:
-        return load_run_key(path)
-    except UnicodeDecodeError:
-        raise TandemError(f"{path} is not a run key: it is not text (tandem keygen)") from None
-
-
 def _session(args: argparse.Namespace) -> SessionConfig:
     from common.transport.config import Mode, SessionConfig, mode_in_file
 
@@ -542,9 +531,9 @@ def _session(args: argparse.Namespace) -> SessionConfig:
     mode = mode or args.default_mode
     auth = None
     if hasattr(args, "key"):  # a process of a run: its messages are tagged and checked
-        from common.protocol.auth import RunAuth
+        from common.protocol.auth import RunAuth, load_run_key
 
-        auth = RunAuth(_run_key(args.key), args.run, role)
+        auth = RunAuth(load_run_key(args.key), args.run, role)
     return SessionConfig(
         Mode(mode),
         tuple(args.listen),
@@ -666,11 +655,11 @@ def _run_router(args: argparse.Namespace) -> int:
         import tempfile
         from pathlib import Path
 
-        from common.protocol.auth import RunAuth
+        from common.protocol.auth import RunAuth, load_run_key
         from common.protocol.keys import ANY_RUN
         from common.transport.security import write_credentials
 
-        run_key = _run_key(args.key)
+        run_key = load_run_key(args.key)
         auth = RunAuth(run_key, ANY_RUN, "router")
         directory = tempfile.TemporaryDirectory(prefix="tandem-router-")
         credentials = write_credentials(run_key, Path(directory.name) / "logins")
@@ -763,11 +752,11 @@ def _inspect_run_key(args: argparse.Namespace) -> bytes | None:
     """The run key to check tags with: --key FILE, else $TANDEM_RUN_KEY, else none."""
     import os
 
-    from common.protocol.auth import RUN_KEY_ENV
+    from common.protocol.auth import RUN_KEY_ENV, load_run_key
 
     if args.key is None and RUN_KEY_ENV not in os.environ:
         return None
-    return _run_key(args.key)
+    return load_run_key(args.key)
 
 
 def _run_topics(args: argparse.Namespace) -> int:
@@ -800,7 +789,9 @@ def _run_zenoh_config(args: argparse.Namespace) -> int:
     mode = "router" if args.role == "router" else "client"
     run_key, credentials = None, None
     if args.key is not None:
-        run_key = _run_key(args.key)
+        from common.protocol.auth import load_run_key
+
+        run_key = load_run_key(args.key)
         if mode == "router":
             if args.credentials is None:
                 raise TandemError("a router's logins need --credentials FILE to be written to")

@@ -83,7 +83,11 @@ def load_run_key(path: str | None, environ: dict[str, str] | None = None) -> byt
         file = Path(path)
         if not file.is_file():
             raise RunKeyError(f"no run key file {file} (make one with `tandem keygen {file}`)")
-        return parse_run_key(file.read_text(), str(file))
+        try:
+            text = file.read_text()
+        except UnicodeDecodeError:
+            raise RunKeyError(f"{file} is not a run key: it is not text (tandem keygen)") from None
+        return parse_run_key(text, str(file))
     if RUN_KEY_ENV in env:
         return parse_run_key(env[RUN_KEY_ENV], f"${RUN_KEY_ENV}")
     raise RunKeyError(
